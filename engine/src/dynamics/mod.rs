@@ -1,0 +1,8 @@
+//! Rigid-linkage dynamics: chain description, RNEA, CRBA, kinematics.
+
+pub mod chain;
+pub mod crba;
+pub mod kinematics;
+pub mod rnea;
+pub mod scalar;
+pub mod spatial;

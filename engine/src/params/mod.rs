@@ -1,0 +1,9 @@
+//! Case parameters: the table, values and resolution into a [`crate::case::CaseModel`].
+
+pub mod resolve;
+pub mod table;
+pub mod value;
+
+pub use resolve::{resolve, Resolved, Settings};
+pub use table::{ParamSpec, PARAMS};
+pub use value::{ParamError, Value};

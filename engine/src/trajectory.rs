@@ -1,0 +1,36 @@
+//! Desired joint trajectories (MODEL.md section 8): position, velocity and
+//! acceleration at any time, in joint space [rad, rad/s, rad/s^2].
+
+/// The paper's sinusoid, per joint j:
+/// `qd_j(t) = A_j sin(w t + phi_j)`, `q_j(t) = c_j - (A_j / w) cos(w t + phi_j)`,
+/// `qdd_j(t) = A_j w cos(w t + phi_j)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sinusoid {
+    /// Velocity amplitude A_j [rad/s].
+    pub amplitude: Vec<f64>,
+    /// Angular frequency w [rad/s].
+    pub omega: f64,
+    /// Centre c_j [rad].
+    pub centre: Vec<f64>,
+    /// Phase phi_j [rad].
+    pub phase: Vec<f64>,
+}
+
+impl Sinusoid {
+    /// Writes the desired state at time `t` [s].
+    #[inline]
+    pub fn eval(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        for j in 0..self.amplitude.len() {
+            let (s, c) = (self.omega * t + self.phase[j]).sin_cos();
+            let a = self.amplitude[j];
+            q[j] = self.centre[j] - a / self.omega * c;
+            qd[j] = a * s;
+            qdd[j] = a * self.omega * c;
+        }
+    }
+
+    /// The centre `c_j` (`q_ref` of the loaded bandwidth).
+    pub fn centre(&self) -> &[f64] {
+        &self.centre
+    }
+}
