@@ -15,6 +15,7 @@
 
 pub mod actuator;
 pub mod case;
+pub mod discretise;
 pub mod dynamics;
 pub mod expm;
 pub mod integrate;
@@ -26,6 +27,7 @@ pub mod robots;
 pub mod schedule;
 pub mod simulate;
 pub mod small_linalg;
+pub mod trace;
 pub mod trajectory;
 
 use metrics::CaseOutcome;

@@ -9,11 +9,9 @@
 //! settings — never on the plant — so cases that differ only plant-side can
 //! share one schedule.
 
-use faer::Mat;
-
 use crate::case::{CaseModel, ControlSettings};
+use crate::discretise::Discretiser;
 use crate::dynamics::chain::MAX_DOF;
-use crate::expm::{expm, ExpmWorkspace};
 use crate::linearise::{linearise, AffineModel};
 use crate::model::DynModel;
 use crate::small_linalg::{cholesky_in_place, cholesky_solve};
@@ -82,20 +80,15 @@ impl Schedule {
 pub struct DesignWorkspace {
     n: usize,
     affine: AffineModel,
-    augmented: Mat<f64>,
-    exponential: Mat<f64>,
-    expm: ExpmWorkspace,
+    discretiser: Discretiser,
 }
 
 impl DesignWorkspace {
     pub fn new(n: usize) -> Self {
-        let dim = 3 * n + 1;
         DesignWorkspace {
             n,
             affine: AffineModel::zeros(n),
-            augmented: Mat::zeros(dim, dim),
-            exponential: Mat::zeros(dim, dim),
-            expm: ExpmWorkspace::new(dim),
+            discretiser: Discretiser::new(2 * n, n),
         }
     }
 }
@@ -138,34 +131,23 @@ pub fn design(
         if k == 0 {
             out.u0_at_start.copy_from_slice(&ws.affine.u0);
         }
-        // [[A, B, w], [0, 0, 0]] T
         let aff = &ws.affine;
-        ws.augmented.fill(0.0);
-        for i in 0..nx {
-            for j in 0..nx {
-                ws.augmented[(i, j)] = aff.a[i * nx + j] * t_period;
-            }
-            for j in 0..n {
-                ws.augmented[(i, nx + j)] = aff.b[i * n + j] * t_period;
-            }
-            ws.augmented[(i, nx + n)] = aff.w[i] * t_period;
-        }
-        if !expm(ws.augmented.as_ref(), ws.exponential.as_mut(), &mut ws.expm) {
+        if !ws.discretiser.discretise(&aff.a, &aff.b, &aff.w, t_period) {
             return Err(DesignError::Expm { t });
         }
-        let e = &ws.exponential; // Φ = e[0..nx, 0..nx], Γ = e[0..nx, nx..nx+n], d = e[0..nx, nx+n]
-                                 // G = Γᵀ Q1 Γ + Q2 (n×n), H = Γᵀ Q1 (n×2n)
+        let z = &ws.discretiser;
+        // G = Γᵀ Q1 Γ + Q2 (n×n), H = Γᵀ Q1 (n×2n)
         let mut g = [0.0; MAX_DOF * MAX_DOF];
         let mut h = [0.0; MAX_DOF * 2 * MAX_DOF];
         for i in 0..n {
             for r in 0..nx {
                 let q = if r < n { q1_pos[r] } else { q1_vel[r - n] };
-                h[i * nx + r] = e[(r, nx + i)] * q;
+                h[i * nx + r] = z.gamma(r, i) * q;
             }
         }
         for i in 0..n {
             for j in 0..n {
-                g[i * n + j] = (0..nx).map(|r| h[i * nx + r] * e[(r, nx + j)]).sum::<f64>();
+                g[i * n + j] = (0..nx).map(|r| h[i * nx + r] * z.gamma(r, j)).sum::<f64>();
             }
             g[i * n + i] += control.q2[i];
         }
@@ -195,11 +177,9 @@ pub fn design(
         for i in 0..n {
             let krow = &gain[i * nx..(i + 1) * nx];
             for j in 0..nx {
-                fb[i * nx + j] = (0..nx).map(|r| krow[r] * e[(r, j)]).sum::<f64>();
+                fb[i * nx + j] = (0..nx).map(|r| krow[r] * z.phi(r, j)).sum::<f64>();
             }
-            ff[i] = (0..nx)
-                .map(|r| krow[r] * (e[(r, nx + n)] - x_next[r]))
-                .sum::<f64>();
+            ff[i] = (0..nx).map(|r| krow[r] * (z.d(r) - x_next[r])).sum::<f64>();
         }
     }
     Ok(())

@@ -1,0 +1,146 @@
+//! The `armsweep` command line: argument definitions and the commands.
+
+pub mod dynamics;
+pub mod params;
+pub mod simulate;
+
+use clap::{Parser, Subcommand};
+
+use armsweep::params::{value::parse_assignment, ParamError, Settings};
+
+/// A failed command: bad input (exit code 2) or a failure while working (1).
+#[derive(Debug)]
+pub enum CliError {
+    Input(String),
+    Runtime(String),
+}
+
+impl From<ParamError> for CliError {
+    fn from(e: ParamError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+impl CliError {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Runtime(_) => 1,
+        }
+    }
+
+    pub fn message(&self) -> &str {
+        match self {
+            CliError::Input(m) | CliError::Runtime(m) => m,
+        }
+    }
+}
+
+const ABOUT: &str = "Design-space studies of robot manipulators driven by DC motors.
+
+One case: a rigid serial arm with DC motors (or ideal torque sources), a controller that
+linearises its model about the desired trajectory every period T, discretises it exactly
+and applies the one-step optimal law with state-and-control prediction, and an RK4 plant.
+Results: MSQERR1/MSQERR2 (mean squared joint position/velocity error), peak commands,
+saturation and actuator bandwidths. See docs/model.md for the definitions.";
+
+const EXAMPLES: &str = "Examples:
+  armsweep simulate --set payload_error=0.1
+  armsweep simulate --set actuator=ideal --set control.period=0.025 --json
+  armsweep simulate --set motor.gear_ratio=20,40 --trace trace.parquet
+  armsweep dynamics --set robot=puma560 --set robot.payload=0 --q 0,0,0,0,0,0
+  armsweep params";
+
+#[derive(Parser, Debug)]
+#[command(name = "armsweep", version, about = ABOUT, after_help = EXAMPLES)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// `--set KEY=VALUE`, shared by the commands that take parameters.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SetArgs {
+    /// Set a parameter, e.g. `--set control.period=0.025`, `--set motor.gear_ratio=20,40`
+    /// (per-joint values: one number for every joint or a comma-separated list).
+    /// Repeatable. `armsweep params` lists every KEY with its unit and default.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl SetArgs {
+    /// Parses every `--set` into settings; a key given twice is an error.
+    pub fn settings(&self) -> Result<Settings, CliError> {
+        let mut settings = Settings::new();
+        for s in &self.set {
+            let (spec, value) = parse_assignment(s)?;
+            if settings.insert(spec.name, value).is_some() {
+                return Err(CliError::Input(format!(
+                    "`{}`: set more than once; give it once",
+                    spec.name
+                )));
+            }
+        }
+        Ok(settings)
+    }
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run one case and report its figures of merit.
+    ///
+    /// Every parameter not given keeps its default (MODEL.md: planar2r, DC motors,
+    /// T = T2 = 0.05 s, T1 = 0.001 s, t_f = pi s, delay 1 with prediction).
+    #[command(
+        after_help = "Examples:\n  armsweep simulate --set payload_error=0.1\n  armsweep simulate --set payload_error=0.1 --set actuator=ideal --json\n  armsweep simulate --set plant.inductance=true --trace run.csv"
+    )]
+    Simulate {
+        #[command(flatten)]
+        set: SetArgs,
+        /// Print one JSON object (figures, resolved parameters) instead of the summary.
+        #[arg(long)]
+        json: bool,
+        /// Write the time series (t, q, qd, q_d, qd_d, u per joint, every integration
+        /// step) to FILE; `.csv` or `.parquet` picks the format.
+        #[arg(long, value_name = "FILE")]
+        trace: Option<std::path::PathBuf>,
+    },
+    /// Print the rigid linkage's M(q), C(q, qd) and gravity torques at one state.
+    ///
+    /// Motors are excluded; the payload (robot.payload) is included as a point mass at
+    /// the tool point. Use it to check a robot definition against other tools.
+    #[command(
+        after_help = "Examples:\n  armsweep dynamics --q 0.3,-0.5 --qd 1,0\n  armsweep dynamics --set robot=puma560 --set robot.payload=0 --q 0,0,0,0,0,0 --json\n  (a list starting with a minus needs `=`: --q=-0.5,1.0)"
+    )]
+    Dynamics {
+        #[command(flatten)]
+        set: SetArgs,
+        /// Joint positions [rad], comma-separated, one per joint.
+        #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+        q: String,
+        /// Joint velocities [rad/s], comma-separated (default: all zero).
+        #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+        qd: Option<String>,
+        /// Print JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List every parameter with its type, unit, default, allowed range and meaning.
+    Params {
+        /// Print JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Simulate { set, json, trace } => {
+            simulate::run(&set.settings()?, json, trace.as_deref())
+        }
+        Command::Dynamics { set, q, qd, json } => {
+            dynamics::run(&set.settings()?, &q, qd.as_deref(), json)
+        }
+        Command::Params { json } => params::run(json),
+    }
+}

@@ -1,0 +1,318 @@
+//! Linearisation, discretisation, the control law and how each parameter
+//! changes a whole case (issue 2).
+
+use armsweep::case::CaseModel;
+use armsweep::discretise::Discretiser;
+use armsweep::linearise::{linearise, AffineModel};
+use armsweep::metrics::{CaseOutcome, Status};
+use armsweep::params::{resolve, value::parse_assignment, Resolved, Settings};
+use armsweep::schedule::{design, desired_state, weights, DesignWorkspace, Schedule};
+
+fn resolved(sets: &[&str]) -> Resolved {
+    let mut settings = Settings::new();
+    for s in sets {
+        let (spec, v) = parse_assignment(s).unwrap();
+        settings.insert(spec.name, v);
+    }
+    resolve(&settings).unwrap_or_else(|e| panic!("{sets:?}: {e}"))
+}
+
+fn run(sets: &[&str]) -> CaseOutcome {
+    armsweep::run_case(&resolved(sets), None)
+}
+
+#[test]
+fn dual_number_jacobians_match_finite_differences() {
+    for sets in [
+        &["robot=planar2r"][..],
+        &["robot=planar3r", "actuator=ideal"],
+        &["robot=puma560"],
+        &["robot=puma560", "actuator=ideal"],
+    ] {
+        let case = resolved(sets).case;
+        let model = &case.controller;
+        let n = model.dof();
+        let (mut x0, mut acc0) = (vec![0.0; 2 * n], vec![0.0; n]);
+        desired_state(model, &case.trajectory, 0.37, &mut x0, &mut acc0);
+        let mut lin = AffineModel::zeros(n);
+        linearise(model, &x0, &acc0, &mut lin).unwrap();
+        let f = |x: &[f64], u: &[f64]| {
+            let mut d = vec![0.0; 2 * n];
+            model.forward(x, u, &mut d).unwrap();
+            d
+        };
+        // f(x0, u0) reproduces the nominal acceleration.
+        let f0 = f(&x0, &lin.u0);
+        for i in 0..n {
+            assert!(
+                (f0[n + i] - acc0[i]).abs() < 1e-8 * (1.0 + acc0[i].abs()),
+                "{sets:?}: nominal acc"
+            );
+        }
+        for k in 0..2 * n {
+            let h = 1e-6 * (1.0 + x0[k].abs());
+            let (mut xp, mut xm) = (x0.clone(), x0.clone());
+            xp[k] += h;
+            xm[k] -= h;
+            let (fp, fm) = (f(&xp, &lin.u0), f(&xm, &lin.u0));
+            for i in 0..2 * n {
+                let fd = (fp[i] - fm[i]) / (2.0 * h);
+                let a = lin.a[i * 2 * n + k];
+                assert!(
+                    (a - fd).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "{sets:?} A[{i},{k}] {a} vs {fd}"
+                );
+            }
+        }
+        for k in 0..n {
+            let h = 1e-6 * (1.0 + lin.u0[k].abs());
+            let (mut up, mut um) = (lin.u0.clone(), lin.u0.clone());
+            up[k] += h;
+            um[k] -= h;
+            let (fp, fm) = (f(&x0, &up), f(&x0, &um));
+            for i in 0..2 * n {
+                let fd = (fp[i] - fm[i]) / (2.0 * h);
+                let b = lin.b[i * n + k];
+                assert!(
+                    (b - fd).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "{sets:?} B[{i},{k}] {b} vs {fd}"
+                );
+            }
+        }
+    }
+}
+
+/// The designed command satisfies the one-step optimality condition
+/// `Γᵀ Q1 (Φ X + Γ u + d - X_d(k+1)) + Q2 u = 0` for any state X.
+fn check_optimality(case: &CaseModel) {
+    let n = case.dof();
+    let nx = 2 * n;
+    let mut schedule = Schedule::new(n, case.periods);
+    design(case, &mut DesignWorkspace::new(n), &mut schedule).unwrap();
+    let (q1p, q1v) = weights(&case.controller, &case.control);
+    let mut lin = AffineModel::zeros(n);
+    let mut z = Discretiser::new(nx, n);
+    for k in [0, 7, case.periods - 1] {
+        let t = k as f64 * case.control.period;
+        let (mut x0, mut acc0, mut xn, mut accn) =
+            (vec![0.0; nx], vec![0.0; n], vec![0.0; nx], vec![0.0; n]);
+        desired_state(&case.controller, &case.trajectory, t, &mut x0, &mut acc0);
+        desired_state(
+            &case.controller,
+            &case.trajectory,
+            t + case.control.period,
+            &mut xn,
+            &mut accn,
+        );
+        linearise(&case.controller, &x0, &acc0, &mut lin).unwrap();
+        assert!(z.discretise(&lin.a, &lin.b, &lin.w, case.control.period));
+        // A perturbed state, off the nominal.
+        let x: Vec<f64> = x0
+            .iter()
+            .enumerate()
+            .map(|(i, v)| v * (1.0 + 0.01 * (i as f64 + 1.0)) + 0.001)
+            .collect();
+        let mut u = vec![0.0; n];
+        schedule.command(k, &x, &mut u);
+        let mut resid = vec![0.0; nx];
+        for r in 0..nx {
+            resid[r] = z.d(r) - xn[r]
+                + (0..nx).map(|j| z.phi(r, j) * x[j]).sum::<f64>()
+                + (0..n).map(|j| z.gamma(r, j) * u[j]).sum::<f64>();
+        }
+        for i in 0..n {
+            let g: f64 = (0..nx)
+                .map(|r| z.gamma(r, i) * if r < n { q1p[r] } else { q1v[r - n] } * resid[r])
+                .sum::<f64>()
+                + case.control.q2[i] * u[i];
+            let scale: f64 = (0..nx)
+                .map(|r| (z.gamma(r, i) * if r < n { q1p[r] } else { q1v[r - n] } * resid[r]).abs())
+                .sum::<f64>()
+                + (case.control.q2[i] * u[i]).abs()
+                + 1e-300;
+            assert!(
+                g.abs() <= 1e-9 * scale.max(1e-12),
+                "period {k} joint {i}: gradient {g} (scale {scale})"
+            );
+        }
+    }
+}
+
+#[test]
+fn control_law_is_the_one_step_optimum() {
+    check_optimality(&resolved(&[]).case);
+    check_optimality(&resolved(&["actuator=ideal", "robot=planar3r"]).case);
+    check_optimality(&resolved(&["control.q2=0.001", "control.q1_velocity=3"]).case);
+}
+
+#[test]
+fn exact_model_tracks_better_than_a_wrong_one() {
+    // With no model error only linearisation and prediction error remain.
+    let exact = run(&[]);
+    let wrong = run(&["payload_error=0.2"]);
+    assert_eq!(exact.status, Status::Ok);
+    assert!(
+        exact.msqerr1 < wrong.msqerr1 / 4.0,
+        "{} vs {}",
+        exact.msqerr1,
+        wrong.msqerr1
+    );
+}
+
+#[test]
+fn errors_grow_with_payload_error_and_shrink_with_the_period() {
+    let e = |p: &str, t: &str| run(&[p, t]).msqerr1;
+    let (a, b, c) = (
+        e("payload_error=0.05", "control.period=0.05"),
+        e("payload_error=0.1", "control.period=0.05"),
+        e("payload_error=0.2", "control.period=0.05"),
+    );
+    assert!(a < b && b < c, "{a} {b} {c}");
+    let half = e("payload_error=0.1", "control.period=0.025");
+    assert!(half < b / 2.0, "T/2: {half} vs {b}");
+}
+
+#[test]
+fn prediction_beats_a_stale_state_and_no_delay_beats_both() {
+    let predict = run(&["payload_error=0.1"]);
+    let stale = run(&["payload_error=0.1", "control.prediction=false"]);
+    let instant = run(&["payload_error=0.1", "control.delay=0"]);
+    assert_eq!(predict.status, Status::Ok);
+    assert!(
+        predict.msqerr1 < stale.msqerr1 || stale.status != Status::Ok,
+        "{} vs {}",
+        predict.msqerr1,
+        stale.msqerr1
+    );
+    assert!(
+        instant.msqerr1 < predict.msqerr1,
+        "{} vs {}",
+        instant.msqerr1,
+        predict.msqerr1
+    );
+    // A finer prediction step changes the figure (it is really used).
+    let fine = run(&["payload_error=0.1", "control.prediction_step=0.005"]);
+    assert!((fine.msqerr1 - predict.msqerr1).abs() > 1e-3 * predict.msqerr1);
+}
+
+#[test]
+fn small_inductance_barely_changes_the_result() {
+    let without = run(&["payload_error=0.1"]);
+    let with = run(&["payload_error=0.1", "plant.inductance=true"]);
+    assert_eq!(with.status, Status::Ok, "{}", with.message);
+    let rel = (with.msqerr1 - without.msqerr1).abs() / without.msqerr1;
+    assert!(rel < 0.2 && rel > 0.0, "relative change {rel}");
+    // A large inductance (electrical bandwidth near the loop's) hurts tracking.
+    let slow = run(&[
+        "payload_error=0.1",
+        "plant.inductance=true",
+        "motor.la=0.05",
+    ]);
+    assert!(slow.status != Status::Ok || slow.msqerr1 > with.msqerr1);
+}
+
+#[test]
+fn bandwidth_sets_the_rotor_inertia_and_is_reported() {
+    let r = resolved(&["motor.bandwidth=100,80"]);
+    let m = &r.case.motors;
+    for (j, bw) in [100.0, 80.0].into_iter().enumerate() {
+        assert!((m[j].bandwidth_no_load() - bw).abs() < 1e-9 * bw);
+        assert!((m[j].jm - (m[j].bm + m[j].ki * m[j].kb / m[j].ra) / bw).abs() < 1e-15);
+    }
+    let o = armsweep::run_case(&r, None);
+    assert!((o.bandwidth_no_load[0] - 100.0).abs() < 1e-9);
+    assert!(o.bandwidth_loaded[0] < o.bandwidth_no_load[0]);
+    assert!(!r.notes.is_empty(), "the derivation is reported");
+}
+
+#[test]
+fn loaded_bandwidth_follows_its_definition() {
+    let r = resolved(&[]);
+    let o = armsweep::run_case(&r, None);
+    let mut mm = vec![0.0; 4];
+    armsweep::dynamics::crba::crba(&r.case.controller.chain, &[0.0, 0.0], &mut mm);
+    let m = &r.case.motors[1];
+    let expect = (m.bm + m.ki * m.kb / m.ra) / (m.jm + mm[3] / (m.kg * m.kg));
+    assert!((o.bandwidth_loaded[1] - expect).abs() < 1e-12 * expect);
+    assert!((o.bandwidth_electrical[0] - 1.0 / 2e-3).abs() < 1e-9);
+}
+
+#[test]
+fn a_low_supply_voltage_saturates_and_peaks_are_before_clipping() {
+    let o = run(&["payload_error=0.1", "motor.vmax=20"]);
+    assert!(o.saturated_periods > 0);
+    assert!(
+        o.peak_command[0] > 20.0,
+        "peak {} is the unclipped command",
+        o.peak_command[0]
+    );
+    let free = run(&["payload_error=0.1"]);
+    assert_eq!(free.saturated_periods, 0);
+    assert!(free.peak_command[0] < 48.0);
+}
+
+#[test]
+fn an_unstable_case_is_reported_as_diverged_not_a_panic() {
+    // A huge period with a grossly wrong payload drives the loop unstable.
+    let o = run(&[
+        "actuator=ideal",
+        "control.period=0.5",
+        "duration=20",
+        "payload_error=30",
+        "robot.payload=3",
+    ]);
+    assert_eq!(o.status, Status::Diverged, "{:?}", o);
+    assert!(o.msqerr1.is_nan());
+    assert!(o.message.contains("diverged"));
+}
+
+#[test]
+fn duration_sets_the_number_of_periods_and_samples() {
+    let r = resolved(&["duration=1.0", "control.period=0.025"]);
+    assert_eq!(r.case.periods, 40);
+    assert_eq!(r.case.steps_per_period, 25);
+    let r = resolved(&[]);
+    assert_eq!(r.case.periods, 63, "round(pi / 0.05)");
+}
+
+#[test]
+fn trajectory_parameters_reach_the_case() {
+    let base = run(&["payload_error=0.1"]);
+    for s in [
+        "trajectory.omega=3",
+        "trajectory.velocity_amplitude=2",
+        "trajectory.centre=0.5,-0.5",
+        "trajectory.phase=0.3,0",
+        "control.q1_velocity=0",
+        "robot.friction=0.5",
+        "plant.friction=0.5",
+        "plant.link_mass_error=0.1,0",
+        "plant.motor.ra=1.1,1.6",
+        "motor.gear_ratio=40",
+    ] {
+        let o = run(&["payload_error=0.1", s]);
+        assert_eq!(o.status, Status::Ok, "{s}: {}", o.message);
+        assert!(
+            (o.msqerr1 - base.msqerr1).abs() > 1e-6 * base.msqerr1,
+            "{s} changed nothing"
+        );
+    }
+}
+
+#[test]
+fn same_case_same_numbers() {
+    let a = run(&["payload_error=0.1", "robot=planar3r"]);
+    let b = run(&["payload_error=0.1", "robot=planar3r"]);
+    assert_eq!(a, b);
+}
+
+#[test]
+fn puma560_default_case_runs() {
+    let o = run(&[
+        "robot=puma560",
+        "payload_error=0.1",
+        "trajectory.velocity_amplitude=1",
+    ]);
+    assert_eq!(o.status, Status::Ok, "{}", o.message);
+    assert!(o.msqerr1.is_finite() && o.msqerr1 < 1e-2);
+}

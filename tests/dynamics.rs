@@ -1,0 +1,298 @@
+//! Physics invariants of the rigid-linkage algorithms (issue 2).
+
+use armsweep::dynamics::chain::{dh_chain, Chain, DhConvention, DhLink, MAX_DOF};
+use armsweep::dynamics::crba::crba;
+use armsweep::dynamics::kinematics::{kinetic_energy, potential_energy};
+use armsweep::dynamics::rnea::{rnea, Gravity};
+use armsweep::integrate::Rk4;
+use armsweep::robots::builtin;
+use armsweep::small_linalg::{cholesky_in_place, cholesky_solve};
+
+/// A small deterministic generator (SplitMix64) for test states.
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^= z >> 31;
+        lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn vec(&mut self, n: usize, a: f64) -> Vec<f64> {
+        (0..n).map(|_| self.uniform(-a, a)).collect()
+    }
+}
+
+fn chain(name: &str, payload: Option<f64>) -> Chain {
+    let r = builtin(name).unwrap();
+    let n = r.dof();
+    r.chain(payload.unwrap_or(r.payload), &vec![0.0; n], &vec![0.0; n])
+}
+
+fn mass(c: &Chain, q: &[f64]) -> Vec<f64> {
+    let n = c.dof();
+    let mut m = vec![0.0; n * n];
+    crba(c, q, &mut m);
+    m
+}
+
+fn bias(c: &Chain, q: &[f64], qd: &[f64], g: Gravity) -> Vec<f64> {
+    let n = c.dof();
+    let mut t = vec![0.0; n];
+    rnea(c, q, qd, &vec![0.0; n], g, &mut t);
+    t
+}
+
+/// MODEL.md section 1's closed form for planar2r (payload folded into link 2).
+fn closed_form_2r(q: &[f64], qd: &[f64], mp: f64) -> ([f64; 4], [f64; 2]) {
+    let (l1, l2, m1, m2, lc1, lc2, i1, i2, g) = (0.5, 0.4, 6.0, 3.0, 0.25, 0.20, 0.125, 0.04, 9.81);
+    let m2p = m2 + mp;
+    let lc2p = (m2 * lc2 + mp * l2) / m2p;
+    let i2p = i2 + m2 * (lc2 - lc2p).powi(2) + mp * (l2 - lc2p).powi(2);
+    let c2 = q[1].cos();
+    let m11 = m1 * lc1 * lc1 + i1 + m2p * (l1 * l1 + lc2p * lc2p + 2.0 * l1 * lc2p * c2) + i2p;
+    let m12 = m2p * (lc2p * lc2p + l1 * lc2p * c2) + i2p;
+    let m22 = m2p * lc2p * lc2p + i2p;
+    let h = m2p * l1 * lc2p * q[1].sin();
+    let c1 = -h * qd[1] * qd[1] - 2.0 * h * qd[0] * qd[1]
+        + (m1 * lc1 + m2p * l1) * g * q[0].cos()
+        + m2p * lc2p * g * (q[0] + q[1]).cos();
+    let cc2 = h * qd[0] * qd[0] + m2p * lc2p * g * (q[0] + q[1]).cos();
+    ([m11, m12, m12, m22], [c1, cc2])
+}
+
+#[test]
+fn planar2r_agrees_with_the_closed_form_to_1e_12() {
+    let mut rng = Rng(1);
+    for mp in [0.0, 1.5, 4.0] {
+        let c = chain("planar2r", Some(mp));
+        for _ in 0..50 {
+            let (q, qd) = (rng.vec(2, 3.0), rng.vec(2, 5.0));
+            let (m_ref, c_ref) = closed_form_2r(&q, &qd, mp);
+            let m = mass(&c, &q);
+            let b = bias(&c, &q, &qd, Gravity::On);
+            for k in 0..4 {
+                assert!(
+                    (m[k] - m_ref[k]).abs() < 1e-12,
+                    "M[{k}] {} vs {}",
+                    m[k],
+                    m_ref[k]
+                );
+            }
+            for k in 0..2 {
+                assert!(
+                    (b[k] - c_ref[k]).abs() < 1e-12,
+                    "C[{k}] {} vs {}",
+                    b[k],
+                    c_ref[k]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn modified_dh_description_of_planar2r_agrees_with_the_closed_form() {
+    // Craig's convention: row i holds a_{i-1}; frames sit at the joints, so the
+    // centres of mass are at +lc along x of their own frame. Payload 0 (the
+    // last frame's origin is joint 2, not the tip).
+    let link = |a: f64, m: f64, lc: f64, i: f64| DhLink {
+        a,
+        alpha: 0.0,
+        d: 0.0,
+        offset: 0.0,
+        mass: m,
+        com: [lc, 0.0, 0.0],
+        inertia: [[0.0; 3], [0.0; 3], [0.0, 0.0, i]],
+    };
+    let mut c = dh_chain(
+        DhConvention::Modified,
+        &[link(0.0, 6.0, 0.25, 0.125), link(0.5, 3.0, 0.20, 0.04)],
+        &[0.0, 0.0],
+    );
+    c.gravity = [0.0, -9.81, 0.0];
+    let mut rng = Rng(2);
+    for _ in 0..20 {
+        let (q, qd) = (rng.vec(2, 3.0), rng.vec(2, 5.0));
+        let (m_ref, c_ref) = closed_form_2r(&q, &qd, 0.0);
+        let m = mass(&c, &q);
+        let b = bias(&c, &q, &qd, Gravity::On);
+        for k in 0..4 {
+            assert!((m[k] - m_ref[k]).abs() < 1e-12);
+        }
+        for k in 0..2 {
+            assert!((b[k] - c_ref[k]).abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn mass_matrix_is_symmetric_positive_definite() {
+    let mut rng = Rng(3);
+    for name in ["planar2r", "planar3r", "puma560"] {
+        let c = chain(name, None);
+        let n = c.dof();
+        for _ in 0..50 {
+            let q = rng.vec(n, 3.2);
+            let m = mass(&c, &q);
+            for i in 0..n {
+                for j in 0..n {
+                    assert!(
+                        (m[i * n + j] - m[j * n + i]).abs() < 1e-14,
+                        "{name}: asymmetric"
+                    );
+                }
+            }
+            let mut l = m.clone();
+            assert!(
+                cholesky_in_place(n, &mut l).is_ok(),
+                "{name}: M not positive definite at {q:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn crba_agrees_with_rnea_under_unit_accelerations() {
+    let mut rng = Rng(4);
+    for name in ["planar3r", "puma560"] {
+        let c = chain(name, None);
+        let n = c.dof();
+        for _ in 0..20 {
+            let q = rng.vec(n, 3.0);
+            let m = mass(&c, &q);
+            for j in 0..n {
+                let mut e = vec![0.0; n];
+                e[j] = 1.0;
+                let mut col = vec![0.0; n];
+                rnea(&c, &q, &vec![0.0; n], &e, Gravity::Off, &mut col);
+                for i in 0..n {
+                    assert!(
+                        (m[i * n + j] - col[i]).abs() < 1e-12,
+                        "{name} M[{i},{j}] {} vs {}",
+                        m[i * n + j],
+                        col[i]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn gravity_torque_is_the_gradient_of_potential_energy() {
+    let mut rng = Rng(5);
+    for name in ["planar2r", "planar3r", "puma560"] {
+        let c = chain(name, None);
+        let n = c.dof();
+        for _ in 0..10 {
+            let q = rng.vec(n, 3.0);
+            let g = bias(&c, &q, &vec![0.0; n], Gravity::On);
+            for j in 0..n {
+                let h = 1e-6;
+                let (mut qp, mut qm) = (q.clone(), q.clone());
+                qp[j] += h;
+                qm[j] -= h;
+                let grad = (potential_energy(&c, &qp) - potential_energy(&c, &qm)) / (2.0 * h);
+                assert!(
+                    (g[j] - grad).abs() < 1e-6 * (1.0 + grad.abs()),
+                    "{name} joint {j}: {} vs {}",
+                    g[j],
+                    grad
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn puma560_gravity_at_zero_matches_the_published_values() {
+    let c = chain("puma560", Some(0.0));
+    let g = bias(&c, &[0.0; 6], &[0.0; 6], Gravity::On);
+    let expected = [0.0, 37.48, 0.249, 0.0, 0.0, 0.0];
+    for j in 0..6 {
+        assert!(
+            (g[j] - expected[j]).abs() < 5e-3,
+            "joint {}: {} vs {}",
+            j + 1,
+            g[j],
+            expected[j]
+        );
+    }
+}
+
+#[test]
+fn velocity_product_terms_vanish_at_rest_and_friction_adds_linearly() {
+    let r = builtin("planar3r").unwrap();
+    let friction = [0.3, 0.2, 0.1];
+    let c = r.chain(0.5, &friction, &[0.0; 3]);
+    let c0 = r.chain(0.5, &[0.0; 3], &[0.0; 3]);
+    let (q, qd) = ([0.3, -0.7, 1.1], [0.5, -1.0, 2.0]);
+    let with = bias(&c, &q, &qd, Gravity::Off);
+    let without = bias(&c0, &q, &qd, Gravity::Off);
+    for j in 0..3 {
+        assert!((with[j] - without[j] - friction[j] * qd[j]).abs() < 1e-12);
+    }
+    // Doubling qd quadruples the (gravity-free, frictionless) velocity terms.
+    let qd2: Vec<f64> = qd.iter().map(|v| 2.0 * v).collect();
+    let doubled = bias(&c0, &q, &qd2, Gravity::Off);
+    for j in 0..3 {
+        assert!((doubled[j] - 4.0 * without[j]).abs() < 1e-11);
+    }
+}
+
+/// Largest energy drift of a frictionless, unforced arm over 1 s of RK4 at step h.
+fn energy_drift(c: &Chain, q0: &[f64], h: f64) -> f64 {
+    let n = c.dof();
+    let energy =
+        |x: &[f64]| kinetic_energy(&mass(c, &x[..n]), &x[n..]) + potential_energy(c, &x[..n]);
+    let mut x: Vec<f64> = q0
+        .iter()
+        .copied()
+        .chain(std::iter::repeat(0.0).take(n))
+        .collect();
+    let e0 = energy(&x);
+    let mut rk = Rk4::new(2 * n);
+    let steps = (1.0 / h).round() as usize;
+    let mut worst: f64 = 0.0;
+    for _ in 0..steps {
+        rk.step::<()>(&mut x, h, |s, d| {
+            let (q, qd) = s.split_at(n);
+            let mut m = [0.0; MAX_DOF * MAX_DOF];
+            crba(c, q, &mut m[..n * n]);
+            let mut acc = [0.0; MAX_DOF];
+            rnea(c, q, qd, &vec![0.0; n], Gravity::On, &mut acc[..n]);
+            acc[..n].iter_mut().for_each(|a| *a = -*a);
+            cholesky_in_place(n, &mut m[..n * n]).unwrap();
+            cholesky_solve(n, &m[..n * n], &mut acc[..n]);
+            d[..n].copy_from_slice(qd);
+            d[n..].copy_from_slice(&acc[..n]);
+            Ok(())
+        })
+        .unwrap();
+        worst = worst.max((energy(&x) - e0).abs() / e0.abs().max(1.0));
+    }
+    worst
+}
+
+#[test]
+fn energy_is_conserved_to_the_integrators_order() {
+    for (name, q0) in [
+        ("planar2r", vec![0.3, 0.5]),
+        ("planar3r", vec![0.2, -0.4, 0.9]),
+        ("puma560", vec![0.1, 0.5, -0.3, 0.4, 0.6, 0.2]),
+    ] {
+        let c = chain(name, None);
+        let coarse = energy_drift(&c, &q0, 2e-3);
+        let fine = energy_drift(&c, &q0, 1e-3);
+        assert!(fine < 1e-7, "{name}: relative drift {fine:e} at h = 1 ms");
+        // At least fourth order: halving h cuts the drift by >= ~16 (RK4's energy
+        // error may converge faster over a short run; wrong dynamics would not converge).
+        assert!(
+            coarse / fine > 12.0,
+            "{name}: drift ratio {} ({coarse:e} / {fine:e})",
+            coarse / fine
+        );
+    }
+}
