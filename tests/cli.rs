@@ -1,0 +1,284 @@
+//! The `armsweep` binary end to end: output formats, traces and bad input.
+
+use std::process::{Command, Output};
+
+fn armsweep(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_armsweep"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn simulate_json_has_the_documented_fields() {
+    let o = armsweep(&["simulate", "--set", "payload_error=0.1", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    for key in [
+        "status",
+        "message",
+        "msqerr1",
+        "msqerr2",
+        "max_position_error",
+        "peak_command",
+        "saturated_periods",
+        "bandwidth_electrical",
+        "bandwidth_no_load",
+        "bandwidth_loaded",
+        "parameters",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["status"], "ok");
+    let m1 = v["msqerr1"].as_f64().unwrap();
+    assert!((m1 - 2.0810e-5).abs() / 2.0810e-5 < 1e-3);
+    assert_eq!(v["peak_command"].as_array().unwrap().len(), 2);
+    let p = &v["parameters"];
+    assert_eq!(p["payload_error"], 0.1);
+    assert_eq!(p["control.prediction_step"], 0.05, "defaults to the period");
+    assert_eq!(p["motor.gear_ratio"], serde_json::json!([30.0, 30.0]));
+}
+
+#[test]
+fn simulate_summary_is_human_readable() {
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "payload_error=0.1",
+        "--set",
+        "actuator=ideal",
+    ]);
+    assert!(o.status.success());
+    let s = stdout(&o);
+    assert!(
+        s.contains("ideal actuators") && s.contains("msqerr1") && s.contains("5.341"),
+        "{s}"
+    );
+}
+
+#[test]
+fn trace_is_written_as_csv_and_parquet() {
+    let dir = std::env::temp_dir().join(format!("armsweep-trace-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("t.csv");
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "duration=0.5",
+        "--trace",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,q_j1,q_j2,qd_j1,qd_j2,q_d_j1,q_d_j2,qd_d_j1,qd_d_j2,u_j1,u_j2"
+    );
+    // N_t + 1 samples: 10 periods of 50 steps, plus t = 0.
+    assert_eq!(lines.count(), 501);
+
+    let pq = dir.join("t.parquet");
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "duration=0.5",
+        "--trace",
+        pq.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = std::fs::File::open(&pq).unwrap();
+    let reader =
+        parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(file).unwrap();
+    let schema = reader.schema().clone();
+    assert_eq!(schema.field(0).name(), "t");
+    assert_eq!(
+        schema
+            .field_with_name("u_j1")
+            .unwrap()
+            .metadata()
+            .get("unit")
+            .map(String::as_str),
+        Some("V")
+    );
+    let rows: usize = reader.build().unwrap().map(|b| b.unwrap().num_rows()).sum();
+    assert_eq!(rows, 501);
+    // No temporary file is left behind.
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn dynamics_reports_puma_gravity() {
+    let o = armsweep(&[
+        "dynamics",
+        "--set",
+        "robot=puma560",
+        "--set",
+        "robot.payload=0",
+        "--q",
+        "0,0,0,0,0,0",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let g: Vec<f64> = v["gravity"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        (g[1] - 37.48).abs() < 5e-3 && (g[2] - 0.249).abs() < 5e-4,
+        "{g:?}"
+    );
+    assert_eq!(v["mass_matrix"].as_array().unwrap().len(), 6);
+    // Negative lists work with `=`, and bias includes velocity terms.
+    let o = armsweep(&["dynamics", "--q=-0.5,1.0", "--qd", "1,-2", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_ne!(v["bias"], v["gravity"]);
+}
+
+#[test]
+fn params_lists_every_parameter() {
+    let o = armsweep(&["params"]);
+    assert!(o.status.success());
+    let s = stdout(&o);
+    for p in armsweep::params::PARAMS {
+        assert!(s.contains(p.name), "{} missing", p.name);
+    }
+    assert!(s.contains("sampling period T"));
+}
+
+/// Bad input: exit code 2, a one-line message naming the key, no panic.
+fn rejects(args: &[&str], key: &str, hint: &str) {
+    let o = armsweep(args);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {e}");
+    assert!(!e.contains("panicked"), "{args:?}: {e}");
+    assert!(
+        e.contains(key) && e.contains(hint),
+        "{args:?}: `{e}` should name `{key}` and say `{hint}`"
+    );
+    assert_eq!(e.trim().lines().count(), 1, "{args:?}: one line: {e}");
+    assert!(stdout(&o).is_empty());
+}
+
+#[test]
+fn bad_input_is_refused_with_a_clear_message() {
+    rejects(
+        &["simulate", "--set", "control.perod=0.1"],
+        "control.perod",
+        "did you mean `control.period`",
+    );
+    rejects(
+        &["simulate", "--set", "control.period=fast"],
+        "control.period",
+        "expected a number",
+    );
+    rejects(
+        &["simulate", "--set", "control.period=-0.05"],
+        "control.period",
+        "> 0",
+    );
+    rejects(
+        &[
+            "simulate",
+            "--set",
+            "control.period=0.0125",
+            "--set",
+            "integration.step=0.002",
+        ],
+        "control.period",
+        "multiple",
+    );
+    rejects(
+        &["simulate", "--set", "control.prediction_step=0.03"],
+        "control.prediction_step",
+        "divide",
+    );
+    rejects(
+        &["simulate", "--set", "motor.gear_ratio=10,20,30"],
+        "motor.gear_ratio",
+        "2 joints",
+    );
+    rejects(
+        &["simulate", "--set", "payload_error=nan"],
+        "payload_error",
+        "finite",
+    );
+    rejects(
+        &["simulate", "--set", "motor.vmax=inf"],
+        "motor.vmax",
+        "finite",
+    );
+    rejects(
+        &["simulate", "--set", "actuator=dc"],
+        "actuator",
+        "dc_motor",
+    );
+    rejects(&["simulate", "--set", "robot=puma"], "robot", "puma560");
+    rejects(
+        &["simulate", "--set", "control.delay=2"],
+        "control.delay",
+        "0 ..= 1",
+    );
+    rejects(
+        &["simulate", "--set", "control.prediction=maybe"],
+        "control.prediction",
+        "true or false",
+    );
+    rejects(
+        &["simulate", "--set", "payload_error"],
+        "payload_error",
+        "KEY=VALUE",
+    );
+    rejects(
+        &["simulate", "--set", "duration=1", "--set", "duration=2"],
+        "duration",
+        "more than once",
+    );
+    rejects(
+        &[
+            "simulate",
+            "--set",
+            "motor.bandwidth=50",
+            "--set",
+            "motor.jm=1e-4",
+        ],
+        "motor.bandwidth",
+        "one of them",
+    );
+    rejects(
+        &[
+            "simulate",
+            "--set",
+            "actuator=ideal",
+            "--set",
+            "plant.inductance=true",
+        ],
+        "plant.inductance",
+        "dc_motor",
+    );
+    rejects(
+        &["simulate", "--trace", "out.txt"],
+        "--trace",
+        ".csv or .parquet",
+    );
+    rejects(&["dynamics", "--q", "1,2,3"], "--q", "2 joints");
+    rejects(&["dynamics", "--q", "1,x"], "--q", "not a finite number");
+}
