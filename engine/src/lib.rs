@@ -23,10 +23,13 @@ pub mod linearise;
 pub mod metrics;
 pub mod model;
 pub mod params;
+pub mod results;
 pub mod robots;
+pub mod runner;
 pub mod schedule;
 pub mod simulate;
 pub mod small_linalg;
+pub mod study;
 pub mod trace;
 pub mod trajectory;
 

@@ -7,7 +7,9 @@ use clap::Parser;
 fn main() {
     let parsed = cli::Cli::parse();
     if let Err(e) = cli::run(parsed) {
-        eprintln!("error: {}", e.message());
+        if !e.message().is_empty() {
+            eprintln!("error: {}", e.message());
+        }
         std::process::exit(e.exit_code());
     }
 }

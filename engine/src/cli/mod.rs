@@ -3,6 +3,7 @@
 pub mod dynamics;
 pub mod params;
 pub mod simulate;
+pub mod study;
 
 use clap::{Parser, Subcommand};
 
@@ -13,6 +14,8 @@ use armsweep::params::{value::parse_assignment, ParamError, Settings};
 pub enum CliError {
     Input(String),
     Runtime(String),
+    /// Stop without a message (e.g. stdout closed by `| head`).
+    Quiet,
 }
 
 impl From<ParamError> for CliError {
@@ -26,12 +29,14 @@ impl CliError {
         match self {
             CliError::Input(_) => 2,
             CliError::Runtime(_) => 1,
+            CliError::Quiet => 0,
         }
     }
 
     pub fn message(&self) -> &str {
         match self {
             CliError::Input(m) | CliError::Runtime(m) => m,
+            CliError::Quiet => "",
         }
     }
 }
@@ -125,6 +130,48 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// List the cases a study file expands to, without running them.
+    ///
+    /// Prints CSV (case_id and every varying parameter) on stdout, or writes it to
+    /// --out (.csv or .parquet). The file is checked first: a bad one is refused with
+    /// file:line:column and exit code 2.
+    Expand {
+        /// The study file (TOML).
+        file: std::path::PathBuf,
+        /// Print only how many cases pass the `where` filters.
+        #[arg(long)]
+        count: bool,
+        /// Write the cases to FILE (.csv or .parquet) instead of stdout.
+        #[arg(long, value_name = "FILE")]
+        out: Option<std::path::PathBuf>,
+    },
+    /// Run every case of a study on all cores and write Parquet results.
+    ///
+    /// Results go to results/<study name>/ (part-NNNNN.parquet, manifest.json, a copy of
+    /// the study file). Interrupted runs continue with --resume: finished parts are kept,
+    /// the cases that were in flight run again, and every case appears exactly once.
+    #[command(
+        after_help = "Examples:\n  armsweep run studies/examples/quickstart.toml\n  armsweep run studies/examples/quickstart.toml --resume\n  armsweep run my.toml --out /data/sweep --threads 2 --quiet"
+    )]
+    Run {
+        /// The study file (TOML).
+        file: std::path::PathBuf,
+        /// Output folder (default: results/<study name>).
+        #[arg(long, value_name = "DIR")]
+        out: Option<std::path::PathBuf>,
+        /// Worker threads (default: all cores). Results are identical for any count.
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Continue an interrupted run of the same study file.
+        #[arg(long)]
+        resume: bool,
+        /// Overwrite results already in the output folder.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
+        /// No progress output or summary.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// List every parameter with its type, unit, default, allowed range and meaning.
     Params {
         /// Print JSON instead of the table.
@@ -142,5 +189,14 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             dynamics::run(&set.settings()?, &q, qd.as_deref(), json)
         }
         Command::Params { json } => params::run(json),
+        Command::Expand { file, count, out } => study::expand(&file, count, out.as_deref()),
+        Command::Run {
+            file,
+            out,
+            threads,
+            resume,
+            force,
+            quiet,
+        } => study::run(&file, out, threads, resume, force, quiet),
     }
 }

@@ -1,0 +1,29 @@
+//! `manifest.json`: what a results folder holds and where it came from.
+
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Manifest {
+    pub armsweep_version: String,
+    pub study_name: String,
+    /// FNV-1a 64 of the study file's bytes.
+    pub study_hash: String,
+    /// Cases in the full expansion (before `where`).
+    pub total_cases: u64,
+    /// Cases per part (part k holds case ids [k·chunk, (k+1)·chunk) that pass `where`).
+    pub chunk_size: u64,
+    pub schema_version: u32,
+    pub parts: Vec<String>,
+    /// Rows written (cases that pass `where`), when complete.
+    pub rows: Option<u64>,
+    /// Unix time [s].
+    pub started: u64,
+    pub finished: Option<u64>,
+}
+
+pub fn now() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0)
+}

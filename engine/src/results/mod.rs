@@ -1,0 +1,7 @@
+//! Study results: one row per case in zstd Parquet parts (see
+//! `schemas/results.md` for every column), plus the `manifest.json`.
+
+pub mod columns;
+pub mod manifest;
+
+pub use columns::{ResultRow, Results};

@@ -1,0 +1,96 @@
+//! Study files: a declarative TOML description that expands into many cases.
+//!
+//! Expansion order (this is what `case_id` counts): the `[grid]` axes in file
+//! order (the first varies slowest), then each `[[zip]]` group, then the
+//! `[sample]` index (fastest). `case_id` is the index in that full product,
+//! before `where` filters, so it is stable whatever is filtered or resumed.
+
+pub mod error;
+pub mod expand;
+pub mod load;
+pub mod location;
+pub mod sampling;
+
+pub use error::StudyError;
+pub use load::load;
+
+use crate::params::{ParamSpec, Value};
+
+/// One swept parameter and its values.
+#[derive(Clone, Debug)]
+pub struct Axis {
+    pub spec: &'static ParamSpec,
+    pub values: Vec<Value>,
+}
+
+/// How sampled values are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleMethod {
+    LatinHypercube,
+    Random,
+}
+
+/// One sampled parameter: uniform in `[min, max]`, or log-uniform.
+#[derive(Clone, Debug)]
+pub struct SampledParam {
+    pub spec: &'static ParamSpec,
+    pub min: f64,
+    pub max: f64,
+    pub log: bool,
+}
+
+/// The `[sample]` table.
+#[derive(Clone, Debug)]
+pub struct Sample {
+    pub method: SampleMethod,
+    pub count: u64,
+    pub params: Vec<SampledParam>,
+    /// Latin-hypercube unit coordinates `[dim][index]` (empty for random).
+    pub lhs: Vec<Vec<f64>>,
+}
+
+/// A `[derive]` entry: a parameter computed from others per case.
+#[derive(Clone, Debug)]
+pub struct Derived {
+    pub spec: &'static ParamSpec,
+    pub expression: String,
+    pub tree: evalexpr::Node<evalexpr::DefaultNumericTypes>,
+}
+
+/// A `where` filter.
+#[derive(Clone, Debug)]
+pub struct Filter {
+    pub expression: String,
+    pub tree: evalexpr::Node<evalexpr::DefaultNumericTypes>,
+}
+
+/// A loaded, checked study.
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub name: String,
+    pub description: String,
+    pub seed: u64,
+    pub max_cases: u64,
+    pub base: crate::params::Settings,
+    pub grid: Vec<Axis>,
+    pub zips: Vec<Vec<Axis>>,
+    pub sample: Option<Sample>,
+    pub derive: Vec<Derived>,
+    pub filters: Vec<Filter>,
+    /// The file's text and its FNV-1a 64 hash (hex), for the manifest.
+    pub text: String,
+    pub hash: String,
+}
+
+/// The default limit on a study's size (raise it with `[study] max_cases`).
+pub const DEFAULT_MAX_CASES: u64 = 10_000_000;
+
+/// FNV-1a 64-bit hash, as 16 hex digits.
+pub fn fnv1a_hex(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
