@@ -461,7 +461,16 @@ pub fn closest_among<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) 
         .map(|c| {
             let d = levenshtein(word, c);
             let tail = c.rsplit('.').next().unwrap_or(c);
-            (if tail == last { d.min(2) } else { d }, c)
+            let d = if tail == last { d.min(2) } else { d };
+            // A prefix of a name (`puma` for `puma560`) is as good as a typo.
+            (
+                if c.starts_with(word) && !word.is_empty() {
+                    d.min(1)
+                } else {
+                    d
+                },
+                c,
+            )
         })
         .filter(|(d, c)| *d <= (c.len().max(word.len()) / 3).max(2))
         .collect();

@@ -1,0 +1,349 @@
+//! Study files, expansion, the parallel runner and its Parquet results (issue 3).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use arrow::array::{Array, Float64Array, UInt64Array};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+fn armsweep(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_armsweep"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("armsweep-study-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const SMALL: &str = r#"
+[study]
+name = "small"
+seed = 3
+where = ["control.prediction_step <= control.period"]
+
+[base]
+duration = 0.5
+
+[grid]
+control.period = [0.05, 0.025]
+payload_error = { start = 0.0, stop = 0.2, num = 3 }
+
+[[zip]]
+trajectory.omega = [1.0, 2.0]
+trajectory.velocity_amplitude = [2.0, 4.0]
+
+[sample]
+method = "lhs"
+count = 3
+"motor.bandwidth" = { min = 50, max = 400, scale = "log" }
+
+[derive]
+"control.prediction_step" = "control.period / 2"
+"#;
+
+fn write_study(dir: &Path, text: &str) -> PathBuf {
+    let p = dir.join("study.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// (case_id, msqerr1) of every row, sorted by case_id.
+fn read_rows(dir: &Path) -> Vec<(u64, f64)> {
+    let mut rows = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !(name.starts_with("part-") && name.ends_with(".parquet")) {
+            continue;
+        }
+        let r = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(e.path()).unwrap())
+            .unwrap()
+            .build()
+            .unwrap();
+        for b in r {
+            let b = b.unwrap();
+            let ids = b
+                .column_by_name("case_id")
+                .unwrap()
+                .as_any()
+                .downcast_ref::<UInt64Array>()
+                .unwrap()
+                .clone();
+            let m = b
+                .column_by_name("msqerr1")
+                .unwrap()
+                .as_any()
+                .downcast_ref::<Float64Array>()
+                .unwrap()
+                .clone();
+            for i in 0..b.num_rows() {
+                rows.push((ids.value(i), m.value(i)));
+            }
+        }
+    }
+    rows.sort_by_key(|r| r.0);
+    rows
+}
+
+#[test]
+fn expansion_counts_and_lists_the_cases() {
+    let d = tmp("expand");
+    let f = write_study(&d, SMALL);
+    let o = armsweep(&["expand", f.to_str().unwrap(), "--count"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // 2 periods x 3 payload errors x 2 zipped x 3 samples = 36 (the filter keeps all).
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "36");
+    let o = armsweep(&["expand", f.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let mut lines = text.lines();
+    assert_eq!(lines.next().unwrap(), "case_id,control_period,payload_error,trajectory_omega,trajectory_velocity_amplitude,motor_bandwidth,control_prediction_step");
+    assert_eq!(lines.count(), 36);
+    assert!(text.contains("\n0,0.05,0,1,2,"));
+}
+
+#[test]
+fn results_are_identical_for_any_thread_count_and_survive_a_resume() {
+    let d = tmp("threads");
+    let f = write_study(&d, SMALL);
+    let (one, two) = (d.join("one"), d.join("two"));
+    for (dir, threads) in [(&one, "1"), (&two, "2")] {
+        let o = armsweep(&[
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let a = read_rows(&one);
+    assert_eq!(a.len(), 36);
+    assert!(
+        a.iter().enumerate().all(|(i, r)| r.0 == i as u64),
+        "case ids 0..36 exactly once"
+    );
+    let b = read_rows(&two);
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.0, y.0);
+        assert_eq!(
+            x.1.to_bits(),
+            y.1.to_bits(),
+            "bit-identical msqerr1 for case {}",
+            x.0
+        );
+    }
+    // Same study again without --resume: refused.
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        one.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--resume"));
+    // A crash: a part lost, a temporary file left behind. --resume redoes only what is missing.
+    std::fs::remove_file(one.join("part-00000.parquet")).unwrap();
+    std::fs::write(one.join(".part-00000.parquet.tmp-1"), b"half").unwrap();
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        one.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(read_rows(&one), a);
+    assert!(
+        !one.join(".part-00000.parquet.tmp-1").exists(),
+        "temporary files are cleaned"
+    );
+    // A changed study file cannot resume these results.
+    let f2 = write_study(&d, &SMALL.replace("seed = 3", "seed = 4"));
+    let o = armsweep(&[
+        "run",
+        f2.to_str().unwrap(),
+        "--out",
+        one.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("changed study file"));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(one.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["rows"], 36);
+    assert_eq!(manifest["total_cases"], 36);
+}
+
+/// A bad study file: exit 2, `file:line:column: message`, nothing written.
+fn refused(name: &str, text: &[u8], line: Option<usize>, hint: &str) {
+    let d = tmp(name);
+    let f = d.join("bad.toml");
+    std::fs::write(&f, text).unwrap();
+    let out = d.join("out");
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+    assert!(!e.contains("panicked"), "{name}: {e}");
+    assert!(
+        e.contains(&format!("{}:", f.display())),
+        "{name}: names the file: {e}"
+    );
+    if let Some(l) = line {
+        assert!(
+            e.contains(&format!("bad.toml:{l}:")),
+            "{name}: line {l}: {e}"
+        );
+    }
+    assert!(e.contains(hint), "{name}: `{e}` should say `{hint}`");
+    assert!(!out.exists(), "{name}: nothing written");
+}
+
+#[test]
+fn bad_study_files_are_refused_before_anything_is_written() {
+    let head = "[study]\nname = \"x\"\n";
+    let with = |rest: &str| format!("{head}{rest}").into_bytes();
+    refused(
+        "syntax",
+        &with("[grid\ncontrol.period = [0.05]\n"),
+        Some(3),
+        "TOML syntax error",
+    );
+    refused("empty", b"", None, "empty");
+    refused(
+        "binary",
+        &[0x00, 0xff, 0xfe, 0x12, 0x00],
+        None,
+        "not a text file",
+    );
+    refused(
+        "unknown-key",
+        &with("[base]\ncontrol.perod = 0.05\n"),
+        Some(4),
+        "did you mean `control.period`",
+    );
+    refused(
+        "unknown-table",
+        &with("[grids]\n"),
+        Some(3),
+        "did you mean `[grid]`",
+    );
+    refused(
+        "wrong-type",
+        &with("[base]\ncontrol.period = \"fast\"\n"),
+        Some(4),
+        "expected number",
+    );
+    refused(
+        "zero-period",
+        &with("[grid]\ncontrol.period = [0.05, 0.0]\n"),
+        Some(4),
+        "> 0",
+    );
+    refused(
+        "negative-step",
+        &with("[base]\nintegration.step = -0.001\n"),
+        Some(4),
+        "> 0",
+    );
+    refused(
+        "not-multiple",
+        &with("[grid]\ncontrol.period = [0.05, 0.0125]\n[base]\nintegration.step = 0.002\n"),
+        None,
+        "multiple of integration.step",
+    );
+    refused(
+        "t2-not-dividing",
+        &with("[base]\ncontrol.prediction_step = 0.03\n"),
+        None,
+        "does not divide",
+    );
+    refused(
+        "per-joint-count",
+        &with("[base]\nmotor.gear_ratio = [10, 20, 30]\n"),
+        None,
+        "2 joints",
+    );
+    refused(
+        "nan",
+        &with("[base]\npayload_error = nan\n"),
+        Some(4),
+        "finite",
+    );
+    refused(
+        "inf",
+        &with("[grid]\nmotor.vmax = [48, inf]\n"),
+        Some(4),
+        "finite",
+    );
+    refused(
+        "unknown-robot",
+        &with("[base]\nrobot = \"puma\"\n"),
+        Some(4),
+        "did you mean `puma560`",
+    );
+    refused(
+        "unknown-actuator",
+        &with("[grid]\nactuator = [\"dc_motor\", \"servo\"]\n"),
+        Some(4),
+        "dc_motor, ideal",
+    );
+    refused(
+        "gear-ratio",
+        &with("[grid]\nmotor.gear_ratio = [30, -5]\n"),
+        Some(4),
+        "> 0",
+    );
+    refused(
+        "name-path",
+        b"[study]\nname = \"../evil\"\n",
+        Some(2),
+        "plain identifier",
+    );
+    refused(
+        "too-many",
+        &with("max_cases = 10\n[grid]\npayload_error = { start = 0, stop = 1, num = 11 }\n"),
+        None,
+        "more than max_cases = 10",
+    );
+    refused(
+        "filter-all",
+        &with("where = [\"payload_error > 5\"]\n[grid]\npayload_error = [0.0, 0.1]\n"),
+        None,
+        "remove every one",
+    );
+    refused(
+        "twice",
+        &with("[base]\npayload_error = 0.1\n[grid]\npayload_error = [0.0, 0.1]\n"),
+        Some(6),
+        "set twice",
+    );
+    refused(
+        "zip-lengths",
+        &with("[[zip]]\ntrajectory.omega = [1, 2]\npayload_error = [0.0]\n"),
+        Some(5),
+        "equal lengths",
+    );
+}
+
+#[test]
+fn quickstart_is_a_few_thousand_cases() {
+    let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/examples/quickstart.toml");
+    let o = armsweep(&["expand", f.to_str().unwrap(), "--count"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let n: u64 = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
+    assert!((2000..10000).contains(&n), "{n}");
+}
