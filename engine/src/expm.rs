@@ -215,7 +215,7 @@ pub fn expm(m: MatRef<'_, f64>, mut out: MatMut<'_, f64>, ws: &mut ExpmWorkspace
         0.0,
     );
     let stack = MemStack::new(&mut ws.stack);
-    let (info, perm) = factor::lu_in_place(
+    let (_, perm) = factor::lu_in_place(
         ws.tmp.as_mut(),
         &mut ws.perm,
         &mut ws.perm_inv,
@@ -223,7 +223,6 @@ pub fn expm(m: MatRef<'_, f64>, mut out: MatMut<'_, f64>, ws: &mut ExpmWorkspace
         stack,
         Default::default(),
     );
-    let _ = info;
     for i in 0..n {
         if ws.tmp[(i, i)] == 0.0 || !ws.tmp[(i, i)].is_finite() {
             return false;

@@ -320,7 +320,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
         handle.join().expect("writer thread")
     });
     progress.finish();
-    let written_now = written.map_err(rt)?;
+    written.map_err(rt)?;
     let wall = t0.elapsed();
 
     let mut parts: Vec<String> = std::fs::read_dir(&opts.out_dir)
@@ -335,7 +335,6 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
     manifest.rows = Some(rows);
     manifest.finished = Some(now());
     write_manifest(&opts.out_dir, &manifest).map_err(rt)?;
-    let _ = written_now;
     Ok(RunSummary {
         rows,
         ran: ran.load(Ordering::Relaxed),

@@ -453,6 +453,23 @@ pub fn closest(name: &str) -> Vec<&'static str> {
     closest_among(name, PARAMS.iter().map(|p| p.name))
 }
 
+/// `; did you mean `a` or `b`?` for an unknown parameter name (empty if none is close).
+pub fn did_you_mean(name: &str) -> String {
+    let close = closest(name);
+    if close.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; did you mean {}?",
+            close
+                .iter()
+                .map(|c| format!("`{c}`"))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        )
+    }
+}
+
 /// Up to three of `candidates` closest to `word`, best first; only those
 /// within a plausible typo distance (or sharing the last dotted segment).
 pub fn closest_among<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> Vec<&'a str> {

@@ -53,19 +53,7 @@ impl ParamError {
 
     /// The error for a name that is not in the table, with suggestions.
     pub fn unknown(key: &str) -> Self {
-        let close = table::closest(key);
-        let hint = if close.is_empty() {
-            String::new()
-        } else {
-            format!(
-                "; did you mean {}?",
-                close
-                    .iter()
-                    .map(|c| format!("`{c}`"))
-                    .collect::<Vec<_>>()
-                    .join(" or ")
-            )
-        };
+        let hint = table::did_you_mean(key);
         ParamError::new(
             key,
             format!("unknown parameter{hint} (`armsweep params` lists every parameter)"),

@@ -11,7 +11,7 @@ use super::{
     fnv1a_hex, sampling, Axis, Derived, Filter, Sample, SampleMethod, SampledParam, Study,
     StudyError, DEFAULT_MAX_CASES,
 };
-use crate::params::table::{closest, closest_among, Kind};
+use crate::params::table::{closest, closest_among, did_you_mean, Kind};
 use crate::params::value::check;
 use crate::params::{ParamSpec, Settings, Value, PARAMS};
 
@@ -97,7 +97,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         Some(v) => table(&cx, v, "[study]")?,
         None => return Err(cx.err(0, "missing `[study]` with `name = \"...\"`")),
     };
-    for (k, v) in study_t.iter() {
+    for (k, _) in study_t.iter() {
         if !STUDY_KEYS.contains(&k.get_ref().as_ref()) {
             let hint = closest_among(k.get_ref(), STUDY_KEYS.iter().copied())
                 .first()
@@ -112,7 +112,6 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
                 ),
             ));
         }
-        let _ = v;
     }
     let name = match study_t.get("name") {
         Some(v) => string(&cx, v, "[study] name")?,
@@ -353,19 +352,7 @@ fn flatten<'a, 'i>(
                 flatten(cx, inner, &name, out, axes)?
             }
             _ => {
-                let close = closest(&name);
-                let hint = if close.is_empty() {
-                    String::new()
-                } else {
-                    format!(
-                        "; did you mean {}?",
-                        close
-                            .iter()
-                            .map(|c| format!("`{c}`"))
-                            .collect::<Vec<_>>()
-                            .join(" or ")
-                    )
-                };
+                let hint = did_you_mean(&name);
                 let robot_hint = if name.starts_with("robot.")
                     && !name.contains("payload")
                     && !name.contains("friction")
