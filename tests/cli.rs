@@ -1,13 +1,9 @@
 //! The `armsweep` binary end to end: output formats, traces and bad input.
 
-use std::process::{Command, Output};
+mod common;
 
-fn armsweep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_armsweep"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
+use common::armsweep;
+use std::process::Output;
 
 fn stdout(o: &Output) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()

@@ -1,17 +1,12 @@
 //! Study files, expansion, the parallel runner and its Parquet results (issue 3).
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+
+use common::armsweep;
 
 use arrow::array::{Array, Float64Array, UInt64Array};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-
-fn armsweep(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_armsweep"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
 
 fn tmp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("armsweep-study-{}-{name}", std::process::id()));

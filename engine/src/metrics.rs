@@ -80,3 +80,22 @@ pub struct CaseOutcome {
     /// (Bm + Ki Kb/Ra)/(Jm + M_jj(q_ref)/Kg^2) per joint [rad/s].
     pub bandwidth_loaded: Vec<f64>,
 }
+
+impl CaseOutcome {
+    /// A case that produced no figures (status `error`): NaN errors, no
+    /// per-joint values, zero saturated periods.
+    pub fn failed(message: String) -> Self {
+        CaseOutcome {
+            status: Status::Error,
+            message,
+            msqerr1: f64::NAN,
+            msqerr2: f64::NAN,
+            max_position_error: f64::NAN,
+            peak_command: Vec::new(),
+            saturated_periods: 0,
+            bandwidth_electrical: Vec::new(),
+            bandwidth_no_load: Vec::new(),
+            bandwidth_loaded: Vec::new(),
+        }
+    }
+}

@@ -59,18 +59,7 @@ pub struct Workspaces {
 /// when a `where` filter drops it.
 pub fn run_one(study: &Study, id: u64, ws: &mut Workspaces) -> Option<ResultRow> {
     let start = Instant::now();
-    let failed = |message: String| crate::metrics::CaseOutcome {
-        status: Status::Error,
-        message,
-        msqerr1: f64::NAN,
-        msqerr2: f64::NAN,
-        max_position_error: f64::NAN,
-        peak_command: vec![],
-        saturated_periods: 0,
-        bandwidth_electrical: vec![],
-        bandwidth_no_load: vec![],
-        bandwidth_loaded: vec![],
-    };
+    let failed = crate::metrics::CaseOutcome::failed;
     let (values, outcome) = match study.case(id) {
         Ok(None) => return None,
         Err(e) => (None, failed(e)),

@@ -295,18 +295,12 @@ fn sample(
 
 /// The outcome of a case whose controller could not be designed.
 pub fn design_failure(case: &CaseModel, message: String) -> CaseOutcome {
-    let n = case.dof();
     let (electrical, no_load, loaded) = bandwidths(case);
     CaseOutcome {
-        status: Status::Error,
-        message,
-        msqerr1: f64::NAN,
-        msqerr2: f64::NAN,
-        max_position_error: f64::NAN,
-        peak_command: vec![f64::NAN; n],
-        saturated_periods: 0,
+        peak_command: vec![f64::NAN; case.dof()],
         bandwidth_electrical: electrical,
         bandwidth_no_load: no_load,
         bandwidth_loaded: loaded,
+        ..CaseOutcome::failed(message)
     }
 }

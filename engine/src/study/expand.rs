@@ -73,7 +73,7 @@ impl Study {
         if self.derive.is_empty() && self.filters.is_empty() {
             return Ok(Some(settings));
         }
-        let mut ctx = context(&settings)?;
+        let mut ctx = context(&settings);
         for dv in &self.derive {
             let v = dv
                 .tree
@@ -126,7 +126,7 @@ fn set(ctx: &mut HashMapContext<DefaultNumericTypes>, name: &str, v: &Value) {
 }
 
 /// Expression variables: explicit settings, else literal table defaults.
-fn context(settings: &Settings) -> Result<HashMapContext<DefaultNumericTypes>, String> {
+fn context(settings: &Settings) -> HashMapContext<DefaultNumericTypes> {
     let mut ctx = HashMapContext::<DefaultNumericTypes>::new();
     for spec in crate::params::PARAMS {
         let mut name = spec.name;
@@ -147,7 +147,7 @@ fn context(settings: &Settings) -> Result<HashMapContext<DefaultNumericTypes>, S
             set(&mut ctx, spec.name, &v);
         }
     }
-    Ok(ctx)
+    ctx
 }
 
 /// Checks a study before anything runs: its size, every axis value against

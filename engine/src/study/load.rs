@@ -75,11 +75,11 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
                 .first()
                 .map(|c| format!("; did you mean `[{c}]`?"))
                 .unwrap_or_default();
-            let what = if closest(k.get_ref()).first() == Some(&k.get_ref().as_ref())
-                || PARAMS
-                    .iter()
-                    .any(|p| p.name.starts_with(k.get_ref().as_ref()))
-            {
+            let key: &str = k.get_ref();
+            let is_param = PARAMS
+                .iter()
+                .any(|p| p.name == key || p.name.starts_with(&format!("{key}.")));
+            let what = if is_param {
                 format!("`{}` at the top level: parameters go in `[base]`, `[grid]`, `[[zip]]` or `[sample]`", k.get_ref())
             } else {
                 format!(
