@@ -172,7 +172,8 @@ fn results_are_identical_for_any_thread_count_and_survive_a_resume() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("changed study file"));
     let manifest: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(one.join("manifest.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(one.join("_manifest.json")).unwrap())
+            .unwrap();
     assert_eq!(manifest["rows"], 36);
     assert_eq!(manifest["total_cases"], 36);
 }

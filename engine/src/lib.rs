@@ -27,6 +27,7 @@ pub mod results;
 pub mod robots;
 pub mod runner;
 pub mod schedule;
+pub mod schema;
 pub mod simulate;
 pub mod small_linalg;
 pub mod study;

@@ -14,8 +14,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use crate::metrics::Status;
-use crate::params::resolve;
-use crate::results::manifest::{now, Manifest};
+use crate::results::manifest::{now, Manifest, MANIFEST_FILE, STUDY_COPY_FILE};
 use crate::results::{ResultRow, Results};
 use crate::schedule::{design, DesignWorkspace, Schedule};
 use crate::simulate::{design_failure, simulate, Workspace};
@@ -63,7 +62,7 @@ pub fn run_one(study: &Study, id: u64, ws: &mut Workspaces) -> Option<ResultRow>
     let (values, outcome) = match study.case(id) {
         Ok(None) => return None,
         Err(e) => (None, failed(e)),
-        Ok(Some(settings)) => match resolve(&settings) {
+        Ok(Some(settings)) => match study.resolve(&settings) {
             Err(e) => (None, failed(e.to_string())),
             Ok(resolved) => {
                 let case = &resolved.case;
@@ -133,7 +132,7 @@ fn part_name(chunk: u64) -> String {
 /// temporary files, and returns the chunks already done.
 fn prepare(study: &Study, opts: &RunOptions, total_chunks: u64) -> Result<BTreeSet<u64>, RunError> {
     let dir = &opts.out_dir;
-    let manifest_path = dir.join("manifest.json");
+    let manifest_path = dir.join(MANIFEST_FILE);
     let io = |e: std::io::Error| RunError::Runtime(format!("{}: {e}", dir.display()));
     if dir.exists() {
         let existing: Option<Manifest> = std::fs::read_to_string(&manifest_path)
@@ -146,8 +145,8 @@ fn prepare(study: &Study, opts: &RunOptions, total_chunks: u64) -> Result<BTreeS
                     let name = e.file_name().to_string_lossy().into_owned();
                     if name.starts_with("part-")
                         || name.starts_with(".part-")
-                        || name == "manifest.json"
-                        || name == "study.toml"
+                        || name == MANIFEST_FILE
+                        || name == STUDY_COPY_FILE
                     {
                         std::fs::remove_file(e.path()).map_err(io)?;
                     }
@@ -201,7 +200,7 @@ fn prepare(study: &Study, opts: &RunOptions, total_chunks: u64) -> Result<BTreeS
 }
 
 fn write_manifest(dir: &Path, m: &Manifest) -> std::io::Result<()> {
-    let path = dir.join("manifest.json");
+    let path = dir.join(MANIFEST_FILE);
     let tmp = crate::trace::temporary_sibling(&path);
     std::fs::write(&tmp, serde_json::to_string_pretty(m).unwrap())?;
     std::fs::rename(tmp, path)
@@ -228,7 +227,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
     };
     let rt = |e: std::io::Error| RunError::Runtime(format!("{}: {e}", opts.out_dir.display()));
     write_manifest(&opts.out_dir, &manifest).map_err(rt)?;
-    std::fs::write(opts.out_dir.join("study.toml"), &study.text).map_err(rt)?;
+    std::fs::write(opts.out_dir.join(STUDY_COPY_FILE), &study.text).map_err(rt)?;
 
     let pending_cases: u64 = pending.iter().map(|k| (total - k * CHUNK).min(CHUNK)).sum();
     let pool = rayon::ThreadPoolBuilder::new()

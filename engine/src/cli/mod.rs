@@ -147,7 +147,7 @@ pub enum Command {
     },
     /// Run every case of a study on all cores and write Parquet results.
     ///
-    /// Results go to results/<study name>/ (part-NNNNN.parquet, manifest.json, a copy of
+    /// Results go to results/<study name>/ (part-NNNNN.parquet, _manifest.json, a copy of
     /// the study file). Interrupted runs continue with --resume: finished parts are kept,
     /// the cases that were in flight run again, and every case appears exactly once.
     #[command(
@@ -172,6 +172,18 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Print the JSON Schema of study files (or, with --results, the results columns).
+    ///
+    /// Point your editor at it for completion and checking of study files, e.g. a first
+    /// line `#:schema ./schemas/study.schema.json` (Even Better TOML / taplo). The
+    /// checked-in copies under schemas/ are regenerated with
+    /// `armsweep schema > schemas/study.schema.json` and
+    /// `armsweep schema --results > schemas/results.md`.
+    Schema {
+        /// Print the markdown description of the results columns instead.
+        #[arg(long)]
+        results: bool,
+    },
     /// List every parameter with its type, unit, default, allowed range and meaning.
     Params {
         /// Print JSON instead of the table.
@@ -189,6 +201,17 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             dynamics::run(&set.settings()?, &q, qd.as_deref(), json)
         }
         Command::Params { json } => params::run(json),
+        Command::Schema { results } => {
+            if results {
+                print!("{}", armsweep::schema::results_markdown());
+            } else {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&armsweep::schema::study_schema()).expect("JSON")
+                );
+            }
+            Ok(())
+        }
         Command::Expand { file, count, out } => study::expand(&file, count, out.as_deref()),
         Command::Run {
             file,

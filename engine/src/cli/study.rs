@@ -179,7 +179,7 @@ pub fn run(
             }
         );
         eprintln!(
-            "results: {} rows in {}/part-*.parquet (manifest.json, study.toml beside them)",
+            "results: {} rows in {}/part-*.parquet (_manifest.json and _study.toml beside them)",
             summary.rows,
             out_dir.display()
         );

@@ -4,6 +4,6 @@ pub mod resolve;
 pub mod table;
 pub mod value;
 
-pub use resolve::{resolve, Resolved, Settings};
+pub use resolve::{resolve, resolve_with, Resolved, Settings};
 pub use table::{ParamSpec, PARAMS};
 pub use value::{ParamError, Value};

@@ -151,25 +151,35 @@ impl Resolver<'_> {
 
 /// Validates `settings` and builds the case.
 pub fn resolve(settings: &Settings) -> Result<Resolved, ParamError> {
-    let robot_name = match settings.get("robot") {
-        Some(Value::Text(s)) => s.clone(),
-        _ => "planar2r".to_string(),
+    resolve_with(settings, None)
+}
+
+/// Like [`resolve`], with a study's own robot: used when `robot` is unset.
+pub fn resolve_with(
+    settings: &Settings,
+    custom: Option<&RobotDef>,
+) -> Result<Resolved, ParamError> {
+    let robot = match (settings.get("robot"), custom) {
+        (Some(Value::Text(name)), _) => robots::builtin(name).ok_or_else(|| {
+            ParamError::new(
+                "robot",
+                format!(
+                    "unknown robot `{name}`; built in: {}",
+                    robots::BUILTIN_ROBOTS.join(", ")
+                ),
+            )
+        })?,
+        (_, Some(def)) => def.clone(),
+        _ => robots::builtin("planar2r").expect("built in"),
     };
-    let robot = robots::builtin(&robot_name).ok_or_else(|| {
-        ParamError::new(
-            "robot",
-            format!(
-                "unknown robot `{robot_name}`; built in: {}",
-                robots::BUILTIN_ROBOTS.join(", ")
-            ),
-        )
-    })?;
     let n = robot.dof();
+    let mut values = BTreeMap::new();
+    values.insert("robot", Value::Text(robot.name.clone()));
     let mut r = Resolver {
         settings,
         robot,
         n,
-        values: BTreeMap::new(),
+        values,
     };
     let mut notes = Vec::new();
 

@@ -167,7 +167,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "-",
         D::Text("planar2r"),
         R::ANY,
-        "which arm: a built-in benchmark robot",
+        "which arm: a built-in robot (a study may define its own in [robot] instead)",
     ),
     p(
         "robot.payload",

@@ -13,7 +13,6 @@ use arrow::datatypes::{DataType, Field, Int32Type, Schema};
 use arrow::record_batch::RecordBatch;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
-use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties};
 
 use crate::metrics::CaseOutcome;
@@ -112,9 +111,27 @@ impl Results {
             Field::new("wall_time_us", DataType::UInt64, false),
             "us",
         ));
+        let units: std::collections::BTreeMap<&str, &str> = fields
+            .iter()
+            .map(|f| (f.name().as_str(), f.metadata()["unit"].as_str()))
+            .collect();
+        let metadata = HashMap::from([
+            (
+                "armsweep.units".to_string(),
+                serde_json::to_string(&units).unwrap(),
+            ),
+            (
+                "armsweep.schema_version".to_string(),
+                SCHEMA_VERSION.to_string(),
+            ),
+            (
+                "armsweep.version".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+        ]);
         Results {
             joints,
-            schema: Arc::new(Schema::new(fields)),
+            schema: Arc::new(Schema::new_with_metadata(fields, metadata)),
         }
     }
 
@@ -246,24 +263,11 @@ impl Results {
     pub fn write_part(&self, path: &Path, rows: &[ResultRow]) -> std::io::Result<()> {
         let tmp = crate::trace::temporary_sibling(path);
         let result = (|| {
-            let units = serde_json::to_string(
-                &self
-                    .units()
-                    .into_iter()
-                    .collect::<std::collections::BTreeMap<_, _>>(),
-            )
-            .unwrap();
+            // Units and versions travel in the Arrow schema's metadata, which the
+            // writer stores as file key-value metadata too.
             let props = WriterProperties::builder()
                 .set_compression(Compression::ZSTD(ZstdLevel::default()))
                 .set_statistics_enabled(EnabledStatistics::Page)
-                .set_key_value_metadata(Some(vec![
-                    KeyValue::new("armsweep.units".into(), units),
-                    KeyValue::new("armsweep.schema_version".into(), SCHEMA_VERSION.to_string()),
-                    KeyValue::new(
-                        "armsweep.version".into(),
-                        env!("CARGO_PKG_VERSION").to_string(),
-                    ),
-                ]))
                 .build();
             let file = File::create(&tmp)?;
             let mut w = ArrowWriter::try_new(file.try_clone()?, self.schema.clone(), Some(props))

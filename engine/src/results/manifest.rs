@@ -1,4 +1,13 @@
-//! `manifest.json`: what a results folder holds and where it came from.
+//! `_manifest.json`: what a results folder holds and where it came from.
+//!
+//! The side files of a results folder start with `_` (`_manifest.json`,
+//! `_study.toml`) so that pyarrow, pandas and other dataset readers skip them
+//! and read the folder itself as one table.
+
+/// The manifest's file name inside a results folder.
+pub const MANIFEST_FILE: &str = "_manifest.json";
+/// The copy of the study file inside a results folder.
+pub const STUDY_COPY_FILE: &str = "_study.toml";
 
 use serde::{Deserialize, Serialize};
 

@@ -7,7 +7,7 @@ use super::sampling::stream;
 use super::{SampleMethod, Study};
 use crate::params::table::{find, DefaultValue};
 use crate::params::value::check;
-use crate::params::{resolve, Settings, Value};
+use crate::params::{Settings, Value};
 
 /// How many first cases `validate` resolves in full.
 const VALIDATE_FIRST: u64 = 2000;
@@ -168,7 +168,7 @@ pub fn validate(study: &Study) -> Result<(), (Option<&'static str>, String)> {
         for v in &axis.values {
             let mut s = base.clone();
             s.insert(axis.spec.name, v.clone());
-            resolve(&s).map_err(|e| {
+            study.resolve(&s).map_err(|e| {
                 (
                     Some(axis.spec.name),
                     format!("on axis `{}` = {v}: {e}", axis.spec.name),
@@ -177,13 +177,17 @@ pub fn validate(study: &Study) -> Result<(), (Option<&'static str>, String)> {
         }
     }
     if let Some(s) = first {
-        resolve(&s).map_err(|e| (find_key(&e.key), e.to_string()))?;
+        study
+            .resolve(&s)
+            .map_err(|e| (find_key(&e.key), e.to_string()))?;
     }
     let mut survivors = 0u64;
     for id in 0..total {
         if let Some(s) = study.case(id).map_err(|e| (None, e))? {
             if survivors < VALIDATE_FIRST {
-                resolve(&s).map_err(|e| (find_key(&e.key), format!("case {id}: {e}")))?;
+                study
+                    .resolve(&s)
+                    .map_err(|e| (find_key(&e.key), format!("case {id}: {e}")))?;
             }
             survivors += 1;
             if survivors >= VALIDATE_FIRST {

@@ -15,16 +15,18 @@ use crate::params::table::{closest, closest_among, did_you_mean, Kind};
 use crate::params::value::check;
 use crate::params::{ParamSpec, Settings, Value, PARAMS};
 
-const TABLES: &[&str] = &["study", "base", "grid", "zip", "sample", "derive"];
+const TABLES: &[&str] = &[
+    "study", "base", "grid", "zip", "sample", "derive", "robot", "motors",
+];
 const STUDY_KEYS: &[&str] = &["name", "description", "seed", "max_cases", "where"];
 
-struct Ctx<'a> {
+pub(super) struct Ctx<'a> {
     file: &'a Path,
     text: &'a str,
 }
 
 impl Ctx<'_> {
-    fn err(&self, offset: usize, message: impl Into<String>) -> StudyError {
+    pub(super) fn err(&self, offset: usize, message: impl Into<String>) -> StudyError {
         StudyError::new(self.file, Location::of(self.text, offset), message)
     }
 }
@@ -257,7 +259,25 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         }
     }
 
+    // [robot] + [motors]: the study's own arm.
+    let robot = match root.get("robot") {
+        Some(r) => {
+            let def = super::robot::parse(&cx, r, root.get("motors"))?;
+            if let Some(off) = origin.get("robot") {
+                return Err(cx.err(*off, format!("`robot` is set here and `[robot]` defines `{}`: the study's own robot is used when `robot` is unset; remove one", def.name)));
+            }
+            Some(def)
+        }
+        None => {
+            if let Some(m) = root.get("motors") {
+                return Err(cx.err(m.span().start, "`[motors]` belongs to a `[robot]` table; to change a built-in robot's motors set motor.* parameters in [base] or on axes"));
+            }
+            None
+        }
+    };
+
     let study = Study {
+        robot,
         name,
         description,
         seed,
@@ -357,7 +377,7 @@ fn flatten<'a, 'i>(
                     && !name.contains("payload")
                     && !name.contains("friction")
                 {
-                    " (inline robot definitions are not supported yet: use a built-in robot)"
+                    " (a robot of your own goes in a `[robot]` table with `[motors]`)"
                 } else {
                     ""
                 };
@@ -369,7 +389,7 @@ fn flatten<'a, 'i>(
 }
 
 /// A TOML value as a parameter value (arrays of numbers become per-joint lists).
-fn convert(cx: &Ctx, v: &Spanned<DeValue>) -> Result<Value, StudyError> {
+pub(super) fn convert(cx: &Ctx, v: &Spanned<DeValue>) -> Result<Value, StudyError> {
     let at = v.span().start;
     Ok(match v.get_ref() {
         DeValue::String(s) => Value::Text(s.to_string()),

@@ -9,12 +9,13 @@ pub mod error;
 pub mod expand;
 pub mod load;
 pub mod location;
+pub mod robot;
 pub mod sampling;
 
 pub use error::StudyError;
 pub use load::load;
 
-use crate::params::{ParamSpec, Value};
+use crate::params::{ParamSpec, Resolved, Settings, Value};
 
 /// One swept parameter and its values.
 #[derive(Clone, Debug)]
@@ -77,6 +78,8 @@ pub struct Study {
     pub sample: Option<Sample>,
     pub derive: Vec<Derived>,
     pub filters: Vec<Filter>,
+    /// The study's own robot (`[robot]` + `[motors]`), used when `robot` is unset.
+    pub robot: Option<crate::robots::RobotDef>,
     /// The file's text and its FNV-1a 64 hash (hex), for the manifest.
     pub text: String,
     pub hash: String,
@@ -93,4 +96,11 @@ pub fn fnv1a_hex(bytes: &[u8]) -> String {
         h = h.wrapping_mul(0x0000_0100_0000_01b3);
     }
     format!("{h:016x}")
+}
+
+impl Study {
+    /// Resolves one case's settings against this study's robot.
+    pub fn resolve(&self, settings: &Settings) -> Result<Resolved, crate::params::ParamError> {
+        crate::params::resolve_with(settings, self.robot.as_ref())
+    }
 }
