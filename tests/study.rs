@@ -343,3 +343,184 @@ fn quickstart_is_a_few_thousand_cases() {
     let n: u64 = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
     assert!((2000..10000).contains(&n), "{n}");
 }
+
+#[test]
+fn kill_minus_nine_then_resume_loses_and_duplicates_nothing() {
+    let d = tmp("kill");
+    // 2,000 short cases: 32 parts of 64.
+    let f = write_study(
+        &d,
+        "[study]\nname = \"kill\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 40 }\nmotor.gear_ratio = { start = 10, stop = 100, num = 50 }\n",
+    );
+    let (killed, clean) = (d.join("killed"), d.join("clean"));
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            killed.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "2",
+        ])
+        .spawn()
+        .unwrap();
+    let parts = |dir: &Path| {
+        std::fs::read_dir(dir)
+            .map(|r| {
+                r.flatten()
+                    .filter(|e| e.file_name().to_string_lossy().starts_with("part-"))
+                    .count()
+            })
+            .unwrap_or(0)
+    };
+    let t0 = std::time::Instant::now();
+    while parts(&killed) < 3 && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let partial = parts(&killed);
+    assert!(partial >= 3, "the run got going before the kill");
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        killed.to_str().unwrap(),
+        "--resume",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let told = String::from_utf8_lossy(&o.stderr).into_owned();
+    if partial < 32 {
+        assert!(
+            told.contains("resuming:"),
+            "a resumed run says what it found: {told}"
+        );
+    }
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        clean.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success());
+    let (a, b) = (read_rows(&killed), read_rows(&clean));
+    assert_eq!(a.len(), 2000);
+    assert!(
+        a.iter().enumerate().all(|(i, r)| r.0 == i as u64),
+        "every case exactly once"
+    );
+    assert!(
+        a.iter()
+            .zip(&b)
+            .all(|(x, y)| x.0 == y.0 && x.1.to_bits() == y.1.to_bits()),
+        "same numbers as an uninterrupted run"
+    );
+    assert_eq!(parts(&killed), 32);
+    assert!(
+        std::fs::read_dir(&killed)
+            .unwrap()
+            .flatten()
+            .all(|e| !e.file_name().to_string_lossy().starts_with('.')),
+        "no temporary file left"
+    );
+}
+
+#[test]
+fn a_failing_case_is_recorded_and_the_study_goes_on() {
+    let d = tmp("failing");
+    // With wp = wv = 0 and Q2 = 0, Γ'Q1Γ + Q2 is singular: that case cannot be designed.
+    let f = write_study(&d, "[study]\nname = \"failing\"\n[base]\nduration = 0.3\ncontrol.q1_velocity = 0\n[grid]\ncontrol.q1_position = [0, 1]\n");
+    let out = d.join("out");
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let file = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .find(|e| e.file_name().to_string_lossy().starts_with("part-"))
+        .unwrap();
+    let batch = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(file.path()).unwrap())
+        .unwrap()
+        .build()
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap();
+    let status = arrow::compute::cast(
+        batch.column_by_name("status").unwrap(),
+        &arrow::datatypes::DataType::Utf8,
+    )
+    .unwrap();
+    let status = status
+        .as_any()
+        .downcast_ref::<arrow::array::StringArray>()
+        .unwrap();
+    let message = batch
+        .column_by_name("message")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<arrow::array::StringArray>()
+        .unwrap();
+    assert_eq!((status.value(0), status.value(1)), ("error", "ok"));
+    assert!(
+        message.value(0).contains("singular"),
+        "{}",
+        message.value(0)
+    );
+    let m1 = batch
+        .column_by_name("msqerr1")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .unwrap();
+    assert!(m1.value(0).is_nan() && m1.value(1).is_finite() && !m1.is_null(0));
+}
+
+#[test]
+fn another_studys_folder_is_refused_unless_forced() {
+    let d = tmp("foreign");
+    let out = d.join("out");
+    let a = write_study(&d, &SMALL.replace("name = \"small\"", "name = \"first\""));
+    assert!(armsweep(&[
+        "run",
+        a.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet"
+    ])
+    .status
+    .success());
+    let b = d.join("second.toml");
+    std::fs::write(&b, "[study]\nname = \"second\"\n[base]\nduration = 0.2\n").unwrap();
+    let o = armsweep(&[
+        "run",
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("another study `first`"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(read_rows(&out).len(), 36, "untouched");
+    let o = armsweep(&[
+        "run",
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--force",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(read_rows(&out).len(), 1, "replaced by the second study");
+}

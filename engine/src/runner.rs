@@ -20,8 +20,13 @@ use crate::schedule::{design, DesignWorkspace, Schedule};
 use crate::simulate::{design_failure, simulate, Workspace};
 use crate::study::Study;
 
-/// Cases per part file.
-pub const CHUNK: u64 = 256;
+/// Cases per part file for a study of `total` cases: a power of two near
+/// `total / 1024`, between 64 and 4096 (so a study has at most ~2,500 parts
+/// and enough chunks to keep every thread busy). Derived from the study alone,
+/// so a resumed run finds the same layout.
+pub fn chunk_size(total: u64) -> u64 {
+    (total / 1024).next_power_of_two().clamp(64, 4096)
+}
 
 pub struct RunOptions {
     pub out_dir: PathBuf,
@@ -209,7 +214,8 @@ fn write_manifest(dir: &Path, m: &Manifest) -> std::io::Result<()> {
 /// Runs `study` into `opts.out_dir`.
 pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let total = study.total().expect("validated");
-    let total_chunks = total.div_ceil(CHUNK);
+    let chunk = chunk_size(total);
+    let total_chunks = total.div_ceil(chunk);
     let done = prepare(study, opts, total_chunks)?;
     let pending: Vec<u64> = (0..total_chunks).filter(|k| !done.contains(k)).collect();
     let started = now();
@@ -218,7 +224,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
         study_name: study.name.clone(),
         study_hash: study.hash.clone(),
         total_cases: total,
-        chunk_size: CHUNK,
+        chunk_size: chunk,
         schema_version: crate::results::columns::SCHEMA_VERSION,
         parts: vec![],
         rows: None,
@@ -229,7 +235,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
     write_manifest(&opts.out_dir, &manifest).map_err(rt)?;
     std::fs::write(opts.out_dir.join(STUDY_COPY_FILE), &study.text).map_err(rt)?;
 
-    let pending_cases: u64 = pending.iter().map(|k| (total - k * CHUNK).min(CHUNK)).sum();
+    let pending_cases: u64 = pending.iter().map(|k| (total - k * chunk).min(chunk)).sum();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -245,7 +251,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
             );
         }
         // Calibration on a few cases (results discarded; they rerun in order).
-        let probe = pending.first().map(|k| k * CHUNK).unwrap_or(0);
+        let probe = pending.first().map(|k| k * chunk).unwrap_or(0);
         let n = pending_cases.min(8);
         let t0 = Instant::now();
         let mut ws = Workspaces::default();
@@ -287,7 +293,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 .par_iter()
                 .for_each_init(Workspaces::default, |ws, &k| {
                     let mut part = Vec::new();
-                    for id in k * CHUNK..((k + 1) * CHUNK).min(total) {
+                    for id in k * chunk..((k + 1) * chunk).min(total) {
                         if let Some(row) = run_one(study, id, ws) {
                             let idx = match row.outcome.status {
                                 Status::Ok => 0,
