@@ -14,6 +14,7 @@
 //! - [`params`], [`robots`], [`case`]: the parameter table and case building.
 
 pub mod actuator;
+pub mod analysis;
 pub mod case;
 pub mod discretise;
 pub mod dynamics;

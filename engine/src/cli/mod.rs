@@ -1,9 +1,12 @@
 //! The `armsweep` command line: argument definitions and the commands.
 
+pub mod analysis;
 pub mod dynamics;
 pub mod params;
 pub mod simulate;
 pub mod study;
+
+use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
 
@@ -184,6 +187,78 @@ pub enum Command {
         #[arg(long)]
         results: bool,
     },
+    /// Figures (SVG, PNG) and markdown tables from a results folder.
+    ///
+    /// With --x: one figure of --y (default msqerr1) against --x, one line per value of
+    /// --by (comma-separated keys). Without: sensible figures for the study (the paper
+    /// studies get the paper's plots; table1 also gets table1.md beside the paper's
+    /// numbers). Only cases with status ok count; cases sharing x and line are averaged.
+    /// Keys are parameter names (control.period) or column names (bandwidth_loaded_j1).
+    #[command(
+        after_help = "Examples:\n  armsweep report results/fig4 --out results/paper/fig4\n  armsweep report results/quickstart --x trajectory.omega --y msqerr1 --by actuator,control.period"
+    )]
+    Report {
+        /// The results folder (from `armsweep run`).
+        dir: PathBuf,
+        /// Where to write figures and report.md (default: DIR/report).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// The parameter on the x axis.
+        #[arg(long, value_name = "KEY")]
+        x: Option<String>,
+        /// The metric on the y axis (default msqerr1).
+        #[arg(long, value_name = "COLUMN")]
+        y: Option<String>,
+        /// One line per value of these (comma-separated).
+        #[arg(long, value_name = "KEYS")]
+        by: Option<String>,
+        /// Force a log (or, with false, linear) x axis; default: log when the values are
+        /// positive and span at least 20×.
+        #[arg(long, value_name = "BOOL")]
+        log_x: Option<bool>,
+        /// Force a log or linear y axis (same default rule).
+        #[arg(long, value_name = "BOOL")]
+        log_y: Option<bool>,
+    },
+    /// Actuator-bandwidth matching: the least supply that meets a metric threshold.
+    ///
+    /// For each value of --demand (e.g. trajectory.omega) and each group of --by, the
+    /// least value of --supply (e.g. motor.bandwidth, bandwidth_loaded_j1 or
+    /// motor.gear_ratio) whose cases ALL finish ok with METRIC <= THRESHOLD and no
+    /// saturated period (unless --allow-saturation). Rows where no supply suffices say
+    /// so; rows where a larger supply fails again are marked non-monotone. Writes the
+    /// table (stdout, and --out .csv/.parquet) and a log-log figure of the frontier.
+    #[command(
+        after_help = "Example:\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --figure results/bandwidth/frontier"
+    )]
+    Match {
+        /// The results folder.
+        dir: PathBuf,
+        /// What the path demands (x of the frontier).
+        #[arg(long, value_name = "KEY")]
+        demand: String,
+        /// What the actuator supplies (the value to minimise).
+        #[arg(long, value_name = "KEY")]
+        supply: String,
+        /// The figure of merit, e.g. msqerr1.
+        #[arg(long, value_name = "COLUMN")]
+        metric: String,
+        /// Largest acceptable metric.
+        #[arg(long, value_name = "X", allow_hyphen_values = true)]
+        threshold: f64,
+        /// Separate frontiers per value of these (comma-separated).
+        #[arg(long, value_name = "KEYS")]
+        by: Option<String>,
+        /// Count cases with saturated periods as acceptable.
+        #[arg(long)]
+        allow_saturation: bool,
+        /// Also write the table to FILE (.csv or .parquet).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Figure file stem (writes .svg and .png; default DIR/frontier).
+        #[arg(long, value_name = "STEM")]
+        figure: Option<PathBuf>,
+    },
     /// List every parameter with its type, unit, default, allowed range and meaning.
     Params {
         /// Print JSON instead of the table.
@@ -212,6 +287,44 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             }
             Ok(())
         }
+        Command::Report {
+            dir,
+            out,
+            x,
+            y,
+            by,
+            log_x,
+            log_y,
+        } => analysis::report(analysis::ReportArgs {
+            dir,
+            out,
+            x,
+            y,
+            by,
+            log_x,
+            log_y,
+        }),
+        Command::Match {
+            dir,
+            demand,
+            supply,
+            metric,
+            threshold,
+            by,
+            allow_saturation,
+            out,
+            figure,
+        } => analysis::matching(analysis::MatchArgs {
+            dir,
+            demand,
+            supply,
+            metric,
+            threshold,
+            by,
+            allow_saturation,
+            out,
+            figure,
+        }),
         Command::Expand { file, count, out } => study::expand(&file, count, out.as_deref()),
         Command::Run {
             file,

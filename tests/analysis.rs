@@ -1,0 +1,255 @@
+//! `report` and `match` on synthetic results folders with a known answer, and
+//! on a real small study.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use armsweep::analysis::frontier::{frontier, MatchSpec};
+use armsweep::analysis::report::{figure, PlotSpec};
+use armsweep::analysis::ResultsTable;
+use armsweep::metrics::{CaseOutcome, Status};
+use armsweep::params::Value;
+use armsweep::results::manifest::{Manifest, MANIFEST_FILE};
+use armsweep::results::{ResultRow, Results};
+use common::armsweep;
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("armsweep-analysis-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn row(
+    id: u64,
+    omega: f64,
+    bw: f64,
+    payload_error: f64,
+    metric: f64,
+    status: Status,
+    saturated: u32,
+) -> ResultRow {
+    let mut o = CaseOutcome::failed(String::new());
+    o.status = status;
+    o.msqerr1 = if status == Status::Ok {
+        metric
+    } else {
+        f64::NAN
+    };
+    o.msqerr2 = o.msqerr1;
+    o.saturated_periods = saturated;
+    ResultRow {
+        case_id: id,
+        values: Some(vec![
+            ("trajectory.omega", Value::Float(omega)),
+            ("motor.bandwidth", Value::List(vec![bw, bw])),
+            ("payload_error", Value::Float(payload_error)),
+        ]),
+        outcome: o,
+        wall_time_us: 1,
+    }
+}
+
+/// Group e = 0: passes iff bw >= 10 ω, except: (ω 2, bw 20) missing, (ω 1, bw 80)
+/// diverged, (ω 4, bw 40) saturated. Group e = 0.5: every case fails.
+fn synthetic(dir: &Path) {
+    let mut rows = Vec::new();
+    let mut id = 0;
+    for e in [0.0f64, 0.5] {
+        for omega in [1.0f64, 2.0, 4.0] {
+            for bw in [10.0f64, 20.0, 40.0, 80.0] {
+                id += 1;
+                if e == 0.0 && omega == 2.0 && bw == 20.0 {
+                    continue;
+                }
+                let metric = 1e-4 * (10.0 * omega / bw).powi(2) * if e > 0.0 { 100.0 } else { 1.0 };
+                let status = if e == 0.0 && omega == 1.0 && bw == 80.0 {
+                    Status::Diverged
+                } else {
+                    Status::Ok
+                };
+                let sat = if omega == 4.0 && bw == 40.0 { 3 } else { 0 };
+                rows.push(row(id, omega, bw, e, metric, status, sat));
+            }
+        }
+    }
+    Results::new(2)
+        .write_part(&dir.join("part-00000.parquet"), &rows)
+        .unwrap();
+    let m = Manifest {
+        armsweep_version: "test".into(),
+        study_name: "synthetic".into(),
+        study_hash: "0".into(),
+        total_cases: id,
+        chunk_size: 64,
+        schema_version: 1,
+        parts: vec!["part-00000.parquet".into()],
+        rows: Some(rows.len() as u64),
+        started: 0,
+        finished: Some(0),
+    };
+    std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
+}
+
+fn spec(t: &ResultsTable, allow_saturation: bool) -> MatchSpec {
+    MatchSpec {
+        demand: t.resolve_key("trajectory.omega").unwrap(),
+        supply: t.resolve_key("motor.bandwidth").unwrap(),
+        metric: "msqerr1".into(),
+        threshold: 1e-4,
+        by: vec![t.resolve_key("payload_error").unwrap()],
+        allow_saturation,
+    }
+}
+
+#[test]
+fn frontier_finds_the_known_answer_and_reports_missing_non_monotone_and_failing_rows() {
+    let d = tmp("frontier");
+    synthetic(&d);
+    let t = ResultsTable::load(&d).unwrap();
+    assert_eq!(t.rows, 23);
+    assert_eq!(
+        t.resolve_key("motor.bandwidth").unwrap(),
+        "motor_bandwidth_j1"
+    );
+    let rows = frontier(&t, &spec(&t, false)).unwrap();
+    assert_eq!(rows.len(), 6);
+    let get = |e: &str, w: f64| {
+        rows.iter()
+            .find(|r| r.group[0] == e && r.demand == w)
+            .unwrap()
+    };
+    // ω = 1: least bw 10; the diverged case at 80 makes it non-monotone.
+    let r = get("0", 1.0);
+    assert_eq!(r.supply, Some(10.0));
+    assert!(!r.monotone && r.note.contains("80"), "{}", r.note);
+    // ω = 2: 20 is missing, so the least tested sufficient value is 40.
+    let r = get("0", 2.0);
+    assert_eq!(
+        (r.supply, r.supply_values_tested, r.monotone),
+        (Some(40.0), 3, true)
+    );
+    // ω = 4: 40 meets the metric but saturates; 80 is the answer unless saturation is allowed.
+    assert_eq!(get("0", 4.0).supply, Some(80.0));
+    let allowed = frontier(&t, &spec(&t, true)).unwrap();
+    assert_eq!(
+        allowed
+            .iter()
+            .find(|r| r.group[0] == "0" && r.demand == 4.0)
+            .unwrap()
+            .supply,
+        Some(40.0)
+    );
+    // The all-fail group says so, with the best it saw.
+    for w in [1.0, 2.0, 4.0] {
+        let r = get("0.5", w);
+        assert_eq!(r.supply, None);
+        assert!(r.note.contains("no supply value suffices"), "{}", r.note);
+    }
+}
+
+#[test]
+fn report_aggregates_only_ok_cases_and_labels_units() {
+    let d = tmp("report");
+    synthetic(&d);
+    let t = ResultsTable::load(&d).unwrap();
+    let s = PlotSpec {
+        x: "trajectory_omega".into(),
+        y: "msqerr1".into(),
+        by: vec!["payload_error".into()],
+        log_x: None,
+        log_y: None,
+    };
+    let f = figure(&t, "m", &s).unwrap();
+    assert_eq!(f.plot.series.len(), 2);
+    // Group 0, ω = 1: ok cases at bw 10, 20, 40 (80 diverged): mean of 1e-4 × (1, 1/4, 1/16).
+    let p = f.plot.series[0].points[0];
+    assert_eq!(p.0, 1.0);
+    assert!((p.1 - 1e-4 * (1.0 + 0.25 + 0.0625) / 3.0).abs() < 1e-15);
+    assert!(f.plot.x_label.contains("[rad/s]") && f.plot.y_label.contains("[rad^2]"));
+    assert!(
+        f.markdown
+            .contains("Averaged over: motor_bandwidth_j1, motor_bandwidth_j2"),
+        "{}",
+        f.markdown
+    );
+    assert!(f.markdown.contains("1 case(s) left out"));
+    // Files are written and the PNG is a real image.
+    let out = d.join("out");
+    armsweep::analysis::report::write_report(&t, &[f], &out).unwrap();
+    let png = std::fs::read(out.join("m.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    assert!(std::fs::read_to_string(out.join("m.svg"))
+        .unwrap()
+        .contains("<svg"));
+}
+
+#[test]
+fn match_and_report_commands_on_a_real_small_study() {
+    let d = tmp("real");
+    let f = d.join("s.toml");
+    std::fs::write(&f, "[study]\nname = \"small\"\n[base]\nduration = 1.0\npayload_error = 0.1\n[grid]\ntrajectory.omega = [1.0, 4.0]\nmotor.bandwidth = [1.0, 30.0, 300.0]\n").unwrap();
+    let res = d.join("res");
+    assert!(armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
+        "--quiet"
+    ])
+    .status
+    .success());
+    let csv = d.join("frontier.csv");
+    let o = armsweep(&[
+        "match",
+        res.to_str().unwrap(),
+        "--demand",
+        "trajectory.omega",
+        "--supply",
+        "motor.bandwidth",
+        "--metric",
+        "msqerr1",
+        "--threshold",
+        "1e-3",
+        "--out",
+        csv.to_str().unwrap(),
+        "--figure",
+        d.join("fr").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(
+        text.lines().count(),
+        3,
+        "header + one row per demand value: {text}"
+    );
+    assert!(d.join("fr.svg").exists() && d.join("fr.png").exists());
+    let o = armsweep(&[
+        "report",
+        res.to_str().unwrap(),
+        "--out",
+        d.join("rep").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read_to_string(d.join("rep/report.md"))
+        .unwrap()
+        .contains("msqerr1"));
+    // Bad keys are refused with a suggestion.
+    let o = armsweep(&[
+        "match",
+        res.to_str().unwrap(),
+        "--demand",
+        "trajectory.omga",
+        "--supply",
+        "motor.bandwidth",
+        "--metric",
+        "msqerr1",
+        "--threshold",
+        "1e-3",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("trajectory_omega"));
+    let o = armsweep(&["report", d.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "not a results folder");
+}
