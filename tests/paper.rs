@@ -54,7 +54,7 @@ fn committed_table1_is_current() {
     // The paper's trends (MODEL.md section 11), on the fresh numbers.
     let rows: Vec<Vec<f64>> = fresh
         .lines()
-        .skip(4)
+        .filter(|l| l.starts_with("| ") && l.contains(" % |"))
         .map(|l| {
             l.split('|')
                 .skip(3)

@@ -238,6 +238,14 @@ pub const PAPER_TABLE1: [(f64, [f64; 4]); 3] = [
     (0.20, [0.000088, 0.001926, 0.000019, 0.000382]),
 ];
 
+/// Why our Table 1 differs from the paper's in magnitude (written under the table).
+pub const TABLE1_NOTE: &str = "The paper reports real (DC-motor) actuators only; the ideal-actuator columns are ours. \
+Magnitudes differ because the paper does not give its robot's link or motor parameters: armsweep's planar2r uses chosen \
+ones (docs/model.md, section 10), and it follows MODEL.md where the paper leaves details open (exact zero-order-hold \
+discretisation with the affine term kept, velocity weight scaled by T^2, RK4 prediction at T2, errors sampled every 1 ms). \
+Compare orders of magnitude and trends: errors rise with payload error, halving T cuts MSQERR1 severalfold, and real \
+actuators track better than ideal ones in every cell.\n";
+
 /// The default figures for a study (the paper studies by name; otherwise the
 /// parameter with most values on x and the others as lines).
 pub fn default_specs(t: &ResultsTable) -> Vec<(String, PlotSpec)> {
@@ -428,10 +436,12 @@ pub fn write_report(
         .then(|| table1_markdown(t))
         .flatten()
     {
-        index.push_str(&format!("\n## Table 1: ours beside the paper's\n\n{md}"));
+        index.push_str(&format!(
+            "\n## Table 1: ours beside the paper's\n\n{md}\n{TABLE1_NOTE}"
+        ));
         std::fs::write(
             out.join("table1.md"),
-            format!("# Table 1: ours beside the paper's\n\n{md}"),
+            format!("# Table 1: ours beside the paper's\n\n{md}\n{TABLE1_NOTE}"),
         )
         .map_err(|e| e.to_string())?;
         written.push("table1.md".into());
