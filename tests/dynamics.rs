@@ -296,3 +296,95 @@ fn energy_is_conserved_to_the_integrators_order() {
         );
     }
 }
+
+#[test]
+fn planar_fast_path_agrees_with_the_spatial_algorithms() {
+    use armsweep::dynamics::planar::{self, Planar};
+    use armsweep::dynamics::scalar::Dual;
+    let mut rng = Rng(6);
+    for name in ["planar2r", "planar3r"] {
+        let r = builtin(name).unwrap();
+        let n = r.dof();
+        let friction: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+        let c = r.chain(r.payload, &friction, &vec![0.0; n]);
+        let pl = Planar::of(&c).expect("planar arms are detected");
+        for _ in 0..30 {
+            let (q, qd, qdd) = (rng.vec(n, 3.0), rng.vec(n, 5.0), rng.vec(n, 20.0));
+            let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
+            rnea(&c, &q, &qd, &qdd, Gravity::On, &mut a);
+            planar::rnea(&pl, &q, &qd, &qdd, true, &mut b);
+            for i in 0..n {
+                assert!(
+                    (a[i] - b[i]).abs() < 1e-12 * (1.0 + a[i].abs()),
+                    "{name} tau {i}"
+                );
+            }
+            let (ma, mut mb) = (mass(&c, &q), vec![0.0; n * n]);
+            planar::mass(&pl, &q, &mut mb);
+            for k in 0..n * n {
+                assert!((ma[k] - mb[k]).abs() < 1e-12, "{name} M {k}");
+            }
+            // Derivatives through dual numbers agree too.
+            let dq: Vec<Dual> = q
+                .iter()
+                .enumerate()
+                .map(|(i, v)| Dual::new(*v, if i == 0 { 1.0 } else { 0.0 }))
+                .collect();
+            let dqd: Vec<Dual> = qd.iter().map(|v| Dual::new(*v, 0.0)).collect();
+            let dqdd: Vec<Dual> = qdd.iter().map(|v| Dual::new(*v, 0.0)).collect();
+            let (mut da, mut db) = (vec![Dual::default(); n], vec![Dual::default(); n]);
+            rnea(&c, &dq, &dqd, &dqdd, Gravity::On, &mut da);
+            planar::rnea(&pl, &dq, &dqd, &dqdd, true, &mut db);
+            for i in 0..n {
+                assert!(
+                    (da[i].eps - db[i].eps).abs() < 1e-11 * (1.0 + da[i].eps.abs()),
+                    "{name} dtau/dq1 {i}"
+                );
+            }
+        }
+    }
+    // Spatial arms are not mistaken for planar ones.
+    assert!(Planar::of(&chain("puma560", None)).is_none());
+}
+
+#[test]
+fn fixed_size_forward_dynamics_match_the_general_path() {
+    use armsweep::params::{resolve, value::parse_assignment, Settings};
+    for sets in [
+        &["robot=planar2r"][..],
+        &["robot=planar3r"],
+        &["robot=planar2r", "actuator=ideal"],
+        &["robot=planar3r", "actuator=ideal", "robot.friction=0.2"],
+    ] {
+        let mut settings = Settings::new();
+        for s in sets {
+            let (spec, v) = parse_assignment(s).unwrap();
+            settings.insert(spec.name, v);
+        }
+        let model = resolve(&settings).unwrap().case.plant;
+        assert!(model.is_planar());
+        let general = model.clone().without_fast_path();
+        let n = model.dof();
+        let mut rng = Rng(7);
+        for _ in 0..30 {
+            let s = model.scale(0);
+            let x: Vec<f64> = rng
+                .vec(n, 3.0 * s)
+                .into_iter()
+                .chain(rng.vec(n, 5.0 * s))
+                .collect();
+            let u = rng.vec(n, 30.0);
+            let (mut a, mut b) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
+            model.forward(&x, &u, &mut a).unwrap();
+            general.forward(&x, &u, &mut b).unwrap();
+            for i in 0..2 * n {
+                assert!(
+                    (a[i] - b[i]).abs() < 1e-10 * (1.0 + b[i].abs()),
+                    "{sets:?} xdot[{i}] {} vs {}",
+                    a[i],
+                    b[i]
+                );
+            }
+        }
+    }
+}

@@ -12,9 +12,10 @@
 use crate::actuator::Motor;
 use crate::dynamics::chain::{Chain, MAX_DOF};
 use crate::dynamics::crba::crba;
+use crate::dynamics::planar::{self, FixedPlanar, Planar};
 use crate::dynamics::rnea::{rnea, Gravity};
 use crate::dynamics::scalar::Real;
-use crate::small_linalg::{cholesky_in_place, cholesky_solve};
+use crate::small_linalg::solve_spd;
 
 /// How the joints are driven.
 #[derive(Clone, Debug, PartialEq)]
@@ -30,6 +31,18 @@ pub enum Actuation {
 pub struct DynModel {
     pub chain: Chain,
     pub actuation: Actuation,
+    /// The chain's planar fast path, when it is planar (derived from `chain`).
+    planar: Option<Planar>,
+    /// Fixed-size forward dynamics for planar models of 2 or 3 joints.
+    fixed: Fixed,
+}
+
+/// The fixed-size kernels (derived from the model).
+#[derive(Clone, Debug, PartialEq)]
+enum Fixed {
+    None,
+    Two(Box<FixedPlanar<2>>),
+    Three(Box<FixedPlanar<3>>),
 }
 
 /// The mass matrix of the model state failed to factor (not positive definite).
@@ -37,6 +50,73 @@ pub struct DynModel {
 pub struct SingularMass;
 
 impl DynModel {
+    /// A model of `chain` driven by `actuation` (detects the planar fast path).
+    pub fn new(chain: Chain, actuation: Actuation) -> Self {
+        let planar = Planar::of(&chain);
+        let motors = match &actuation {
+            Actuation::Ideal => None,
+            Actuation::DcMotor(m) => Some(m.as_slice()),
+        };
+        let fixed =
+            match &planar {
+                Some(pl) if pl.dof() == 2 => FixedPlanar::<2>::new(pl, motors)
+                    .map_or(Fixed::None, |f| Fixed::Two(Box::new(f))),
+                Some(pl) if pl.dof() == 3 => FixedPlanar::<3>::new(pl, motors)
+                    .map_or(Fixed::None, |f| Fixed::Three(Box::new(f))),
+                _ => Fixed::None,
+            };
+        DynModel {
+            chain,
+            actuation,
+            planar,
+            fixed,
+        }
+    }
+
+    /// The same model on the general spatial algorithms (for cross-checks).
+    pub fn without_fast_path(mut self) -> Self {
+        self.planar = None;
+        self.fixed = Fixed::None;
+        self
+    }
+
+    /// Whether the planar fast path is in use.
+    pub fn is_planar(&self) -> bool {
+        self.planar.is_some()
+    }
+
+    /// Joint-space inverse dynamics (RNEA, or its planar form).
+    #[inline]
+    fn joint_torques<T: Real>(&self, q: &[T], qd: &[T], qdd: &[T], tau: &mut [T]) {
+        match &self.planar {
+            Some(pl) => planar::rnea(pl, q, qd, qdd, true, tau),
+            None => rnea(&self.chain, q, qd, qdd, Gravity::On, tau),
+        }
+    }
+
+    /// Joint-space `M(q)` (CRBA, or its planar form).
+    #[inline]
+    fn joint_mass(&self, q: &[f64], m: &mut [f64]) {
+        match &self.planar {
+            Some(pl) => planar::mass(pl, q, m),
+            None => crba(&self.chain, q, m),
+        }
+    }
+
+    /// Joint-space `C(q, qd)` and `M(q)` together (one pass of trigonometry
+    /// on the planar path).
+    #[inline]
+    fn joint_terms(&self, q: &[f64], qd: &[f64], bias: &mut [f64], m: &mut [f64]) {
+        match &self.planar {
+            Some(pl) => planar::bias_and_mass(pl, q, qd, bias, m),
+            None => {
+                let n = self.dof();
+                rnea(&self.chain, q, qd, &[0.0; MAX_DOF][..n], Gravity::On, bias);
+                crba(&self.chain, q, m);
+            }
+        }
+    }
+
     pub fn dof(&self) -> usize {
         self.chain.dof()
     }
@@ -55,7 +135,7 @@ impl DynModel {
     pub fn inverse<T: Real>(&self, pos: &[T], vel: &[T], acc: &[T], u: &mut [T]) {
         let n = self.dof();
         match &self.actuation {
-            Actuation::Ideal => rnea(&self.chain, pos, vel, acc, Gravity::On, u),
+            Actuation::Ideal => self.joint_torques(pos, vel, acc, u),
             Actuation::DcMotor(motors) => {
                 let z = T::zero();
                 let (mut q, mut qd, mut qdd) = ([z; MAX_DOF], [z; MAX_DOF], [z; MAX_DOF]);
@@ -66,14 +146,7 @@ impl DynModel {
                     qdd[j] = acc[j].scale(inv);
                 }
                 let mut tau = [z; MAX_DOF];
-                rnea(
-                    &self.chain,
-                    &q[..n],
-                    &qd[..n],
-                    &qdd[..n],
-                    Gravity::On,
-                    &mut tau[..n],
-                );
+                self.joint_torques(&q[..n], &qd[..n], &qdd[..n], &mut tau[..n]);
                 for j in 0..n {
                     let m = &motors[j];
                     let load = acc[j].scale(m.jm) + tau[j].scale(1.0 / m.kg) + vel[j].scale(m.bm);
@@ -90,13 +163,13 @@ impl DynModel {
     pub fn mass(&self, pos: &[f64], out: &mut [f64]) {
         let n = self.dof();
         match &self.actuation {
-            Actuation::Ideal => crba(&self.chain, pos, out),
+            Actuation::Ideal => self.joint_mass(pos, out),
             Actuation::DcMotor(motors) => {
                 let mut q = [0.0; MAX_DOF];
                 for j in 0..n {
                     q[j] = pos[j] / motors[j].kg;
                 }
-                crba(&self.chain, &q[..n], out);
+                self.joint_mass(&q[..n], out);
                 for i in 0..n {
                     for j in 0..n {
                         out[i * n + j] /= motors[i].kg * motors[j].kg;
@@ -118,21 +191,62 @@ impl DynModel {
     }
 
     /// The model's state derivative `Xdot = f(X, u)` (2n). No allocation.
+    ///
+    /// One evaluation of the joint-space `C` and `M` (fused on the planar
+    /// path), then the actuation: `Ms acc = g ⊙ (u − bias)` with the same
+    /// `bias` and `Ms` as [`inverse`](Self::inverse) and [`mass`](Self::mass).
     pub fn forward(&self, x: &[f64], u: &[f64], xdot: &mut [f64]) -> Result<(), SingularMass> {
+        match &self.fixed {
+            Fixed::Two(k) => {
+                return if k.forward(x, u, xdot) {
+                    Ok(())
+                } else {
+                    Err(SingularMass)
+                }
+            }
+            Fixed::Three(k) => {
+                return if k.forward(x, u, xdot) {
+                    Ok(())
+                } else {
+                    Err(SingularMass)
+                }
+            }
+            Fixed::None => {}
+        }
         let n = self.dof();
         let (pos, vel) = x.split_at(n);
-        let zero = [0.0; MAX_DOF];
-        // rhs = u - inverse(pos, vel, 0)
         let mut bias = [0.0; MAX_DOF];
-        self.inverse(pos, vel, &zero[..n], &mut bias[..n]);
-        let mut acc = [0.0; MAX_DOF];
-        for j in 0..n {
-            acc[j] = self.input_gain(j) * (u[j] - bias[j]);
-        }
         let mut mass = [0.0; MAX_DOF * MAX_DOF];
-        self.mass(pos, &mut mass[..n * n]);
-        cholesky_in_place(n, &mut mass[..n * n]).map_err(|_| SingularMass)?;
-        cholesky_solve(n, &mass[..n * n], &mut acc[..n]);
+        let mut acc = [0.0; MAX_DOF];
+        match &self.actuation {
+            Actuation::Ideal => {
+                self.joint_terms(pos, vel, &mut bias[..n], &mut mass[..n * n]);
+                for j in 0..n {
+                    acc[j] = u[j] - bias[j];
+                }
+            }
+            Actuation::DcMotor(motors) => {
+                let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+                for j in 0..n {
+                    let inv = 1.0 / motors[j].kg;
+                    q[j] = pos[j] * inv;
+                    qd[j] = vel[j] * inv;
+                }
+                self.joint_terms(&q[..n], &qd[..n], &mut bias[..n], &mut mass[..n * n]);
+                for i in 0..n {
+                    let m = &motors[i];
+                    for j in 0..n {
+                        mass[i * n + j] /= m.kg * motors[j].kg;
+                    }
+                    mass[i * n + i] += m.jm;
+                    // The voltage that holds acceleration at zero, as in `inverse`.
+                    let load = bias[i] * (1.0 / m.kg) + vel[i] * m.bm;
+                    let hold = load * (m.ra / m.ki) + vel[i] * m.kb;
+                    acc[i] = (m.ki / m.ra) * (u[i] - hold);
+                }
+            }
+        }
+        solve_spd(n, &mut mass[..n * n], &mut acc[..n]).map_err(|_| SingularMass)?;
         xdot[..n].copy_from_slice(vel);
         xdot[n..2 * n].copy_from_slice(&acc[..n]);
         Ok(())
@@ -157,18 +271,10 @@ impl DynModel {
             q[j] = pos[j] / motors[j].kg;
             qd[j] = vel[j] / motors[j].kg;
         }
-        let mut c = [0.0; MAX_DOF];
-        rnea(
-            &self.chain,
-            &q[..n],
-            &qd[..n],
-            &[0.0; MAX_DOF][..n],
-            Gravity::On,
-            &mut c[..n],
-        );
         // (Jm + Kg^-1 M Kg^-1) thdd = Ki ia - Bm thd - Kg^-1 C
+        let mut c = [0.0; MAX_DOF];
         let mut mass = [0.0; MAX_DOF * MAX_DOF];
-        crba(&self.chain, &q[..n], &mut mass[..n * n]);
+        self.joint_terms(&q[..n], &qd[..n], &mut c[..n], &mut mass[..n * n]);
         let mut acc = [0.0; MAX_DOF];
         for i in 0..n {
             let m = &motors[i];
@@ -179,8 +285,7 @@ impl DynModel {
             acc[i] = m.ki * current[i] - m.bm * vel[i] - c[i] / m.kg;
             xdot[2 * n + i] = (ea[i] - m.ra * current[i] - m.kb * vel[i]) / m.la;
         }
-        cholesky_in_place(n, &mut mass[..n * n]).map_err(|_| SingularMass)?;
-        cholesky_solve(n, &mass[..n * n], &mut acc[..n]);
+        solve_spd(n, &mut mass[..n * n], &mut acc[..n]).map_err(|_| SingularMass)?;
         xdot[..n].copy_from_slice(vel);
         xdot[n..2 * n].copy_from_slice(&acc[..n]);
         Ok(())

@@ -47,6 +47,44 @@ pub fn cholesky_solve(n: usize, l: &[f64], b: &mut [f64]) {
     }
 }
 
+/// Solves the SPD system `A x = b` in place (`a` is overwritten), failing
+/// with the index of the first non-positive pivot. n = 1 and 2 take a
+/// square-root-free LDLᵀ closed form (the hot path of planar arms); larger n
+/// use [`cholesky_in_place`] and [`cholesky_solve`].
+#[inline]
+pub fn solve_spd(n: usize, a: &mut [f64], b: &mut [f64]) -> Result<(), usize> {
+    match n {
+        1 => {
+            if !(a[0] > 0.0) || !a[0].is_finite() {
+                return Err(0);
+            }
+            b[0] /= a[0];
+            Ok(())
+        }
+        2 => {
+            let d0 = a[0];
+            if !(d0 > 0.0) || !d0.is_finite() {
+                return Err(0);
+            }
+            let l = a[2] / d0;
+            let d1 = a[3] - l * a[2];
+            if !(d1 > 0.0) || !d1.is_finite() {
+                return Err(1);
+            }
+            let y1 = b[1] - l * b[0];
+            let x1 = y1 / d1;
+            b[0] = (b[0] - a[1] * x1) / d0;
+            b[1] = x1;
+            Ok(())
+        }
+        _ => {
+            cholesky_in_place(n, a)?;
+            cholesky_solve(n, a, b);
+            Ok(())
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -65,6 +103,37 @@ mod tests {
         for i in 0..3 {
             assert!((b[i] - x_true[i]).abs() < 1e-14);
         }
+    }
+
+    #[test]
+    fn solve_spd_agrees_with_cholesky_for_every_size() {
+        for n in 1..=4 {
+            // A = L Lᵀ + I with a fixed L: SPD.
+            let mut a0 = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    a0[i * n + j] = (0..n)
+                        .map(|k| {
+                            (0.3 + i as f64 * 0.7 - k as f64 * 0.2)
+                                * (0.3 + j as f64 * 0.7 - k as f64 * 0.2)
+                        })
+                        .sum::<f64>()
+                        + if i == j { 1.0 } else { 0.0 };
+                }
+            }
+            let b0: Vec<f64> = (0..n).map(|i| 1.0 - 0.5 * i as f64).collect();
+            let (mut a, mut b) = (a0.clone(), b0.clone());
+            solve_spd(n, &mut a, &mut b).unwrap();
+            for i in 0..n {
+                let r: f64 = (0..n).map(|j| a0[i * n + j] * b[j]).sum::<f64>() - b0[i];
+                assert!(r.abs() < 1e-13, "n = {n}: residual {r}");
+            }
+        }
+        assert_eq!(
+            solve_spd(2, &mut [1.0, 2.0, 2.0, 1.0], &mut [1.0, 1.0]),
+            Err(1)
+        );
+        assert_eq!(solve_spd(1, &mut [0.0], &mut [1.0]), Err(0));
     }
 
     #[test]

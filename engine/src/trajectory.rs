@@ -20,8 +20,12 @@ impl Sinusoid {
     /// Writes the desired state at time `t` [s].
     #[inline]
     pub fn eval(&self, t: f64, q: &mut [f64], qd: &mut [f64], qdd: &mut [f64]) {
+        let (mut s, mut c) = (0.0, 0.0);
         for j in 0..self.amplitude.len() {
-            let (s, c) = (self.omega * t + self.phase[j]).sin_cos();
+            // Joints sharing a phase share one sin_cos (the paper's case: all of them).
+            if j == 0 || self.phase[j] != self.phase[j - 1] {
+                (s, c) = (self.omega * t + self.phase[j]).sin_cos();
+            }
             let a = self.amplitude[j];
             q[j] = self.centre[j] - a / self.omega * c;
             qd[j] = a * s;

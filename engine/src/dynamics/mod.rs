@@ -3,6 +3,7 @@
 pub mod chain;
 pub mod crba;
 pub mod kinematics;
+pub mod planar;
 pub mod rnea;
 pub mod scalar;
 pub mod spatial;

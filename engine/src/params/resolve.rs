@@ -264,18 +264,15 @@ pub fn resolve_with(
             Actuation::DcMotor(plant_motors),
         )
     };
-    let controller = DynModel {
-        chain: r.robot.chain(payload, &friction, &no_error),
-        actuation: controller_act,
-    };
-    let plant = DynModel {
-        chain: r.robot.chain(
+    let controller = DynModel::new(r.robot.chain(payload, &friction, &no_error), controller_act);
+    let plant = DynModel::new(
+        r.robot.chain(
             payload * (1.0 + payload_error),
             &plant_friction,
             &mass_error,
         ),
-        actuation: plant_act,
-    };
+        plant_act,
+    );
     let case = CaseModel {
         controller,
         plant,
