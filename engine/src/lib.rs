@@ -15,6 +15,7 @@
 
 pub mod actuator;
 pub mod analysis;
+pub mod bench;
 pub mod case;
 pub mod discretise;
 pub mod dynamics;
@@ -28,6 +29,7 @@ pub mod results;
 pub mod robots;
 pub mod runner;
 pub mod schedule;
+pub mod schedule_cache;
 pub mod schema;
 pub mod simulate;
 pub mod small_linalg;

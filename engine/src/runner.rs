@@ -13,10 +13,13 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
+use crate::case::CaseModel;
+use crate::metrics::CaseOutcome;
 use crate::metrics::Status;
 use crate::results::manifest::{now, Manifest, MANIFEST_FILE, STUDY_COPY_FILE};
 use crate::results::{ResultRow, Results};
-use crate::schedule::{design, DesignWorkspace, Schedule};
+use crate::schedule::DesignWorkspace;
+use crate::schedule_cache::ScheduleCache;
 use crate::simulate::{design_failure, simulate, Workspace};
 use crate::study::Study;
 
@@ -59,40 +62,48 @@ pub struct Workspaces {
     by_dof: HashMap<usize, (DesignWorkspace, Workspace)>,
 }
 
-/// One case, start to finish, never panicking: the row to write, or `None`
-/// when a `where` filter drops it.
-pub fn run_one(study: &Study, id: u64, ws: &mut Workspaces) -> Option<ResultRow> {
+/// Designs (or takes from `cache`) and simulates one resolved case, never
+/// panicking: a panic inside becomes an `error` outcome.
+pub fn execute(case: &CaseModel, ws: &mut Workspaces, cache: &ScheduleCache) -> CaseOutcome {
+    let n = case.dof();
+    let (dws, sws) = ws
+        .by_dof
+        .entry(n)
+        .or_insert_with(|| (DesignWorkspace::new(n), Workspace::new(n)));
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        match cache.get_or_design(case, dws) {
+            Ok(schedule) => simulate(case, &schedule, sws, None),
+            Err(e) => design_failure(case, e.to_string()),
+        }
+    }))
+    .unwrap_or_else(|p| {
+        let what = p
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        // The workspace may be half-updated: start afresh.
+        ws.by_dof.remove(&n);
+        CaseOutcome::failed(format!("panic inside the case: {what}"))
+    })
+}
+
+/// One case of a study, start to finish: the row to write, or `None` when a
+/// `where` filter drops it.
+pub fn run_one(
+    study: &Study,
+    id: u64,
+    ws: &mut Workspaces,
+    cache: &ScheduleCache,
+) -> Option<ResultRow> {
     let start = Instant::now();
-    let failed = crate::metrics::CaseOutcome::failed;
     let (values, outcome) = match study.case(id) {
         Ok(None) => return None,
-        Err(e) => (None, failed(e)),
+        Err(e) => (None, CaseOutcome::failed(e)),
         Ok(Some(settings)) => match study.resolve(&settings) {
-            Err(e) => (None, failed(e.to_string())),
+            Err(e) => (None, CaseOutcome::failed(e.to_string())),
             Ok(resolved) => {
-                let case = &resolved.case;
-                let n = case.dof();
-                let (dws, sws) = ws
-                    .by_dof
-                    .entry(n)
-                    .or_insert_with(|| (DesignWorkspace::new(n), Workspace::new(n)));
-                let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    let mut schedule = Schedule::new(n, case.periods);
-                    match design(case, dws, &mut schedule) {
-                        Ok(()) => simulate(case, &schedule, sws, None),
-                        Err(e) => design_failure(case, e.to_string()),
-                    }
-                }))
-                .unwrap_or_else(|p| {
-                    let what = p
-                        .downcast_ref::<String>()
-                        .cloned()
-                        .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                        .unwrap_or_default();
-                    // The workspace may be half-updated: start afresh.
-                    ws.by_dof.remove(&n);
-                    failed(format!("panic inside the case: {what}"))
-                });
+                let outcome = execute(&resolved.case, ws, cache);
                 (Some(resolved.values), outcome)
             }
         },
@@ -236,6 +247,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
     std::fs::write(opts.out_dir.join(STUDY_COPY_FILE), &study.text).map_err(rt)?;
 
     let pending_cases: u64 = pending.iter().map(|k| (total - k * chunk).min(chunk)).sum();
+    let cache = ScheduleCache::default();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -256,7 +268,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
         let t0 = Instant::now();
         let mut ws = Workspaces::default();
         for id in probe..(probe + n).min(total) {
-            run_one(study, id, &mut ws);
+            run_one(study, id, &mut ws, &cache);
         }
         let per_case = t0.elapsed().as_secs_f64() / n.max(1) as f64;
         let estimate = per_case * pending_cases as f64 / opts.threads as f64;
@@ -294,7 +306,7 @@ pub fn run(study: &Study, opts: &RunOptions) -> Result<RunSummary, RunError> {
                 .for_each_init(Workspaces::default, |ws, &k| {
                     let mut part = Vec::new();
                     for id in k * chunk..((k + 1) * chunk).min(total) {
-                        if let Some(row) = run_one(study, id, ws) {
+                        if let Some(row) = run_one(study, id, ws, &cache) {
                             let idx = match row.outcome.status {
                                 Status::Ok => 0,
                                 Status::Diverged => 1,

@@ -58,6 +58,11 @@ impl Schedule {
         self.periods
     }
 
+    /// Heap memory held [bytes].
+    pub fn size_bytes(&self) -> usize {
+        8 * (self.feedback.len() + self.feedforward.len() + self.u0_at_start.len())
+    }
+
     /// `u = K Φ x + K (d - X_d(k+1))` for period `k` (unclipped command).
     #[inline]
     pub fn command(&self, k: usize, x: &[f64], u: &mut [f64]) {

@@ -48,9 +48,9 @@ pub fn cholesky_solve(n: usize, l: &[f64], b: &mut [f64]) {
 }
 
 /// Solves the SPD system `A x = b` in place (`a` is overwritten), failing
-/// with the index of the first non-positive pivot. n = 1 and 2 take a
-/// square-root-free LDLᵀ closed form (the hot path of planar arms); larger n
-/// use [`cholesky_in_place`] and [`cholesky_solve`].
+/// with the index of the first non-positive pivot. n = 1 and 2 take closed
+/// forms (the hot path of planar arms; n = 2 by the determinant, one
+/// division); larger n use [`cholesky_in_place`] and [`cholesky_solve`].
 #[inline]
 pub fn solve_spd(n: usize, a: &mut [f64], b: &mut [f64]) -> Result<(), usize> {
     match n {
@@ -62,19 +62,18 @@ pub fn solve_spd(n: usize, a: &mut [f64], b: &mut [f64]) -> Result<(), usize> {
             Ok(())
         }
         2 => {
-            let d0 = a[0];
-            if !(d0 > 0.0) || !d0.is_finite() {
+            // Symmetric 2×2 by its determinant: one division on the critical path.
+            let det = a[0] * a[3] - a[1] * a[2];
+            if !(a[0] > 0.0) || !a[0].is_finite() {
                 return Err(0);
             }
-            let l = a[2] / d0;
-            let d1 = a[3] - l * a[2];
-            if !(d1 > 0.0) || !d1.is_finite() {
+            if !(det > 0.0) || !det.is_finite() {
                 return Err(1);
             }
-            let y1 = b[1] - l * b[0];
-            let x1 = y1 / d1;
-            b[0] = (b[0] - a[1] * x1) / d0;
-            b[1] = x1;
+            let inv = 1.0 / det;
+            let (b0, b1) = (b[0], b[1]);
+            b[0] = (a[3] * b0 - a[1] * b1) * inv;
+            b[1] = (a[0] * b1 - a[2] * b0) * inv;
             Ok(())
         }
         _ => {

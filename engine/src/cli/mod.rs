@@ -259,6 +259,29 @@ pub enum Command {
         #[arg(long, value_name = "STEM")]
         figure: Option<PathBuf>,
     },
+    /// Measure end-to-end throughput: M default-parameter cases on N threads.
+    ///
+    /// The cases vary only payload_error and the plant side, as a real sweep does (so
+    /// controller schedules are shared); `--mix distinct` gives every case its own
+    /// controller (gear ratio and period vary), the honest worst case. With N > 1 the
+    /// 1-thread figure and the scaling are measured too. The last line is `X cases/s`.
+    #[command(
+        after_help = "Examples:\n  armsweep bench --threads 2\n  armsweep bench --threads 2 --mix distinct\n  armsweep bench --robot puma560 --cases 1000"
+    )]
+    Bench {
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Cases per measurement.
+        #[arg(long, value_name = "M", default_value_t = 10000)]
+        cases: usize,
+        /// Built-in robot.
+        #[arg(long, value_name = "NAME", default_value = "planar2r")]
+        robot: String,
+        /// `shared` (default sweep) or `distinct` (no schedule sharing).
+        #[arg(long, value_name = "MIX", default_value = "shared", value_parser = ["shared", "distinct"])]
+        mix: String,
+    },
     /// List every parameter with its type, unit, default, allowed range and meaning.
     Params {
         /// Print JSON instead of the table.
@@ -325,6 +348,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             out,
             figure,
         }),
+        Command::Bench {
+            threads,
+            cases,
+            robot,
+            mix,
+        } => bench(threads, cases, &robot, &mix),
         Command::Expand { file, count, out } => study::expand(&file, count, out.as_deref()),
         Command::Run {
             file,
@@ -335,4 +364,69 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             quiet,
         } => study::run(&file, out, threads, resume, force, quiet),
     }
+}
+
+fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result<(), CliError> {
+    use armsweep::bench::{run, Mix};
+    if cases == 0 {
+        return Err(CliError::Input("--cases must be at least 1".into()));
+    }
+    if armsweep::robots::builtin(robot).is_none() {
+        return Err(CliError::Input(format!(
+            "--robot {robot}: unknown; built in: {}",
+            armsweep::robots::BUILTIN_ROBOTS.join(", ")
+        )));
+    }
+    let mix = if mix == "distinct" {
+        Mix::Distinct
+    } else {
+        Mix::Shared
+    };
+    let threads = threads
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+        .max(1);
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    println!(
+        "armsweep bench: {robot}, {} mix, {cases} cases per measurement, {cores} cores",
+        if mix == Mix::Distinct {
+            "distinct"
+        } else {
+            "shared"
+        }
+    );
+    let report = |r: &armsweep::bench::BenchResult| {
+        println!(
+            "{} thread{}: {:.0} cases/s ({:.2} s; schedules designed {}, reused {}; cases not ok {})",
+            r.threads,
+            if r.threads == 1 { "" } else { "s" },
+            r.rate(),
+            r.wall.as_secs_f64(),
+            r.cache.1,
+            r.cache.0,
+            r.not_ok
+        );
+    };
+    let one = if threads > 1 {
+        let r = run(robot, mix, cases, 1).map_err(CliError::Input)?;
+        report(&r);
+        Some(r)
+    } else {
+        None
+    };
+    let r = run(robot, mix, cases, threads).map_err(CliError::Input)?;
+    report(&r);
+    if let Some(one) = one {
+        println!(
+            "scaling 1 -> {threads} threads: {:.2}x",
+            r.rate() / one.rate()
+        );
+    }
+    println!("{:.0} cases/s", r.rate());
+    Ok(())
 }

@@ -7,3 +7,4 @@ pub mod planar;
 pub mod rnea;
 pub mod scalar;
 pub mod spatial;
+pub mod trig;

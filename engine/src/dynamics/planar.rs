@@ -275,7 +275,7 @@ impl<const N: usize> FixedPlanar<N> {
                 at[1] + sin * o[0] + cos * o[1],
             ];
             p[i] = at;
-            let (si, ci) = q[i].sin_cos();
+            let (si, ci) = super::trig::sin_cos(q[i]);
             (cos, sin) = (cos * ci - sin * si, sin * ci + cos * si);
             let m = self.com[i];
             c[i] = [
