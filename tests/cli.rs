@@ -278,3 +278,29 @@ fn bad_input_is_refused_with_a_clear_message() {
     rejects(&["dynamics", "--q", "1,2,3"], "--q", "2 joints");
     rejects(&["dynamics", "--q", "1,x"], "--q", "not a finite number");
 }
+
+#[test]
+fn bench_prints_its_figure_last() {
+    for mix in ["shared", "distinct"] {
+        let o = armsweep(&["bench", "--threads", "2", "--cases", "40", "--mix", mix]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let out = stdout(&o);
+        let lines: Vec<&str> = out.lines().collect();
+        let last = lines.last().unwrap();
+        let rate: f64 = last
+            .strip_suffix(" cases/s")
+            .expect("last line is `N cases/s`")
+            .parse()
+            .unwrap();
+        assert!(rate > 0.0);
+        assert!(
+            out.contains("1 thread:") && out.contains("scaling 1 -> 2 threads"),
+            "{out}"
+        );
+        if mix == "distinct" {
+            assert!(out.contains("schedules designed 40, reused 0"), "{out}");
+        }
+    }
+    let o = armsweep(&["bench", "--robot", "nope"]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -1,0 +1,124 @@
+//! Criterion benchmarks of the engine's pieces (`cargo bench`).
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+
+use armsweep::bench::{self as sweep, Mix};
+use armsweep::discretise::Discretiser;
+use armsweep::dynamics::crba::crba;
+use armsweep::dynamics::planar::{self, Planar};
+use armsweep::dynamics::rnea::{rnea, Gravity};
+use armsweep::linearise::{linearise, AffineModel};
+use armsweep::params::{resolve, Settings, Value};
+use armsweep::robots::builtin;
+use armsweep::schedule::{design, desired_state, DesignWorkspace, Schedule};
+use armsweep::simulate::{simulate, Workspace};
+
+fn settings(pairs: &[(&'static str, Value)]) -> Settings {
+    pairs.iter().cloned().collect()
+}
+
+fn dynamics(c: &mut Criterion) {
+    let mut g = c.benchmark_group("dynamics");
+    for name in ["planar2r", "planar3r", "puma560"] {
+        let r = builtin(name).unwrap();
+        let n = r.dof();
+        let chain = r.chain(r.payload, &vec![0.0; n], &vec![0.0; n]);
+        let q: Vec<f64> = (0..n).map(|i| 0.3 + 0.2 * i as f64).collect();
+        let qd: Vec<f64> = (0..n).map(|i| 1.0 - 0.3 * i as f64).collect();
+        let (mut m, mut bias) = (vec![0.0; n * n], vec![0.0; n]);
+        g.bench_function(format!("{name}/M+C spatial (CRBA+RNEA)"), |b| {
+            b.iter(|| {
+                crba(&chain, black_box(&q), &mut m);
+                rnea(
+                    &chain,
+                    black_box(&q),
+                    black_box(&qd),
+                    &vec![0.0; n],
+                    Gravity::On,
+                    &mut bias,
+                );
+            })
+        });
+        if let Some(pl) = Planar::of(&chain) {
+            g.bench_function(format!("{name}/M+C planar fused"), |b| {
+                b.iter(|| {
+                    planar::bias_and_mass(&pl, black_box(&q), black_box(&qd), &mut bias, &mut m)
+                })
+            });
+        }
+        let plant = resolve(&settings(&[("robot", Value::Text(name.into()))]))
+            .unwrap()
+            .case
+            .plant;
+        let x: Vec<f64> = q.iter().chain(&qd).map(|v| v * plant.scale(0)).collect();
+        let u = vec![5.0; n];
+        let mut xdot = vec![0.0; 2 * n];
+        g.bench_function(format!("{name}/plant forward (motors, eq. 13)"), |b| {
+            b.iter(|| {
+                plant
+                    .forward(black_box(&x), black_box(&u), &mut xdot)
+                    .unwrap()
+            })
+        });
+    }
+    g.finish();
+}
+
+fn design_parts(c: &mut Criterion) {
+    let mut g = c.benchmark_group("design");
+    let case = resolve(&settings(&[])).unwrap().case;
+    let (mut x0, mut acc0) = (vec![0.0; 4], vec![0.0; 2]);
+    desired_state(&case.controller, &case.trajectory, 0.3, &mut x0, &mut acc0);
+    let mut lin = AffineModel::zeros(2);
+    g.bench_function("planar2r/linearise (dual-number Jacobians)", |b| {
+        b.iter(|| linearise(&case.controller, black_box(&x0), black_box(&acc0), &mut lin).unwrap())
+    });
+    linearise(&case.controller, &x0, &acc0, &mut lin).unwrap();
+    let mut z = Discretiser::new(4, 2);
+    g.bench_function(
+        "planar2r/expm of the 7x7 augmented matrix (Phi, Gamma, d)",
+        |b| b.iter(|| z.discretise(black_box(&lin.a), &lin.b, &lin.w, 0.05)),
+    );
+    let mut dws = DesignWorkspace::new(2);
+    let mut schedule = Schedule::new(2, case.periods);
+    g.bench_function("planar2r/design the whole schedule (63 periods)", |b| {
+        b.iter(|| design(&case, &mut dws, &mut schedule).unwrap())
+    });
+    g.finish();
+}
+
+fn cases(c: &mut Criterion) {
+    let mut g = c.benchmark_group("case");
+    g.sample_size(20).measurement_time(Duration::from_secs(4));
+    let one_period = resolve(&settings(&[
+        ("duration", Value::Float(0.05)),
+        ("payload_error", Value::Float(0.1)),
+    ]))
+    .unwrap()
+    .case;
+    let mut schedule = Schedule::new(2, one_period.periods);
+    design(&one_period, &mut DesignWorkspace::new(2), &mut schedule).unwrap();
+    let mut ws = Workspace::new(2);
+    g.bench_function(
+        "planar2r/one control period (50 RK4 steps + command)",
+        |b| b.iter(|| simulate(&one_period, &schedule, &mut ws, None)),
+    );
+    let r = resolve(&settings(&[("payload_error", Value::Float(0.1))])).unwrap();
+    g.bench_function("planar2r/whole default case (design + simulate)", |b| {
+        b.iter(|| armsweep::run_case(&r, None))
+    });
+    g.finish();
+    let mut g = c.benchmark_group("study");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    g.bench_function(
+        "planar2r/1000-case sweep end to end (2 threads, shared schedules)",
+        |b| b.iter(|| sweep::run("planar2r", Mix::Shared, 1000, 2).unwrap()),
+    );
+    g.finish();
+}
+
+criterion_group!(benches, dynamics, design_parts, cases);
+criterion_main!(benches);
