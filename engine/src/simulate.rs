@@ -36,6 +36,7 @@ pub struct Workspace {
     peak: Vec<f64>,
     plant_rk: Rk4,
     predict_rk: Rk4,
+    samples: SampleBuffers,
 }
 
 impl Workspace {
@@ -51,6 +52,7 @@ impl Workspace {
             peak: vec![0.0; n],
             plant_rk: Rk4::new(3 * n),
             predict_rk: Rk4::new(2 * n),
+            samples: SampleBuffers::new(n),
         }
     }
 }
@@ -178,6 +180,7 @@ fn run(
         peak,
         plant_rk,
         predict_rk,
+        samples,
         ..
     } = ws;
     let x = &mut plant_state[..sx];
@@ -197,7 +200,10 @@ fn run(
     if command_for(case, schedule, 0, measured, command, applied, peak) {
         *saturated += 1;
     }
-    sample(case, x, applied, 0.0, errors, trace);
+    for j in 0..n {
+        samples.inv_scale[j] = 1.0 / case.plant.scale(j);
+    }
+    sample(case, x, applied, 0.0, errors, trace, samples);
 
     let singular = |t: f64| Failure {
         status: Status::Error,
@@ -243,7 +249,7 @@ fn run(
             if diverged(x) {
                 return Err(Failure { status: Status::Diverged, message: format!("the plant's state diverged (non-finite or beyond {DIVERGENCE_LIMIT:e}) at t = {t} s") });
             }
-            sample(case, x, applied, t, errors, trace);
+            sample(case, x, applied, t, errors, trace, samples);
         }
         measured.copy_from_slice(&x[..nx]);
         if last {
@@ -260,6 +266,35 @@ fn run(
     Ok(())
 }
 
+/// Scratch for [`sample`], preallocated in the [`Workspace`].
+struct SampleBuffers {
+    /// 1 / (joint → model scale) per joint.
+    inv_scale: Vec<f64>,
+    q_d: Vec<f64>,
+    qd_d: Vec<f64>,
+    qdd_d: Vec<f64>,
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    dq: Vec<f64>,
+    dqd: Vec<f64>,
+}
+
+impl SampleBuffers {
+    fn new(n: usize) -> Self {
+        let z = || vec![0.0; n];
+        SampleBuffers {
+            inv_scale: z(),
+            q_d: z(),
+            qd_d: z(),
+            qdd_d: z(),
+            q: z(),
+            qd: z(),
+            dq: z(),
+            dqd: z(),
+        }
+    }
+}
+
 /// Adds the tracking error at time `t` to the sums (and the trace).
 #[inline]
 fn sample(
@@ -269,27 +304,21 @@ fn sample(
     t: f64,
     errors: &mut ErrorAccumulator,
     trace: &mut Option<&mut dyn TraceSink>,
+    b: &mut SampleBuffers,
 ) {
     let n = case.dof();
-    let (mut q_d, mut qd_d, mut qdd_d) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
     case.trajectory
-        .eval(t, &mut q_d[..n], &mut qd_d[..n], &mut qdd_d[..n]);
-    let (mut q, mut qd, mut dq, mut dqd) = (
-        [0.0; MAX_DOF],
-        [0.0; MAX_DOF],
-        [0.0; MAX_DOF],
-        [0.0; MAX_DOF],
-    );
+        .eval(t, &mut b.q_d[..n], &mut b.qd_d[..n], &mut b.qdd_d[..n]);
     for j in 0..n {
-        let s = case.plant.scale(j);
-        q[j] = x[j] / s;
-        qd[j] = x[n + j] / s;
-        dq[j] = q[j] - q_d[j];
-        dqd[j] = qd[j] - qd_d[j];
+        let inv = b.inv_scale[j];
+        b.q[j] = x[j] * inv;
+        b.qd[j] = x[n + j] * inv;
+        b.dq[j] = b.q[j] - b.q_d[j];
+        b.dqd[j] = b.qd[j] - b.qd_d[j];
     }
-    errors.add(&dq[..n], &dqd[..n]);
+    errors.add(&b.dq[..n], &b.dqd[..n]);
     if let Some(sink) = trace.as_deref_mut() {
-        sink.record(t, &q[..n], &qd[..n], &q_d[..n], &qd_d[..n], applied);
+        sink.record(t, &b.q[..n], &b.qd[..n], &b.q_d[..n], &b.qd_d[..n], applied);
     }
 }
 

@@ -266,7 +266,8 @@ impl<const N: usize> FixedPlanar<N> {
         let q: [f64; N] = std::array::from_fn(|i| pos[i] * self.inv_scale[i]);
         let qd: [f64; N] = std::array::from_fn(|i| vel[i] * self.inv_scale[i]);
         // Kinematics.
-        let (mut p, mut c, mut next) = ([[0.0; 2]; N], [[0.0; 2]; N], [[0.0; 2]; N]);
+        // p[i + 1] is where body i's next joint sits (the same arithmetic as `next`).
+        let (mut p, mut c) = ([[0.0; 2]; N], [[0.0; 2]; N]);
         let (mut cos, mut sin, mut at) = (1.0f64, 0.0f64, [0.0f64, 0.0]);
         for i in 0..N {
             let o = self.origin[i];
@@ -282,14 +283,8 @@ impl<const N: usize> FixedPlanar<N> {
                 at[0] + cos * m[0] - sin * m[1],
                 at[1] + sin * m[0] + cos * m[1],
             ];
-            if i + 1 < N {
-                let o = self.origin[i + 1];
-                next[i] = [
-                    at[0] + cos * o[0] - sin * o[1],
-                    at[1] + sin * o[0] + cos * o[1],
-                ];
-            }
         }
+        let next = |i: usize| p[i + 1];
         // Bias C(q, qd): RNEA with qdd = 0.
         let mut force = [[0.0; 2]; N];
         let mut w = 0.0;
@@ -303,7 +298,8 @@ impl<const N: usize> FixedPlanar<N> {
                 self.mass[i] * (a[1] - w2 * rc[1]),
             ];
             if i + 1 < N {
-                let rn = [next[i][0] - p[i][0], next[i][1] - p[i][1]];
+                let nx = next(i);
+                let rn = [nx[0] - p[i][0], nx[1] - p[i][1]];
                 a = [a[0] - w2 * rn[0], a[1] - w2 * rn[1]];
             }
         }
@@ -313,7 +309,8 @@ impl<const N: usize> FixedPlanar<N> {
             let rc = [c[i][0] - p[i][0], c[i][1] - p[i][1]];
             let mut mi = rc[0] * force[i][1] - rc[1] * force[i][0];
             if i + 1 < N {
-                let rn = [next[i][0] - p[i][0], next[i][1] - p[i][1]];
+                let nx = next(i);
+                let rn = [nx[0] - p[i][0], nx[1] - p[i][1]];
                 mi += m + rn[0] * f[1] - rn[1] * f[0];
             }
             f = [force[i][0] + f[0], force[i][1] + f[1]];
