@@ -382,16 +382,8 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
     } else {
         Mix::Shared
     };
-    let threads = threads
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1);
-    let cores = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1);
+    let cores = cores();
+    let threads = threads_or_all(threads);
     println!(
         "armsweep bench: {robot}, {} mix, {cases} cases per measurement, {cores} cores",
         if mix == Mix::Distinct {
@@ -429,4 +421,16 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
     }
     println!("{:.0} cases/s", r.rate());
     Ok(())
+}
+
+/// The machine's cores (1 if unknown).
+pub fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// `--threads N`, defaulting to every core.
+pub fn threads_or_all(threads: Option<usize>) -> usize {
+    threads.unwrap_or_else(cores).max(1)
 }

@@ -144,13 +144,7 @@ pub fn run(
 ) -> Result<(), CliError> {
     let s = load(file)?;
     let out_dir = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
-    let threads = threads
-        .unwrap_or_else(|| {
-            std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1)
-        })
-        .max(1);
+    let threads = super::threads_or_all(threads);
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         threads,
