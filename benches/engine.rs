@@ -5,16 +5,16 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
-use armsweep::bench::{self as sweep, Mix};
-use armsweep::discretise::Discretiser;
-use armsweep::dynamics::crba::crba;
-use armsweep::dynamics::planar::{self, Planar};
-use armsweep::dynamics::rnea::{rnea, Gravity};
-use armsweep::linearise::{linearise, AffineModel};
-use armsweep::params::{resolve, Settings, Value};
-use armsweep::robots::builtin;
-use armsweep::schedule::{design, desired_state, DesignWorkspace, Schedule};
-use armsweep::simulate::{simulate, Workspace};
+use armsweep_core::dynamics::crba;
+use armsweep_core::dynamics::{planar_path as planar, Planar};
+use armsweep_core::dynamics::{rnea, Gravity};
+use armsweep_core::Discretiser;
+use armsweep_core::{design, desired_state, DesignWorkspace, Schedule};
+use armsweep_core::{linearise, AffineModel};
+use armsweep_core::{simulate, Workspace};
+use armsweep_study::bench::{self as sweep, Mix};
+use armsweep_study::params::{resolve, Settings, Value};
+use armsweep_study::robots::builtin;
 
 fn settings(pairs: &[(&'static str, Value)]) -> Settings {
     pairs.iter().cloned().collect()
@@ -108,7 +108,7 @@ fn cases(c: &mut Criterion) {
     );
     let r = resolve(&settings(&[("payload_error", Value::Float(0.1))])).unwrap();
     g.bench_function("planar2r/whole default case (design + simulate)", |b| {
-        b.iter(|| armsweep::run_case(&r, None))
+        b.iter(|| armsweep_core::run_case(&r.case, None))
     });
     g.finish();
     let mut g = c.benchmark_group("study");

@@ -3,9 +3,9 @@
 //! prediction step T2 must resolve the fastest one (docs/paper.md).
 //!
 //!     cargo run --release --example poles
-use armsweep::linearise::{linearise, AffineModel};
-use armsweep::params::{resolve, value::parse_assignment, Settings};
-use armsweep::schedule::desired_state;
+use armsweep_core::desired_state;
+use armsweep_core::{linearise, AffineModel};
+use armsweep_study::params::{parse_assignment, resolve, Settings};
 fn main() {
     for bw in [
         "",

@@ -5,13 +5,13 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use armsweep::analysis::frontier::{frontier, MatchSpec};
-use armsweep::analysis::report::{figure, PlotSpec};
-use armsweep::analysis::ResultsTable;
-use armsweep::metrics::{CaseOutcome, Status};
-use armsweep::params::Value;
-use armsweep::results::manifest::{Manifest, MANIFEST_FILE};
-use armsweep::results::{ResultRow, Results};
+use armsweep_core::{CaseOutcome, Status};
+use armsweep_report::frontier::{frontier, MatchSpec};
+use armsweep_report::report::{figure, PlotSpec};
+use armsweep_report::ResultsTable;
+use armsweep_study::params::Value;
+use armsweep_study::{Manifest, MANIFEST_FILE};
+use armsweep_study::{ResultRow, Results};
 use common::armsweep;
 
 fn tmp(name: &str) -> PathBuf {
@@ -177,7 +177,7 @@ fn report_aggregates_only_ok_cases_and_labels_units() {
     assert!(f.markdown.contains("1 case(s) left out"));
     // Files are written and the PNG is a real image.
     let out = d.join("out");
-    armsweep::analysis::report::write_report(&t, &[f], &out).unwrap();
+    armsweep_report::report::write_report(&t, &[f], &out).unwrap();
     let png = std::fs::read(out.join("m.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
     assert!(std::fs::read_to_string(out.join("m.svg"))

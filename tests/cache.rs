@@ -2,9 +2,9 @@
 //! cache (designed for another case) equals the same case designed afresh,
 //! bit for bit; and the cache key separates exactly what the design reads.
 
-use armsweep::params::{resolve, value::parse_assignment, Resolved, Settings};
-use armsweep::runner::{execute, Workspaces};
-use armsweep::schedule_cache::{ScheduleCache, ScheduleKey};
+use armsweep_core::{ScheduleCache, ScheduleKey};
+use armsweep_study::params::{parse_assignment, resolve, Resolved, Settings};
+use armsweep_study::{execute, Workspaces};
 
 fn resolved(sets: &[&str]) -> Resolved {
     let mut s = Settings::new();
@@ -37,7 +37,7 @@ fn cached_schedule_gives_bit_identical_results() {
             "{sets:?} shares the design"
         );
         let cached = execute(&r.case, &mut ws, &cache);
-        let fresh = armsweep::run_case(&r, None);
+        let fresh = armsweep_core::run_case(&r.case, None);
         assert_eq!(cached, fresh, "{sets:?}");
         assert_eq!(cached.msqerr1.to_bits(), fresh.msqerr1.to_bits());
     }

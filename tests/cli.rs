@@ -154,7 +154,7 @@ fn params_lists_every_parameter() {
     let o = armsweep(&["params"]);
     assert!(o.status.success());
     let s = stdout(&o);
-    for p in armsweep::params::PARAMS {
+    for p in armsweep_study::params::PARAMS {
         assert!(s.contains(p.name), "{} missing", p.name);
     }
     assert!(s.contains("sampling period T"));

@@ -1,12 +1,12 @@
 //! Linearisation, discretisation, the control law and how each parameter
 //! changes a whole case (issue 2).
 
-use armsweep::case::CaseModel;
-use armsweep::discretise::Discretiser;
-use armsweep::linearise::{linearise, AffineModel};
-use armsweep::metrics::{CaseOutcome, Status};
-use armsweep::params::{resolve, value::parse_assignment, Resolved, Settings};
-use armsweep::schedule::{design, desired_state, weights, DesignWorkspace, Schedule};
+use armsweep_core::CaseModel;
+use armsweep_core::Discretiser;
+use armsweep_core::{design, desired_state, weights, DesignWorkspace, Schedule};
+use armsweep_core::{linearise, AffineModel};
+use armsweep_core::{CaseOutcome, Status};
+use armsweep_study::params::{parse_assignment, resolve, Resolved, Settings};
 
 fn resolved(sets: &[&str]) -> Resolved {
     let mut settings = Settings::new();
@@ -18,7 +18,7 @@ fn resolved(sets: &[&str]) -> Resolved {
 }
 
 fn run(sets: &[&str]) -> CaseOutcome {
-    armsweep::run_case(&resolved(sets), None)
+    armsweep_core::run_case(&resolved(sets).case, None)
 }
 
 #[test]
@@ -105,7 +105,8 @@ fn check_optimality(case: &CaseModel) {
             &mut accn,
         );
         linearise(&case.controller, &x0, &acc0, &mut lin).unwrap();
-        assert!(z.discretise(&lin.a, &lin.b, &lin.w, case.control.period));
+        z.discretise(&lin.a, &lin.b, &lin.w, case.control.period)
+            .unwrap();
         // A perturbed state, off the nominal.
         let x: Vec<f64> = x0
             .iter()
@@ -219,7 +220,7 @@ fn bandwidth_sets_the_rotor_inertia_and_is_reported() {
         assert!((m[j].bandwidth_no_load() - bw).abs() < 1e-9 * bw);
         assert!((m[j].jm - (m[j].bm + m[j].ki * m[j].kb / m[j].ra) / bw).abs() < 1e-15);
     }
-    let o = armsweep::run_case(&r, None);
+    let o = armsweep_core::run_case(&r.case, None);
     assert!((o.bandwidth_no_load[0] - 100.0).abs() < 1e-9);
     assert!(o.bandwidth_loaded[0] < o.bandwidth_no_load[0]);
     assert!(!r.notes.is_empty(), "the derivation is reported");
@@ -228,9 +229,9 @@ fn bandwidth_sets_the_rotor_inertia_and_is_reported() {
 #[test]
 fn loaded_bandwidth_follows_its_definition() {
     let r = resolved(&[]);
-    let o = armsweep::run_case(&r, None);
+    let o = armsweep_core::run_case(&r.case, None);
     let mut mm = vec![0.0; 4];
-    armsweep::dynamics::crba::crba(&r.case.controller.chain, &[0.0, 0.0], &mut mm);
+    armsweep_core::dynamics::crba(r.case.controller.chain(), &[0.0, 0.0], &mut mm);
     let m = &r.case.motors[1];
     let expect = (m.bm + m.ki * m.kb / m.ra) / (m.jm + mm[3] / (m.kg * m.kg));
     assert!((o.bandwidth_loaded[1] - expect).abs() < 1e-12 * expect);

@@ -1,12 +1,12 @@
 //! Physics invariants of the rigid-linkage algorithms (issue 2).
 
-use armsweep::dynamics::chain::{dh_chain, Chain, DhConvention, DhLink, MAX_DOF};
-use armsweep::dynamics::crba::crba;
-use armsweep::dynamics::kinematics::{kinetic_energy, potential_energy};
-use armsweep::dynamics::rnea::{rnea, Gravity};
-use armsweep::integrate::Rk4;
-use armsweep::robots::builtin;
-use armsweep::small_linalg::{cholesky_in_place, cholesky_solve};
+use armsweep_core::dynamics::crba;
+use armsweep_core::dynamics::{dh_chain, Chain, DhConvention, DhLink, MAX_DOF};
+use armsweep_core::dynamics::{kinetic_energy, potential_energy};
+use armsweep_core::dynamics::{rnea, Gravity};
+use armsweep_core::Rk4;
+use armsweep_core::{cholesky_in_place, cholesky_solve};
+use armsweep_study::robots::builtin;
 
 /// A small deterministic generator (SplitMix64) for test states.
 struct Rng(u64);
@@ -44,7 +44,7 @@ fn bias(c: &Chain, q: &[f64], qd: &[f64], g: Gravity) -> Vec<f64> {
     t
 }
 
-/// MODEL.md section 1's closed form for planar2r (payload folded into link 2).
+/// docs/model.md section 1's closed form for planar2r (payload folded into link 2).
 fn closed_form_2r(q: &[f64], qd: &[f64], mp: f64) -> ([f64; 4], [f64; 2]) {
     let (l1, l2, m1, m2, lc1, lc2, i1, i2, g) = (0.5, 0.4, 6.0, 3.0, 0.25, 0.20, 0.125, 0.04, 9.81);
     let m2p = m2 + mp;
@@ -106,12 +106,12 @@ fn modified_dh_description_of_planar2r_agrees_with_the_closed_form() {
         com: [lc, 0.0, 0.0],
         inertia: [[0.0; 3], [0.0; 3], [0.0, 0.0, i]],
     };
-    let mut c = dh_chain(
+    let c = dh_chain(
         DhConvention::Modified,
         &[link(0.0, 6.0, 0.25, 0.125), link(0.5, 3.0, 0.20, 0.04)],
         &[0.0, 0.0],
-    );
-    c.gravity = [0.0, -9.81, 0.0];
+    )
+    .with_gravity([0.0, -9.81, 0.0]);
     let mut rng = Rng(2);
     for _ in 0..20 {
         let (q, qd) = (rng.vec(2, 3.0), rng.vec(2, 5.0));
@@ -299,8 +299,8 @@ fn energy_is_conserved_to_the_integrators_order() {
 
 #[test]
 fn planar_fast_path_agrees_with_the_spatial_algorithms() {
-    use armsweep::dynamics::planar::{self, Planar};
-    use armsweep::dynamics::scalar::Dual;
+    use armsweep_core::dynamics::Dual;
+    use armsweep_core::dynamics::{planar_path as planar, Planar};
     let mut rng = Rng(6);
     for name in ["planar2r", "planar3r"] {
         let r = builtin(name).unwrap();
@@ -349,7 +349,7 @@ fn planar_fast_path_agrees_with_the_spatial_algorithms() {
 
 #[test]
 fn fixed_size_forward_dynamics_match_the_general_path() {
-    use armsweep::params::{resolve, value::parse_assignment, Settings};
+    use armsweep_study::params::{parse_assignment, resolve, Settings};
     for sets in [
         &["robot=planar2r"][..],
         &["robot=planar3r"],

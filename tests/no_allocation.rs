@@ -7,9 +7,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use armsweep::params::{resolve, value::parse_assignment, Settings};
-use armsweep::schedule::{design, DesignWorkspace, Schedule};
-use armsweep::simulate::{simulate, Workspace};
+use armsweep_core::{design, DesignWorkspace, Schedule};
+use armsweep_core::{simulate, Workspace};
+use armsweep_study::params::{parse_assignment, resolve, Settings};
 
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
@@ -52,7 +52,7 @@ fn count(sets: &[&str]) -> (usize, usize) {
     let simulated = ALLOCATIONS.load(Ordering::Relaxed);
     assert_eq!(
         outcome.status,
-        armsweep::metrics::Status::Ok,
+        armsweep_core::Status::Ok,
         "{}",
         outcome.message
     );

@@ -51,7 +51,7 @@ fn committed_table1_is_current() {
         fresh, committed,
         "results/paper/table1/table1.md is stale: rerun the commands in docs/paper.md"
     );
-    // The paper's trends (MODEL.md section 11), on the fresh numbers.
+    // The paper's trends (docs/model.md section 11), on the fresh numbers.
     let rows: Vec<Vec<f64>> = fresh
         .lines()
         .filter(|l| l.starts_with("| ") && l.contains(" % |"))

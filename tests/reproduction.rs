@@ -1,17 +1,17 @@
-//! The numbers issue 2 requires, with MODEL.md's defaults (planar2r, T = T2 =
+//! The numbers issue 2 requires, with the defaults of docs/model.md (planar2r, T = T2 =
 //! 0.05 s, T1 = 1 ms, t_f = pi, delay 1 with prediction).
 
-use armsweep::metrics::Status;
-use armsweep::params::{resolve, value::parse_assignment, Settings};
+use armsweep_core::Status;
+use armsweep_study::params::{parse_assignment, resolve, Settings};
 
-fn run(sets: &[&str]) -> armsweep::metrics::CaseOutcome {
+fn run(sets: &[&str]) -> armsweep_core::CaseOutcome {
     let mut settings = Settings::new();
     for s in sets {
         let (spec, v) = parse_assignment(s).unwrap();
         settings.insert(spec.name, v);
     }
     let resolved = resolve(&settings).unwrap();
-    armsweep::run_case(&resolved, None)
+    armsweep_core::run_case(&resolved.case, None)
 }
 
 fn assert_rel(name: &str, got: f64, want: f64, tol: f64) {

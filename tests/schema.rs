@@ -4,7 +4,7 @@ mod common;
 
 use std::path::Path;
 
-use armsweep::study;
+use armsweep_study as study;
 use common::armsweep;
 
 fn root() -> &'static Path {
@@ -13,10 +13,11 @@ fn root() -> &'static Path {
 
 #[test]
 fn checked_in_schemas_are_current() {
-    let json = serde_json::to_string_pretty(&armsweep::schema::study_schema()).unwrap() + "\n";
+    let json =
+        serde_json::to_string_pretty(&armsweep_study::schema::study_schema()).unwrap() + "\n";
     let on_disk = std::fs::read_to_string(root().join("schemas/study.schema.json")).unwrap();
     assert!(on_disk == json, "schemas/study.schema.json is stale: run `cargo run --release -- schema > schemas/study.schema.json`");
-    let md = armsweep::schema::results_markdown();
+    let md = armsweep_study::schema::results_markdown();
     let on_disk = std::fs::read_to_string(root().join("schemas/results.md")).unwrap();
     assert!(on_disk == md, "schemas/results.md is stale: run `cargo run --release -- schema --results > schemas/results.md`");
     // `armsweep schema` prints the same.
@@ -26,8 +27,8 @@ fn checked_in_schemas_are_current() {
 
 #[test]
 fn results_description_lists_every_column() {
-    let md = armsweep::schema::results_markdown();
-    for f in armsweep::results::Results::new(2).schema().fields() {
+    let md = armsweep_study::schema::results_markdown();
+    for f in armsweep_study::Results::new(2).schema().fields() {
         assert!(
             md.contains(&format!("| `{}` |", f.name())),
             "{} missing",
@@ -66,18 +67,18 @@ payload_error = 0.1
 
 #[test]
 fn a_study_robot_identical_to_planar2r_gives_identical_numbers() {
-    let s = study::load::parse(Path::new("own.toml"), OWN_2R).unwrap();
+    let s = study::parse(Path::new("own.toml"), OWN_2R).unwrap();
     let own = s.resolve(&s.case(0).unwrap().unwrap()).unwrap();
     assert_eq!(
         own.values[0],
-        ("robot", armsweep::params::Value::Text("my2r".into()))
+        ("robot", armsweep_study::params::Value::Text("my2r".into()))
     );
-    let mut settings = armsweep::params::Settings::new();
-    settings.insert("payload_error", armsweep::params::Value::Float(0.1));
-    let builtin = armsweep::params::resolve(&settings).unwrap();
+    let mut settings = armsweep_study::params::Settings::new();
+    settings.insert("payload_error", armsweep_study::params::Value::Float(0.1));
+    let builtin = armsweep_study::params::resolve(&settings).unwrap();
     let (a, b) = (
-        armsweep::run_case(&own, None),
-        armsweep::run_case(&builtin, None),
+        armsweep_core::run_case(&own.case, None),
+        armsweep_core::run_case(&builtin.case, None),
     );
     assert_eq!(a.msqerr1.to_bits(), b.msqerr1.to_bits());
     assert_eq!(a.msqerr2.to_bits(), b.msqerr2.to_bits());
@@ -109,17 +110,17 @@ vmax = 48
 trajectory.velocity_amplitude = 1.0
 duration = 1.0
 "#;
-    let s = study::load::parse(Path::new("dh.toml"), text).unwrap();
+    let s = study::parse(Path::new("dh.toml"), text).unwrap();
     let r = s.resolve(&s.case(0).unwrap().unwrap()).unwrap();
     assert_eq!(r.case.dof(), 3);
-    let o = armsweep::run_case(&r, None);
-    assert_eq!(o.status, armsweep::metrics::Status::Ok, "{}", o.message);
+    let o = armsweep_core::run_case(&r.case, None);
+    assert_eq!(o.status, armsweep_core::Status::Ok, "{}", o.message);
 }
 
 #[test]
 fn bad_study_robots_are_refused_with_their_location() {
     let err = |text: &str| {
-        study::load::parse(Path::new("r.toml"), text)
+        study::parse(Path::new("r.toml"), text)
             .unwrap_err()
             .to_string()
     };

@@ -1,0 +1,432 @@
+//! The `armsweep` command line: argument definitions, dispatch, exit codes.
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand};
+
+use crate::{analysis, dynamics, params, simulate, study};
+use armsweep_study::params::{parse_assignment, ParamError, Settings};
+
+/// A failed command: bad input (exit code 2) or a failure while working (1).
+#[derive(Debug)]
+pub enum CliError {
+    Input(String),
+    Runtime(String),
+    /// Stop without a message (e.g. stdout closed by `| head`).
+    Quiet,
+}
+
+impl From<ParamError> for CliError {
+    fn from(e: ParamError) -> Self {
+        CliError::Input(e.to_string())
+    }
+}
+
+impl CliError {
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            CliError::Input(_) => 2,
+            CliError::Runtime(_) => 1,
+            CliError::Quiet => 0,
+        }
+    }
+
+    pub fn message(&self) -> &str {
+        match self {
+            CliError::Input(m) | CliError::Runtime(m) => m,
+            CliError::Quiet => "",
+        }
+    }
+}
+
+const ABOUT: &str = "Design-space studies of robot manipulators driven by DC motors.
+
+One case: a rigid serial arm with DC motors (or ideal torque sources), a controller that
+linearises its model about the desired trajectory every period T, discretises it exactly
+and applies the one-step optimal law with state-and-control prediction, and an RK4 plant.
+Results: MSQERR1/MSQERR2 (mean squared joint position/velocity error), peak commands,
+saturation and actuator bandwidths. See docs/model.md for the definitions.";
+
+const EXAMPLES: &str = "Examples:
+  armsweep simulate --set payload_error=0.1
+  armsweep simulate --set actuator=ideal --set control.period=0.025 --json
+  armsweep simulate --set motor.gear_ratio=20,40 --trace trace.parquet
+  armsweep dynamics --set robot=puma560 --set robot.payload=0 --q 0,0,0,0,0,0
+  armsweep params";
+
+#[derive(Parser, Debug)]
+#[command(name = "armsweep", version, about = ABOUT, after_help = EXAMPLES)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// `--set KEY=VALUE`, shared by the commands that take parameters.
+#[derive(clap::Args, Debug, Clone)]
+pub struct SetArgs {
+    /// Set a parameter, e.g. `--set control.period=0.025`, `--set motor.gear_ratio=20,40`
+    /// (per-joint values: one number for every joint or a comma-separated list).
+    /// Repeatable. `armsweep params` lists every KEY with its unit and default.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+impl SetArgs {
+    /// Parses every `--set` into settings; a key given twice is an error.
+    pub fn settings(&self) -> Result<Settings, CliError> {
+        let mut settings = Settings::new();
+        for s in &self.set {
+            let (spec, value) = parse_assignment(s)?;
+            if settings.insert(spec.name, value).is_some() {
+                return Err(CliError::Input(format!(
+                    "`{}`: set more than once; give it once",
+                    spec.name
+                )));
+            }
+        }
+        Ok(settings)
+    }
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run one case and report its figures of merit.
+    ///
+    /// Every parameter not given keeps its default (docs/model.md: planar2r, DC motors,
+    /// T = T2 = 0.05 s, T1 = 0.001 s, t_f = pi s, delay 1 with prediction).
+    #[command(
+        after_help = "Examples:\n  armsweep simulate --set payload_error=0.1\n  armsweep simulate --set payload_error=0.1 --set actuator=ideal --json\n  armsweep simulate --set plant.inductance=true --trace run.csv"
+    )]
+    Simulate {
+        #[command(flatten)]
+        set: SetArgs,
+        /// Print one JSON object (figures, resolved parameters) instead of the summary.
+        #[arg(long)]
+        json: bool,
+        /// Write the time series (t, q, qd, q_d, qd_d, u per joint, every integration
+        /// step) to FILE; `.csv` or `.parquet` picks the format.
+        #[arg(long, value_name = "FILE")]
+        trace: Option<std::path::PathBuf>,
+    },
+    /// Print the rigid linkage's M(q), C(q, qd) and gravity torques at one state.
+    ///
+    /// Motors are excluded; the payload (robot.payload) is included as a point mass at
+    /// the tool point. Use it to check a robot definition against other tools.
+    #[command(
+        after_help = "Examples:\n  armsweep dynamics --q 0.3,-0.5 --qd 1,0\n  armsweep dynamics --set robot=puma560 --set robot.payload=0 --q 0,0,0,0,0,0 --json\n  (a list starting with a minus needs `=`: --q=-0.5,1.0)"
+    )]
+    Dynamics {
+        #[command(flatten)]
+        set: SetArgs,
+        /// Joint positions [rad], comma-separated, one per joint.
+        #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+        q: String,
+        /// Joint velocities [rad/s], comma-separated (default: all zero).
+        #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+        qd: Option<String>,
+        /// Print JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// List the cases a study file expands to, without running them.
+    ///
+    /// Prints CSV (case_id and every varying parameter) on stdout, or writes it to
+    /// --out (.csv or .parquet). The file is checked first: a bad one is refused with
+    /// file:line:column and exit code 2.
+    Expand {
+        /// The study file (TOML).
+        file: std::path::PathBuf,
+        /// Print only how many cases pass the `where` filters.
+        #[arg(long)]
+        count: bool,
+        /// Write the cases to FILE (.csv or .parquet) instead of stdout.
+        #[arg(long, value_name = "FILE")]
+        out: Option<std::path::PathBuf>,
+    },
+    /// Run every case of a study on all cores and write Parquet results.
+    ///
+    /// Results go to results/<study name>/ (part-NNNNN.parquet, _manifest.json, a copy of
+    /// the study file). Interrupted runs continue with --resume: finished parts are kept,
+    /// the cases that were in flight run again, and every case appears exactly once.
+    #[command(
+        after_help = "Examples:\n  armsweep run studies/examples/quickstart.toml\n  armsweep run studies/examples/quickstart.toml --resume\n  armsweep run my.toml --out /data/sweep --threads 2 --quiet"
+    )]
+    Run {
+        /// The study file (TOML).
+        file: std::path::PathBuf,
+        /// Output folder (default: results/<study name>).
+        #[arg(long, value_name = "DIR")]
+        out: Option<std::path::PathBuf>,
+        /// Worker threads (default: all cores). Results are identical for any count.
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Continue an interrupted run of the same study file.
+        #[arg(long)]
+        resume: bool,
+        /// Overwrite results already in the output folder.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
+        /// No progress output or summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Print the JSON Schema of study files (or, with --results, the results columns).
+    ///
+    /// Point your editor at it for completion and checking of study files, e.g. a first
+    /// line `#:schema ./schemas/study.schema.json` (Even Better TOML / taplo). The
+    /// checked-in copies under schemas/ are regenerated with
+    /// `armsweep schema > schemas/study.schema.json` and
+    /// `armsweep schema --results > schemas/results.md`.
+    Schema {
+        /// Print the markdown description of the results columns instead.
+        #[arg(long)]
+        results: bool,
+    },
+    /// Figures (SVG, PNG) and markdown tables from a results folder.
+    ///
+    /// With --x: one figure of --y (default msqerr1) against --x, one line per value of
+    /// --by (comma-separated keys). Without: sensible figures for the study (the paper
+    /// studies get the paper's plots; table1 also gets table1.md beside the paper's
+    /// numbers). Only cases with status ok count; cases sharing x and line are averaged.
+    /// Keys are parameter names (control.period) or column names (bandwidth_loaded_j1).
+    #[command(
+        after_help = "Examples:\n  armsweep report results/fig4 --out results/paper/fig4\n  armsweep report results/quickstart --x trajectory.omega --y msqerr1 --by actuator,control.period"
+    )]
+    Report {
+        /// The results folder (from `armsweep run`).
+        dir: PathBuf,
+        /// Where to write figures and report.md (default: DIR/report).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// The parameter on the x axis.
+        #[arg(long, value_name = "KEY")]
+        x: Option<String>,
+        /// The metric on the y axis (default msqerr1).
+        #[arg(long, value_name = "COLUMN")]
+        y: Option<String>,
+        /// One line per value of these (comma-separated).
+        #[arg(long, value_name = "KEYS")]
+        by: Option<String>,
+        /// Force a log (or, with false, linear) x axis; default: log when the values are
+        /// positive and span at least 20×.
+        #[arg(long, value_name = "BOOL")]
+        log_x: Option<bool>,
+        /// Force a log or linear y axis (same default rule).
+        #[arg(long, value_name = "BOOL")]
+        log_y: Option<bool>,
+    },
+    /// Actuator-bandwidth matching: the least supply that meets a metric threshold.
+    ///
+    /// For each value of --demand (e.g. trajectory.omega) and each group of --by, the
+    /// least value of --supply (e.g. motor.bandwidth, bandwidth_loaded_j1 or
+    /// motor.gear_ratio) whose cases ALL finish ok with METRIC <= THRESHOLD and no
+    /// saturated period (unless --allow-saturation). Rows where no supply suffices say
+    /// so; rows where a larger supply fails again are marked non-monotone. Writes the
+    /// table (stdout, and --out .csv/.parquet) and a log-log figure of the frontier.
+    #[command(
+        after_help = "Example:\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --figure results/bandwidth/frontier"
+    )]
+    Match {
+        /// The results folder.
+        dir: PathBuf,
+        /// What the path demands (x of the frontier).
+        #[arg(long, value_name = "KEY")]
+        demand: String,
+        /// What the actuator supplies (the value to minimise).
+        #[arg(long, value_name = "KEY")]
+        supply: String,
+        /// The figure of merit, e.g. msqerr1.
+        #[arg(long, value_name = "COLUMN")]
+        metric: String,
+        /// Largest acceptable metric.
+        #[arg(long, value_name = "X", allow_hyphen_values = true)]
+        threshold: f64,
+        /// Separate frontiers per value of these (comma-separated).
+        #[arg(long, value_name = "KEYS")]
+        by: Option<String>,
+        /// Count cases with saturated periods as acceptable.
+        #[arg(long)]
+        allow_saturation: bool,
+        /// Also write the table to FILE (.csv or .parquet).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Figure file stem (writes .svg and .png; default DIR/frontier).
+        #[arg(long, value_name = "STEM")]
+        figure: Option<PathBuf>,
+    },
+    /// Measure end-to-end throughput: M default-parameter cases on N threads.
+    ///
+    /// The cases vary only payload_error and the plant side, as a real sweep does (so
+    /// controller schedules are shared); `--mix distinct` gives every case its own
+    /// controller (gear ratio and period vary), the honest worst case. With N > 1 the
+    /// 1-thread figure and the scaling are measured too. The last line is `X cases/s`.
+    #[command(
+        after_help = "Examples:\n  armsweep bench --threads 2\n  armsweep bench --threads 2 --mix distinct\n  armsweep bench --robot puma560 --cases 1000"
+    )]
+    Bench {
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Cases per measurement.
+        #[arg(long, value_name = "M", default_value_t = 10000)]
+        cases: usize,
+        /// Built-in robot.
+        #[arg(long, value_name = "NAME", default_value = "planar2r")]
+        robot: String,
+        /// `shared` (default sweep) or `distinct` (no schedule sharing).
+        #[arg(long, value_name = "MIX", default_value = "shared", value_parser = ["shared", "distinct"])]
+        mix: String,
+    },
+    /// List every parameter with its type, unit, default, allowed range and meaning.
+    Params {
+        /// Print JSON instead of the table.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Command::Simulate { set, json, trace } => {
+            simulate::run(&set.settings()?, json, trace.as_deref())
+        }
+        Command::Dynamics { set, q, qd, json } => {
+            dynamics::run(&set.settings()?, &q, qd.as_deref(), json)
+        }
+        Command::Params { json } => params::run(json),
+        Command::Schema { results } => {
+            if results {
+                print!("{}", armsweep_study::schema::results_markdown());
+            } else {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&armsweep_study::schema::study_schema())
+                        .expect("JSON")
+                );
+            }
+            Ok(())
+        }
+        Command::Report {
+            dir,
+            out,
+            x,
+            y,
+            by,
+            log_x,
+            log_y,
+        } => analysis::report(analysis::ReportArgs {
+            dir,
+            out,
+            x,
+            y,
+            by,
+            log_x,
+            log_y,
+        }),
+        Command::Match {
+            dir,
+            demand,
+            supply,
+            metric,
+            threshold,
+            by,
+            allow_saturation,
+            out,
+            figure,
+        } => analysis::matching(analysis::MatchArgs {
+            dir,
+            demand,
+            supply,
+            metric,
+            threshold,
+            by,
+            allow_saturation,
+            out,
+            figure,
+        }),
+        Command::Bench {
+            threads,
+            cases,
+            robot,
+            mix,
+        } => bench(threads, cases, &robot, &mix),
+        Command::Expand { file, count, out } => study::expand(&file, count, out.as_deref()),
+        Command::Run {
+            file,
+            out,
+            threads,
+            resume,
+            force,
+            quiet,
+        } => study::run(&file, out, threads, resume, force, quiet),
+    }
+}
+
+fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result<(), CliError> {
+    use armsweep_study::bench::{run, Mix};
+    if cases == 0 {
+        return Err(CliError::Input("--cases must be at least 1".into()));
+    }
+    if armsweep_study::robots::builtin(robot).is_none() {
+        return Err(CliError::Input(format!(
+            "--robot {robot}: unknown; built in: {}",
+            armsweep_study::robots::BUILTIN_ROBOTS.join(", ")
+        )));
+    }
+    let mix = if mix == "distinct" {
+        Mix::Distinct
+    } else {
+        Mix::Shared
+    };
+    let cores = cores();
+    let threads = threads_or_all(threads);
+    println!(
+        "armsweep bench: {robot}, {} mix, {cases} cases per measurement, {cores} cores",
+        if mix == Mix::Distinct {
+            "distinct"
+        } else {
+            "shared"
+        }
+    );
+    let report = |r: &armsweep_study::bench::BenchResult| {
+        println!(
+            "{} thread{}: {:.0} cases/s ({:.2} s; schedules designed {}, reused {}; cases not ok {})",
+            r.threads,
+            if r.threads == 1 { "" } else { "s" },
+            r.rate(),
+            r.wall.as_secs_f64(),
+            r.cache.1,
+            r.cache.0,
+            r.not_ok
+        );
+    };
+    let one = if threads > 1 {
+        let r = run(robot, mix, cases, 1).map_err(CliError::Input)?;
+        report(&r);
+        Some(r)
+    } else {
+        None
+    };
+    let r = run(robot, mix, cases, threads).map_err(CliError::Input)?;
+    report(&r);
+    if let Some(one) = one {
+        println!(
+            "scaling 1 -> {threads} threads: {:.2}x",
+            r.rate() / one.rate()
+        );
+    }
+    println!("{:.0} cases/s", r.rate());
+    Ok(())
+}
+
+/// The machine's cores (1 if unknown).
+pub fn cores() -> usize {
+    std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+}
+
+/// `--threads N`, defaulting to every core.
+pub fn threads_or_all(threads: Option<usize>) -> usize {
+    threads.unwrap_or_else(cores).max(1)
+}

@@ -1,0 +1,26 @@
+//! The `armsweep` binary: argument parsing (clap), progress output
+//! (indicatif), human-readable output and exit codes. It only wires the
+//! library crates: armsweep-core (one case), armsweep-study (parameters,
+//! study files, runner, Parquet) and armsweep-report (report and match).
+
+mod analysis;
+mod app;
+mod dynamics;
+mod params;
+mod progress;
+mod simulate;
+mod study;
+
+pub(crate) use app::{threads_or_all, CliError};
+
+use clap::Parser;
+
+fn main() {
+    let parsed = app::Cli::parse();
+    if let Err(e) = app::run(parsed) {
+        if !e.message().is_empty() {
+            eprintln!("error: {}", e.message());
+        }
+        std::process::exit(e.exit_code());
+    }
+}

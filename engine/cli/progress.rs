@@ -1,0 +1,102 @@
+//! How `armsweep run` shows a study's progress: a bar on a terminal, a plain
+//! line every 10 s on a pipe, or nothing with `--quiet`.
+
+use std::io::IsTerminal;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use armsweep_study::{human_duration, Progress, RunPlan, StatusCounts};
+
+pub struct Shown {
+    quiet: bool,
+    bar: Mutex<Option<indicatif::ProgressBar>>,
+    plain: bool,
+    total: Mutex<u64>,
+    start: Instant,
+    last_line: Mutex<Instant>,
+}
+
+impl Shown {
+    pub fn new(quiet: bool) -> Self {
+        Shown {
+            quiet,
+            bar: Mutex::new(None),
+            plain: !quiet && !std::io::stderr().is_terminal(),
+            total: Mutex::new(0),
+            start: Instant::now(),
+            last_line: Mutex::new(Instant::now()),
+        }
+    }
+}
+
+impl Progress for Shown {
+    fn start(&self, plan: &RunPlan) {
+        *self.total.lock().unwrap() = plan.pending;
+        if self.quiet {
+            return;
+        }
+        if plan.parts_done > 0 {
+            eprintln!(
+                "resuming: {} of {} cases already done ({} parts), {} to run",
+                plan.total - plan.pending,
+                plan.total,
+                plan.parts_done,
+                plan.pending
+            );
+        }
+        eprintln!(
+            "study `{}`: {} cases, {} to run on {} thread{}{}",
+            plan.study_name,
+            plan.total,
+            plan.pending,
+            plan.threads,
+            if plan.threads == 1 { "" } else { "s" },
+            plan.estimate_seconds
+                .map(|s| format!(", estimated {}", human_duration(s)))
+                .unwrap_or_default()
+        );
+        if std::io::stderr().is_terminal() {
+            let b = indicatif::ProgressBar::new(plan.pending);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:40} {pos}/{len} cases  {per_sec}  ETA {eta}  {msg}",
+                )
+                .expect("a valid template"),
+            );
+            *self.bar.lock().unwrap() = Some(b);
+        }
+    }
+
+    fn case_done(&self, done: u64, c: StatusCounts) {
+        if let Some(b) = self.bar.lock().unwrap().as_ref() {
+            b.set_position(done);
+            if done % 64 == 0 {
+                b.set_message(format!(
+                    "ok {} diverged {} error {}",
+                    c.ok, c.diverged, c.error
+                ));
+            }
+        } else if self.plain {
+            let total = *self.total.lock().unwrap();
+            let mut last = self.last_line.lock().unwrap();
+            if last.elapsed() >= Duration::from_secs(10) || done == total {
+                *last = Instant::now();
+                let rate = done as f64 / self.start.elapsed().as_secs_f64().max(1e-9);
+                let eta = total.saturating_sub(done) as f64 / rate.max(1e-9);
+                eprintln!(
+                    "{done}/{total} cases, {rate:.0} cases/s, ETA {}, ok {} diverged {} error {}",
+                    human_duration(eta),
+                    c.ok,
+                    c.diverged,
+                    c.error
+                );
+            }
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(b) = self.bar.lock().unwrap().as_ref() {
+            b.finish_and_clear();
+        }
+    }
+}

@@ -1,0 +1,154 @@
+//! `armsweep simulate`: one case, a summary or JSON, optionally a trace.
+
+use std::path::Path;
+
+use serde_json::{json, Map, Value as Json};
+
+use super::CliError;
+use armsweep_core::{Actuation, CaseOutcome, Strategy, TraceSink};
+use armsweep_study::params::{resolve, Resolved, Settings};
+use armsweep_study::{TableFormat, Trace};
+
+pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Result<(), CliError> {
+    if let Some(p) = trace_path {
+        if TableFormat::from_path(p).is_none() {
+            return Err(CliError::Input(format!(
+                "--trace {}: the file name must end in .csv or .parquet",
+                p.display()
+            )));
+        }
+    }
+    let resolved = resolve(settings)?;
+    let mut trace = trace_path.map(|_| Trace::new(resolved.case.dof()));
+    let outcome = armsweep_core::run_case(
+        &resolved.case,
+        trace.as_mut().map(|t| t as &mut dyn TraceSink),
+    );
+    if let (Some(t), Some(p)) = (&trace, trace_path) {
+        t.write(p, control_unit(&resolved))
+            .map_err(|e| CliError::Runtime(format!("writing the trace: {e}")))?;
+    }
+    if as_json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&to_json(&resolved, &outcome))
+                .expect("JSON of plain data")
+        );
+    } else {
+        print_summary(&resolved, &outcome);
+        if let (Some(t), Some(p)) = (&trace, trace_path) {
+            println!("trace: {} rows written to {}", t.rows(), p.display());
+        }
+    }
+    Ok(())
+}
+
+fn control_unit(r: &Resolved) -> &'static str {
+    match r.case.controller.actuation() {
+        Actuation::Ideal => "N m",
+        Actuation::DcMotor(_) => "V",
+    }
+}
+
+/// The JSON object of one case: figures, then every resolved parameter.
+pub fn to_json(r: &Resolved, o: &CaseOutcome) -> Json {
+    // NaN figures (a case that is not ok) become null.
+    let num = |x: f64| if x.is_finite() { json!(x) } else { Json::Null };
+    let list = |v: &[f64]| Json::Array(v.iter().map(|x| num(*x)).collect());
+    let mut obj = Map::new();
+    obj.insert("status".into(), json!(o.status.as_str()));
+    obj.insert("message".into(), json!(o.message));
+    obj.insert("msqerr1".into(), num(o.msqerr1));
+    obj.insert("msqerr2".into(), num(o.msqerr2));
+    obj.insert("max_position_error".into(), num(o.max_position_error));
+    obj.insert("peak_command".into(), list(&o.peak_command));
+    obj.insert("saturated_periods".into(), json!(o.saturated_periods));
+    obj.insert("bandwidth_electrical".into(), list(&o.bandwidth_electrical));
+    obj.insert("bandwidth_no_load".into(), list(&o.bandwidth_no_load));
+    obj.insert("bandwidth_loaded".into(), list(&o.bandwidth_loaded));
+    let params: Map<String, Json> = r
+        .values
+        .iter()
+        .map(|(k, v)| (k.to_string(), serde_json::to_value(v).unwrap()))
+        .collect();
+    obj.insert("parameters".into(), Json::Object(params));
+    obj.insert("notes".into(), json!(r.notes));
+    Json::Object(obj)
+}
+
+fn list(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{x:.4}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn print_summary(r: &Resolved, o: &CaseOutcome) {
+    let c = &r.case;
+    let robot = r
+        .values
+        .iter()
+        .find(|(k, _)| *k == "robot")
+        .map(|(_, v)| v.to_string())
+        .unwrap_or_default();
+    let actuator = if matches!(c.controller.actuation(), Actuation::Ideal) {
+        "ideal actuators"
+    } else {
+        "DC motors"
+    };
+    let strategy = match c.control.strategy {
+        Strategy::NoDelay => "delay 0".to_string(),
+        Strategy::Predict => format!(
+            "delay 1 with prediction (T2 = {} s)",
+            c.control.prediction_step
+        ),
+        Strategy::Stale => "delay 1 without prediction".to_string(),
+    };
+    println!(
+        "{robot}, {actuator}{}: {} periods of T = {} s, T1 = {} s, {strategy}",
+        if c.plant_inductance {
+            " (inductance in the plant)"
+        } else {
+            ""
+        },
+        c.periods,
+        c.control.period,
+        c.step
+    );
+    for note in &r.notes {
+        println!("note: {note}");
+    }
+    println!(
+        "status                  {}{}",
+        o.status.as_str(),
+        if o.message.is_empty() {
+            String::new()
+        } else {
+            format!(": {}", o.message)
+        }
+    );
+    println!("msqerr1                 {:.4e} rad^2", o.msqerr1);
+    println!("msqerr2                 {:.4e} (rad/s)^2", o.msqerr2);
+    println!("max position error      {:.4e} rad", o.max_position_error);
+    println!(
+        "peak command            {} {}",
+        list(&o.peak_command),
+        control_unit(r)
+    );
+    println!(
+        "saturated periods       {} of {}",
+        o.saturated_periods, c.periods
+    );
+    println!(
+        "bandwidth no-load       {} rad/s",
+        list(&o.bandwidth_no_load)
+    );
+    println!(
+        "bandwidth loaded        {} rad/s",
+        list(&o.bandwidth_loaded)
+    );
+    println!(
+        "bandwidth electrical    {} rad/s",
+        list(&o.bandwidth_electrical)
+    );
+}

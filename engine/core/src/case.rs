@@ -1,0 +1,82 @@
+//! The immutable description of one case (Pinocchio's "model" half): the
+//! controller's model, the plant, the trajectory and the numerical settings.
+//! Built once, shared read-only by every thread that simulates it.
+
+use crate::actuator::Motor;
+use crate::model::{Actuation, DynModel};
+use crate::trajectory::Sinusoid;
+
+/// Which state the controller uses for the next command (docs/model.md section 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategy {
+    /// `delay = 0`: `u(k)` from the measured `X(t_k)`, instantly.
+    NoDelay,
+    /// `delay = 1` with prediction: `u(k+1)` from `X_p(t_{k+1})`, integrated by
+    /// RK4 on the controller's model from `X(t_k)` under `u(k)`.
+    Predict,
+    /// `delay = 1` without prediction: `u(k+1)` from the stale `X(t_k)`.
+    Stale,
+}
+
+/// Controller settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlSettings {
+    /// Sampling period T [s].
+    pub period: f64,
+    /// Prediction step T2 [s] (divides T).
+    pub prediction_step: f64,
+    pub strategy: Strategy,
+    /// Position weight wp (joint space, per rad^2).
+    pub q1_position: f64,
+    /// Velocity weight wv (joint space, scaled by T^2).
+    pub q1_velocity: f64,
+    /// Diagonal of Q2 per joint [1/V^2 or 1/(N m)^2].
+    pub q2: Vec<f64>,
+}
+
+/// Everything one case needs, resolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseModel {
+    /// What the controller believes (always eq. 13 or eq. 1, no inductance).
+    pub controller: DynModel,
+    /// What is simulated.
+    pub plant: DynModel,
+    /// Whether the plant integrates the armature current (eqs. 2–3, 3n states).
+    pub plant_inductance: bool,
+    pub trajectory: Sinusoid,
+    pub control: ControlSettings,
+    /// Plant integration step T1 [s].
+    pub step: f64,
+    /// Number of control periods N_f = round(t_f / T).
+    pub periods: usize,
+    /// T / T1 (integer).
+    pub steps_per_period: usize,
+    /// T / T2 (integer).
+    pub prediction_steps: usize,
+    /// The configured (nominal) motors: the reported bandwidths describe
+    /// them, and they drive the models when actuation is DC motors.
+    pub motors: Vec<Motor>,
+}
+
+impl CaseModel {
+    pub fn dof(&self) -> usize {
+        self.controller.dof()
+    }
+
+    /// The plant's motors (the configured ones unless overridden plant-side).
+    pub fn plant_motors(&self) -> &[Motor] {
+        match self.plant.actuation() {
+            Actuation::DcMotor(m) => m,
+            Actuation::Ideal => &self.motors,
+        }
+    }
+
+    /// Length of the plant's state vector (2n, or 3n with inductance).
+    pub fn plant_state_len(&self) -> usize {
+        if self.plant_inductance {
+            3 * self.dof()
+        } else {
+            2 * self.dof()
+        }
+    }
+}

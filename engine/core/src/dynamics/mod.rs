@@ -1,0 +1,29 @@
+//! Rigid-linkage dynamics (docs/model.md, section 1): the chain description
+//! (planar, standard and modified DH), recursive Newton–Euler inverse
+//! dynamics, the composite-rigid-body mass matrix, the planar fast path,
+//! kinematics and energies, and the dual numbers that differentiate them.
+
+mod chain;
+mod crba;
+mod kinematics;
+mod planar;
+mod rnea;
+mod scalar;
+mod spatial;
+pub(crate) mod trig;
+
+pub use chain::{
+    add_point_inertia, dh_chain, planar_chain, Body, Chain, DhConvention, DhLink, JointFrame,
+    PlanarLink, GRAVITY, MAX_DOF,
+};
+pub use crba::crba;
+pub use kinematics::{body_poses, kinetic_energy, potential_energy, tool_position};
+pub use planar::{bias_and_mass, FixedPlanar, Planar};
+pub use rnea::{rnea, Gravity};
+pub use scalar::{Dual, Real};
+pub use spatial::Mat3;
+
+/// The planar algorithms by name (`planar::rnea`, `planar::mass`), beside the spatial ones.
+pub mod planar_path {
+    pub use super::planar::{bias_and_mass, mass, rnea};
+}

@@ -1,0 +1,67 @@
+//! armsweep-core: one case of an armsweep study, from the arm's description
+//! to its figures of merit. Depends on faer (and thiserror) only.
+//!
+//! A case (docs/model.md) is a rigid serial linkage driven by DC motors or
+//! ideal torque sources, a controller that linearises its model about the
+//! desired trajectory once per sampling period, discretises it exactly
+//! (zero-order hold) and applies the one-step optimal law with
+//! state-and-control prediction across one period of computation delay, and
+//! the plant integrated by classic RK4.
+//!
+//! The split follows Pinocchio's: an immutable [`CaseModel`] (arm, motors,
+//! controller settings) and its designed [`Schedule`] are shared read-only by
+//! every thread; mutable buffers live in per-thread workspaces
+//! ([`DesignWorkspace`], [`Workspace`]) passed to free functions
+//! ([`design`], [`simulate`]). Neither the design loop nor the simulation
+//! loop allocates.
+//!
+//! ```no_run
+//! # fn case() -> armsweep_core::CaseModel { unimplemented!() }
+//! let case: armsweep_core::CaseModel = case(); // built by armsweep-study from parameters
+//! let outcome = armsweep_core::run_case(&case, None);
+//! println!("MSQERR1 = {:e} rad^2", outcome.msqerr1);
+//! ```
+
+pub mod dynamics;
+
+mod actuator;
+mod case;
+mod discretise;
+mod expm;
+mod integrate;
+mod linearise;
+mod metrics;
+mod model;
+mod schedule;
+mod schedule_cache;
+mod simulate;
+mod small_linalg;
+mod trajectory;
+
+pub use actuator::Motor;
+pub use case::{CaseModel, ControlSettings, Strategy};
+pub use discretise::Discretiser;
+pub use expm::{expm, ExpmError, ExpmWorkspace};
+pub use integrate::Rk4;
+pub use linearise::{linearise, AffineModel};
+pub use metrics::{CaseOutcome, ErrorAccumulator, Status};
+pub use model::{Actuation, DynModel, SingularMass};
+pub use schedule::{design, desired_state, weights, DesignError, DesignWorkspace, Schedule};
+pub use schedule_cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
+pub use simulate::{bandwidths, design_failure, simulate, TraceSink, Workspace, DIVERGENCE_LIMIT};
+pub use small_linalg::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
+pub use trajectory::Sinusoid;
+
+/// Designs and simulates one case from scratch (allocating its buffers); the
+/// convenience entry point for single runs. Sweeps use [`ScheduleCache`] and
+/// reuse workspaces instead.
+pub fn run_case(case: &CaseModel, trace: Option<&mut dyn TraceSink>) -> CaseOutcome {
+    let n = case.dof();
+    let mut schedule = Schedule::new(n, case.periods);
+    let mut dws = DesignWorkspace::new(n);
+    let mut ws = Workspace::new(n);
+    match design(case, &mut dws, &mut schedule) {
+        Ok(()) => simulate(case, &schedule, &mut ws, trace),
+        Err(e) => design_failure(case, e.to_string()),
+    }
+}

@@ -1,0 +1,96 @@
+//! Linearisation of the controller's model about a nominal point (docs/model.md
+//! section 5): `Xdot ≈ A X + B u + w`, with exact Jacobians from forward-mode
+//! dual numbers run through the model's inverse dynamics.
+//!
+//! With `u = inverse(X, acc)` and `∂u/∂acc = diag(1/g) Ms` (see
+//! [`DynModel::mass`]), forward dynamics is `acc = Ms^-1 g ⊙ (u - bias(X))`,
+//! so at the nominal point `∂acc/∂X = -Ms^-1 diag(g) ∂u/∂X` (acceleration
+//! held at its nominal value) and `∂acc/∂u = Ms^-1 diag(g)`.
+
+use crate::dynamics::Dual;
+use crate::dynamics::MAX_DOF;
+use crate::model::{DynModel, SingularMass};
+use crate::small_linalg::{cholesky_in_place, cholesky_solve};
+
+/// The affine model at one nominal point. Row-major: `a` is 2n×2n, `b` 2n×n.
+#[derive(Clone, Debug)]
+pub struct AffineModel {
+    pub a: Vec<f64>,
+    pub b: Vec<f64>,
+    pub w: Vec<f64>,
+    /// The nominal control `u0` (length n).
+    pub u0: Vec<f64>,
+}
+
+impl AffineModel {
+    pub fn zeros(n: usize) -> Self {
+        AffineModel {
+            a: vec![0.0; 4 * n * n],
+            b: vec![0.0; 2 * n * n],
+            w: vec![0.0; 2 * n],
+            u0: vec![0.0; n],
+        }
+    }
+}
+
+/// Linearises `model` at state `x0 = [pos; vel]` with nominal model
+/// acceleration `acc0`; `u0` is computed by inverse dynamics. No allocation.
+pub fn linearise(
+    model: &DynModel,
+    x0: &[f64],
+    acc0: &[f64],
+    out: &mut AffineModel,
+) -> Result<(), SingularMass> {
+    let n = model.dof();
+    let nx = 2 * n;
+    let (pos, vel) = x0.split_at(n);
+    model.inverse(pos, vel, acc0, &mut out.u0);
+
+    let mut mass = [0.0; MAX_DOF * MAX_DOF];
+    model.mass(pos, &mut mass[..n * n]);
+    cholesky_in_place(n, &mut mass[..n * n])?;
+
+    out.a.iter_mut().for_each(|v| *v = 0.0);
+    out.b.iter_mut().for_each(|v| *v = 0.0);
+    for i in 0..n {
+        out.a[i * nx + n + i] = 1.0; // d(pos)/dt = vel
+    }
+    let mut dp = [Dual::default(); MAX_DOF];
+    let mut dv = [Dual::default(); MAX_DOF];
+    let mut da = [Dual::default(); MAX_DOF];
+    for j in 0..n {
+        da[j] = Dual::new(acc0[j], 0.0);
+    }
+    let mut du = [Dual::default(); MAX_DOF];
+    let mut col = [0.0; MAX_DOF];
+    for k in 0..nx {
+        for j in 0..n {
+            dp[j] = Dual::new(pos[j], if k == j { 1.0 } else { 0.0 });
+            dv[j] = Dual::new(vel[j], if k == n + j { 1.0 } else { 0.0 });
+        }
+        model.inverse(&dp[..n], &dv[..n], &da[..n], &mut du[..n]);
+        for i in 0..n {
+            col[i] = -model.input_gain(i) * du[i].eps;
+        }
+        cholesky_solve(n, &mass[..n * n], &mut col[..n]);
+        for i in 0..n {
+            out.a[(n + i) * nx + k] = col[i];
+        }
+    }
+    for k in 0..n {
+        col[..n].iter_mut().for_each(|v| *v = 0.0);
+        col[k] = model.input_gain(k);
+        cholesky_solve(n, &mass[..n * n], &mut col[..n]);
+        for i in 0..n {
+            out.b[(n + i) * n + k] = col[i];
+        }
+    }
+    // w = f(x0, u0) - A x0 - B u0, with f(x0, u0) = [vel; acc0].
+    for i in 0..nx {
+        let f = if i < n { vel[i] } else { acc0[i - n] };
+        let ax: f64 = (0..nx).map(|k| out.a[i * nx + k] * x0[k]).sum();
+        let bu: f64 = (0..n).map(|k| out.b[i * n + k] * out.u0[k]).sum();
+        out.w[i] = f - ax - bu;
+    }
+    Ok(())
+}

@@ -1,0 +1,98 @@
+//! Figures of merit of one case (docs/model.md section 9).
+
+/// How a case ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    Diverged,
+    Error,
+}
+
+impl Status {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Diverged => "diverged",
+            Status::Error => "error",
+        }
+    }
+}
+
+/// Running sums of the tracking errors, sampled at every integration step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ErrorAccumulator {
+    pub samples: u64,
+    pub sum_position_sq: f64,
+    pub sum_velocity_sq: f64,
+    pub max_position_error: f64,
+}
+
+impl ErrorAccumulator {
+    /// Adds one sample: joint-space position and velocity errors.
+    #[inline]
+    pub fn add(&mut self, dq: &[f64], dqd: &[f64]) {
+        let mut p = 0.0;
+        let mut v = 0.0;
+        for j in 0..dq.len() {
+            p += dq[j] * dq[j];
+            v += dqd[j] * dqd[j];
+            self.max_position_error = self.max_position_error.max(dq[j].abs());
+        }
+        self.sum_position_sq += p;
+        self.sum_velocity_sq += v;
+        self.samples += 1;
+    }
+
+    /// MSQERR1 [rad^2].
+    pub fn msqerr1(&self) -> f64 {
+        self.sum_position_sq / self.samples as f64
+    }
+
+    /// MSQERR2 [(rad/s)^2].
+    pub fn msqerr2(&self) -> f64 {
+        self.sum_velocity_sq / self.samples as f64
+    }
+}
+
+/// The reported result of one case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CaseOutcome {
+    pub status: Status,
+    /// Empty when ok; otherwise what happened and when.
+    pub message: String,
+    /// Mean squared joint position error [rad^2] (NaN unless ok).
+    pub msqerr1: f64,
+    /// Mean squared joint velocity error [(rad/s)^2] (NaN unless ok).
+    pub msqerr2: f64,
+    /// Largest |q_j - q_d,j| over all samples and joints [rad] (NaN unless ok).
+    pub max_position_error: f64,
+    /// Peak |command| per joint before clipping [V or N m].
+    pub peak_command: Vec<f64>,
+    /// Control periods in which any joint's command was clipped.
+    pub saturated_periods: u32,
+    /// Ra/La per joint [rad/s].
+    pub bandwidth_electrical: Vec<f64>,
+    /// (Bm + Ki Kb/Ra)/Jm per joint [rad/s].
+    pub bandwidth_no_load: Vec<f64>,
+    /// (Bm + Ki Kb/Ra)/(Jm + M_jj(q_ref)/Kg^2) per joint [rad/s].
+    pub bandwidth_loaded: Vec<f64>,
+}
+
+impl CaseOutcome {
+    /// A case that produced no figures (status `error`): NaN errors, no
+    /// per-joint values, zero saturated periods.
+    pub fn failed(message: String) -> Self {
+        CaseOutcome {
+            status: Status::Error,
+            message,
+            msqerr1: f64::NAN,
+            msqerr2: f64::NAN,
+            max_position_error: f64::NAN,
+            peak_command: Vec::new(),
+            saturated_periods: 0,
+            bandwidth_electrical: Vec::new(),
+            bandwidth_no_load: Vec::new(),
+            bandwidth_loaded: Vec::new(),
+        }
+    }
+}

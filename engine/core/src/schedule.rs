@@ -1,0 +1,202 @@
+//! The controller's design along the nominal trajectory (docs/model.md sections
+//! 5–6): for every control period k, linearise at `X_d(t_k)`, discretise
+//! exactly (Φ, Γ, d) and form the one-step optimal gain
+//! `K = -(Γᵀ Q1 Γ + Q2)^-1 Γᵀ Q1`. The law
+//! `u(k) = K (Φ X + d - X_d(k+1))` is stored as feedback `K Φ` plus
+//! feedforward `K (d - X_d(k+1))`.
+//!
+//! Depends only on the controller's model, the trajectory and the control
+//! settings — never on the plant — so cases that differ only plant-side can
+//! share one schedule.
+
+use crate::case::{CaseModel, ControlSettings};
+use crate::discretise::Discretiser;
+use crate::dynamics::MAX_DOF;
+use crate::linearise::{linearise, AffineModel};
+use crate::model::DynModel;
+use crate::small_linalg::{cholesky_in_place, cholesky_solve};
+use crate::trajectory::Sinusoid;
+
+/// Per-period feedback and feedforward terms of the control law.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Schedule {
+    n: usize,
+    periods: usize,
+    /// `K Φ` per period, n×2n row-major each.
+    feedback: Vec<f64>,
+    /// `K (d - X_d(k+1))` per period, n each.
+    feedforward: Vec<f64>,
+    /// The nominal control `u0` at t = 0 (inverse dynamics of the trajectory).
+    pub u0_at_start: Vec<f64>,
+}
+
+/// Why a schedule could not be designed.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum DesignError {
+    #[error("the controller's mass matrix is not positive definite at t = {t} s")]
+    SingularMass { t: f64 },
+    #[error(
+        "the matrix exponential failed (non-finite or singular Padé denominator) at t = {t} s"
+    )]
+    Expm { t: f64 },
+    #[error("Γ'Q1Γ + Q2 is singular at t = {t} s: raise control.q1_position/q1_velocity or set control.q2 > 0")]
+    SingularGain { t: f64 },
+}
+
+impl Schedule {
+    pub fn new(n: usize, periods: usize) -> Self {
+        Schedule {
+            n,
+            periods,
+            feedback: vec![0.0; periods * 2 * n * n],
+            feedforward: vec![0.0; periods * n],
+            u0_at_start: vec![0.0; n],
+        }
+    }
+
+    pub fn periods(&self) -> usize {
+        self.periods
+    }
+
+    /// Heap memory held [bytes].
+    pub fn size_bytes(&self) -> usize {
+        8 * (self.feedback.len() + self.feedforward.len() + self.u0_at_start.len())
+    }
+
+    /// `u = K Φ x + K (d - X_d(k+1))` for period `k` (unclipped command).
+    #[inline]
+    pub fn command(&self, k: usize, x: &[f64], u: &mut [f64]) {
+        let n = self.n;
+        let nx = 2 * n;
+        let fb = &self.feedback[k * n * nx..(k + 1) * n * nx];
+        let ff = &self.feedforward[k * n..(k + 1) * n];
+        for i in 0..n {
+            let row = &fb[i * nx..(i + 1) * nx];
+            let mut s = ff[i];
+            for j in 0..nx {
+                s += row[j] * x[j];
+            }
+            u[i] = s;
+        }
+    }
+}
+
+/// Buffers for [`design`].
+pub struct DesignWorkspace {
+    n: usize,
+    affine: AffineModel,
+    discretiser: Discretiser,
+}
+
+impl DesignWorkspace {
+    pub fn new(n: usize) -> Self {
+        DesignWorkspace {
+            n,
+            affine: AffineModel::zeros(n),
+            discretiser: Discretiser::new(2 * n, n),
+        }
+    }
+}
+
+/// Desired model state `X_d(t)` and model acceleration (joint values times
+/// the model's scale: `Kg` for DC motors).
+pub fn desired_state(model: &DynModel, traj: &Sinusoid, t: f64, x: &mut [f64], acc: &mut [f64]) {
+    let n = model.dof();
+    let (mut q, mut qd, mut qdd) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
+    traj.eval(t, &mut q[..n], &mut qd[..n], &mut qdd[..n]);
+    for j in 0..n {
+        let s = model.scale(j);
+        x[j] = s * q[j];
+        x[n + j] = s * qd[j];
+        acc[j] = s * qdd[j];
+    }
+}
+
+/// Designs the whole schedule into `out` (sized by [`Schedule::new`]).
+/// Allocates nothing.
+pub fn design(
+    case: &CaseModel,
+    ws: &mut DesignWorkspace,
+    out: &mut Schedule,
+) -> Result<(), DesignError> {
+    let model = &case.controller;
+    let n = model.dof();
+    debug_assert_eq!(ws.n, n);
+    let nx = 2 * n;
+    let control = &case.control;
+    let t_period = control.period;
+    let (q1_pos, q1_vel) = weights(model, control);
+    let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
+    let (mut x_next, mut acc_next) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
+    for k in 0..out.periods {
+        let t = k as f64 * t_period;
+        desired_state(model, &case.trajectory, t, &mut x0[..nx], &mut acc0[..n]);
+        linearise(model, &x0[..nx], &acc0[..n], &mut ws.affine)
+            .map_err(|_| DesignError::SingularMass { t })?;
+        if k == 0 {
+            out.u0_at_start.copy_from_slice(&ws.affine.u0);
+        }
+        let aff = &ws.affine;
+        ws.discretiser
+            .discretise(&aff.a, &aff.b, &aff.w, t_period)
+            .map_err(|_| DesignError::Expm { t })?;
+        let z = &ws.discretiser;
+        // G = Γᵀ Q1 Γ + Q2 (n×n), H = Γᵀ Q1 (n×2n)
+        let mut g = [0.0; MAX_DOF * MAX_DOF];
+        let mut h = [0.0; MAX_DOF * 2 * MAX_DOF];
+        for i in 0..n {
+            for r in 0..nx {
+                let q = if r < n { q1_pos[r] } else { q1_vel[r - n] };
+                h[i * nx + r] = z.gamma(r, i) * q;
+            }
+        }
+        for i in 0..n {
+            for j in 0..n {
+                g[i * n + j] = (0..nx).map(|r| h[i * nx + r] * z.gamma(r, j)).sum::<f64>();
+            }
+            g[i * n + i] += control.q2[i];
+        }
+        cholesky_in_place(n, &mut g[..n * n]).map_err(|_| DesignError::SingularGain { t })?;
+        // K = -G^-1 H, column by column of H.
+        let mut gain = [0.0; MAX_DOF * 2 * MAX_DOF];
+        let mut col = [0.0; MAX_DOF];
+        for r in 0..nx {
+            for i in 0..n {
+                col[i] = -h[i * nx + r];
+            }
+            cholesky_solve(n, &g[..n * n], &mut col[..n]);
+            for i in 0..n {
+                gain[i * nx + r] = col[i];
+            }
+        }
+        // Feedback K Φ and feedforward K (d - X_d(k+1)).
+        desired_state(
+            model,
+            &case.trajectory,
+            t + t_period,
+            &mut x_next[..nx],
+            &mut acc_next[..n],
+        );
+        let fb = &mut out.feedback[k * n * nx..(k + 1) * n * nx];
+        let ff = &mut out.feedforward[k * n..(k + 1) * n];
+        for i in 0..n {
+            let krow = &gain[i * nx..(i + 1) * nx];
+            for j in 0..nx {
+                fb[i * nx + j] = (0..nx).map(|r| krow[r] * z.phi(r, j)).sum::<f64>();
+            }
+            ff[i] = (0..nx).map(|r| krow[r] * (z.d(r) - x_next[r])).sum::<f64>();
+        }
+    }
+    Ok(())
+}
+
+/// Diagonal of Q1 in model coordinates: `S^-1 diag(wp I, wv T^2 I) S^-1`.
+pub fn weights(model: &DynModel, control: &ControlSettings) -> ([f64; MAX_DOF], [f64; MAX_DOF]) {
+    let (mut pos, mut vel) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+    for j in 0..model.dof() {
+        let s2 = model.scale(j).powi(2);
+        pos[j] = control.q1_position / s2;
+        vel[j] = control.q1_velocity * control.period * control.period / s2;
+    }
+    (pos, vel)
+}

@@ -1,0 +1,137 @@
+//! A shared cache of designed schedules (Φ, Γ, d, K along the trajectory).
+//!
+//! A schedule depends only on the controller's model, the trajectory, the
+//! period and weights, and the number of periods — never on the plant. Cases
+//! that differ only plant-side (payload error, inductance, plant-side
+//! overrides, delay and prediction variants) therefore share one design.
+//!
+//! The key is the exact bit pattern of every input the design reads, so a
+//! cached schedule is bit-identical to a fresh one. Memory is bounded: when a
+//! new schedule would exceed the budget the cache is emptied (cheap, and it
+//! changes no result).
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use crate::case::CaseModel;
+use crate::model::Actuation;
+use crate::schedule::{design, DesignError, DesignWorkspace, Schedule};
+
+/// The exact inputs of a design, as bits.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct ScheduleKey(Vec<u64>);
+
+impl ScheduleKey {
+    pub fn of(case: &CaseModel) -> Self {
+        let mut k: Vec<u64> = Vec::with_capacity(64);
+        let mut f = |x: f64| k.push(x.to_bits());
+        let c = &case.controller;
+        for (j, b) in c.chain().joints.iter().zip(&c.chain().bodies) {
+            j.rotation.iter().flatten().for_each(|v| f(*v));
+            j.origin.iter().for_each(|v| f(*v));
+            f(b.mass);
+            b.com.iter().for_each(|v| f(*v));
+            b.inertia.iter().flatten().for_each(|v| f(*v));
+        }
+        c.chain().friction.iter().for_each(|v| f(*v));
+        c.chain().gravity.iter().for_each(|v| f(*v));
+        match c.actuation() {
+            Actuation::Ideal => f(0.0),
+            Actuation::DcMotor(motors) => {
+                f(1.0);
+                for m in motors {
+                    // La and Vmax do not enter the design.
+                    for v in [m.ra, m.ki, m.kb, m.jm, m.bm, m.kg] {
+                        f(v);
+                    }
+                }
+            }
+        }
+        let t = &case.trajectory;
+        for v in t.amplitude.iter().chain(&t.centre).chain(&t.phase) {
+            f(*v);
+        }
+        f(t.omega);
+        let ctl = &case.control;
+        for v in [ctl.period, ctl.q1_position, ctl.q1_velocity] {
+            f(v);
+        }
+        ctl.q2.iter().for_each(|v| f(*v));
+        k.push(case.periods as u64);
+        k.push(c.dof() as u64);
+        ScheduleKey(k)
+    }
+}
+
+/// Designed schedules shared by all threads of a run.
+pub struct ScheduleCache {
+    inner: Mutex<Inner>,
+    budget_bytes: usize,
+}
+
+struct Inner {
+    map: HashMap<ScheduleKey, Arc<Schedule>>,
+    bytes: usize,
+    hits: u64,
+    misses: u64,
+}
+
+/// The default memory budget of a cache [bytes].
+pub const DEFAULT_BUDGET: usize = 256 << 20;
+
+impl Default for ScheduleCache {
+    fn default() -> Self {
+        ScheduleCache::with_budget(DEFAULT_BUDGET)
+    }
+}
+
+impl ScheduleCache {
+    pub fn with_budget(budget_bytes: usize) -> Self {
+        ScheduleCache {
+            inner: Mutex::new(Inner {
+                map: HashMap::new(),
+                bytes: 0,
+                hits: 0,
+                misses: 0,
+            }),
+            budget_bytes,
+        }
+    }
+
+    /// The schedule of `case`: cached, or designed now (outside the lock) and
+    /// remembered. Design failures are not cached.
+    pub fn get_or_design(
+        &self,
+        case: &CaseModel,
+        ws: &mut DesignWorkspace,
+    ) -> Result<Arc<Schedule>, DesignError> {
+        let key = ScheduleKey::of(case);
+        {
+            let mut inner = self.inner.lock().unwrap();
+            if let Some(s) = inner.map.get(&key).cloned() {
+                inner.hits += 1;
+                return Ok(s);
+            }
+            inner.misses += 1;
+        }
+        let mut schedule = Schedule::new(case.dof(), case.periods);
+        design(case, ws, &mut schedule)?;
+        let schedule = Arc::new(schedule);
+        let size = schedule.size_bytes();
+        let mut inner = self.inner.lock().unwrap();
+        if inner.bytes + size > self.budget_bytes {
+            inner.map.clear();
+            inner.bytes = 0;
+        }
+        if size <= self.budget_bytes && inner.map.insert(key, schedule.clone()).is_none() {
+            inner.bytes += size;
+        }
+        Ok(schedule)
+    }
+
+    /// (hits, misses) so far.
+    pub fn stats(&self) -> (u64, u64) {
+        let inner = self.inner.lock().unwrap();
+        (inner.hits, inner.misses)
+    }
+}

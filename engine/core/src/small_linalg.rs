@@ -1,0 +1,158 @@
+//! Tiny dense solvers for the n×n (n ≤ 12) symmetric positive-definite systems
+//! of the integration hot loop, on caller-provided row-major slices.
+//!
+//! faer handles the larger design-time algebra (matrix exponential); at
+//! n = 2…6 its general machinery costs more than the arithmetic, so the
+//! mass-matrix solves that run four times per RK4 step live here.
+
+/// A matrix that should be symmetric positive definite is not: the first
+/// non-positive (or non-finite) pivot of its factorisation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("the matrix is not positive definite (pivot {pivot} is not positive)")]
+pub struct NotPositiveDefinite {
+    /// Row of the failing pivot (0-based).
+    pub pivot: usize,
+}
+
+/// In-place Cholesky `A = L Lᵀ` of the n×n row-major `a` (lower triangle
+/// written with `L`). Fails with the index of the first non-positive pivot.
+pub fn cholesky_in_place(n: usize, a: &mut [f64]) -> Result<(), NotPositiveDefinite> {
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d -= a[j * n + k] * a[j * n + k];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return Err(NotPositiveDefinite { pivot: j });
+        }
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    Ok(())
+}
+
+/// Solves `L Lᵀ x = b` in place, `l` from [`cholesky_in_place`].
+pub fn cholesky_solve(n: usize, l: &[f64], b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+/// Solves the SPD system `A x = b` in place (`a` is overwritten), failing
+/// with the index of the first non-positive pivot. n = 1 and 2 take closed
+/// forms (the hot path of planar arms; n = 2 by the determinant, one
+/// division); larger n use [`cholesky_in_place`] and [`cholesky_solve`].
+#[inline]
+pub fn solve_spd(n: usize, a: &mut [f64], b: &mut [f64]) -> Result<(), NotPositiveDefinite> {
+    match n {
+        1 => {
+            if !(a[0] > 0.0) || !a[0].is_finite() {
+                return Err(NotPositiveDefinite { pivot: 0 });
+            }
+            b[0] /= a[0];
+            Ok(())
+        }
+        2 => {
+            // Symmetric 2×2 by its determinant: one division on the critical path.
+            let det = a[0] * a[3] - a[1] * a[2];
+            if !(a[0] > 0.0) || !a[0].is_finite() {
+                return Err(NotPositiveDefinite { pivot: 0 });
+            }
+            if !(det > 0.0) || !det.is_finite() {
+                return Err(NotPositiveDefinite { pivot: 1 });
+            }
+            let inv = 1.0 / det;
+            let (b0, b1) = (b[0], b[1]);
+            b[0] = (a[3] * b0 - a[1] * b1) * inv;
+            b[1] = (a[0] * b1 - a[2] * b0) * inv;
+            Ok(())
+        }
+        _ => {
+            cholesky_in_place(n, a)?;
+            cholesky_solve(n, a, b);
+            Ok(())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_a_known_spd_system() {
+        let a0 = [4.0, 2.0, 0.6, 2.0, 5.0, 1.0, 0.6, 1.0, 3.0];
+        let x_true = [1.0, -2.0, 0.5];
+        let mut b = [0.0; 3];
+        for i in 0..3 {
+            b[i] = (0..3).map(|j| a0[i * 3 + j] * x_true[j]).sum();
+        }
+        let mut l = a0;
+        cholesky_in_place(3, &mut l).unwrap();
+        cholesky_solve(3, &l, &mut b);
+        for i in 0..3 {
+            assert!((b[i] - x_true[i]).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn solve_spd_agrees_with_cholesky_for_every_size() {
+        for n in 1..=4 {
+            // A = L Lᵀ + I with a fixed L: SPD.
+            let mut a0 = vec![0.0; n * n];
+            for i in 0..n {
+                for j in 0..n {
+                    a0[i * n + j] = (0..n)
+                        .map(|k| {
+                            (0.3 + i as f64 * 0.7 - k as f64 * 0.2)
+                                * (0.3 + j as f64 * 0.7 - k as f64 * 0.2)
+                        })
+                        .sum::<f64>()
+                        + if i == j { 1.0 } else { 0.0 };
+                }
+            }
+            let b0: Vec<f64> = (0..n).map(|i| 1.0 - 0.5 * i as f64).collect();
+            let (mut a, mut b) = (a0.clone(), b0.clone());
+            solve_spd(n, &mut a, &mut b).unwrap();
+            for i in 0..n {
+                let r: f64 = (0..n).map(|j| a0[i * n + j] * b[j]).sum::<f64>() - b0[i];
+                assert!(r.abs() < 1e-13, "n = {n}: residual {r}");
+            }
+        }
+        assert_eq!(
+            solve_spd(2, &mut [1.0, 2.0, 2.0, 1.0], &mut [1.0, 1.0]),
+            Err(NotPositiveDefinite { pivot: 1 })
+        );
+        assert_eq!(
+            solve_spd(1, &mut [0.0], &mut [1.0]),
+            Err(NotPositiveDefinite { pivot: 0 })
+        );
+    }
+
+    #[test]
+    fn rejects_an_indefinite_matrix() {
+        let mut a = [1.0, 2.0, 2.0, 1.0];
+        assert_eq!(
+            cholesky_in_place(2, &mut a),
+            Err(NotPositiveDefinite { pivot: 1 })
+        );
+    }
+}

@@ -1,0 +1,69 @@
+//! What can go wrong while reading results back and drawing from them.
+
+use std::path::PathBuf;
+
+use armsweep_study::WriteError;
+
+/// A report or match that could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{} is not a results folder: no readable {}", dir.display(), manifest.display())]
+    NotResults { dir: PathBuf, manifest: PathBuf },
+    #[error("{}: the results hold no rows", dir.display())]
+    Empty { dir: PathBuf },
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: {source}", path.display())]
+    Parquet {
+        path: PathBuf,
+        source: parquet::errors::ParquetError,
+    },
+    #[error("{}: {source}", path.display())]
+    Arrow {
+        path: PathBuf,
+        source: arrow::error::ArrowError,
+    },
+    #[error("column {column}: {source}")]
+    Column {
+        column: String,
+        source: arrow::error::ArrowError,
+    },
+    #[error("no column `{key}` in the results{hint}")]
+    NoColumn { key: String, hint: String },
+    #[error("`{column}` is not numeric{role}")]
+    NotNumeric { column: String, role: &'static str },
+    #[error("no case with status ok and a finite `{column}` to plot")]
+    NothingToPlot { column: String },
+    #[error("{}: drawing failed: {message}", path.display())]
+    Draw { path: PathBuf, message: String },
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+impl ReportError {
+    /// Whether the user's input (folder or keys) is to blame rather than a
+    /// failure while working.
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            ReportError::NotResults { .. }
+                | ReportError::Empty { .. }
+                | ReportError::NoColumn { .. }
+                | ReportError::NotNumeric { .. }
+                | ReportError::NothingToPlot { .. }
+                | ReportError::Parquet { .. }
+                | ReportError::Arrow { .. }
+                | ReportError::Column { .. }
+        )
+    }
+
+    pub(crate) fn not_numeric(column: &str, role: &'static str) -> Self {
+        ReportError::NotNumeric {
+            column: column.to_string(),
+            role,
+        }
+    }
+}

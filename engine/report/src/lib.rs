@@ -1,0 +1,19 @@
+//! armsweep-report: reading a results folder back and answering questions
+//! with it.
+//!
+//! - [`ResultsTable`]: every part of a folder as named numeric or text
+//!   columns, with units from the Parquet metadata.
+//! - [`report`]: figures (SVG and PNG, via plotters) and markdown tables of a
+//!   metric against a parameter, one line per group.
+//! - [`frontier`]: actuator-bandwidth matching (`armsweep match`).
+//!
+//! Errors are [`ReportError`]s; nothing here prints.
+
+mod error;
+pub mod frontier;
+pub mod plot;
+pub mod report;
+mod table;
+
+pub use error::ReportError;
+pub use table::{format_number, Column, ResultsTable};

@@ -1,0 +1,233 @@
+//! A results folder loaded into memory as named numeric or text columns.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use arrow::array::{Array, AsArray};
+use arrow::datatypes::{DataType, Float64Type};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+use armsweep_study::{Manifest, MANIFEST_FILE};
+
+use crate::ReportError;
+
+/// One column: numbers (nulls as NaN) or text (nulls as "").
+#[derive(Clone, Debug, PartialEq)]
+pub enum Column {
+    Num(Vec<f64>),
+    Text(Vec<String>),
+}
+
+impl Column {
+    /// The value of row `i` as a label.
+    pub fn label(&self, i: usize) -> String {
+        match self {
+            Column::Num(v) => format_number(v[i]),
+            Column::Text(v) => v[i].clone(),
+        }
+    }
+}
+
+/// Compact, readable number formatting for labels and tables.
+pub fn format_number(x: f64) -> String {
+    if x.is_nan() {
+        return "NaN".into();
+    }
+    if x == 0.0 || (1e-3..1e5).contains(&x.abs()) {
+        let s = format!("{x:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        s.to_string()
+    } else {
+        // 3 significant digits, trailing zeros dropped: 1e-4, 3.16e-5.
+        let s = format!("{x:.2e}");
+        let (m, e) = s.split_once('e').unwrap();
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
+        format!("{m}e{e}")
+    }
+}
+
+/// All rows of a results folder.
+#[derive(Clone, Debug, Default)]
+pub struct ResultsTable {
+    pub study_name: String,
+    pub rows: usize,
+    /// Column names in file order.
+    pub names: Vec<String>,
+    pub columns: HashMap<String, Column>,
+    pub units: HashMap<String, String>,
+}
+
+impl ResultsTable {
+    /// Reads every `part-*.parquet` of `dir` (and the manifest's study name).
+    pub fn load(dir: &Path) -> Result<Self, ReportError> {
+        let manifest = dir.join(MANIFEST_FILE);
+        let study_name = std::fs::read_to_string(&manifest)
+            .ok()
+            .and_then(|t| serde_json::from_str::<Manifest>(&t).ok())
+            .map(|m| m.study_name)
+            .ok_or_else(|| ReportError::NotResults {
+                dir: dir.to_path_buf(),
+                manifest: manifest.clone(),
+            })?;
+        let mut parts: Vec<_> = std::fs::read_dir(dir)
+            .map_err(|source| ReportError::Io {
+                path: dir.to_path_buf(),
+                source,
+            })?
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name()
+                    .is_some_and(|n| n.to_string_lossy().starts_with("part-"))
+                    && p.extension().is_some_and(|e| e == "parquet")
+            })
+            .collect();
+        parts.sort();
+        let mut t = ResultsTable {
+            study_name,
+            ..Default::default()
+        };
+        for p in &parts {
+            let file = std::fs::File::open(p).map_err(|source| ReportError::Io {
+                path: p.clone(),
+                source,
+            })?;
+            let parquet_err = |source| ReportError::Parquet {
+                path: p.clone(),
+                source,
+            };
+            let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+                .map_err(parquet_err)?
+                .build()
+                .map_err(parquet_err)?;
+            for batch in reader {
+                let batch = batch.map_err(|source| ReportError::Arrow {
+                    path: p.clone(),
+                    source,
+                })?;
+                t.append(&batch)?;
+            }
+        }
+        Ok(t)
+    }
+
+    /// Appends a record batch (columns are created on the first batch).
+    pub fn append(&mut self, batch: &arrow::record_batch::RecordBatch) -> Result<(), ReportError> {
+        let schema = batch.schema();
+        for (f, a) in schema.fields().iter().zip(batch.columns()) {
+            let name = f.name().clone();
+            if !self.columns.contains_key(&name) {
+                self.names.push(name.clone());
+                if let Some(u) = f.metadata().get("unit") {
+                    self.units.insert(name.clone(), u.clone());
+                }
+                let empty = match f.data_type() {
+                    DataType::Utf8 | DataType::Dictionary(_, _) | DataType::Boolean => {
+                        Column::Text(vec![String::new(); self.rows])
+                    }
+                    _ => Column::Num(vec![f64::NAN; self.rows]),
+                };
+                self.columns.insert(name.clone(), empty);
+            }
+            match self.columns.get_mut(&name).unwrap() {
+                Column::Num(v) => {
+                    let a = arrow::compute::cast(a, &DataType::Float64).map_err(|source| {
+                        ReportError::Column {
+                            column: name.clone(),
+                            source,
+                        }
+                    })?;
+                    let a = a.as_primitive::<Float64Type>();
+                    v.extend(
+                        (0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }),
+                    );
+                }
+                Column::Text(v) => {
+                    let a = arrow::compute::cast(a, &DataType::Utf8).map_err(|source| {
+                        ReportError::Column {
+                            column: name.clone(),
+                            source,
+                        }
+                    })?;
+                    let a = a.as_string::<i32>();
+                    v.extend((0..a.len()).map(|i| {
+                        if a.is_null(i) {
+                            String::new()
+                        } else {
+                            a.value(i).to_string()
+                        }
+                    }));
+                }
+            }
+        }
+        self.rows += batch.num_rows();
+        Ok(())
+    }
+
+    /// The column a user's key names: a column name, or a parameter's dotted
+    /// name (`motor.bandwidth` → `motor_bandwidth`, per-joint → `_j1`).
+    pub fn resolve_key(&self, key: &str) -> Result<String, ReportError> {
+        let snake = key.replace('.', "_");
+        for candidate in [key.to_string(), snake.clone(), format!("{snake}_j1")] {
+            if self.columns.contains_key(&candidate) {
+                return Ok(candidate);
+            }
+        }
+        let close =
+            armsweep_study::params::closest_among(&snake, self.names.iter().map(String::as_str));
+        let hint = close
+            .first()
+            .map(|c| format!("; did you mean `{c}`?"))
+            .unwrap_or_default();
+        Err(ReportError::NoColumn {
+            key: key.to_string(),
+            hint,
+        })
+    }
+
+    pub fn num(&self, name: &str) -> Option<&[f64]> {
+        match self.columns.get(name)? {
+            Column::Num(v) => Some(v),
+            Column::Text(_) => None,
+        }
+    }
+
+    pub fn column(&self, name: &str) -> &Column {
+        &self.columns[name]
+    }
+
+    pub fn unit(&self, name: &str) -> &str {
+        self.units
+            .get(name)
+            .map(String::as_str)
+            .filter(|u| *u != "-")
+            .unwrap_or("")
+    }
+
+    /// Parameter columns (between `case_id` and the figures) with more than
+    /// one distinct value, in file order.
+    pub fn varying_parameters(&self) -> Vec<String> {
+        let end = self
+            .names
+            .iter()
+            .position(|n| n == "msqerr1")
+            .unwrap_or(self.names.len());
+        self.names[1.min(end)..end]
+            .iter()
+            .filter(|n| {
+                let c = &self.columns[*n];
+                (1..self.rows).any(|i| c.label(i) != c.label(0))
+            })
+            .cloned()
+            .collect()
+    }
+
+    /// Whether row `i` finished ok.
+    pub fn ok(&self, i: usize) -> bool {
+        matches!(self.columns.get("status"), Some(Column::Text(s)) if s[i] == "ok")
+    }
+}

@@ -1,0 +1,105 @@
+//! `armsweep bench`: end-to-end throughput of default-parameter cases, through
+//! the same per-case path as `armsweep run` (resolve, shared schedule cache,
+//! simulate; no file output).
+
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+
+use crate::params::{resolve, Settings, Value};
+use crate::runner::{execute, Workspaces};
+use armsweep_core::ScheduleCache;
+use armsweep_core::Status;
+
+/// Which cases the benchmark runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mix {
+    /// As a real sweep: only the payload error and plant-side parameters vary,
+    /// so cases share controller schedules.
+    Shared,
+    /// Every case has its own controller (gear ratio and period vary): no
+    /// schedule can be shared. The honest worst case.
+    Distinct,
+}
+
+/// The settings of benchmark case `i` of `m`.
+pub fn case_settings(robot: &str, mix: Mix, i: usize, m: usize) -> Settings {
+    let mut s = Settings::new();
+    s.insert("robot", Value::Text(robot.to_string()));
+    // Payload error 0…20 % in 50 steps, and every third case a plant-side
+    // friction error: the plant varies, the controller does not.
+    s.insert("payload_error", Value::Float(0.2 * (i % 50) as f64 / 49.0));
+    if i % 3 == 2 {
+        s.insert("plant.friction", Value::Float(0.05));
+    }
+    if mix == Mix::Distinct {
+        let base_ratio = crate::robots::builtin(robot)
+            .map(|r| r.motors[0].kg)
+            .unwrap_or(30.0);
+        s.insert(
+            "motor.gear_ratio",
+            Value::Float(base_ratio * (0.8 + 0.4 * i as f64 / m.max(1) as f64)),
+        );
+        s.insert(
+            "control.period",
+            Value::Float([0.05, 0.04, 0.025, 0.02][i % 4]),
+        );
+    }
+    s
+}
+
+/// One measurement.
+#[derive(Clone, Debug)]
+pub struct BenchResult {
+    pub threads: usize,
+    pub cases: usize,
+    pub wall: Duration,
+    pub not_ok: usize,
+    /// Schedule cache (hits, misses).
+    pub cache: (u64, u64),
+}
+
+impl BenchResult {
+    pub fn rate(&self) -> f64 {
+        self.cases as f64 / self.wall.as_secs_f64()
+    }
+}
+
+/// Runs `cases` benchmark cases on `threads` threads (a fresh cache each time).
+pub fn run(robot: &str, mix: Mix, cases: usize, threads: usize) -> Result<BenchResult, String> {
+    resolve(&case_settings(robot, mix, 0, cases)).map_err(|e| e.to_string())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| e.to_string())?;
+    // Warm-up (untimed): page in code and data, start the pool's threads.
+    pool.install(|| {
+        (0..(4 * threads).min(cases))
+            .into_par_iter()
+            .for_each_init(Workspaces::default, |ws, i| {
+                let r = resolve(&case_settings(robot, mix, i, cases))
+                    .expect("benchmark settings are valid");
+                execute(&r.case, ws, &ScheduleCache::default());
+            })
+    });
+    let cache = ScheduleCache::default();
+    let start = Instant::now();
+    let not_ok: usize = pool.install(|| {
+        (0..cases)
+            .into_par_iter()
+            .with_min_len(16)
+            .map_init(Workspaces::default, |ws, i| {
+                let r = resolve(&case_settings(robot, mix, i, cases))
+                    .expect("benchmark settings are valid");
+                usize::from(execute(&r.case, ws, &cache).status != Status::Ok)
+            })
+            .sum()
+    });
+    Ok(BenchResult {
+        threads,
+        cases,
+        wall: start.elapsed(),
+        not_ok,
+        cache: cache.stats(),
+    })
+}

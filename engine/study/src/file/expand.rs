@@ -1,0 +1,235 @@
+//! Streaming expansion: `case_id` → the case's settings, without ever
+//! materialising the product. Filters and derived parameters are applied per case.
+
+use evalexpr::{ContextWithMutableVariables, DefaultNumericTypes, HashMapContext, Value as EValue};
+
+use super::sampling::stream;
+use super::{CaseError, SampleMethod, Study};
+use crate::params::{check, find, DefaultValue, Settings, Value};
+
+/// How many first cases `validate` resolves in full.
+const VALIDATE_FIRST: u64 = 2000;
+
+impl Study {
+    /// The size of each dimension of the product, slowest first.
+    fn radices(&self) -> Vec<u64> {
+        let mut r: Vec<u64> = self.grid.iter().map(|a| a.values.len() as u64).collect();
+        r.extend(
+            self.zips
+                .iter()
+                .map(|g| g.first().map_or(1, |a| a.values.len() as u64)),
+        );
+        if let Some(s) = &self.sample {
+            r.push(s.count);
+        }
+        r
+    }
+
+    /// Cases in the full product (before `where`); `None` on overflow.
+    pub fn total(&self) -> Option<u64> {
+        self.radices()
+            .into_iter()
+            .try_fold(1u64, |acc, r| acc.checked_mul(r))
+    }
+
+    /// The case's settings, or `None` if a `where` filter drops it.
+    pub fn case(&self, id: u64) -> Result<Option<Settings>, CaseError> {
+        let mut settings = self.base.clone();
+        let radices = self.radices();
+        let mut digits = vec![0u64; radices.len()];
+        let mut rest = id;
+        for (d, r) in digits.iter_mut().zip(&radices).rev() {
+            *d = rest % r;
+            rest /= r;
+        }
+        let mut d = digits.into_iter();
+        for axis in &self.grid {
+            let i = d.next().unwrap() as usize;
+            settings.insert(axis.spec.name, axis.values[i].clone());
+        }
+        for group in &self.zips {
+            let i = d.next().unwrap() as usize;
+            for axis in group {
+                settings.insert(axis.spec.name, axis.values[i].clone());
+            }
+        }
+        if let Some(s) = &self.sample {
+            let i = d.next().unwrap();
+            for (dim, p) in s.params.iter().enumerate() {
+                let u = match s.method {
+                    SampleMethod::LatinHypercube => s.lhs[dim][i as usize],
+                    SampleMethod::Random => stream(self.seed, dim as u64, i).unit(),
+                };
+                let x = if p.log {
+                    p.min * (p.max / p.min).powf(u)
+                } else {
+                    p.min + (p.max - p.min) * u
+                };
+                settings.insert(p.spec.name, Value::Float(x));
+            }
+        }
+        if self.derive.is_empty() && self.filters.is_empty() {
+            return Ok(Some(settings));
+        }
+        let mut ctx = context(&settings);
+        for dv in &self.derive {
+            let v = dv
+                .tree
+                .eval_with_context(&ctx)
+                .map_err(|e| CaseError::DeriveFailed {
+                    name: dv.spec.name,
+                    expression: dv.expression.clone(),
+                    cause: e.to_string(),
+                })?;
+            let value = match v {
+                EValue::Float(f) => Value::Float(f),
+                EValue::Int(i) => Value::Int(i),
+                EValue::Boolean(b) => Value::Bool(b),
+                EValue::String(s) => Value::Text(s),
+                other => {
+                    return Err(CaseError::DeriveNotAValue {
+                        name: dv.spec.name,
+                        expression: dv.expression.clone(),
+                        got: other.to_string(),
+                    })
+                }
+            };
+            let value = check(dv.spec, value).map_err(|source| CaseError::DeriveBadValue {
+                expression: dv.expression.clone(),
+                source,
+            })?;
+            set(&mut ctx, dv.spec.name, &value);
+            settings.insert(dv.spec.name, value);
+        }
+        for f in &self.filters {
+            match f.tree.eval_with_context(&ctx) {
+                Ok(EValue::Boolean(true)) => {}
+                Ok(EValue::Boolean(false)) => return Ok(None),
+                Ok(other) => {
+                    return Err(CaseError::FilterNotBool {
+                        expression: f.expression.clone(),
+                        got: other.to_string(),
+                    })
+                }
+                Err(e) => {
+                    return Err(CaseError::FilterFailed {
+                        expression: f.expression.clone(),
+                        cause: e.to_string(),
+                    })
+                }
+            }
+        }
+        Ok(Some(settings))
+    }
+}
+
+fn set(ctx: &mut HashMapContext<DefaultNumericTypes>, name: &str, v: &Value) {
+    let ev = match v {
+        Value::Float(f) => EValue::Float(*f),
+        Value::Int(i) => EValue::Int(*i),
+        Value::Bool(b) => EValue::Boolean(*b),
+        Value::Text(s) => EValue::String(s.clone()),
+        Value::List(_) => return, // per-joint lists are not usable in expressions
+    };
+    ctx.set_value(name.to_string(), ev)
+        .expect("plain variables");
+}
+
+/// Expression variables: explicit settings, else literal table defaults.
+fn context(settings: &Settings) -> HashMapContext<DefaultNumericTypes> {
+    let mut ctx = HashMapContext::<DefaultNumericTypes>::new();
+    for spec in crate::params::PARAMS {
+        let mut name = spec.name;
+        let value = loop {
+            if let Some(v) = settings.get(name) {
+                break Some(v.clone());
+            }
+            match find(name).unwrap().default {
+                DefaultValue::Float(f) | DefaultValue::PerJoint(f) => break Some(Value::Float(f)),
+                DefaultValue::Int(i) => break Some(Value::Int(i)),
+                DefaultValue::Bool(b) => break Some(Value::Bool(b)),
+                DefaultValue::Text(t) => break Some(Value::Text(t.into())),
+                DefaultValue::SameAs(other) => name = other,
+                DefaultValue::FromRobot | DefaultValue::Unset => break None,
+            }
+        };
+        if let Some(v) = value {
+            set(&mut ctx, spec.name, &v);
+        }
+    }
+    ctx
+}
+
+/// A study that fails [`validate`]: the parameter to blame (when one is) and
+/// what is wrong; the loader turns it into a located [`super::StudyError`].
+pub(super) struct Invalid {
+    pub key: Option<&'static str>,
+    pub message: String,
+}
+
+fn invalid(key: Option<&'static str>, message: String) -> Invalid {
+    Invalid { key, message }
+}
+
+impl From<CaseError> for Invalid {
+    fn from(e: CaseError) -> Self {
+        invalid(None, e.to_string())
+    }
+}
+
+/// Checks a study before anything runs: its size, every axis value against
+/// the base, the first cases in full, and that some case survives the filters.
+pub(super) fn validate(study: &Study) -> Result<(), Invalid> {
+    let total = study.total().filter(|t| *t <= study.max_cases).ok_or_else(|| {
+        let size = study.total().map(|t| t.to_string()).unwrap_or_else(|| "more than 2^64".into());
+        invalid(None, format!("the study has {size} cases, more than max_cases = {}: shrink an axis or raise `[study] max_cases`", study.max_cases))
+    })?;
+    // Each axis value on its own, the others at their first value.
+    let first = study.case(0)?;
+    let mut base = study.base.clone();
+    for a in study.grid.iter().chain(study.zips.iter().flatten()) {
+        base.insert(a.spec.name, a.values[0].clone());
+    }
+    for axis in study.grid.iter().chain(study.zips.iter().flatten()) {
+        for v in &axis.values {
+            let mut s = base.clone();
+            s.insert(axis.spec.name, v.clone());
+            study.resolve(&s).map_err(|e| {
+                invalid(
+                    Some(axis.spec.name),
+                    format!("on axis `{}` = {v}: {e}", axis.spec.name),
+                )
+            })?;
+        }
+    }
+    if let Some(s) = first {
+        study
+            .resolve(&s)
+            .map_err(|e| invalid(find_key(&e.key), e.to_string()))?;
+    }
+    let mut survivors = 0u64;
+    for id in 0..total {
+        if let Some(s) = study.case(id)? {
+            if survivors < VALIDATE_FIRST {
+                study
+                    .resolve(&s)
+                    .map_err(|e| invalid(find_key(&e.key), format!("case {id}: {e}")))?;
+            }
+            survivors += 1;
+            if survivors >= VALIDATE_FIRST {
+                break;
+            }
+        }
+    }
+    if survivors == 0 {
+        return Err(invalid(
+            None,
+            format!("the `where` filters remove every one of the {total} cases: nothing would run"),
+        ));
+    }
+    Ok(())
+}
+
+fn find_key(key: &str) -> Option<&'static str> {
+    find(key).map(|s| s.name)
+}

@@ -1,0 +1,113 @@
+//! `armsweep expand`: a study's cases as a table (case_id and every varying
+//! parameter), without running them.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow::array::{ArrayRef, StringArray, UInt64Array};
+use arrow::datatypes::{DataType, Field, Schema};
+use arrow::record_batch::RecordBatch;
+
+use super::{CaseError, Study};
+use crate::output::{write_table, TableFormat, WriteError};
+use crate::params::Value;
+
+/// Why a listing could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum ListingError {
+    #[error(transparent)]
+    Case(#[from] CaseError),
+    #[error(transparent)]
+    Write(#[from] WriteError),
+}
+
+impl Study {
+    /// The names of the parameters that vary, in expansion order (grid, zips,
+    /// samples, then derived).
+    pub fn varying(&self) -> Vec<&'static str> {
+        let mut v: Vec<&'static str> = self
+            .grid
+            .iter()
+            .chain(self.zips.iter().flatten())
+            .map(|a| a.spec.name)
+            .collect();
+        if let Some(sm) = &self.sample {
+            v.extend(sm.params.iter().map(|p| p.spec.name));
+        }
+        v.extend(self.derive.iter().map(|d| d.spec.name));
+        v
+    }
+
+    /// The listing's header: `case_id`, then the varying parameters as
+    /// snake_case column names.
+    pub fn listing_header(&self) -> Vec<String> {
+        std::iter::once("case_id".to_string())
+            .chain(self.varying().iter().map(|n| n.replace('.', "_")))
+            .collect()
+    }
+
+    /// Calls `row(case_id, cells)` for every case that passes the filters, in
+    /// case_id order; cells follow [`Study::varying`].
+    pub fn for_each_listed<E: From<CaseError>>(
+        &self,
+        mut row: impl FnMut(u64, Vec<String>) -> Result<(), E>,
+    ) -> Result<(), E> {
+        let names = self.varying();
+        for id in 0..self.total().expect("a loaded study has a size") {
+            let Some(settings) = self.case(id)? else {
+                continue;
+            };
+            let cells = names
+                .iter()
+                .map(|n| settings.get(n).map(listing_cell).unwrap_or_default())
+                .collect();
+            row(id, cells)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the listing to `path` (CSV or Parquet) atomically; returns the
+    /// number of cases listed.
+    pub fn write_listing(&self, path: &Path, format: TableFormat) -> Result<u64, ListingError> {
+        let header = self.listing_header();
+        let mut ids = Vec::new();
+        let mut cols: Vec<Vec<String>> = vec![Vec::new(); header.len() - 1];
+        self.for_each_listed::<ListingError>(|id, cells| {
+            ids.push(id);
+            for (c, v) in cols.iter_mut().zip(cells) {
+                c.push(v);
+            }
+            Ok(())
+        })?;
+        let mut fields = vec![Field::new("case_id", DataType::UInt64, false)];
+        fields.extend(
+            header[1..]
+                .iter()
+                .map(|h| Field::new(h, DataType::Utf8, false)),
+        );
+        let n = ids.len() as u64;
+        let mut arrays: Vec<ArrayRef> = vec![Arc::new(UInt64Array::from(ids))];
+        arrays.extend(
+            cols.into_iter()
+                .map(|c| Arc::new(StringArray::from(c)) as ArrayRef),
+        );
+        let batch = RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+            .expect("one column per field");
+        write_table(path, &batch, format)?;
+        Ok(n)
+    }
+}
+
+/// A value as a listing cell: per-joint lists as `"a;b"`.
+pub fn listing_cell(v: &Value) -> String {
+    match v {
+        Value::List(l) => format!(
+            "\"{}\"",
+            l.iter()
+                .map(|x| x.to_string())
+                .collect::<Vec<_>>()
+                .join(";")
+        ),
+        other => other.to_string(),
+    }
+}

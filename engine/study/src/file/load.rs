@@ -1,0 +1,687 @@
+//! Parsing and checking a study file, with `file:line:column` for every problem.
+
+use std::path::Path;
+
+use evalexpr::{build_operator_tree, DefaultNumericTypes};
+use toml::de::{DeArray, DeTable, DeValue};
+use toml::Spanned;
+
+use super::location::Location;
+use super::{
+    fnv1a_hex, sampling, Axis, Derived, Filter, Sample, SampleMethod, SampledParam, Study,
+    StudyError, DEFAULT_MAX_CASES,
+};
+use crate::params::{
+    check, closest, closest_among, did_you_mean, Kind, ParamSpec, Settings, Value, PARAMS,
+};
+
+const TABLES: &[&str] = &[
+    "study", "base", "grid", "zip", "sample", "derive", "robot", "motors",
+];
+const STUDY_KEYS: &[&str] = &["name", "description", "seed", "max_cases", "where"];
+
+pub(super) struct Ctx<'a> {
+    file: &'a Path,
+    text: &'a str,
+}
+
+impl Ctx<'_> {
+    pub(super) fn err(&self, offset: usize, message: impl Into<String>) -> StudyError {
+        StudyError::new(self.file, Location::of(self.text, offset), message)
+    }
+}
+
+/// Reads and checks the study at `path`.
+pub fn load(path: &Path) -> Result<Study, StudyError> {
+    let at0 = Location { line: 1, column: 1 };
+    let bytes = std::fs::read(path)
+        .map_err(|e| StudyError::new(path, at0, format!("cannot read the study file: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| {
+        let off = e.utf8_error().valid_up_to();
+        StudyError::new(
+            path,
+            Location::of(std::str::from_utf8(&e.as_bytes()[..off]).unwrap_or(""), off),
+            "not a text file (invalid UTF-8): a study file is TOML text",
+        )
+    })?;
+    parse(path, &text)
+}
+
+/// Parses and checks study `text` (named `file` in messages).
+pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
+    let cx = Ctx { file, text };
+    if text.trim().is_empty() {
+        return Err(cx.err(0, "the study file is empty; it needs at least `[study] name = \"...\"` (see studies/examples/quickstart.toml)"));
+    }
+    if text.contains('\0') {
+        return Err(cx.err(
+            text.find('\0').unwrap(),
+            "not a text file (NUL byte): a study file is TOML text",
+        ));
+    }
+    let root = DeTable::parse(text).map_err(|e| {
+        let off = e.span().map(|s| s.start).unwrap_or(0);
+        let msg = e
+            .message()
+            .lines()
+            .next()
+            .unwrap_or("invalid TOML")
+            .to_string();
+        cx.err(off, format!("TOML syntax error: {msg}"))
+    })?;
+    let root = root.get_ref();
+
+    for (k, v) in root.iter() {
+        if !TABLES.contains(&k.get_ref().as_ref()) {
+            let hint = closest_among(k.get_ref(), TABLES.iter().copied())
+                .first()
+                .map(|c| format!("; did you mean `[{c}]`?"))
+                .unwrap_or_default();
+            let key: &str = k.get_ref();
+            let is_param = PARAMS
+                .iter()
+                .any(|p| p.name == key || p.name.starts_with(&format!("{key}.")));
+            let what = if is_param {
+                format!("`{}` at the top level: parameters go in `[base]`, `[grid]`, `[[zip]]` or `[sample]`", k.get_ref())
+            } else {
+                format!(
+                    "unknown table `{}`{hint} (allowed: {})",
+                    k.get_ref(),
+                    TABLES.join(", ")
+                )
+            };
+            return Err(cx.err(v.span().start.min(k.span().start), what));
+        }
+    }
+
+    // [study]
+    let study_t = match root.get("study") {
+        Some(v) => table(&cx, v, "[study]")?,
+        None => return Err(cx.err(0, "missing `[study]` with `name = \"...\"`")),
+    };
+    for (k, _) in study_t.iter() {
+        if !STUDY_KEYS.contains(&k.get_ref().as_ref()) {
+            let hint = closest_among(k.get_ref(), STUDY_KEYS.iter().copied())
+                .first()
+                .map(|c| format!("; did you mean `{c}`?"))
+                .unwrap_or_default();
+            return Err(cx.err(
+                k.span().start,
+                format!(
+                    "unknown key `{}` in [study]{hint} (allowed: {})",
+                    k.get_ref(),
+                    STUDY_KEYS.join(", ")
+                ),
+            ));
+        }
+    }
+    let name = match study_t.get("name") {
+        Some(v) => string(&cx, v, "[study] name")?,
+        None => return Err(cx.err(0, "`[study]` needs `name = \"...\"` (letters, digits, - and _; it names the output folder)")),
+    };
+    let name_span = study_t.get("name").unwrap().span().start;
+    if name.is_empty()
+        || name.starts_with(['-', '.'])
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err(cx.err(name_span, format!("[study] name `{name}` is not a plain identifier: use letters, digits, - and _ only (no path separators, dots or spaces), e.g. \"my_study\"")));
+    }
+    let description = match study_t.get("description") {
+        Some(v) => string(&cx, v, "[study] description")?,
+        None => String::new(),
+    };
+    let seed = match study_t.get("seed") {
+        Some(v) => non_negative_int(&cx, v, "[study] seed")?,
+        None => 0,
+    };
+    let max_cases = match study_t.get("max_cases") {
+        Some(v) => non_negative_int(&cx, v, "[study] max_cases")?.max(1),
+        None => DEFAULT_MAX_CASES,
+    };
+
+    // [base]
+    let mut base = Settings::new();
+    let mut origin: std::collections::BTreeMap<&'static str, usize> = Default::default();
+    if let Some(v) = root.get("base") {
+        let mut entries = Vec::new();
+        flatten(&cx, table(&cx, v, "[base]")?, "", &mut entries, false)?;
+        for (spec, key_off, val) in entries {
+            let value = convert(&cx, val).and_then(|x| {
+                check(spec, x).map_err(|e| cx.err(val.span().start, e.to_string()))
+            })?;
+            base.insert(spec.name, value);
+            origin.insert(spec.name, key_off);
+        }
+    }
+    let mut taken = |cx: &Ctx,
+                     spec: &'static ParamSpec,
+                     off: usize,
+                     place: &str|
+     -> Result<(), StudyError> {
+        if let Some(prev) = origin.insert(spec.name, off) {
+            let p = Location::of(cx.text, prev);
+            return Err(cx.err(off, format!("`{}` is set twice (also at line {}): a parameter is either a base value or one axis; remove one ({place})", spec.name, p.line)));
+        }
+        Ok(())
+    };
+
+    // [grid]
+    let mut grid = Vec::new();
+    if let Some(v) = root.get("grid") {
+        let mut entries = Vec::new();
+        flatten(&cx, table(&cx, v, "[grid]")?, "", &mut entries, true)?;
+        for (spec, key_off, val) in entries {
+            taken(&cx, spec, key_off, "[grid]")?;
+            grid.push(Axis {
+                spec,
+                values: axis_values(&cx, spec, val)?,
+            });
+        }
+    }
+
+    // [[zip]]
+    let mut zips = Vec::new();
+    if let Some(v) = root.get("zip") {
+        let groups: Vec<&Spanned<DeValue>> = match v.get_ref() {
+            DeValue::Array(a) => a.iter().collect(),
+            DeValue::Table(_) => vec![v],
+            _ => {
+                return Err(cx.err(
+                    v.span().start,
+                    "`zip` must be tables: write `[[zip]]` followed by axes of equal length",
+                ))
+            }
+        };
+        for g in groups {
+            let mut entries = Vec::new();
+            flatten(&cx, table(&cx, g, "[[zip]]")?, "", &mut entries, true)?;
+            let mut group: Vec<Axis> = Vec::new();
+            for (spec, key_off, val) in entries {
+                taken(&cx, spec, key_off, "[[zip]]")?;
+                let axis = Axis {
+                    spec,
+                    values: axis_values(&cx, spec, val)?,
+                };
+                if let Some(first) = group.first() {
+                    if first.values.len() != axis.values.len() {
+                        return Err(cx.err(key_off, format!("zipped axes advance together and need equal lengths: `{}` has {} values, `{}` has {}", axis.spec.name, axis.values.len(), first.spec.name, first.values.len())));
+                    }
+                }
+                group.push(axis);
+            }
+            if group.is_empty() {
+                return Err(cx.err(
+                    g.span().start,
+                    "an empty `[[zip]]`: give two or more axes of equal length",
+                ));
+            }
+            zips.push(group);
+        }
+    }
+
+    // [sample]
+    let sample = match root.get("sample") {
+        None => None,
+        Some(v) => Some(sample(&cx, table(&cx, v, "[sample]")?, seed, &mut taken)?),
+    };
+
+    // [derive]
+    let mut derive = Vec::new();
+    if let Some(v) = root.get("derive") {
+        let mut entries = Vec::new();
+        flatten(&cx, table(&cx, v, "[derive]")?, "", &mut entries, false)?;
+        for (spec, key_off, val) in entries {
+            taken(&cx, spec, key_off, "[derive]")?;
+            let expression = string(&cx, val, spec.name)?;
+            let tree = expression_tree(&cx, val.span().start, &expression)?;
+            derive.push(Derived {
+                spec,
+                expression,
+                tree,
+            });
+        }
+    }
+
+    // where = [...]
+    let mut filters = Vec::new();
+    if let Some(v) = study_t.get("where") {
+        let items: Vec<&Spanned<DeValue>> = match v.get_ref() {
+            DeValue::Array(a) => a.iter().collect(),
+            DeValue::String(_) => vec![v],
+            _ => return Err(cx.err(v.span().start, "`where` must be a list of expressions, e.g. where = [\"control.prediction_step <= control.period\"]")),
+        };
+        for item in items {
+            let expression = string(&cx, item, "where")?;
+            let tree = expression_tree(&cx, item.span().start, &expression)?;
+            filters.push(Filter { expression, tree });
+        }
+    }
+
+    // [robot] + [motors]: the study's own arm.
+    let robot = match root.get("robot") {
+        Some(r) => {
+            let def = super::robot::parse(&cx, r, root.get("motors"))?;
+            if let Some(off) = origin.get("robot") {
+                return Err(cx.err(*off, format!("`robot` is set here and `[robot]` defines `{}`: the study's own robot is used when `robot` is unset; remove one", def.name)));
+            }
+            Some(def)
+        }
+        None => {
+            if let Some(m) = root.get("motors") {
+                return Err(cx.err(m.span().start, "`[motors]` belongs to a `[robot]` table; to change a built-in robot's motors set motor.* parameters in [base] or on axes"));
+            }
+            None
+        }
+    };
+
+    let study = Study {
+        robot,
+        name,
+        description,
+        seed,
+        max_cases,
+        base,
+        grid,
+        zips,
+        sample,
+        derive,
+        filters,
+        text: text.to_string(),
+        hash: fnv1a_hex(text.as_bytes()),
+    };
+    super::expand::validate(&study).map_err(|invalid| {
+        let off = match invalid.key {
+            Some(key) => origin_offset(text, key),
+            None => 0,
+        };
+        cx.err(off, invalid.message)
+    })?;
+    Ok(study)
+}
+
+/// Best-effort location of a parameter's key in the text, for errors found
+/// after parsing.
+fn origin_offset(text: &str, key: &str) -> usize {
+    let last = key.rsplit('.').next().unwrap_or(key);
+    text.find(key).or_else(|| text.find(last)).unwrap_or(0)
+}
+
+fn table<'a, 'i>(
+    cx: &Ctx,
+    v: &'a Spanned<DeValue<'i>>,
+    what: &str,
+) -> Result<&'a DeTable<'i>, StudyError> {
+    match v.get_ref() {
+        DeValue::Table(t) => Ok(t),
+        other => Err(cx.err(
+            v.span().start,
+            format!("{what} must be a table, got a {}", other.type_str()),
+        )),
+    }
+}
+
+fn string(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<String, StudyError> {
+    match v.get_ref() {
+        DeValue::String(s) => Ok(s.to_string()),
+        other => Err(cx.err(
+            v.span().start,
+            format!("`{what}` must be a string, got a {}", other.type_str()),
+        )),
+    }
+}
+
+fn non_negative_int(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<u64, StudyError> {
+    match convert(cx, v)? {
+        Value::Int(i) if i >= 0 => Ok(i as u64),
+        other => Err(cx.err(
+            v.span().start,
+            format!("`{what}` must be a non-negative integer, got {other}"),
+        )),
+    }
+}
+
+/// Walks nested/dotted keys into canonical parameter names. With `axes`, a
+/// table that is not a parameter's range is descended; otherwise only tables.
+fn flatten<'a, 'i>(
+    cx: &Ctx,
+    t: &'a DeTable<'i>,
+    prefix: &str,
+    out: &mut Vec<(&'static ParamSpec, usize, &'a Spanned<DeValue<'i>>)>,
+    axes: bool,
+) -> Result<(), StudyError> {
+    for (k, v) in t.iter() {
+        let name = if prefix.is_empty() {
+            k.get_ref().to_string()
+        } else {
+            format!("{prefix}.{}", k.get_ref())
+        };
+        if let Some(spec) = PARAMS.iter().find(|p| p.name == name) {
+            out.push((spec, k.span().start, v));
+            continue;
+        }
+        let is_range = matches!(v.get_ref(), DeValue::Table(t) if t.get("start").is_some() || t.get("min").is_some());
+        match v.get_ref() {
+            DeValue::Table(inner)
+                if !(axes && is_range)
+                    && PARAMS
+                        .iter()
+                        .any(|p| p.name.starts_with(&format!("{name}."))) =>
+            {
+                flatten(cx, inner, &name, out, axes)?
+            }
+            _ => {
+                let hint = did_you_mean(&name);
+                let robot_hint = if name.starts_with("robot.")
+                    && !name.contains("payload")
+                    && !name.contains("friction")
+                {
+                    " (a robot of your own goes in a `[robot]` table with `[motors]`)"
+                } else {
+                    ""
+                };
+                return Err(cx.err(k.span().start, format!("unknown parameter `{name}`{hint}{robot_hint} (`armsweep params` lists every parameter)")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A TOML value as a parameter value (arrays of numbers become per-joint lists).
+pub(super) fn convert(cx: &Ctx, v: &Spanned<DeValue>) -> Result<Value, StudyError> {
+    let at = v.span().start;
+    Ok(match v.get_ref() {
+        DeValue::String(s) => Value::Text(s.to_string()),
+        DeValue::Boolean(b) => Value::Bool(*b),
+        DeValue::Integer(i) => {
+            let digits = i.as_str().replace('_', "");
+            let digits = digits
+                .trim_start_matches("0x")
+                .trim_start_matches("0o")
+                .trim_start_matches("0b");
+            Value::Int(
+                i64::from_str_radix(digits, i.radix())
+                    .map_err(|_| cx.err(at, format!("integer `{}` out of range", i.as_str())))?,
+            )
+        }
+        DeValue::Float(f) => {
+            let t = f.as_str().replace('_', "");
+            Value::Float(
+                t.parse::<f64>()
+                    .map_err(|_| cx.err(at, format!("bad number `{t}`")))?,
+            )
+        }
+        DeValue::Array(a) => Value::List(numbers(cx, a)?),
+        other => {
+            return Err(cx.err(
+                at,
+                format!(
+                    "expected a number, string, boolean or list of numbers, got a {}",
+                    other.type_str()
+                ),
+            ))
+        }
+    })
+}
+
+fn numbers(cx: &Ctx, a: &DeArray) -> Result<Vec<f64>, StudyError> {
+    a.iter()
+        .map(|x| match convert(cx, x)? {
+            Value::Int(i) => Ok(i as f64),
+            Value::Float(f) => Ok(f),
+            other => Err(cx.err(
+                x.span().start,
+                format!("a per-joint list holds numbers, got {other}"),
+            )),
+        })
+        .collect()
+}
+
+/// An axis: a list of values or a range table.
+fn axis_values(
+    cx: &Ctx,
+    spec: &'static ParamSpec,
+    v: &Spanned<DeValue>,
+) -> Result<Vec<Value>, StudyError> {
+    let values: Vec<(usize, Value)> = match v.get_ref() {
+        DeValue::Array(a) => {
+            if a.is_empty() {
+                return Err(cx.err(
+                    v.span().start,
+                    format!("axis `{}` is empty: give at least one value", spec.name),
+                ));
+            }
+            a.iter()
+                .map(|x| Ok((x.span().start, convert(cx, x)?)))
+                .collect::<Result<_, StudyError>>()?
+        }
+        DeValue::Table(t) => range(cx, spec, t, v.span().start)?
+            .into_iter()
+            .map(|x| (v.span().start, Value::Float(x)))
+            .collect(),
+        other => {
+            return Err(cx.err(v.span().start, format!("axis `{}` must be a list `[a, b, ...]` or a range `{{ start, stop, num }}` / `{{ start, stop, step }}`, got a {}", spec.name, other.type_str())));
+        }
+    };
+    values
+        .into_iter()
+        .map(|(off, x)| {
+            let x = match (spec.kind, x) {
+                (Kind::Int, Value::Float(f)) if f.fract() == 0.0 => Value::Int(f as i64),
+                (_, x) => x,
+            };
+            check(spec, x).map_err(|e| cx.err(off, e.to_string()))
+        })
+        .collect()
+}
+
+fn number_field(cx: &Ctx, t: &DeTable, key: &str, at: usize) -> Result<Option<f64>, StudyError> {
+    match t.get(key) {
+        None => Ok(None),
+        Some(v) => match convert(cx, v)? {
+            Value::Int(i) => Ok(Some(i as f64)),
+            Value::Float(f) if f.is_finite() => Ok(Some(f)),
+            other => Err(cx.err(
+                v.span().start.max(at),
+                format!("`{key}` must be a finite number, got {other}"),
+            )),
+        },
+    }
+}
+
+/// `{ start, stop, num [, scale = "log"] }` or `{ start, stop, step }`.
+fn range(cx: &Ctx, spec: &ParamSpec, t: &DeTable, at: usize) -> Result<Vec<f64>, StudyError> {
+    for (k, _) in t.iter() {
+        if !["start", "stop", "num", "step", "scale"].contains(&k.get_ref().as_ref()) {
+            return Err(cx.err(k.span().start, format!("unknown range key `{}`: a range is {{ start, stop, num }}, {{ start, stop, num, scale = \"log\" }} or {{ start, stop, step }}", k.get_ref())));
+        }
+    }
+    let (Some(start), Some(stop)) = (
+        number_field(cx, t, "start", at)?,
+        number_field(cx, t, "stop", at)?,
+    ) else {
+        return Err(cx.err(
+            at,
+            format!("range for `{}` needs `start` and `stop`", spec.name),
+        ));
+    };
+    let log = match t.get("scale") {
+        None => false,
+        Some(v) => match v.get_ref() {
+            DeValue::String(s) if s.as_ref() == "log" => true,
+            DeValue::String(s) if s.as_ref() == "linear" => false,
+            _ => return Err(cx.err(v.span().start, "`scale` is \"linear\" or \"log\"")),
+        },
+    };
+    match (
+        number_field(cx, t, "num", at)?,
+        number_field(cx, t, "step", at)?,
+    ) {
+        (Some(num), None) => {
+            if num < 1.0 || num.fract() != 0.0 {
+                return Err(cx.err(at, format!("`num` must be a positive integer, got {num}")));
+            }
+            let num = num as usize;
+            if log && (start <= 0.0 || stop <= 0.0) {
+                return Err(cx.err(
+                    at,
+                    format!("a log range needs start > 0 and stop > 0, got {start} and {stop}"),
+                ));
+            }
+            Ok((0..num)
+                .map(|i| {
+                    let f = if num == 1 {
+                        0.0
+                    } else {
+                        i as f64 / (num - 1) as f64
+                    };
+                    if log {
+                        start * (stop / start).powf(f)
+                    } else {
+                        start + (stop - start) * f
+                    }
+                })
+                .collect())
+        }
+        (None, Some(step)) => {
+            if log {
+                return Err(cx.err(at, "`scale = \"log\"` goes with `num`, not `step`"));
+            }
+            if step == 0.0 || (stop - start) * step < 0.0 {
+                return Err(cx.err(
+                    at,
+                    format!("`step` = {step} never reaches stop = {stop} from start = {start}"),
+                ));
+            }
+            let count = ((stop - start) / step + 1e-9).floor() as usize + 1;
+            Ok((0..count).map(|i| start + step * i as f64).collect())
+        }
+        _ => Err(cx.err(
+            at,
+            format!(
+                "range for `{}` needs exactly one of `num` or `step`",
+                spec.name
+            ),
+        )),
+    }
+}
+
+fn sample(
+    cx: &Ctx,
+    t: &DeTable,
+    seed: u64,
+    taken: &mut impl FnMut(&Ctx, &'static ParamSpec, usize, &str) -> Result<(), StudyError>,
+) -> Result<Sample, StudyError> {
+    let method = match t.get("method") {
+        None => SampleMethod::LatinHypercube,
+        Some(v) => match v.get_ref() {
+            DeValue::String(s) if s.as_ref() == "lhs" => SampleMethod::LatinHypercube,
+            DeValue::String(s) if s.as_ref() == "random" => SampleMethod::Random,
+            _ => {
+                return Err(cx.err(
+                    v.span().start,
+                    "`method` is \"lhs\" (Latin hypercube) or \"random\"",
+                ))
+            }
+        },
+    };
+    let count = match t.get("count") {
+        Some(v) => non_negative_int(cx, v, "[sample] count")?,
+        None => return Err(cx.err(0, "`[sample]` needs `count = N`")),
+    };
+    if count == 0 {
+        return Err(cx.err(
+            t.get("count").unwrap().span().start,
+            "`[sample] count` must be at least 1",
+        ));
+    }
+    let mut rest = DeTable::default();
+    for (k, v) in t.iter() {
+        if k.get_ref() != "method" && k.get_ref() != "count" {
+            rest.insert(k.clone(), v.clone());
+        }
+    }
+    let mut entries = Vec::new();
+    flatten(cx, &rest, "", &mut entries, true)?;
+    let mut params = Vec::new();
+    for (spec, key_off, v) in entries {
+        taken(cx, spec, key_off, "[sample]")?;
+        if !matches!(spec.kind, Kind::Float | Kind::PerJoint) {
+            return Err(cx.err(
+                key_off,
+                format!(
+                    "`{}` is not a number and cannot be sampled; put it on a [grid] axis",
+                    spec.name
+                ),
+            ));
+        }
+        let tt = table(cx, v, spec.name)?;
+        let (Some(min), Some(max)) = (
+            number_field(cx, tt, "min", key_off)?,
+            number_field(cx, tt, "max", key_off)?,
+        ) else {
+            return Err(cx.err(
+                v.span().start,
+                format!(
+                    "sampled `{}` needs {{ min, max }} (and optionally scale = \"log\")",
+                    spec.name
+                ),
+            ));
+        };
+        let log = matches!(tt.get("scale").map(|s| s.get_ref()), Some(DeValue::String(s)) if s.as_ref() == "log");
+        if !(min < max) || (log && min <= 0.0) {
+            return Err(cx.err(
+                v.span().start,
+                format!(
+                    "sampled `{}` needs min < max{}, got {min} and {max}",
+                    spec.name,
+                    if log { " and min > 0 (log scale)" } else { "" }
+                ),
+            ));
+        }
+        for x in [min, max] {
+            check(spec, Value::Float(x)).map_err(|e| cx.err(v.span().start, e.to_string()))?;
+        }
+        params.push(SampledParam {
+            spec,
+            min,
+            max,
+            log,
+        });
+    }
+    let lhs = if method == SampleMethod::LatinHypercube {
+        sampling::latin_hypercube(seed, params.len(), count as usize)
+    } else {
+        Vec::new()
+    };
+    Ok(Sample {
+        method,
+        count,
+        params,
+        lhs,
+    })
+}
+
+fn expression_tree(
+    cx: &Ctx,
+    at: usize,
+    expression: &str,
+) -> Result<evalexpr::Node<DefaultNumericTypes>, StudyError> {
+    let tree = build_operator_tree::<DefaultNumericTypes>(expression)
+        .map_err(|e| cx.err(at, format!("cannot parse expression `{expression}`: {e}")))?;
+    for id in tree.iter_variable_identifiers() {
+        if !PARAMS.iter().any(|p| p.name == id) {
+            let close = closest(id);
+            let hint = close
+                .first()
+                .map(|c| format!("; did you mean `{c}`?"))
+                .unwrap_or_default();
+            return Err(cx.err(
+                at,
+                format!("expression `{expression}` uses unknown parameter `{id}`{hint}"),
+            ));
+        }
+    }
+    Ok(tree)
+}

@@ -1,0 +1,142 @@
+//! Study files: a declarative TOML description that expands into many cases.
+//!
+//! Expansion order (this is what `case_id` counts): the `[grid]` axes in file
+//! order (the first varies slowest), then each `[[zip]]` group, then the
+//! `[sample]` index (fastest). `case_id` is the index in that full product,
+//! before `where` filters, so it is stable whatever is filtered or resumed.
+
+mod error;
+mod expand;
+mod listing;
+mod load;
+mod location;
+mod robot;
+mod sampling;
+
+pub use error::{CaseError, StudyError};
+pub use listing::{listing_cell, ListingError};
+pub use load::{load, parse};
+pub(crate) use robot::{motors_schema, robot_schema};
+
+use crate::params::{ParamSpec, Resolved, Settings, Value};
+
+/// One swept parameter and its values.
+#[derive(Clone, Debug)]
+pub struct Axis {
+    pub spec: &'static ParamSpec,
+    pub values: Vec<Value>,
+}
+
+/// How sampled values are drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SampleMethod {
+    LatinHypercube,
+    Random,
+}
+
+/// One sampled parameter: uniform in `[min, max]`, or log-uniform.
+#[derive(Clone, Debug)]
+pub struct SampledParam {
+    pub spec: &'static ParamSpec,
+    pub min: f64,
+    pub max: f64,
+    pub log: bool,
+}
+
+/// The `[sample]` table.
+#[derive(Clone, Debug)]
+pub struct Sample {
+    pub method: SampleMethod,
+    pub count: u64,
+    pub params: Vec<SampledParam>,
+    /// Latin-hypercube unit coordinates `[dim][index]` (empty for random).
+    pub lhs: Vec<Vec<f64>>,
+}
+
+/// A `[derive]` entry: a parameter computed from others per case.
+#[derive(Clone, Debug)]
+pub struct Derived {
+    pub spec: &'static ParamSpec,
+    pub expression: String,
+    pub tree: evalexpr::Node<evalexpr::DefaultNumericTypes>,
+}
+
+/// A `where` filter.
+#[derive(Clone, Debug)]
+pub struct Filter {
+    pub expression: String,
+    pub tree: evalexpr::Node<evalexpr::DefaultNumericTypes>,
+}
+
+/// A loaded, checked study.
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub name: String,
+    pub description: String,
+    pub seed: u64,
+    pub max_cases: u64,
+    pub base: crate::params::Settings,
+    pub grid: Vec<Axis>,
+    pub zips: Vec<Vec<Axis>>,
+    pub sample: Option<Sample>,
+    pub derive: Vec<Derived>,
+    pub filters: Vec<Filter>,
+    /// The study's own robot (`[robot]` + `[motors]`), used when `robot` is unset.
+    pub robot: Option<crate::robots::RobotDef>,
+    /// The file's text and its FNV-1a 64 hash (hex), for the manifest.
+    pub text: String,
+    pub hash: String,
+}
+
+/// The default limit on a study's size (raise it with `[study] max_cases`).
+pub const DEFAULT_MAX_CASES: u64 = 10_000_000;
+
+/// FNV-1a 64-bit hash, as 16 hex digits.
+pub fn fnv1a_hex(bytes: &[u8]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+impl Study {
+    /// The most joints any case can have, asked of the robots the study
+    /// resolves: its `[robot]` (used when `robot` is unset), every `robot`
+    /// value in `[base]`, on an axis or in a zip, and the table's default
+    /// robot when none is named. A `[derive]`d `robot` may be any built-in
+    /// one. This is the width of the per-joint result columns.
+    pub fn joint_count(&self) -> usize {
+        use crate::robots::{builtin, BUILTIN_ROBOTS};
+        let dof = |name: &str| builtin(name).map_or(0, |r| r.dof());
+        let mut named: Vec<String> = Vec::new();
+        if let Some(Value::Text(r)) = self.base.get("robot") {
+            named.push(r.clone());
+        }
+        for a in self.grid.iter().chain(self.zips.iter().flatten()) {
+            if a.spec.name == "robot" {
+                named.extend(a.values.iter().map(|v| v.to_string()));
+            }
+        }
+        let mut n = named.iter().map(|r| dof(r)).max().unwrap_or(0);
+        if self.derive.iter().any(|d| d.spec.name == "robot") {
+            n = n.max(BUILTIN_ROBOTS.iter().map(|r| dof(r)).max().unwrap_or(0));
+        }
+        if named.is_empty() {
+            n = n.max(match &self.robot {
+                Some(def) => def.dof(),
+                None => match crate::params::find("robot").map(|p| p.default) {
+                    Some(crate::params::DefaultValue::Text(r)) => dof(r),
+                    _ => 0,
+                },
+            });
+        }
+        n.max(1)
+    }
+
+    /// Resolves one case's settings against this study's robot.
+    pub fn resolve(&self, settings: &Settings) -> Result<Resolved, crate::params::ParamError> {
+        crate::params::resolve_with(settings, self.robot.as_ref())
+    }
+}

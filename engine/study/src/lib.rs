@@ -1,0 +1,43 @@
+//! armsweep-study: from parameters and study files to a folder of Parquet
+//! results.
+//!
+//! - [`params`]: the one table of case parameters, their values, and
+//!   resolution of settings into an [`armsweep_core::CaseModel`].
+//! - [`robots`]: the built-in benchmark arms and user-defined ones as data.
+//! - [`load`] / [`Study`]: study files (TOML) with `file:line:column` errors,
+//!   and their streaming expansion into cases.
+//! - [`run`]: the parallel runner (rayon), Parquet parts, manifest, resume.
+//!   It reports progress through the [`Progress`] trait and returns typed
+//!   errors; it never prints and never exits.
+//! - [`Results`], [`Manifest`]: the results table layout and side files.
+//! - [`write_table`], [`write_atomically`]: the one CSV/Parquet table writer
+//!   and the one atomic-write helper every output goes through.
+//! - [`schema`]: the JSON Schema of study files and the results columns.
+//! - [`bench`]: end-to-end throughput through the runner's per-case path.
+
+pub mod bench;
+mod file;
+mod output;
+pub mod params;
+mod results;
+pub mod robots;
+mod runner;
+pub mod schema;
+mod trace;
+
+pub use file::{
+    fnv1a_hex, listing_cell, load, parse, Axis, CaseError, Derived, Filter, ListingError, Sample,
+    SampleMethod, SampledParam, Study, StudyError, DEFAULT_MAX_CASES,
+};
+pub use output::{
+    persist, temporary_sibling, temporary_sibling_keeping_extension, write_atomically, write_table,
+    write_text, TableFormat, WriteError,
+};
+pub use results::{
+    now, Manifest, ResultRow, Results, MANIFEST_FILE, SCHEMA_VERSION, STUDY_COPY_FILE,
+};
+pub use runner::{
+    chunk_size, execute, human_duration, run, run_one, Progress, RunError, RunOptions, RunPlan,
+    RunSummary, Silent, StatusCounts, Workspaces,
+};
+pub use trace::Trace;

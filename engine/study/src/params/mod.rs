@@ -1,0 +1,13 @@
+//! Case parameters: the one table ([`PARAMS`]), typed values with their
+//! parsing and checking, and resolution of explicit settings plus defaults
+//! into an [`armsweep_core::CaseModel`].
+
+mod resolve;
+mod table;
+mod value;
+
+pub use resolve::{integer_ratio, resolve, resolve_with, Resolved, Settings};
+pub use table::{
+    closest, closest_among, did_you_mean, find, DefaultValue, Kind, ParamSpec, Range, PARAMS,
+};
+pub use value::{check, parse, parse_assignment, spec, ParamError, Value};

@@ -1,0 +1,300 @@
+//! Resolution of explicit settings plus defaults into a validated
+//! [`CaseModel`], with every resolved value listed for reporting.
+
+use std::collections::BTreeMap;
+
+use super::table::{DefaultValue, Kind, PARAMS};
+use super::value::{ParamError, Value};
+use crate::robots::{self, RobotDef};
+use armsweep_core::Motor;
+use armsweep_core::Sinusoid;
+use armsweep_core::{Actuation, DynModel};
+use armsweep_core::{CaseModel, ControlSettings, Strategy};
+
+/// Explicitly set parameters, by canonical name.
+pub type Settings = BTreeMap<&'static str, Value>;
+
+/// A validated case and the resolved value of every parameter.
+#[derive(Clone, Debug)]
+pub struct Resolved {
+    pub case: CaseModel,
+    /// Every parameter in table order; per-joint values as lists of n.
+    pub values: Vec<(&'static str, Value)>,
+    /// Derivations worth telling the user (e.g. Jm from the bandwidth).
+    pub notes: Vec<String>,
+}
+
+/// Relative tolerance for "T is a multiple of T1" and "T2 divides T".
+const RATIO_TOLERANCE: f64 = 1e-9;
+
+/// `a / b` as an integer, if it is one (within rounding).
+pub fn integer_ratio(a: f64, b: f64) -> Option<usize> {
+    let r = a / b;
+    let k = r.round();
+    (k >= 1.0 && (r - k).abs() <= RATIO_TOLERANCE * k).then_some(k as usize)
+}
+
+struct Resolver<'a> {
+    settings: &'a Settings,
+    robot: RobotDef,
+    n: usize,
+    values: BTreeMap<&'static str, Value>,
+}
+
+impl Resolver<'_> {
+    fn robot_value(&self, name: &str) -> Value {
+        let m = &self.robot.motors;
+        let per = |f: fn(&Motor) -> f64| Value::List(m.iter().map(f).collect());
+        match name {
+            "robot.payload" => Value::Float(self.robot.payload),
+            "motor.ra" => per(|m| m.ra),
+            "motor.la" => per(|m| m.la),
+            "motor.ki" => per(|m| m.ki),
+            "motor.kb" => per(|m| m.kb),
+            "motor.jm" => per(|m| m.jm),
+            "motor.bm" => per(|m| m.bm),
+            "motor.gear_ratio" => per(|m| m.kg),
+            "motor.vmax" => per(|m| m.vmax),
+            other => unreachable!("no robot default for {other}"),
+        }
+    }
+
+    /// Resolves one parameter (defaults may refer to earlier ones).
+    fn resolve(&mut self, name: &'static str) -> Result<Option<Value>, ParamError> {
+        if let Some(v) = self.values.get(name) {
+            return Ok(Some(v.clone()));
+        }
+        let spec = super::table::find(name).expect("resolver asks only for table names");
+        let raw = match self.settings.get(name) {
+            Some(v) => Some(v.clone()),
+            None => match spec.default {
+                DefaultValue::Float(v) => Some(Value::Float(v)),
+                DefaultValue::Int(v) => Some(Value::Int(v)),
+                DefaultValue::Bool(v) => Some(Value::Bool(v)),
+                DefaultValue::Text(v) => Some(Value::Text(v.into())),
+                DefaultValue::PerJoint(v) => Some(Value::Float(v)),
+                DefaultValue::FromRobot => Some(self.robot_value(name)),
+                DefaultValue::SameAs(other) => self.resolve(other)?,
+                DefaultValue::Unset => None,
+            },
+        };
+        let value = match (spec.kind, raw) {
+            (_, None) => return Ok(None),
+            (Kind::PerJoint, Some(Value::Float(x))) => Value::List(vec![x; self.n]),
+            (Kind::PerJoint, Some(Value::List(v))) => {
+                if v.len() != self.n {
+                    return Err(ParamError::new(
+                        name,
+                        format!("got {} values; `{}` has {} joints: give one number for every joint or a list of {}", v.len(), self.robot.name, self.n, self.n),
+                    ));
+                }
+                Value::List(v)
+            }
+            (_, Some(v)) => v,
+        };
+        self.values.insert(name, value.clone());
+        Ok(Some(value))
+    }
+
+    fn float(&mut self, name: &'static str) -> Result<f64, ParamError> {
+        match self.resolve(name)? {
+            Some(Value::Float(x)) => Ok(x),
+            other => unreachable!("{name} resolved to {other:?}"),
+        }
+    }
+
+    fn joints(&mut self, name: &'static str) -> Result<Vec<f64>, ParamError> {
+        match self.resolve(name)? {
+            Some(Value::List(v)) => Ok(v),
+            other => unreachable!("{name} resolved to {other:?}"),
+        }
+    }
+
+    /// The motors from `motor.*` (`plant == false`) or the plant-side
+    /// `plant.motor.*` overrides (which default to the `motor.*` values).
+    fn motors(&mut self, plant: bool) -> Result<Vec<Motor>, ParamError> {
+        let [ra, ki, kb, jm, bm] = if plant {
+            [
+                "plant.motor.ra",
+                "plant.motor.ki",
+                "plant.motor.kb",
+                "plant.motor.jm",
+                "plant.motor.bm",
+            ]
+        } else {
+            ["motor.ra", "motor.ki", "motor.kb", "motor.jm", "motor.bm"]
+        };
+        let (ra, ki, kb, jm, bm) = (
+            self.joints(ra)?,
+            self.joints(ki)?,
+            self.joints(kb)?,
+            self.joints(jm)?,
+            self.joints(bm)?,
+        );
+        let la = self.joints("motor.la")?;
+        let kg = self.joints("motor.gear_ratio")?;
+        let vmax = self.joints("motor.vmax")?;
+        Ok((0..self.n)
+            .map(|j| Motor {
+                ra: ra[j],
+                la: la[j],
+                ki: ki[j],
+                kb: kb[j],
+                jm: jm[j],
+                bm: bm[j],
+                kg: kg[j],
+                vmax: vmax[j],
+            })
+            .collect())
+    }
+}
+
+/// Validates `settings` and builds the case.
+pub fn resolve(settings: &Settings) -> Result<Resolved, ParamError> {
+    resolve_with(settings, None)
+}
+
+/// Like [`resolve`], with a study's own robot: used when `robot` is unset.
+pub fn resolve_with(
+    settings: &Settings,
+    custom: Option<&RobotDef>,
+) -> Result<Resolved, ParamError> {
+    let robot = match (settings.get("robot"), custom) {
+        (Some(Value::Text(name)), _) => robots::builtin(name).ok_or_else(|| {
+            ParamError::new(
+                "robot",
+                format!(
+                    "unknown robot `{name}`; built in: {}",
+                    robots::BUILTIN_ROBOTS.join(", ")
+                ),
+            )
+        })?,
+        (_, Some(def)) => def.clone(),
+        _ => robots::builtin("planar2r").expect("built in"),
+    };
+    let n = robot.dof();
+    let mut values = BTreeMap::new();
+    values.insert("robot", Value::Text(robot.name.clone()));
+    let mut r = Resolver {
+        settings,
+        robot,
+        n,
+        values,
+    };
+    let mut notes = Vec::new();
+
+    // Motor inertia from the bandwidth, when given.
+    if let Some(Value::List(bw)) = r.resolve("motor.bandwidth")? {
+        if settings.contains_key("motor.jm") {
+            return Err(ParamError::new("motor.bandwidth", "set together with `motor.jm`; give one of them (the bandwidth derives Jm = (Bm + Ki Kb / Ra) / bandwidth)"));
+        }
+        let nominal = r.motors(false)?;
+        let jm: Vec<f64> = nominal
+            .iter()
+            .zip(&bw)
+            .map(|(m, b)| m.jm_for_bandwidth(*b))
+            .collect();
+        notes.push(format!(
+            "motor.jm = {} derived from motor.bandwidth",
+            Value::List(jm.clone())
+        ));
+        r.values.insert("motor.jm", Value::List(jm));
+    }
+    let motors = r.motors(false)?;
+    let plant_motors = r.motors(true)?;
+
+    let payload = r.float("robot.payload")?;
+    let payload_error = r.float("payload_error")?;
+    let friction = r.joints("robot.friction")?;
+    let plant_friction = r.joints("plant.friction")?;
+    let mass_error = r.joints("plant.link_mass_error")?;
+    let ideal = matches!(r.resolve("actuator")?, Some(Value::Text(ref s)) if s == "ideal");
+    let inductance = matches!(r.resolve("plant.inductance")?, Some(Value::Bool(true)));
+    if inductance && ideal {
+        return Err(ParamError::new(
+            "plant.inductance",
+            "is only meaningful with `actuator = dc_motor` (ideal actuators have no armature)",
+        ));
+    }
+
+    let period = r.float("control.period")?;
+    let prediction_step = r.float("control.prediction_step")?;
+    let step = r.float("integration.step")?;
+    let duration = r.float("duration")?;
+    let delay = match r.resolve("control.delay")? {
+        Some(Value::Int(d)) => d,
+        _ => unreachable!(),
+    };
+    let prediction = matches!(r.resolve("control.prediction")?, Some(Value::Bool(true)));
+    let steps_per_period = integer_ratio(period, step).ok_or_else(|| {
+        ParamError::new("control.period", format!("T = {period} s is not a whole multiple of integration.step T1 = {step} s (T / T1 = {})", period / step))
+    })?;
+    let prediction_steps = integer_ratio(period, prediction_step).ok_or_else(|| {
+        ParamError::new("control.prediction_step", format!("T2 = {prediction_step} s does not divide control.period T = {period} s (T / T2 = {})", period / prediction_step))
+    })?;
+    let periods = (duration / period).round() as usize;
+    if periods < 1 {
+        return Err(ParamError::new("duration", format!("t_f = {duration} s is shorter than half a control period (T = {period} s): no period to run")));
+    }
+
+    let trajectory = Sinusoid {
+        amplitude: r.joints("trajectory.velocity_amplitude")?,
+        omega: r.float("trajectory.omega")?,
+        centre: r.joints("trajectory.centre")?,
+        phase: r.joints("trajectory.phase")?,
+    };
+    let control = ControlSettings {
+        period,
+        prediction_step,
+        strategy: match (delay, prediction) {
+            (0, _) => Strategy::NoDelay,
+            (_, true) => Strategy::Predict,
+            (_, false) => Strategy::Stale,
+        },
+        q1_position: r.float("control.q1_position")?,
+        q1_velocity: r.float("control.q1_velocity")?,
+        q2: r.joints("control.q2")?,
+    };
+    let no_error = vec![0.0; n];
+    let (controller_act, plant_act) = if ideal {
+        (Actuation::Ideal, Actuation::Ideal)
+    } else {
+        (
+            Actuation::DcMotor(motors.clone()),
+            Actuation::DcMotor(plant_motors),
+        )
+    };
+    let controller = DynModel::new(r.robot.chain(payload, &friction, &no_error), controller_act);
+    let plant = DynModel::new(
+        r.robot.chain(
+            payload * (1.0 + payload_error),
+            &plant_friction,
+            &mass_error,
+        ),
+        plant_act,
+    );
+    let case = CaseModel {
+        controller,
+        plant,
+        plant_inductance: inductance,
+        trajectory,
+        control,
+        step,
+        periods,
+        steps_per_period,
+        prediction_steps,
+        motors,
+    };
+    // Every parameter, in table order (derived and defaulted ones included).
+    let mut values = Vec::with_capacity(PARAMS.len());
+    for spec in PARAMS {
+        if let Some(v) = r.resolve(spec.name)? {
+            values.push((spec.name, v));
+        }
+    }
+    Ok(Resolved {
+        case,
+        values,
+        notes,
+    })
+}

@@ -1,0 +1,536 @@
+//! The one table of every case parameter: canonical dotted name, type, unit,
+//! default, allowed range and meaning. `--set`, `armsweep params`,
+//! validation and the study-file schema are all driven from [`PARAMS`].
+
+use crate::robots::BUILTIN_ROBOTS;
+
+/// The type of a parameter's value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    /// A finite number.
+    Float,
+    /// A number for every joint, or a list with one entry per joint.
+    PerJoint,
+    /// An integer among the allowed range.
+    Int,
+    Bool,
+    /// One of a fixed set of names.
+    Choice(&'static [&'static str]),
+}
+
+/// Where a parameter's default comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum DefaultValue {
+    Float(f64),
+    Int(i64),
+    Bool(bool),
+    Text(&'static str),
+    /// The same number for every joint.
+    PerJoint(f64),
+    /// The robot definition's own value.
+    FromRobot,
+    /// The resolved value of another parameter.
+    SameAs(&'static str),
+    /// Unset unless given (the parameter is optional).
+    Unset,
+}
+
+/// An allowed interval; `None` ends are open to ±infinity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Range {
+    /// Lower bound and whether it is allowed itself.
+    pub min: Option<(f64, bool)>,
+    pub max: Option<(f64, bool)>,
+}
+
+impl Range {
+    pub const ANY: Range = Range {
+        min: None,
+        max: None,
+    };
+    pub const POSITIVE: Range = Range {
+        min: Some((0.0, false)),
+        max: None,
+    };
+    pub const NON_NEGATIVE: Range = Range {
+        min: Some((0.0, true)),
+        max: None,
+    };
+    pub const ABOVE_MINUS_ONE: Range = Range {
+        min: Some((-1.0, false)),
+        max: None,
+    };
+    pub const ZERO_OR_ONE: Range = Range {
+        min: Some((0.0, true)),
+        max: Some((1.0, true)),
+    };
+
+    pub fn contains(&self, v: f64) -> bool {
+        let lo = match self.min {
+            None => true,
+            Some((m, true)) => v >= m,
+            Some((m, false)) => v > m,
+        };
+        let hi = match self.max {
+            None => true,
+            Some((m, true)) => v <= m,
+            Some((m, false)) => v < m,
+        };
+        lo && hi
+    }
+
+    /// Human-readable form, e.g. `> 0` or `0 ..= 1`.
+    pub fn describe(&self) -> String {
+        match (self.min, self.max) {
+            (None, None) => "any finite number".into(),
+            (Some((m, inc)), None) => format!("{} {}", if inc { ">=" } else { ">" }, m),
+            (None, Some((m, inc))) => format!("{} {}", if inc { "<=" } else { "<" }, m),
+            (Some((a, _)), Some((b, _))) => format!("{a} ..= {b}"),
+        }
+    }
+}
+
+/// One parameter.
+#[derive(Clone, Copy, Debug)]
+pub struct ParamSpec {
+    /// Canonical dotted name, e.g. `control.period`.
+    pub name: &'static str,
+    pub kind: Kind,
+    /// SI unit, or `-` when dimensionless.
+    pub unit: &'static str,
+    pub default: DefaultValue,
+    pub range: Range,
+    /// One-line meaning.
+    pub doc: &'static str,
+}
+
+impl ParamSpec {
+    /// The snake_case column name stem (`control.period` → `control_period`).
+    pub fn column(&self) -> String {
+        self.name.replace('.', "_")
+    }
+
+    /// The default as text for `armsweep params`.
+    pub fn default_text(&self) -> String {
+        match self.default {
+            DefaultValue::Float(v) if (v - std::f64::consts::PI).abs() < 1e-15 => "pi".into(),
+            DefaultValue::Float(v) => format!("{v}"),
+            DefaultValue::Int(v) => format!("{v}"),
+            DefaultValue::Bool(v) => format!("{v}"),
+            DefaultValue::Text(v) => v.into(),
+            DefaultValue::PerJoint(v) => format!("{v} (every joint)"),
+            DefaultValue::FromRobot => "robot's own".into(),
+            DefaultValue::SameAs(k) => format!("= {k}"),
+            DefaultValue::Unset => "unset".into(),
+        }
+    }
+
+    /// The type as text.
+    pub fn kind_text(&self) -> String {
+        match self.kind {
+            Kind::Float => "number".into(),
+            Kind::PerJoint => "number or per-joint list".into(),
+            Kind::Int => "integer".into(),
+            Kind::Bool => "true | false".into(),
+            Kind::Choice(c) => c.join(" | "),
+        }
+    }
+}
+
+const fn p(
+    name: &'static str,
+    kind: Kind,
+    unit: &'static str,
+    default: DefaultValue,
+    range: Range,
+    doc: &'static str,
+) -> ParamSpec {
+    ParamSpec {
+        name,
+        kind,
+        unit,
+        default,
+        range,
+        doc,
+    }
+}
+
+use DefaultValue as D;
+use Kind as K;
+use Range as R;
+
+/// Every parameter of a case.
+pub static PARAMS: &[ParamSpec] = &[
+    p(
+        "robot",
+        K::Choice(BUILTIN_ROBOTS),
+        "-",
+        D::Text("planar2r"),
+        R::ANY,
+        "which arm: a built-in robot (a study may define its own in [robot] instead)",
+    ),
+    p(
+        "robot.payload",
+        K::Float,
+        "kg",
+        D::FromRobot,
+        R::NON_NEGATIVE,
+        "payload the controller's model believes, a point mass at the tool point",
+    ),
+    p(
+        "robot.friction",
+        K::PerJoint,
+        "N m s/rad",
+        D::PerJoint(0.0),
+        R::NON_NEGATIVE,
+        "link-side viscous friction b_j, in both models",
+    ),
+    p(
+        "actuator",
+        K::Choice(&["dc_motor", "ideal"]),
+        "-",
+        D::Text("dc_motor"),
+        R::ANY,
+        "dc_motor: voltage-driven motors (eq. 13); ideal: torque sources (eq. 1)",
+    ),
+    p(
+        "payload_error",
+        K::Float,
+        "-",
+        D::Float(0.0),
+        R::ABOVE_MINUS_ONE,
+        "relative payload error: the plant carries (1 + e) * robot.payload",
+    ),
+    p(
+        "duration",
+        K::Float,
+        "s",
+        D::Float(std::f64::consts::PI),
+        R::POSITIVE,
+        "simulated time t_f; the case runs round(t_f / T) control periods",
+    ),
+    p(
+        "trajectory.velocity_amplitude",
+        K::PerJoint,
+        "rad/s",
+        D::PerJoint(4.0),
+        R::ANY,
+        "A_v: qd_j(t) = A_v sin(w t + phi_j)",
+    ),
+    p(
+        "trajectory.omega",
+        K::Float,
+        "rad/s",
+        D::Float(2.0),
+        R::POSITIVE,
+        "w, the trajectory's angular frequency",
+    ),
+    p(
+        "trajectory.centre",
+        K::PerJoint,
+        "rad",
+        D::PerJoint(0.0),
+        R::ANY,
+        "c_j: q_j(t) = c_j - (A_v / w) cos(w t + phi_j); also q_ref of the loaded bandwidth",
+    ),
+    p(
+        "trajectory.phase",
+        K::PerJoint,
+        "rad",
+        D::PerJoint(0.0),
+        R::ANY,
+        "phi_j, the per-joint phase",
+    ),
+    p(
+        "control.period",
+        K::Float,
+        "s",
+        D::Float(0.05),
+        R::POSITIVE,
+        "sampling period T (a multiple of integration.step)",
+    ),
+    p(
+        "control.prediction_step",
+        K::Float,
+        "s",
+        D::SameAs("control.period"),
+        R::POSITIVE,
+        "T2, RK4 step of the controller's prediction (must divide T)",
+    ),
+    p(
+        "control.delay",
+        K::Int,
+        "periods",
+        D::Int(1),
+        R::ZERO_OR_ONE,
+        "computation delay: 0 = command from X(t_k) at once, 1 = ready one period later",
+    ),
+    p(
+        "control.prediction",
+        K::Bool,
+        "-",
+        D::Bool(true),
+        R::ANY,
+        "with delay 1: predict X(t_k+1) with the model (true) or use the stale X(t_k) (false)",
+    ),
+    p(
+        "control.q1_position",
+        K::Float,
+        "-",
+        D::Float(1.0),
+        R::NON_NEGATIVE,
+        "wp, joint-space position weight of Q1",
+    ),
+    p(
+        "control.q1_velocity",
+        K::Float,
+        "-",
+        D::Float(1.0),
+        R::NON_NEGATIVE,
+        "wv, joint-space velocity weight of Q1 (applied as wv T^2)",
+    ),
+    p(
+        "control.q2",
+        K::PerJoint,
+        "1/u^2",
+        D::PerJoint(0.0),
+        R::NON_NEGATIVE,
+        "diagonal of Q2, the weight on the command (V or N m)",
+    ),
+    p(
+        "integration.step",
+        K::Float,
+        "s",
+        D::Float(0.001),
+        R::POSITIVE,
+        "T1, the plant's RK4 step; errors are sampled at every step",
+    ),
+    p(
+        "plant.inductance",
+        K::Bool,
+        "-",
+        D::Bool(false),
+        R::ANY,
+        "integrate the armature current in the plant (eqs. 2-3, 3n states)",
+    ),
+    p(
+        "plant.friction",
+        K::PerJoint,
+        "N m s/rad",
+        D::SameAs("robot.friction"),
+        R::NON_NEGATIVE,
+        "plant-side link friction (model error if it differs from robot.friction)",
+    ),
+    p(
+        "plant.link_mass_error",
+        K::PerJoint,
+        "-",
+        D::PerJoint(0.0),
+        R::ABOVE_MINUS_ONE,
+        "plant-side relative error of each link's mass and inertia",
+    ),
+    p(
+        "plant.motor.ra",
+        K::PerJoint,
+        "ohm",
+        D::SameAs("motor.ra"),
+        R::POSITIVE,
+        "plant-side armature resistance",
+    ),
+    p(
+        "plant.motor.ki",
+        K::PerJoint,
+        "N m/A",
+        D::SameAs("motor.ki"),
+        R::POSITIVE,
+        "plant-side torque constant",
+    ),
+    p(
+        "plant.motor.kb",
+        K::PerJoint,
+        "V s/rad",
+        D::SameAs("motor.kb"),
+        R::POSITIVE,
+        "plant-side back-EMF constant",
+    ),
+    p(
+        "plant.motor.jm",
+        K::PerJoint,
+        "kg m^2",
+        D::SameAs("motor.jm"),
+        R::POSITIVE,
+        "plant-side rotor inertia",
+    ),
+    p(
+        "plant.motor.bm",
+        K::PerJoint,
+        "N m s/rad",
+        D::SameAs("motor.bm"),
+        R::NON_NEGATIVE,
+        "plant-side motor viscous friction",
+    ),
+    p(
+        "motor.ra",
+        K::PerJoint,
+        "ohm",
+        D::FromRobot,
+        R::POSITIVE,
+        "armature resistance Ra",
+    ),
+    p(
+        "motor.la",
+        K::PerJoint,
+        "H",
+        D::FromRobot,
+        R::POSITIVE,
+        "armature inductance La (plant only, with plant.inductance)",
+    ),
+    p(
+        "motor.ki",
+        K::PerJoint,
+        "N m/A",
+        D::FromRobot,
+        R::POSITIVE,
+        "torque constant Ki",
+    ),
+    p(
+        "motor.kb",
+        K::PerJoint,
+        "V s/rad",
+        D::FromRobot,
+        R::POSITIVE,
+        "back-EMF constant Kb",
+    ),
+    p(
+        "motor.jm",
+        K::PerJoint,
+        "kg m^2",
+        D::FromRobot,
+        R::POSITIVE,
+        "rotor inertia Jm (derived instead when motor.bandwidth is set)",
+    ),
+    p(
+        "motor.bm",
+        K::PerJoint,
+        "N m s/rad",
+        D::FromRobot,
+        R::NON_NEGATIVE,
+        "motor-side viscous friction Bm",
+    ),
+    p(
+        "motor.gear_ratio",
+        K::PerJoint,
+        "-",
+        D::FromRobot,
+        R::POSITIVE,
+        "gear ratio Kg: theta_m = Kg q",
+    ),
+    p(
+        "motor.vmax",
+        K::PerJoint,
+        "V",
+        D::FromRobot,
+        R::POSITIVE,
+        "supply limit: commands are clipped to +-Vmax",
+    ),
+    p(
+        "motor.bandwidth",
+        K::PerJoint,
+        "rad/s",
+        D::Unset,
+        R::POSITIVE,
+        "no-load mechanical bandwidth; sets Jm = (Bm + Ki Kb / Ra) / bandwidth",
+    ),
+];
+
+/// Looks a parameter up by canonical name.
+pub fn find(name: &str) -> Option<&'static ParamSpec> {
+    PARAMS.iter().find(|p| p.name == name)
+}
+
+/// Up to three parameter names closest to `name` (edit distance), best first.
+pub fn closest(name: &str) -> Vec<&'static str> {
+    closest_among(name, PARAMS.iter().map(|p| p.name))
+}
+
+/// `; did you mean `a` or `b`?` for an unknown parameter name (empty if none is close).
+pub fn did_you_mean(name: &str) -> String {
+    let close = closest(name);
+    if close.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; did you mean {}?",
+            close
+                .iter()
+                .map(|c| format!("`{c}`"))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        )
+    }
+}
+
+/// Up to three of `candidates` closest to `word`, best first; only those
+/// within a plausible typo distance (or sharing the last dotted segment).
+pub fn closest_among<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
+    let last = word.rsplit('.').next().unwrap_or(word);
+    let mut scored: Vec<(usize, &str)> = candidates
+        .map(|c| {
+            let d = strsim::levenshtein(word, c);
+            let tail = c.rsplit('.').next().unwrap_or(c);
+            let d = if tail == last { d.min(2) } else { d };
+            // A prefix of a name (`puma` for `puma560`) is as good as a typo.
+            (
+                if c.starts_with(word) && !word.is_empty() {
+                    d.min(1)
+                } else {
+                    d
+                },
+                c,
+            )
+        })
+        .filter(|(d, c)| *d <= (c.len().max(word.len()) / 3).max(2))
+        .collect();
+    scored.sort();
+    scored.into_iter().take(3).map(|(_, c)| c).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_unique_and_defaults_in_range() {
+        for (i, a) in PARAMS.iter().enumerate() {
+            assert!(
+                PARAMS[i + 1..].iter().all(|b| b.name != a.name),
+                "duplicate {}",
+                a.name
+            );
+            let d = match a.default {
+                DefaultValue::Float(v) | DefaultValue::PerJoint(v) => Some(v),
+                DefaultValue::Int(v) => Some(v as f64),
+                _ => None,
+            };
+            if let Some(v) = d {
+                assert!(
+                    a.range.contains(v),
+                    "{} default {v} outside {}",
+                    a.name,
+                    a.range.describe()
+                );
+            }
+            if let DefaultValue::SameAs(k) = a.default {
+                assert!(find(k).is_some(), "{} defaults to unknown {k}", a.name);
+            }
+        }
+    }
+
+    #[test]
+    fn typo_suggestions_find_the_intended_key() {
+        assert_eq!(closest("control.perid")[0], "control.period");
+        assert_eq!(closest("motor.gear_ration")[0], "motor.gear_ratio");
+        assert_eq!(closest("period")[0], "control.period");
+        assert!(closest("zzzzzzzzzzzzzzzzzz").is_empty());
+    }
+}

@@ -1,0 +1,267 @@
+//! The results table: column layout, units, and one part's row buffer.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::sync::Arc;
+
+use arrow::array::{
+    ArrayRef, BooleanArray, DictionaryArray, Float64Array, Int64Array, StringArray, UInt32Array,
+    UInt64Array,
+};
+use arrow::datatypes::{DataType, Field, Int32Type, Schema};
+use arrow::record_batch::RecordBatch;
+
+use armsweep_core::CaseOutcome;
+
+use crate::output::{write_table, TableFormat, WriteError};
+use crate::params::{Kind, Value, PARAMS};
+
+/// Bumped whenever a column is added, removed or changes meaning.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// The per-joint metric columns, with their units.
+const JOINT_METRICS: &[(&str, &str)] = &[
+    ("peak_command", "V or N m (actuator)"),
+    ("bandwidth_no_load", "rad/s"),
+    ("bandwidth_loaded", "rad/s"),
+    ("bandwidth_electrical", "rad/s"),
+];
+
+/// One case's row.
+pub struct ResultRow {
+    pub case_id: u64,
+    /// Resolved parameters (table order), when the case resolved.
+    pub values: Option<Vec<(&'static str, Value)>>,
+    pub outcome: CaseOutcome,
+    pub wall_time_us: u64,
+}
+
+/// Column layout for studies of up to `joints` joints.
+pub struct Results {
+    pub joints: usize,
+    schema: Arc<Schema>,
+}
+
+fn param_columns(joints: usize) -> Vec<(String, DataType, &'static str, usize)> {
+    // (column, type, unit, index into PARAMS)
+    let mut out = Vec::new();
+    for (i, p) in PARAMS.iter().enumerate() {
+        let stem = p.column();
+        match p.kind {
+            Kind::Float => out.push((stem, DataType::Float64, p.unit, i)),
+            Kind::Int => out.push((stem, DataType::Int64, p.unit, i)),
+            Kind::Bool => out.push((stem, DataType::Boolean, p.unit, i)),
+            Kind::Choice(_) => out.push((
+                stem,
+                DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
+                p.unit,
+                i,
+            )),
+            Kind::PerJoint => {
+                for j in 1..=joints {
+                    out.push((format!("{stem}_j{j}"), DataType::Float64, p.unit, i));
+                }
+            }
+        }
+    }
+    out
+}
+
+impl Results {
+    pub fn new(joints: usize) -> Self {
+        let mut fields = vec![with_unit(
+            Field::new("case_id", DataType::UInt64, false),
+            "-",
+        )];
+        for (name, ty, unit, _) in param_columns(joints) {
+            fields.push(with_unit(Field::new(name, ty, true), unit));
+        }
+        for (name, unit) in [
+            ("msqerr1", "rad^2"),
+            ("msqerr2", "(rad/s)^2"),
+            ("max_position_error", "rad"),
+        ] {
+            fields.push(with_unit(Field::new(name, DataType::Float64, false), unit));
+        }
+        for (stem, unit) in JOINT_METRICS {
+            for j in 1..=joints {
+                fields.push(with_unit(
+                    Field::new(format!("{stem}_j{j}"), DataType::Float64, true),
+                    unit,
+                ));
+            }
+        }
+        fields.push(with_unit(
+            Field::new("saturated_periods", DataType::UInt32, false),
+            "periods",
+        ));
+        fields.push(with_unit(
+            Field::new(
+                "status",
+                DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
+                false,
+            ),
+            "-",
+        ));
+        fields.push(with_unit(Field::new("message", DataType::Utf8, false), "-"));
+        fields.push(with_unit(
+            Field::new("wall_time_us", DataType::UInt64, false),
+            "us",
+        ));
+        let units: std::collections::BTreeMap<&str, &str> = fields
+            .iter()
+            .map(|f| (f.name().as_str(), f.metadata()["unit"].as_str()))
+            .collect();
+        let metadata = HashMap::from([
+            (
+                "armsweep.units".to_string(),
+                serde_json::to_string(&units).unwrap(),
+            ),
+            (
+                "armsweep.schema_version".to_string(),
+                SCHEMA_VERSION.to_string(),
+            ),
+            (
+                "armsweep.version".to_string(),
+                env!("CARGO_PKG_VERSION").to_string(),
+            ),
+        ]);
+        Results {
+            joints,
+            schema: Arc::new(Schema::new_with_metadata(fields, metadata)),
+        }
+    }
+
+    pub fn schema(&self) -> &Arc<Schema> {
+        &self.schema
+    }
+
+    /// `(column, unit)` for every column, in order.
+    pub fn units(&self) -> Vec<(String, String)> {
+        self.schema
+            .fields()
+            .iter()
+            .map(|f| {
+                (
+                    f.name().clone(),
+                    f.metadata().get("unit").cloned().unwrap_or_default(),
+                )
+            })
+            .collect()
+    }
+
+    /// The rows as one Arrow batch.
+    pub fn batch<'a>(&self, rows: &'a [ResultRow]) -> RecordBatch {
+        let n = self.joints;
+        let mut cols: Vec<ArrayRef> = vec![Arc::new(UInt64Array::from_iter_values(
+            rows.iter().map(|r| r.case_id),
+        ))];
+        let lookup: Vec<HashMap<&'static str, &'a Value>> = rows
+            .iter()
+            .map(|r| {
+                r.values
+                    .as_ref()
+                    .map(|v| v.iter().map(|(k, v)| (*k, v)).collect())
+                    .unwrap_or_default()
+            })
+            .collect();
+        let mut previous = usize::MAX;
+        let mut j = 0;
+        for (_, ty, _, pi) in param_columns(n) {
+            // j: the joint index within a per-joint group of columns.
+            j = if pi == previous { j + 1 } else { 0 };
+            previous = pi;
+            let spec = &PARAMS[pi];
+            let get = |row: &HashMap<&'static str, &'a Value>| -> Option<&'a Value> {
+                row.get(spec.name).copied()
+            };
+            let col: ArrayRef = match (&ty, spec.kind) {
+                (_, Kind::PerJoint) => Arc::new(Float64Array::from_iter(lookup.iter().map(|r| {
+                    match get(r) {
+                        Some(Value::List(v)) => v.get(j).copied(),
+                        Some(Value::Float(x)) => Some(*x),
+                        _ => None,
+                    }
+                }))),
+                (DataType::Float64, _) => {
+                    Arc::new(Float64Array::from_iter(lookup.iter().map(|r| {
+                        match get(r) {
+                            Some(Value::Float(x)) => Some(*x),
+                            _ => None,
+                        }
+                    })))
+                }
+                (DataType::Int64, _) => {
+                    Arc::new(Int64Array::from_iter(lookup.iter().map(|r| match get(r) {
+                        Some(Value::Int(x)) => Some(*x),
+                        _ => None,
+                    })))
+                }
+                (DataType::Boolean, _) => {
+                    Arc::new(BooleanArray::from_iter(lookup.iter().map(|r| {
+                        match get(r) {
+                            Some(Value::Bool(x)) => Some(*x),
+                            _ => None,
+                        }
+                    })))
+                }
+                _ => Arc::new(
+                    lookup
+                        .iter()
+                        .map(|r| match get(r) {
+                            Some(Value::Text(s)) => Some(s.as_str()),
+                            _ => None,
+                        })
+                        .collect::<DictionaryArray<Int32Type>>(),
+                ),
+            };
+            cols.push(col);
+        }
+        let f = |g: fn(&CaseOutcome) -> f64| -> ArrayRef {
+            Arc::new(Float64Array::from_iter_values(
+                rows.iter().map(|r| g(&r.outcome)),
+            ))
+        };
+        cols.push(f(|o| o.msqerr1));
+        cols.push(f(|o| o.msqerr2));
+        cols.push(f(|o| o.max_position_error));
+        let per: [fn(&CaseOutcome) -> &Vec<f64>; 4] = [
+            |o| &o.peak_command,
+            |o| &o.bandwidth_no_load,
+            |o| &o.bandwidth_loaded,
+            |o| &o.bandwidth_electrical,
+        ];
+        for g in per {
+            for j in 0..n {
+                cols.push(Arc::new(Float64Array::from_iter(
+                    rows.iter().map(|r| g(&r.outcome).get(j).copied()),
+                )));
+            }
+        }
+        cols.push(Arc::new(UInt32Array::from_iter_values(
+            rows.iter().map(|r| r.outcome.saturated_periods),
+        )));
+        cols.push(Arc::new(
+            rows.iter()
+                .map(|r| r.outcome.status.as_str())
+                .collect::<DictionaryArray<Int32Type>>(),
+        ));
+        cols.push(Arc::new(StringArray::from_iter_values(
+            rows.iter().map(|r| r.outcome.message.as_str()),
+        )));
+        cols.push(Arc::new(UInt64Array::from_iter_values(
+            rows.iter().map(|r| r.wall_time_us),
+        )));
+        RecordBatch::try_new(self.schema.clone(), cols).expect("columns match the schema")
+    }
+
+    /// Writes `rows` to `path` as one zstd Parquet part with statistics,
+    /// atomically. Units and versions travel in the schema's metadata.
+    pub fn write_part(&self, path: &Path, rows: &[ResultRow]) -> Result<(), WriteError> {
+        write_table(path, &self.batch(rows), TableFormat::Parquet)
+    }
+}
+
+fn with_unit(f: Field, unit: &str) -> Field {
+    f.with_metadata(HashMap::from([("unit".to_string(), unit.to_string())]))
+}

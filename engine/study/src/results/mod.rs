@@ -1,0 +1,8 @@
+//! Study results: one row per case in zstd Parquet parts (see
+//! `schemas/results.md` for every column), plus `_manifest.json`.
+
+mod columns;
+mod manifest;
+
+pub use columns::{ResultRow, Results, SCHEMA_VERSION};
+pub use manifest::{now, Manifest, MANIFEST_FILE, STUDY_COPY_FILE};

@@ -1,0 +1,451 @@
+//! Running a study: chunks of case ids simulated on a rayon pool, each chunk
+//! written as one Parquet part (`part-NNNNN.parquet`, chunk k = case ids
+//! `[k·C, (k+1)·C)`) by a writer thread. A part exists only once complete, so
+//! resuming reruns exactly the chunks without a part: every case appears
+//! once, whatever was killed. Per-thread workspaces follow Pinocchio's split.
+
+use std::collections::{BTreeSet, HashMap};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::sync_channel;
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+
+use armsweep_core::{
+    design_failure, simulate, CaseModel, CaseOutcome, DesignWorkspace, ScheduleCache, Status,
+    Workspace,
+};
+
+use crate::file::Study;
+use crate::output::{write_atomically, WriteError};
+use crate::results::{
+    now, Manifest, ResultRow, Results, MANIFEST_FILE, SCHEMA_VERSION, STUDY_COPY_FILE,
+};
+
+/// Cases per part file for a study of `total` cases: a power of two near
+/// `total / 1024`, between 64 and 4096 (so a study has at most ~2,500 parts
+/// and enough chunks to keep every thread busy). Derived from the study alone,
+/// so a resumed run finds the same layout.
+pub fn chunk_size(total: u64) -> u64 {
+    (total / 1024).next_power_of_two().clamp(64, 4096)
+}
+
+/// How to run a study.
+pub struct RunOptions {
+    /// The results folder.
+    pub out_dir: PathBuf,
+    /// Worker threads (at least 1).
+    pub threads: usize,
+    /// Continue the results already in `out_dir`.
+    pub resume: bool,
+    /// Delete the results already in `out_dir` first.
+    pub force: bool,
+    /// Time a few cases first so that [`RunPlan::estimate_seconds`] is known.
+    pub calibrate: bool,
+}
+
+/// What a run is about to do, given to [`Progress::start`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunPlan {
+    pub study_name: String,
+    /// Cases in the study (before `where`).
+    pub total: u64,
+    /// Cases this run will simulate.
+    pub pending: u64,
+    /// Parts found complete in the folder (a resume).
+    pub parts_done: u64,
+    pub threads: usize,
+    /// Expected wall time of the pending cases [s], from the calibration.
+    pub estimate_seconds: Option<f64>,
+}
+
+/// Cases finished so far, by status.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StatusCounts {
+    pub ok: u64,
+    pub diverged: u64,
+    pub error: u64,
+}
+
+/// Receives a run's progress. Called from worker threads; implementations
+/// decide how (and whether) to show it. The library itself never prints.
+pub trait Progress: Sync {
+    /// Before the first case runs.
+    fn start(&self, _plan: &RunPlan) {}
+    /// After every case; `done` counts the cases this run has simulated.
+    fn case_done(&self, _done: u64, _counts: StatusCounts) {}
+    /// After the last case, before the manifest is finished.
+    fn finish(&self) {}
+}
+
+/// A [`Progress`] that ignores everything.
+pub struct Silent;
+impl Progress for Silent {}
+
+/// Why a run could not start (the input is to blame) or failed while working.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{} holds results of {} study `{their_name}` (hash {their_hash}, this file {our_hash}); {}",
+        dir.display(),
+        if *same_name { "a different version of" } else { "another" },
+        if *resume { "cannot resume with a changed study file: restore it, or start afresh with --force or another --out" }
+        else { "use --force to overwrite it or --out for another folder" })]
+    ForeignResults {
+        dir: PathBuf,
+        their_name: String,
+        their_hash: String,
+        our_hash: String,
+        same_name: bool,
+        resume: bool,
+    },
+    #[error("{} already holds results of this study: add --resume to continue it, or --force to start again", dir.display())]
+    AlreadyThere { dir: PathBuf },
+    #[error("{} is not empty and holds no armsweep manifest: choose another --out, or --force", dir.display())]
+    NotEmpty { dir: PathBuf },
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    #[error("{}: cannot read the part back: {source}", path.display())]
+    PartUnreadable {
+        path: PathBuf,
+        source: parquet::errors::ParquetError,
+    },
+    #[error("cannot start {threads} worker threads: {source}")]
+    Threads {
+        threads: usize,
+        source: rayon::ThreadPoolBuildError,
+    },
+}
+
+impl RunError {
+    /// Whether the user's input is to blame (a folder that cannot be used as
+    /// asked), rather than a failure while working.
+    pub fn is_input(&self) -> bool {
+        matches!(
+            self,
+            RunError::ForeignResults { .. }
+                | RunError::AlreadyThere { .. }
+                | RunError::NotEmpty { .. }
+        )
+    }
+}
+
+/// What a finished run did.
+pub struct RunSummary {
+    /// Rows in the folder (every part, this run's and earlier ones).
+    pub rows: u64,
+    /// Cases this run simulated.
+    pub ran: u64,
+    /// Cases already done before this run.
+    pub skipped_done: u64,
+    pub counts: StatusCounts,
+    pub wall: Duration,
+}
+
+/// Per-thread buffers, one set per joint count.
+#[derive(Default)]
+pub struct Workspaces {
+    by_dof: HashMap<usize, (DesignWorkspace, Workspace)>,
+}
+
+/// Designs (or takes from `cache`) and simulates one resolved case, never
+/// panicking: a panic inside becomes an `error` outcome.
+pub fn execute(case: &CaseModel, ws: &mut Workspaces, cache: &ScheduleCache) -> CaseOutcome {
+    let n = case.dof();
+    let (dws, sws) = ws
+        .by_dof
+        .entry(n)
+        .or_insert_with(|| (DesignWorkspace::new(n), Workspace::new(n)));
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        match cache.get_or_design(case, dws) {
+            Ok(schedule) => simulate(case, &schedule, sws, None),
+            Err(e) => design_failure(case, e.to_string()),
+        }
+    }))
+    .unwrap_or_else(|p| {
+        let what = p
+            .downcast_ref::<String>()
+            .cloned()
+            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+            .unwrap_or_default();
+        // The workspace may be half-updated: start afresh.
+        ws.by_dof.remove(&n);
+        CaseOutcome::failed(format!("panic inside the case: {what}"))
+    })
+}
+
+/// One case of a study, start to finish: the row to write, or `None` when a
+/// `where` filter drops it.
+pub fn run_one(
+    study: &Study,
+    id: u64,
+    ws: &mut Workspaces,
+    cache: &ScheduleCache,
+) -> Option<ResultRow> {
+    let start = Instant::now();
+    let (values, outcome) = match study.case(id) {
+        Ok(None) => return None,
+        Err(e) => (None, CaseOutcome::failed(e.to_string())),
+        Ok(Some(settings)) => match study.resolve(&settings) {
+            Err(e) => (None, CaseOutcome::failed(e.to_string())),
+            Ok(resolved) => {
+                let outcome = execute(&resolved.case, ws, cache);
+                (Some(resolved.values), outcome)
+            }
+        },
+    };
+    Some(ResultRow {
+        case_id: id,
+        values,
+        outcome,
+        wall_time_us: start.elapsed().as_micros() as u64,
+    })
+}
+
+fn part_name(chunk: u64) -> String {
+    format!("part-{chunk:05}.parquet")
+}
+
+/// Prepares the output folder: refuses another study's results, cleans
+/// temporary files, and returns the chunks already done.
+fn prepare(study: &Study, opts: &RunOptions, total_chunks: u64) -> Result<BTreeSet<u64>, RunError> {
+    let dir = &opts.out_dir;
+    let manifest_path = dir.join(MANIFEST_FILE);
+    let io = |e: std::io::Error| RunError::Io {
+        path: dir.clone(),
+        source: e,
+    };
+    if dir.exists() {
+        let existing: Option<Manifest> = std::fs::read_to_string(&manifest_path)
+            .ok()
+            .and_then(|t| serde_json::from_str(&t).ok());
+        let has_files = std::fs::read_dir(dir).map_err(io)?.next().is_some();
+        match existing {
+            _ if opts.force => {
+                for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
+                    let name = e.file_name().to_string_lossy().into_owned();
+                    if name.starts_with("part-")
+                        || name.starts_with(".part-")
+                        || name == MANIFEST_FILE
+                        || name == STUDY_COPY_FILE
+                    {
+                        std::fs::remove_file(e.path()).map_err(io)?;
+                    }
+                }
+            }
+            Some(m) if m.study_hash != study.hash => {
+                return Err(RunError::ForeignResults {
+                    dir: dir.clone(),
+                    same_name: m.study_name == study.name,
+                    their_name: m.study_name,
+                    their_hash: m.study_hash,
+                    our_hash: study.hash.clone(),
+                    resume: opts.resume,
+                })
+            }
+            Some(_) if !opts.resume => return Err(RunError::AlreadyThere { dir: dir.clone() }),
+            None if has_files && !opts.resume => {
+                return Err(RunError::NotEmpty { dir: dir.clone() })
+            }
+            _ => {}
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let mut done = BTreeSet::new();
+    for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with(".part-") {
+            std::fs::remove_file(e.path()).map_err(io)?;
+        } else if let Some(k) = name
+            .strip_prefix("part-")
+            .and_then(|s| s.strip_suffix(".parquet"))
+            .and_then(|s| s.parse::<u64>().ok())
+        {
+            if k < total_chunks {
+                done.insert(k);
+            }
+        }
+    }
+    Ok(done)
+}
+
+fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), WriteError> {
+    let path = dir.join(MANIFEST_FILE);
+    let text = serde_json::to_string_pretty(m).expect("a manifest is plain data");
+    write_atomically(&path, |f| {
+        f.write_all(text.as_bytes())
+            .map_err(|e| WriteError::io(&path, e))
+    })
+}
+
+/// Runs `study` into `opts.out_dir`, telling `progress` how it goes.
+pub fn run(
+    study: &Study,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunSummary, RunError> {
+    let total = study.total().expect("a loaded study has a size");
+    let chunk = chunk_size(total);
+    let total_chunks = total.div_ceil(chunk);
+    let done = prepare(study, opts, total_chunks)?;
+    let pending: Vec<u64> = (0..total_chunks).filter(|k| !done.contains(k)).collect();
+    let started = now();
+    let mut manifest = Manifest {
+        armsweep_version: env!("CARGO_PKG_VERSION").into(),
+        study_name: study.name.clone(),
+        study_hash: study.hash.clone(),
+        total_cases: total,
+        chunk_size: chunk,
+        schema_version: SCHEMA_VERSION,
+        parts: vec![],
+        rows: None,
+        started,
+        finished: None,
+    };
+    write_manifest(&opts.out_dir, &manifest)?;
+    let copy = opts.out_dir.join(STUDY_COPY_FILE);
+    write_atomically(&copy, |f| {
+        f.write_all(study.text.as_bytes())
+            .map_err(|e| WriteError::io(&copy, e))
+    })?;
+
+    let pending_cases: u64 = pending.iter().map(|k| (total - k * chunk).min(chunk)).sum();
+    let cache = ScheduleCache::default();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads)
+        .build()
+        .map_err(|source| RunError::Threads {
+            threads: opts.threads,
+            source,
+        })?;
+    let estimate_seconds = opts.calibrate.then(|| {
+        // A few cases timed (results discarded; they run again in order).
+        let probe = pending.first().map(|k| k * chunk).unwrap_or(0);
+        let n = pending_cases.min(8);
+        let t0 = Instant::now();
+        let mut ws = Workspaces::default();
+        for id in probe..(probe + n).min(total) {
+            run_one(study, id, &mut ws, &cache);
+        }
+        let per_case = t0.elapsed().as_secs_f64() / n.max(1) as f64;
+        per_case * pending_cases as f64 / opts.threads as f64
+    });
+    progress.start(&RunPlan {
+        study_name: study.name.clone(),
+        total,
+        pending: pending_cases,
+        parts_done: done.len() as u64,
+        threads: opts.threads,
+        estimate_seconds,
+    });
+
+    let results = Results::new(study.joint_count());
+    let counts = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
+    let snapshot = || StatusCounts {
+        ok: counts[0].load(Ordering::Relaxed),
+        diverged: counts[1].load(Ordering::Relaxed),
+        error: counts[2].load(Ordering::Relaxed),
+    };
+    let ran = AtomicU64::new(0);
+    let t0 = Instant::now();
+    let (tx, rx) = sync_channel::<(u64, Vec<ResultRow>)>(opts.threads * 2);
+    let writer = {
+        let dir = opts.out_dir.clone();
+        let results = &results;
+        move || -> Result<u64, WriteError> {
+            let mut rows = 0;
+            for (k, part) in rx {
+                results.write_part(&dir.join(part_name(k)), &part)?;
+                rows += part.len() as u64;
+            }
+            Ok(rows)
+        }
+    };
+    let written = std::thread::scope(|s| {
+        let handle = s.spawn(writer);
+        pool.install(|| {
+            pending
+                .par_iter()
+                .for_each_init(Workspaces::default, |ws, &k| {
+                    let mut part = Vec::new();
+                    for id in k * chunk..((k + 1) * chunk).min(total) {
+                        if let Some(row) = run_one(study, id, ws, &cache) {
+                            let idx = match row.outcome.status {
+                                Status::Ok => 0,
+                                Status::Diverged => 1,
+                                Status::Error => 2,
+                            };
+                            counts[idx].fetch_add(1, Ordering::Relaxed);
+                            part.push(row);
+                        }
+                        let r = ran.fetch_add(1, Ordering::Relaxed) + 1;
+                        progress.case_done(r, snapshot());
+                    }
+                    // A send fails only if the writer stopped on an I/O error, reported below.
+                    let _ = tx.send((k, part));
+                });
+        });
+        drop(tx);
+        handle.join().expect("writer thread")
+    });
+    progress.finish();
+    written?;
+    let wall = t0.elapsed();
+
+    let io = |e: std::io::Error| RunError::Io {
+        path: opts.out_dir.clone(),
+        source: e,
+    };
+    let mut parts: Vec<String> = std::fs::read_dir(&opts.out_dir)
+        .map_err(io)?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with("part-") && n.ends_with(".parquet"))
+        .collect();
+    parts.sort();
+    let rows = count_rows(&opts.out_dir, &parts)?;
+    manifest.parts = parts;
+    manifest.rows = Some(rows);
+    manifest.finished = Some(now());
+    write_manifest(&opts.out_dir, &manifest)?;
+    Ok(RunSummary {
+        rows,
+        ran: ran.load(Ordering::Relaxed),
+        skipped_done: total - pending_cases,
+        counts: snapshot(),
+        wall,
+    })
+}
+
+fn count_rows(dir: &Path, parts: &[String]) -> Result<u64, RunError> {
+    use parquet::file::reader::FileReader;
+    let mut rows = 0u64;
+    for p in parts {
+        let path = dir.join(p);
+        let f = std::fs::File::open(&path).map_err(|source| RunError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let reader = parquet::file::serialized_reader::SerializedFileReader::new(f)
+            .map_err(|source| RunError::PartUnreadable { path, source })?;
+        rows += reader.metadata().file_metadata().num_rows() as u64;
+    }
+    Ok(rows)
+}
+
+/// A duration [s] for people: `12.3 s`, `4.5 min`, `2.0 h`.
+pub fn human_duration(seconds: f64) -> String {
+    if seconds < 90.0 {
+        format!("{seconds:.1} s")
+    } else if seconds < 5400.0 {
+        format!("{:.1} min", seconds / 60.0)
+    } else {
+        format!("{:.1} h", seconds / 3600.0)
+    }
+}

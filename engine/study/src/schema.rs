@@ -1,0 +1,252 @@
+//! Machine-readable descriptions generated from the code: the JSON Schema of
+//! study files (for editors such as Even Better TOML / taplo and VS Code) and
+//! the markdown list of results columns. Both are checked in under
+//! `schemas/` and a test fails when they are stale.
+
+use serde_json::{json, Map, Value as Json};
+
+use crate::params::PARAMS;
+use crate::params::{DefaultValue, Kind, ParamSpec};
+use crate::results::Results;
+
+/// The schema of one parameter's value.
+fn value_schema(p: &ParamSpec) -> Json {
+    let mut number = Map::new();
+    number.insert("type".into(), json!("number"));
+    if let Some((m, inclusive)) = p.range.min {
+        number.insert(
+            if inclusive {
+                "minimum"
+            } else {
+                "exclusiveMinimum"
+            }
+            .into(),
+            json!(m),
+        );
+    }
+    if let Some((m, inclusive)) = p.range.max {
+        number.insert(
+            if inclusive {
+                "maximum"
+            } else {
+                "exclusiveMaximum"
+            }
+            .into(),
+            json!(m),
+        );
+    }
+    let number = Json::Object(number);
+    let mut s = match p.kind {
+        Kind::Float => number,
+        Kind::PerJoint => {
+            json!({ "anyOf": [number, { "type": "array", "items": number, "minItems": 1 }] })
+        }
+        Kind::Int => {
+            let mut i = number;
+            i["type"] = json!("integer");
+            i
+        }
+        Kind::Bool => json!({ "type": "boolean" }),
+        Kind::Choice(options) => json!({ "type": "string", "enum": options }),
+    };
+    s["description"] = json!(describe(p));
+    if let Some(d) = default_json(p) {
+        s["default"] = d;
+    }
+    s
+}
+
+fn default_json(p: &ParamSpec) -> Option<Json> {
+    match p.default {
+        DefaultValue::Float(v) | DefaultValue::PerJoint(v) => Some(json!(v)),
+        DefaultValue::Int(v) => Some(json!(v)),
+        DefaultValue::Bool(v) => Some(json!(v)),
+        DefaultValue::Text(v) => Some(json!(v)),
+        _ => None,
+    }
+}
+
+fn describe(p: &ParamSpec) -> String {
+    format!("{} [{}]; default {}", p.doc, p.unit, p.default_text())
+}
+
+/// An axis: a list of values or a range.
+fn axis_schema(p: &ParamSpec) -> Json {
+    let list = json!({ "type": "array", "items": value_schema(p), "minItems": 1 });
+    let description = format!("axis of {}: a list of values, or a range", describe(p));
+    match p.kind {
+        Kind::Float | Kind::Int | Kind::PerJoint => json!({
+            "description": description,
+            "anyOf": [list, { "$ref": "#/$defs/range" }]
+        }),
+        _ => {
+            let mut l = list;
+            l["description"] = json!(description);
+            l
+        }
+    }
+}
+
+fn sample_schema(p: &ParamSpec) -> Option<Json> {
+    matches!(p.kind, Kind::Float | Kind::PerJoint).then(|| {
+        json!({
+            "description": format!("sampled {}", describe(p)),
+            "type": "object",
+            "properties": { "min": { "type": "number" }, "max": { "type": "number" }, "scale": { "enum": ["linear", "log"] } },
+            "required": ["min", "max"],
+            "additionalProperties": false
+        })
+    })
+}
+
+/// An object accepting every parameter both as a quoted dotted key
+/// (`"robot.payload"`) and as nested tables (`control.period` → `control: {period}`).
+fn params_object(leaf: &dyn Fn(&ParamSpec) -> Option<Json>, extra: Map<String, Json>) -> Json {
+    #[derive(Default)]
+    struct Node {
+        leaf: Option<Json>,
+        children: std::collections::BTreeMap<String, Node>,
+    }
+    let mut root = Node::default();
+    let mut flat = extra;
+    for p in PARAMS {
+        let Some(schema) = leaf(p) else { continue };
+        if p.name.contains('.') {
+            flat.insert(p.name.to_string(), schema.clone());
+        }
+        let mut node = &mut root;
+        for part in p.name.split('.') {
+            node = node.children.entry(part.to_string()).or_default();
+        }
+        node.leaf = Some(schema);
+    }
+    fn render(node: &Node, flat: Option<Map<String, Json>>) -> Json {
+        let mut props = flat.unwrap_or_default();
+        for (k, child) in &node.children {
+            let s = if child.children.is_empty() {
+                child.leaf.clone().unwrap()
+            } else {
+                let table = render(child, None);
+                match &child.leaf {
+                    Some(l) => json!({ "anyOf": [l, table] }),
+                    None => table,
+                }
+            };
+            props.insert(k.clone(), s);
+        }
+        json!({ "type": "object", "properties": props, "additionalProperties": false })
+    }
+    render(&root, Some(flat))
+}
+
+/// The JSON Schema (draft 2020-12) of a study file.
+pub fn study_schema() -> Json {
+    let values = params_object(&|p| Some(value_schema(p)), Map::new());
+    let axes = params_object(&|p| Some(axis_schema(p)), Map::new());
+    let mut sample_extra = Map::new();
+    sample_extra.insert("method".into(), json!({ "enum": ["lhs", "random"], "default": "lhs", "description": "lhs: Latin hypercube; random: independent uniform draws" }));
+    sample_extra.insert("count".into(), json!({ "type": "integer", "minimum": 1, "description": "number of samples, crossed with the grid and zips" }));
+    let sample = params_object(&sample_schema, sample_extra);
+    let derive = params_object(
+        &|p| {
+            Some(
+                json!({ "type": "string", "description": format!("expression for {}, e.g. \"control.period / 2\"", p.name) }),
+            )
+        },
+        Map::new(),
+    );
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "armsweep-study.schema.json",
+        "title": "armsweep study file",
+        "description": "Generated by `armsweep schema` from the parameter table; do not edit.",
+        "type": "object",
+        "required": ["study"],
+        "additionalProperties": false,
+        "properties": {
+            "study": {
+                "type": "object",
+                "required": ["name"],
+                "additionalProperties": false,
+                "properties": {
+                    "name": { "type": "string", "pattern": "^[A-Za-z0-9_][A-Za-z0-9_-]*$", "description": "plain identifier; names the output folder results/<name>/" },
+                    "description": { "type": "string" },
+                    "seed": { "type": "integer", "minimum": 0, "default": 0, "description": "seed of the sampled axes" },
+                    "max_cases": { "type": "integer", "minimum": 1, "default": crate::file::DEFAULT_MAX_CASES, "description": "refuse studies larger than this" },
+                    "where": { "type": "array", "items": { "type": "string" }, "description": "keep a case only when every expression is true" }
+                }
+            },
+            "base": values,
+            "grid": axes,
+            "zip": { "type": "array", "items": axes, "description": "groups of axes of equal length that advance together" },
+            "sample": sample,
+            "derive": derive,
+            "robot": { "$ref": "#/$defs/robot" },
+            "motors": { "$ref": "#/$defs/motors" }
+        },
+        "$defs": {
+            "range": {
+                "type": "object",
+                "properties": {
+                    "start": { "type": "number" }, "stop": { "type": "number" },
+                    "num": { "type": "integer", "minimum": 1 }, "step": { "type": "number" },
+                    "scale": { "enum": ["linear", "log"] }
+                },
+                "required": ["start", "stop"],
+                "oneOf": [{ "required": ["num"] }, { "required": ["step"] }],
+                "additionalProperties": false
+            },
+            "robot": crate::file::robot_schema(),
+            "motors": crate::file::motors_schema()
+        }
+    })
+}
+
+/// `schemas/results.md`: every column of a results file for up to `joints` joints.
+pub fn results_markdown() -> String {
+    let r = Results::new(2);
+    let mut out = String::from(
+        "# Results columns\n\nGenerated by `armsweep schema --results`; do not edit. One row per case in\n`results/<study>/part-NNNNN.parquet`. Per-joint columns end in `_jN` (1-based);\nthe table shows a 2-joint study (a 6-joint study has `_j1` … `_j6`). Units are\nalso in each field's metadata (`unit`) and in the file's key-value metadata\n`armsweep.units` (JSON: column → unit).\n\n| column | type | unit | meaning |\n|---|---|---|---|\n",
+    );
+    for f in r.schema().fields() {
+        let name = f.name();
+        let unit = f.metadata().get("unit").cloned().unwrap_or_default();
+        let ty = match f.data_type() {
+            arrow::datatypes::DataType::Dictionary(_, _) => "string (dictionary)".to_string(),
+            t => format!("{t}").to_lowercase(),
+        };
+        let meaning = column_meaning(name);
+        out.push_str(&format!(
+            "| `{name}` | {ty}{} | {unit} | {meaning} |\n",
+            if f.is_nullable() { ", nullable" } else { "" }
+        ));
+    }
+    out
+}
+
+fn column_meaning(name: &str) -> String {
+    let stem = name
+        .rsplit_once("_j")
+        .filter(|(_, j)| j.parse::<usize>().is_ok())
+        .map(|(s, _)| s)
+        .unwrap_or(name);
+    if let Some(p) = PARAMS.iter().find(|p| p.column() == stem) {
+        return format!("parameter `{}`: {}", p.name, p.doc);
+    }
+    match stem {
+        "case_id" => "index of the case in the study's full expansion (before `where`); stable across runs and thread counts",
+        "msqerr1" => "MSQERR1: mean of \\|q − q_d\\|² over every integration step (NaN unless status is ok)",
+        "msqerr2" => "MSQERR2: mean of \\|qd − qd_d\\|² over every integration step (NaN unless status is ok)",
+        "max_position_error" => "largest \\|q_j − q_d,j\\| over samples and joints (NaN unless ok)",
+        "peak_command" => "peak \\|command\\| of the joint before clipping (V for DC motors, N m for ideal)",
+        "bandwidth_no_load" => "(Bm + Ki Kb / Ra) / Jm of the configured motor",
+        "bandwidth_loaded" => "(Bm + Ki Kb / Ra) / (Jm + M_jj(q_ref) / Kg²), q_ref = trajectory centre",
+        "bandwidth_electrical" => "Ra / La of the configured motor",
+        "saturated_periods" => "control periods in which any joint's command was clipped to ±Vmax",
+        "status" => "ok, diverged or error",
+        "message" => "empty when ok; otherwise what happened and when",
+        "wall_time_us" => "time spent on the case (design and simulation)",
+        _ => "",
+    }
+    .to_string()
+}
