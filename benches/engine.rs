@@ -1,4 +1,5 @@
 //! Criterion benchmarks of the engine's pieces (`cargo bench`).
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use std::hint::black_box;
 use std::time::Duration;

@@ -3,6 +3,7 @@
 //! prediction step T2 must resolve the fastest one (docs/paper.md).
 //!
 //!     cargo run --release --example poles
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 use armsweep_core::desired_state;
 use armsweep_core::{linearise, AffineModel};
 use armsweep_study::params::{parse_assignment, resolve, Settings};

@@ -1,5 +1,6 @@
 //! `report` and `match` on synthetic results folders with a known answer, and
 //! on a real small study.
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 mod common;
 

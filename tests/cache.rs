@@ -1,6 +1,7 @@
 //! Speed must not change results: a case run with a schedule from the shared
 //! cache (designed for another case) equals the same case designed afresh,
 //! bit for bit; and the cache key separates exactly what the design reads.
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use armsweep_core::{ScheduleCache, ScheduleKey};
 use armsweep_study::params::{parse_assignment, resolve, Resolved, Settings};

@@ -1,4 +1,5 @@
 //! The `armsweep` binary end to end: output formats, traces and bad input.
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 mod common;
 

@@ -1,5 +1,6 @@
 //! Linearisation, discretisation, the control law and how each parameter
 //! changes a whole case (issue 2).
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use armsweep_core::CaseModel;
 use armsweep_core::Discretiser;

@@ -1,4 +1,5 @@
 //! Physics invariants of the rigid-linkage algorithms (issue 2).
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use armsweep_core::dynamics::crba;
 use armsweep_core::dynamics::{dh_chain, Chain, DhConvention, DhLink, MAX_DOF};
@@ -250,7 +251,7 @@ fn energy_drift(c: &Chain, q0: &[f64], h: f64) -> f64 {
     let mut x: Vec<f64> = q0
         .iter()
         .copied()
-        .chain(std::iter::repeat(0.0).take(n))
+        .chain(std::iter::repeat_n(0.0, n))
         .collect();
     let e0 = energy(&x);
     let mut rk = Rk4::new(2 * n);

@@ -3,6 +3,7 @@
 //! one-time per-thread set-up) and that
 //! a simulation's allocations (its result vectors) do not grow with the
 //! number of control periods.
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};

@@ -1,6 +1,7 @@
 //! The committed paper tables and the matching frontier are what the
 //! documented commands produce today (regenerate them with the commands in
 //! docs/paper.md when a change is intended).
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 mod common;
 

@@ -2,10 +2,11 @@
 //! own 3-joint planar arm, its own 6-joint DH arm, and a robot axis mixing
 //! 2 and 6 joints all write `_j1` … `_jN`, filled where the joint exists and
 //! null where a robot has no such joint.
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use arrow::array::{Array, AsArray};
 use arrow::datatypes::{DataType, Float64Type};

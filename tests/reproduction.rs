@@ -1,5 +1,6 @@
 //! The numbers issue 2 requires, with the defaults of docs/model.md (planar2r, T = T2 =
 //! 0.05 s, T1 = 1 ms, t_f = pi, delay 1 with prediction).
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use armsweep_core::Status;
 use armsweep_study::params::{parse_assignment, resolve, Settings};

@@ -1,4 +1,5 @@
 //! Checked-in schemas match the code, and study files can define their own robot.
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 mod common;
 

@@ -1,4 +1,5 @@
 //! Study files, expansion, the parallel runner and its Parquet results (issue 3).
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use std::path::{Path, PathBuf};
 mod common;

@@ -154,7 +154,7 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
             "note".into(),
         ])
         .collect();
-    let lines: Vec<Vec<String>> = rows.iter().map(|r| row_cells(r)).collect();
+    let lines: Vec<Vec<String>> = rows.iter().map(row_cells).collect();
     print_table(&header, &lines);
     let ratios: Vec<f64> = rows
         .iter()

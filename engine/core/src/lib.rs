@@ -22,6 +22,15 @@
 //! println!("MSQERR1 = {:e} rad^2", outcome.msqerr1);
 //! ```
 
+// Numerical kernels: index loops mirror the formulas (and the fixed-size
+// kernels' unrolling), `!(x > 0.0)` deliberately rejects NaN, and the fdlibm
+// constants in `dynamics/trig.rs` are kept digit for digit as published.
+#![allow(
+    clippy::needless_range_loop,
+    clippy::neg_cmp_op_on_partial_ord,
+    clippy::excessive_precision
+)]
+
 pub mod dynamics;
 
 mod actuator;

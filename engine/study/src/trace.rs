@@ -85,8 +85,8 @@ impl TraceSink for Trace {
         let n = self.n;
         self.columns[0].push(t);
         for (block, values) in [q, qd, q_d, qd_d, u].into_iter().enumerate() {
-            for j in 0..n {
-                self.columns[1 + block * n + j].push(values[j]);
+            for (j, v) in values[..n].iter().enumerate() {
+                self.columns[1 + block * n + j].push(*v);
             }
         }
     }

@@ -630,7 +630,8 @@ fn sample(
             ));
         };
         let log = matches!(tt.get("scale").map(|s| s.get_ref()), Some(DeValue::String(s)) if s.as_ref() == "log");
-        if !(min < max) || (log && min <= 0.0) {
+        // (min and max are finite here, so `min >= max` is the whole test.)
+        if min >= max || (log && min <= 0.0) {
             return Err(cx.err(
                 v.span().start,
                 format!(
