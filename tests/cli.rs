@@ -36,7 +36,7 @@ fn simulate_json_has_the_documented_fields() {
     }
     assert_eq!(v["status"], "ok");
     let m1 = v["msqerr1"].as_f64().unwrap();
-    assert!((m1 - 2.0810e-5).abs() / 2.0810e-5 < 1e-3);
+    assert!((m1 - 2.0821277715e-5).abs() / 2.0821277715e-5 < 1e-6);
     assert_eq!(v["peak_command"].as_array().unwrap().len(), 2);
     let p = &v["parameters"];
     assert_eq!(p["payload_error"], 0.1);
@@ -293,7 +293,19 @@ fn bench_prints_its_figure_last() {
             .expect("last line is `N cases/s`")
             .parse()
             .unwrap();
-        assert!(rate > 0.0);
+        // The figure is the 2-thread measurement's, as printed on its line.
+        let two = lines
+            .iter()
+            .find(|l| l.starts_with("2 threads: "))
+            .expect("a 2-thread line");
+        let printed: f64 = two["2 threads: ".len()..]
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(rate, printed, "{out}");
+        assert!(two.contains("cases not ok 0"), "{out}");
         assert!(
             out.contains("1 thread:") && out.contains("scaling 1 -> 2 threads"),
             "{out}"

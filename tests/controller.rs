@@ -302,10 +302,62 @@ fn trajectory_parameters_reach_the_case() {
 }
 
 #[test]
-fn same_case_same_numbers() {
-    let a = run(&["payload_error=0.1", "robot=planar3r"]);
-    let b = run(&["payload_error=0.1", "robot=planar3r"]);
-    assert_eq!(a, b);
+fn numbers_do_not_depend_on_order_threads_or_a_shared_cache() {
+    use armsweep_core::ScheduleCache;
+    use armsweep_study::{execute, Workspaces};
+    // Cases that share designs, and some that do not, on 2 and 3 joints.
+    let sets: Vec<Vec<String>> = (0..12)
+        .map(|i| {
+            vec![
+                format!("payload_error={}", 0.05 * (i % 4) as f64),
+                format!("motor.gear_ratio={}", [20, 30][i % 2]),
+                format!("robot={}", ["planar2r", "planar3r"][(i / 6) % 2]),
+                "duration=0.5".to_string(),
+            ]
+        })
+        .collect();
+    let cases: Vec<CaseModel> = sets
+        .iter()
+        .map(|s| resolved(&s.iter().map(String::as_str).collect::<Vec<_>>()).case)
+        .collect();
+    let fresh: Vec<CaseOutcome> = cases
+        .iter()
+        .map(|c| armsweep_core::run_case(c, None))
+        .collect();
+    // Reversed, through one cache and one set of workspaces.
+    let (cache, mut ws) = (ScheduleCache::default(), Workspaces::default());
+    for i in (0..cases.len()).rev() {
+        assert_eq!(
+            execute(&cases[i], &mut ws, &cache),
+            fresh[i],
+            "case {i} reversed"
+        );
+    }
+    // Two threads interleaved on one shared cache.
+    let cache = ScheduleCache::default();
+    let outcomes: Vec<(usize, CaseOutcome)> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..2)
+            .map(|t| {
+                let (cases, cache) = (&cases, &cache);
+                s.spawn(move || {
+                    let mut ws = Workspaces::default();
+                    (t..cases.len())
+                        .step_by(2)
+                        .map(|i| (i, execute(&cases[i], &mut ws, cache)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    assert_eq!(outcomes.len(), cases.len());
+    for (i, o) in outcomes {
+        assert_eq!(o, fresh[i], "case {i} on two threads");
+        assert_eq!(o.msqerr1.to_bits(), fresh[i].msqerr1.to_bits());
+    }
 }
 
 #[test]

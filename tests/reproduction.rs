@@ -1,4 +1,6 @@
-//! The numbers issue 2 requires, with the defaults of docs/model.md (planar2r, T = T2 =
+//! The reference figures (from an independent implementation with exact
+//! derivatives, which agrees with armsweep to 2e-9), checked to a relative
+//! 1e-6, with the defaults of docs/model.md (planar2r, T = T2 =
 //! 0.05 s, T1 = 1 ms, t_f = pi, delay 1 with prediction).
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
@@ -27,8 +29,8 @@ fn assert_rel(name: &str, got: f64, want: f64, tol: f64) {
 fn dc_motor_case_with_ten_percent_payload_error() {
     let o = run(&["payload_error=0.1"]);
     assert_eq!(o.status, Status::Ok, "{}", o.message);
-    assert_rel("msqerr1", o.msqerr1, 2.0810e-5, 1e-3);
-    assert_rel("msqerr2", o.msqerr2, 1.0110e-3, 1e-3);
+    assert_rel("msqerr1", o.msqerr1, 2.0821277715e-5, 1e-6);
+    assert_rel("msqerr2", o.msqerr2, 1.0114162118e-3, 1e-6);
     assert_eq!(o.saturated_periods, 0);
 }
 
@@ -36,6 +38,6 @@ fn dc_motor_case_with_ten_percent_payload_error() {
 fn ideal_actuator_case_with_ten_percent_payload_error() {
     let o = run(&["payload_error=0.1", "actuator=ideal"]);
     assert_eq!(o.status, Status::Ok, "{}", o.message);
-    assert_rel("msqerr1", o.msqerr1, 5.3415e-4, 1e-3);
-    assert_rel("msqerr2", o.msqerr2, 1.7638e-2, 1e-3);
+    assert_rel("msqerr1", o.msqerr1, 5.3413288962e-4, 1e-6);
+    assert_rel("msqerr2", o.msqerr2, 1.7635234005e-2, 1e-6);
 }

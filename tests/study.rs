@@ -337,22 +337,26 @@ fn bad_study_files_are_refused_before_anything_is_written() {
 }
 
 #[test]
-fn quickstart_is_a_few_thousand_cases() {
+fn quickstart_has_exactly_its_documented_cases() {
     let f = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/examples/quickstart.toml");
     let o = armsweep(&["expand", f.to_str().unwrap(), "--count"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let n: u64 = String::from_utf8_lossy(&o.stdout).trim().parse().unwrap();
-    assert!((2000..10000).contains(&n), "{n}");
+    // 2 actuators x 4 periods x 6 gear ratios x 16 frequencies x 4 payload errors.
+    assert_eq!(n, 3072);
 }
 
 #[test]
 fn kill_minus_nine_then_resume_loses_and_duplicates_nothing() {
     let d = tmp("kill");
-    // 2,000 short cases: 32 parts of 64.
+    // 10,000 short cases: 157 parts of 64, a few seconds of work, so the kill
+    // after the third part always lands mid-run.
     let f = write_study(
         &d,
-        "[study]\nname = \"kill\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 40 }\nmotor.gear_ratio = { start = 10, stop = 100, num = 50 }\n",
+        "[study]\nname = \"kill\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 200 }\nmotor.gear_ratio = { start = 10, stop = 100, num = 50 }\n",
     );
+    const TOTAL: usize = 10_000;
+    const PARTS: usize = 157;
     let (killed, clean) = (d.join("killed"), d.join("clean"));
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
         .args([
@@ -383,6 +387,10 @@ fn kill_minus_nine_then_resume_loses_and_duplicates_nothing() {
     child.wait().unwrap();
     let partial = parts(&killed);
     assert!(partial >= 3, "the run got going before the kill");
+    assert!(
+        partial < PARTS,
+        "the kill landed mid-run ({partial} of {PARTS} parts)"
+    );
     let o = armsweep(&[
         "run",
         f.to_str().unwrap(),
@@ -392,12 +400,10 @@ fn kill_minus_nine_then_resume_loses_and_duplicates_nothing() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let told = String::from_utf8_lossy(&o.stderr).into_owned();
-    if partial < 32 {
-        assert!(
-            told.contains("resuming:"),
-            "a resumed run says what it found: {told}"
-        );
-    }
+    assert!(
+        told.contains("resuming:"),
+        "a resumed run says what it found: {told}"
+    );
     let o = armsweep(&[
         "run",
         f.to_str().unwrap(),
@@ -407,7 +413,7 @@ fn kill_minus_nine_then_resume_loses_and_duplicates_nothing() {
     ]);
     assert!(o.status.success());
     let (a, b) = (read_rows(&killed), read_rows(&clean));
-    assert_eq!(a.len(), 2000);
+    assert_eq!(a.len(), TOTAL);
     assert!(
         a.iter().enumerate().all(|(i, r)| r.0 == i as u64),
         "every case exactly once"
@@ -418,7 +424,7 @@ fn kill_minus_nine_then_resume_loses_and_duplicates_nothing() {
             .all(|(x, y)| x.0 == y.0 && x.1.to_bits() == y.1.to_bits()),
         "same numbers as an uninterrupted run"
     );
-    assert_eq!(parts(&killed), 32);
+    assert_eq!(parts(&killed), PARTS);
     assert!(
         std::fs::read_dir(&killed)
             .unwrap()
