@@ -16,10 +16,7 @@ use armsweep_study::{ResultRow, Results};
 use common::armsweep;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armsweep-analysis-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::fresh_dir("analysis", name)
 }
 
 fn row(

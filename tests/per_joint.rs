@@ -15,10 +15,7 @@ use common::armsweep;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("armsweep-joints-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    common::fresh_dir("joints", name)
 }
 
 /// Runs `text` as a study and returns its rows as one batch.
