@@ -11,6 +11,7 @@ use armsweep_core::dynamics::{planar_path as planar, Planar};
 use armsweep_core::dynamics::{rnea, Gravity};
 use armsweep_core::Discretiser;
 use armsweep_core::{design, desired_state, DesignWorkspace, Schedule};
+use armsweep_core::{largest_eigenvalue, EigenWorkspace};
 use armsweep_core::{linearise, AffineModel};
 use armsweep_core::{simulate, Workspace};
 use armsweep_study::bench::{self as sweep, Mix};
@@ -83,8 +84,12 @@ fn design_parts(c: &mut Criterion) {
         "planar2r/expm of the 7x7 augmented matrix (Phi, Gamma, d)",
         |b| b.iter(|| z.discretise(black_box(&lin.a), &lin.b, &lin.w, 0.05)),
     );
+    let mut eig = EigenWorkspace::new(4);
+    g.bench_function("planar2r/fastest mode (largest eigenvalue of A_k)", |b| {
+        b.iter(|| largest_eigenvalue(4, black_box(&lin.a), &mut eig).unwrap())
+    });
     let mut dws = DesignWorkspace::new(2);
-    let mut schedule = Schedule::new(2, case.periods);
+    let mut schedule = Schedule::for_case(&case);
     g.bench_function("planar2r/design the whole schedule (63 periods)", |b| {
         b.iter(|| design(&case, &mut dws, &mut schedule).unwrap())
     });
@@ -100,7 +105,7 @@ fn cases(c: &mut Criterion) {
     ]))
     .unwrap()
     .case;
-    let mut schedule = Schedule::new(2, one_period.periods);
+    let mut schedule = Schedule::for_case(&one_period);
     design(&one_period, &mut DesignWorkspace::new(2), &mut schedule).unwrap();
     let mut ws = Workspace::new(2);
     g.bench_function(

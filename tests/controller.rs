@@ -88,7 +88,7 @@ fn dual_number_jacobians_match_finite_differences() {
 fn check_optimality(case: &CaseModel) {
     let n = case.dof();
     let nx = 2 * n;
-    let mut schedule = Schedule::new(n, case.periods);
+    let mut schedule = Schedule::for_case(case);
     design(case, &mut DesignWorkspace::new(n), &mut schedule).unwrap();
     let (q1p, q1v) = weights(&case.controller, &case.control);
     let mut lin = AffineModel::zeros(n);

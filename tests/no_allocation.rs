@@ -41,7 +41,7 @@ fn count(sets: &[&str]) -> (usize, usize) {
     }
     let case = resolve(&settings).unwrap().case;
     let n = case.dof();
-    let mut schedule = Schedule::new(n, case.periods);
+    let mut schedule = Schedule::for_case(&case);
     let mut dws = DesignWorkspace::new(n);
     let mut ws = Workspace::new(n);
     // Warm-up: faer's matrix kernels set up a per-thread buffer once, on first use.

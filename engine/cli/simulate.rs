@@ -24,6 +24,18 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
         &resolved.case,
         trace.as_mut().map(|t| t as &mut dyn TraceSink),
     );
+    if let Some(a) = outcome.prediction_amplification.filter(|a| *a > 1.0) {
+        let c = &resolved.case;
+        eprintln!(
+            "warning: the RK4 prediction (T2 = {} s, {} step{} per period) amplifies the controller's fastest \
+             linearised mode by {a:.3} per period (prediction_amplification > 1): the errors below measure the \
+             predictor as much as the arm. A smaller control.prediction_step or control.prediction_method = \"linear\" \
+             avoids it (docs/model.md section 6).",
+            c.control.prediction_step,
+            c.prediction_steps,
+            if c.prediction_steps == 1 { "" } else { "s" }
+        );
+    }
     if let (Some(t), Some(p)) = (&trace, trace_path) {
         t.write(p, control_unit(&resolved))
             .map_err(|e| CliError::Runtime(format!("writing the trace: {e}")))?;
@@ -63,6 +75,10 @@ pub fn to_json(r: &Resolved, o: &CaseOutcome) -> Json {
     obj.insert("max_position_error".into(), num(o.max_position_error));
     obj.insert("peak_command".into(), list(&o.peak_command));
     obj.insert("saturated_periods".into(), json!(o.saturated_periods));
+    obj.insert(
+        "prediction_amplification".into(),
+        o.prediction_amplification.map_or(Json::Null, num),
+    );
     obj.insert("bandwidth_electrical".into(), list(&o.bandwidth_electrical));
     obj.insert("bandwidth_no_load".into(), list(&o.bandwidth_no_load));
     obj.insert("bandwidth_loaded".into(), list(&o.bandwidth_loaded));
@@ -98,8 +114,11 @@ fn print_summary(r: &Resolved, o: &CaseOutcome) {
     };
     let strategy = match c.control.strategy {
         Strategy::NoDelay => "delay 0".to_string(),
+        Strategy::Predict if c.predicts_linearly() => {
+            "delay 1 with linear prediction (Φ_k, Γ_k, d_k)".to_string()
+        }
         Strategy::Predict => format!(
-            "delay 1 with prediction (T2 = {} s)",
+            "delay 1 with RK4 prediction (T2 = {} s)",
             c.control.prediction_step
         ),
         Strategy::Stale => "delay 1 without prediction".to_string(),
@@ -139,6 +158,9 @@ fn print_summary(r: &Resolved, o: &CaseOutcome) {
         "saturated periods       {} of {}",
         o.saturated_periods, c.periods
     );
+    if let Some(a) = o.prediction_amplification {
+        println!("prediction amplification {a:.4}");
+    }
     println!(
         "bandwidth no-load       {} rad/s",
         list(&o.bandwidth_no_load)

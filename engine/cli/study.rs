@@ -104,6 +104,14 @@ pub fn run(
                 String::new()
             }
         );
+        if summary.amplifying > 0 {
+            eprintln!(
+                "warning: in {} of these cases the RK4 prediction amplifies the controller's fastest mode \
+                 (column prediction_amplification > 1), so their errors measure the predictor more than the arm; \
+                 a smaller control.prediction_step or control.prediction_method = \"linear\" avoids it (docs/model.md section 6)",
+                summary.amplifying
+            );
+        }
         eprintln!(
             "results: {} rows in {}/part-*.parquet (_manifest.json and _study.toml beside them)",
             summary.rows,

@@ -18,6 +18,26 @@ pub enum Strategy {
     Stale,
 }
 
+/// How the controller predicts `X_p(t_{k+1})` under [`Strategy::Predict`]
+/// (docs/model.md section 6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PredictionMethod {
+    /// The paper's: RK4 on the controller's nonlinear model with step T2.
+    Rk4,
+    /// Period k's own exact discretisation,
+    /// `X_p(t_{k+1}) = Φ_k X(t_k) + Γ_k u(k) + d_k` (no T2; always stable).
+    Linear,
+}
+
+impl PredictionMethod {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            PredictionMethod::Rk4 => "rk4",
+            PredictionMethod::Linear => "linear",
+        }
+    }
+}
+
 /// Controller settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControlSettings {
@@ -26,6 +46,8 @@ pub struct ControlSettings {
     /// Prediction step T2 [s] (divides T).
     pub prediction_step: f64,
     pub strategy: Strategy,
+    /// How `Strategy::Predict` predicts (ignored by the other strategies).
+    pub prediction_method: PredictionMethod,
     /// Position weight wp (joint space, per rad^2).
     pub q1_position: f64,
     /// Velocity weight wv (joint space, scaled by T^2).
@@ -61,6 +83,20 @@ pub struct CaseModel {
 impl CaseModel {
     pub fn dof(&self) -> usize {
         self.controller.dof()
+    }
+
+    /// Whether the controller predicts with RK4 (the case has a
+    /// `prediction_amplification`).
+    pub fn predicts_with_rk4(&self) -> bool {
+        self.control.strategy == Strategy::Predict
+            && self.control.prediction_method == PredictionMethod::Rk4
+    }
+
+    /// Whether the controller predicts with the exact discretisation (its
+    /// schedule must keep Φ, Γ, d).
+    pub fn predicts_linearly(&self) -> bool {
+        self.control.strategy == Strategy::Predict
+            && self.control.prediction_method == PredictionMethod::Linear
     }
 
     /// The plant's motors (the configured ones unless overridden plant-side).

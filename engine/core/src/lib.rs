@@ -36,6 +36,7 @@ pub mod dynamics;
 mod actuator;
 mod case;
 mod discretise;
+mod eigen;
 mod expm;
 mod integrate;
 mod linearise;
@@ -48,16 +49,24 @@ mod small_linalg;
 mod trajectory;
 
 pub use actuator::Motor;
-pub use case::{CaseModel, ControlSettings, Strategy};
+pub use case::{CaseModel, ControlSettings, PredictionMethod, Strategy};
 pub use discretise::Discretiser;
+pub use eigen::{
+    eigenvalues_in_place, largest_eigenvalue, EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
+};
 pub use expm::{expm, ExpmError, ExpmWorkspace};
 pub use integrate::Rk4;
 pub use linearise::{linearise, AffineModel};
 pub use metrics::{CaseOutcome, ErrorAccumulator, Status};
 pub use model::{Actuation, DynModel, SingularMass};
-pub use schedule::{design, desired_state, weights, DesignError, DesignWorkspace, Schedule};
+pub use schedule::{
+    design, desired_state, rk4_growth, weights, DesignError, DesignWorkspace, Schedule,
+};
 pub use schedule_cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
-pub use simulate::{bandwidths, design_failure, simulate, TraceSink, Workspace, DIVERGENCE_LIMIT};
+pub use simulate::{
+    bandwidths, design_failure, prediction_amplification, simulate, TraceSink, Workspace,
+    DIVERGENCE_LIMIT,
+};
 pub use small_linalg::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
 pub use trajectory::Sinusoid;
 
@@ -66,7 +75,7 @@ pub use trajectory::Sinusoid;
 /// reuse workspaces instead.
 pub fn run_case(case: &CaseModel, trace: Option<&mut dyn TraceSink>) -> CaseOutcome {
     let n = case.dof();
-    let mut schedule = Schedule::new(n, case.periods);
+    let mut schedule = Schedule::for_case(case);
     let mut dws = DesignWorkspace::new(n);
     let mut ws = Workspace::new(n);
     match design(case, &mut dws, &mut schedule) {

@@ -70,6 +70,11 @@ pub struct CaseOutcome {
     pub peak_command: Vec<f64>,
     /// Control periods in which any joint's command was clipped.
     pub saturated_periods: u32,
+    /// `max_k |R(λ_max(A_k) T2)|^(T/T2)`: the growth of the controller's
+    /// fastest linearised mode over one RK4 prediction (docs/model.md
+    /// section 6); above 1 the prediction amplifies it. `None` unless the
+    /// controller predicts with RK4 (and for failed designs).
+    pub prediction_amplification: Option<f64>,
     /// Ra/La per joint [rad/s].
     pub bandwidth_electrical: Vec<f64>,
     /// (Bm + Ki Kb/Ra)/Jm per joint [rad/s].
@@ -90,6 +95,7 @@ impl CaseOutcome {
             max_position_error: f64::NAN,
             peak_command: Vec::new(),
             saturated_periods: 0,
+            prediction_amplification: None,
             bandwidth_electrical: Vec::new(),
             bandwidth_no_load: Vec::new(),
             bandwidth_loaded: Vec::new(),

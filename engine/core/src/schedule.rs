@@ -5,6 +5,11 @@
 //! `u(k) = K (Φ X + d - X_d(k+1))` is stored as feedback `K Φ` plus
 //! feedforward `K (d - X_d(k+1))`.
 //!
+//! Alongside the law, every period keeps the largest-modulus eigenvalue of
+//! `A_k` (the controller's fastest linearised mode), from which
+//! [`Schedule::prediction_amplification`] rates an RK4 prediction of any
+//! step T2, and, for the linear prediction method, Φ, Γ and d themselves.
+//!
 //! Depends only on the controller's model, the trajectory and the control
 //! settings — never on the plant — so cases that differ only plant-side can
 //! share one schedule.
@@ -12,6 +17,7 @@
 use crate::case::{CaseModel, ControlSettings};
 use crate::discretise::Discretiser;
 use crate::dynamics::MAX_DOF;
+use crate::eigen::{largest_eigenvalue, EigenWorkspace};
 use crate::linearise::{linearise, AffineModel};
 use crate::model::DynModel;
 use crate::small_linalg::{cholesky_in_place, cholesky_solve};
@@ -28,6 +34,26 @@ pub struct Schedule {
     feedforward: Vec<f64>,
     /// The nominal control `u0` at t = 0 (inverse dynamics of the trajectory).
     pub u0_at_start: Vec<f64>,
+    /// Largest-modulus eigenvalue of `A_k` per period, (re, im ≥ 0) [1/s];
+    /// NaN where the eigenvalue iteration failed.
+    fastest_mode: Vec<(f64, f64)>,
+    /// Per period `[Φ (2n×2n) | Γ (2n×n) | d (2n)]`, row-major blocks; empty
+    /// unless the schedule was designed for the linear prediction method.
+    discrete: Vec<f64>,
+}
+
+/// The RK4 stability polynomial `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24` at the
+/// complex `z = (re, im)`, as its modulus |R(z)|.
+pub fn rk4_growth(re: f64, im: f64) -> f64 {
+    // Horner: R = 1 + z (1 + z/2 (1 + z/3 (1 + z/4))).
+    let (mut pr, mut pi) = (1.0, 0.0);
+    for c in [4.0, 3.0, 2.0, 1.0] {
+        let (zr, zi) = (re / c, im / c);
+        let (nr, ni) = (pr * zr - pi * zi, pr * zi + pi * zr);
+        pr = 1.0 + nr;
+        pi = ni;
+    }
+    (pr * pr + pi * pi).sqrt()
 }
 
 /// Why a schedule could not be designed.
@@ -44,13 +70,82 @@ pub enum DesignError {
 }
 
 impl Schedule {
-    pub fn new(n: usize, periods: usize) -> Self {
+    /// An empty schedule of `n` joints and `periods` periods; with
+    /// `keep_discretisation` it also holds Φ, Γ, d (the linear prediction).
+    pub fn new(n: usize, periods: usize, keep_discretisation: bool) -> Self {
+        let per_period = 4 * n * n + 2 * n * n + 2 * n;
         Schedule {
             n,
             periods,
             feedback: vec![0.0; periods * 2 * n * n],
             feedforward: vec![0.0; periods * n],
             u0_at_start: vec![0.0; n],
+            fastest_mode: vec![(0.0, 0.0); periods],
+            discrete: if keep_discretisation {
+                vec![0.0; periods * per_period]
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// An empty schedule sized for `case` (keeping Φ, Γ, d when the case
+    /// predicts linearly).
+    pub fn for_case(case: &CaseModel) -> Self {
+        Schedule::new(case.dof(), case.periods, case.predicts_linearly())
+    }
+
+    /// Whether the schedule holds Φ, Γ, d for the linear prediction.
+    pub fn keeps_discretisation(&self) -> bool {
+        !self.discrete.is_empty()
+    }
+
+    /// The largest-modulus eigenvalue of `A_k`, (re, im ≥ 0) [1/s].
+    pub fn fastest_mode(&self, k: usize) -> (f64, f64) {
+        self.fastest_mode[k]
+    }
+
+    /// The largest growth over one period T of the controller's fastest
+    /// linearised mode under an RK4 prediction of `steps` steps of `h2`
+    /// (T = steps·h2): `max_k |R(λ_k h2)|^steps` over the periods at which the
+    /// controller predicts (all but the last). Above 1 the prediction
+    /// amplifies that mode. `None` with fewer than two periods; NaN if an
+    /// eigenvalue could not be computed.
+    pub fn prediction_amplification(&self, h2: f64, steps: usize) -> Option<f64> {
+        let predicted = &self.fastest_mode[..self.periods.saturating_sub(1)];
+        if predicted.is_empty() {
+            return None;
+        }
+        let mut worst: f64 = 0.0;
+        for &(re, im) in predicted {
+            let g = rk4_growth(re * h2, im * h2);
+            if g.is_nan() {
+                return Some(f64::NAN);
+            }
+            worst = worst.max(g);
+        }
+        Some(worst.powi(steps as i32))
+    }
+
+    /// The linear prediction `X_p = Φ_k x + Γ_k u + d_k` for period `k`.
+    /// Panics unless the schedule [keeps the discretisation](Self::keeps_discretisation).
+    #[inline]
+    pub fn predict_linear(&self, k: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
+        let n = self.n;
+        let nx = 2 * n;
+        let per_period = nx * nx + nx * n + nx;
+        let block = &self.discrete[k * per_period..(k + 1) * per_period];
+        let (phi, rest) = block.split_at(nx * nx);
+        let (gamma, d) = rest.split_at(nx * n);
+        for r in 0..nx {
+            let mut s = d[r];
+            for c in 0..nx {
+                s += phi[r * nx + c] * x[c];
+            }
+            for c in 0..n {
+                s += gamma[r * n + c] * u[c];
+            }
+            out[r] = s;
         }
     }
 
@@ -60,7 +155,11 @@ impl Schedule {
 
     /// Heap memory held [bytes].
     pub fn size_bytes(&self) -> usize {
-        8 * (self.feedback.len() + self.feedforward.len() + self.u0_at_start.len())
+        8 * (self.feedback.len()
+            + self.feedforward.len()
+            + self.u0_at_start.len()
+            + 2 * self.fastest_mode.len()
+            + self.discrete.len())
     }
 
     /// `u = K Φ x + K (d - X_d(k+1))` for period `k` (unclipped command).
@@ -86,6 +185,7 @@ pub struct DesignWorkspace {
     n: usize,
     affine: AffineModel,
     discretiser: Discretiser,
+    eigen: EigenWorkspace,
 }
 
 impl DesignWorkspace {
@@ -94,6 +194,7 @@ impl DesignWorkspace {
             n,
             affine: AffineModel::zeros(n),
             discretiser: Discretiser::new(2 * n, n),
+            eigen: EigenWorkspace::new(2 * n),
         }
     }
 }
@@ -137,6 +238,8 @@ pub fn design(
             out.u0_at_start.copy_from_slice(&ws.affine.u0);
         }
         let aff = &ws.affine;
+        out.fastest_mode[k] =
+            largest_eigenvalue(nx, &aff.a, &mut ws.eigen).unwrap_or((f64::NAN, f64::NAN));
         ws.discretiser
             .discretise(&aff.a, &aff.b, &aff.w, t_period)
             .map_err(|_| DesignError::Expm { t })?;
@@ -185,6 +288,19 @@ pub fn design(
                 fb[i * nx + j] = (0..nx).map(|r| krow[r] * z.phi(r, j)).sum::<f64>();
             }
             ff[i] = (0..nx).map(|r| krow[r] * (z.d(r) - x_next[r])).sum::<f64>();
+        }
+        if out.keeps_discretisation() {
+            let per_period = nx * nx + nx * n + nx;
+            let block = &mut out.discrete[k * per_period..(k + 1) * per_period];
+            for r in 0..nx {
+                for c in 0..nx {
+                    block[r * nx + c] = z.phi(r, c);
+                }
+                for c in 0..n {
+                    block[nx * nx + r * n + c] = z.gamma(r, c);
+                }
+                block[nx * nx + nx * n + r] = z.d(r);
+            }
         }
     }
     Ok(())

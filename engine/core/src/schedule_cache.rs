@@ -3,7 +3,9 @@
 //! A schedule depends only on the controller's model, the trajectory, the
 //! period and weights, and the number of periods — never on the plant. Cases
 //! that differ only plant-side (payload error, inductance, plant-side
-//! overrides, delay and prediction variants) therefore share one design.
+//! overrides, delay and RK4 prediction step) therefore share one design.
+//! Schedules for the linear prediction method keep Φ, Γ, d as well and are
+//! keyed apart.
 //!
 //! The key is the exact bit pattern of every input the design reads, so a
 //! cached schedule is bit-identical to a fresh one. Memory is bounded: when a
@@ -58,6 +60,8 @@ impl ScheduleKey {
         }
         ctl.q2.iter().for_each(|v| f(*v));
         k.push(case.periods as u64);
+        // A schedule for the linear prediction also keeps Φ, Γ, d.
+        k.push(case.predicts_linearly() as u64);
         k.push(c.dof() as u64);
         ScheduleKey(k)
     }
@@ -114,7 +118,7 @@ impl ScheduleCache {
             }
             inner.misses += 1;
         }
-        let mut schedule = Schedule::new(case.dof(), case.periods);
+        let mut schedule = Schedule::for_case(case);
         design(case, ws, &mut schedule)?;
         let schedule = Arc::new(schedule);
         let size = schedule.size_bytes();

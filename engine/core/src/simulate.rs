@@ -7,7 +7,7 @@
 //! per-step loops allocate nothing.
 
 use crate::actuator::Motor;
-use crate::case::{CaseModel, Strategy};
+use crate::case::{CaseModel, PredictionMethod, Strategy};
 use crate::dynamics::crba;
 use crate::dynamics::MAX_DOF;
 use crate::integrate::Rk4;
@@ -91,6 +91,7 @@ pub fn simulate(
     };
     let (electrical, no_load, loaded) = bandwidths(case);
     CaseOutcome {
+        prediction_amplification: prediction_amplification(case, schedule),
         status,
         message,
         msqerr1: m1,
@@ -102,6 +103,16 @@ pub fn simulate(
         bandwidth_no_load: no_load,
         bandwidth_loaded: loaded,
     }
+}
+
+/// The case's `prediction_amplification` (docs/model.md section 6): the
+/// growth of the controller's fastest linearised mode over one RK4 prediction
+/// of T = steps·T2; `None` unless the controller predicts with RK4.
+pub fn prediction_amplification(case: &CaseModel, schedule: &Schedule) -> Option<f64> {
+    if !case.predicts_with_rk4() {
+        return None;
+    }
+    schedule.prediction_amplification(case.control.prediction_step, case.prediction_steps)
 }
 
 /// The three bandwidths of docs/model.md section 2, per joint, of the configured
@@ -215,12 +226,19 @@ fn run(
         if !last {
             match case.control.strategy {
                 Strategy::Predict => {
-                    predicted.copy_from_slice(measured);
-                    let h2 = case.control.prediction_step;
-                    for _ in 0..case.prediction_steps {
-                        predict_rk
-                            .step(predicted, h2, |s, d| controller.forward(s, applied, d))
-                            .map_err(|_: SingularMass| Failure { status: Status::Error, message: format!("the controller's mass matrix is not positive definite while predicting at t = {} s", k as f64 * case.control.period) })?;
+                    match case.control.prediction_method {
+                        PredictionMethod::Rk4 => {
+                            predicted.copy_from_slice(measured);
+                            let h2 = case.control.prediction_step;
+                            for _ in 0..case.prediction_steps {
+                                predict_rk
+                                    .step(predicted, h2, |s, d| controller.forward(s, applied, d))
+                                    .map_err(|_: SingularMass| Failure { status: Status::Error, message: format!("the controller's mass matrix is not positive definite while predicting at t = {} s", k as f64 * case.control.period) })?;
+                            }
+                        }
+                        PredictionMethod::Linear => {
+                            schedule.predict_linear(k, measured, applied, predicted)
+                        }
                     }
                     if diverged(predicted) {
                         return Err(Failure {
@@ -327,6 +345,7 @@ pub fn design_failure(case: &CaseModel, message: String) -> CaseOutcome {
     let (electrical, no_load, loaded) = bandwidths(case);
     CaseOutcome {
         peak_command: vec![f64::NAN; case.dof()],
+        prediction_amplification: None,
         bandwidth_electrical: electrical,
         bandwidth_no_load: no_load,
         bandwidth_loaded: loaded,

@@ -102,6 +102,12 @@ pub enum RunError {
     },
     #[error("{} already holds results of this study: add --resume to continue it, or --force to start again", dir.display())]
     AlreadyThere { dir: PathBuf },
+    #[error("{} holds results in column layout {theirs}; this armsweep writes layout {ours}, and one folder cannot mix them: rerun with --force (recomputes every case) or choose another --out", dir.display())]
+    OtherSchema {
+        dir: PathBuf,
+        theirs: u32,
+        ours: u32,
+    },
     #[error("{} is not empty and holds no armsweep manifest: choose another --out, or --force", dir.display())]
     NotEmpty { dir: PathBuf },
     #[error("{}: {source}", path.display())]
@@ -132,6 +138,7 @@ impl RunError {
             RunError::ForeignResults { .. }
                 | RunError::AlreadyThere { .. }
                 | RunError::NotEmpty { .. }
+                | RunError::OtherSchema { .. }
         )
     }
 }
@@ -145,6 +152,9 @@ pub struct RunSummary {
     /// Cases already done before this run.
     pub skipped_done: u64,
     pub counts: StatusCounts,
+    /// Cases this run simulated whose RK4 prediction amplifies the
+    /// controller's fastest mode (`prediction_amplification > 1`).
+    pub amplifying: u64,
     pub wall: Duration,
 }
 
@@ -250,6 +260,13 @@ fn prepare(study: &Study, opts: &RunOptions, total_chunks: u64) -> Result<BTreeS
                 })
             }
             Some(_) if !opts.resume => return Err(RunError::AlreadyThere { dir: dir.clone() }),
+            Some(m) if m.schema_version != SCHEMA_VERSION => {
+                return Err(RunError::OtherSchema {
+                    dir: dir.clone(),
+                    theirs: m.schema_version,
+                    ours: SCHEMA_VERSION,
+                })
+            }
             None if has_files && !opts.resume => {
                 return Err(RunError::NotEmpty { dir: dir.clone() })
             }
@@ -353,6 +370,7 @@ pub fn run(
         error: counts[2].load(Ordering::Relaxed),
     };
     let ran = AtomicU64::new(0);
+    let amplifying = AtomicU64::new(0);
     let t0 = Instant::now();
     let (tx, rx) = sync_channel::<(u64, Vec<ResultRow>)>(opts.threads * 2);
     let writer = {
@@ -382,6 +400,13 @@ pub fn run(
                                 Status::Error => 2,
                             };
                             counts[idx].fetch_add(1, Ordering::Relaxed);
+                            if row
+                                .outcome
+                                .prediction_amplification
+                                .is_some_and(|a| a > 1.0)
+                            {
+                                amplifying.fetch_add(1, Ordering::Relaxed);
+                            }
                             part.push(row);
                         }
                         let r = ran.fetch_add(1, Ordering::Relaxed) + 1;
@@ -419,6 +444,7 @@ pub fn run(
         ran: ran.load(Ordering::Relaxed),
         skipped_done: total - pending_cases,
         counts: snapshot(),
+        amplifying: amplifying.load(Ordering::Relaxed),
         wall,
     })
 }

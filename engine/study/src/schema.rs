@@ -243,6 +243,7 @@ fn column_meaning(name: &str) -> String {
         "bandwidth_loaded" => "(Bm + Ki Kb / Ra) / (Jm + M_jj(q_ref) / Kg²), q_ref = trajectory centre",
         "bandwidth_electrical" => "Ra / La of the configured motor",
         "saturated_periods" => "control periods in which any joint's command was clipped to ±Vmax",
+        "prediction_amplification" => "max over periods of \\|R(λ_max(A_k) T2)\\|^(T/T2), R the RK4 stability polynomial: growth of the controller's fastest linearised mode over one prediction; above 1 the prediction amplifies it (null unless the controller predicts with RK4)",
         "status" => "ok, diverged or error",
         "message" => "empty when ok; otherwise what happened and when",
         "wall_time_us" => "time spent on the case (design and simulation)",

@@ -9,7 +9,7 @@ use crate::robots::{self, RobotDef};
 use armsweep_core::Motor;
 use armsweep_core::Sinusoid;
 use armsweep_core::{Actuation, DynModel};
-use armsweep_core::{CaseModel, ControlSettings, Strategy};
+use armsweep_core::{CaseModel, ControlSettings, PredictionMethod, Strategy};
 
 /// Explicitly set parameters, by canonical name.
 pub type Settings = BTreeMap<&'static str, Value>;
@@ -250,6 +250,10 @@ pub fn resolve_with(
             (0, _) => Strategy::NoDelay,
             (_, true) => Strategy::Predict,
             (_, false) => Strategy::Stale,
+        },
+        prediction_method: match r.resolve("control.prediction_method")? {
+            Some(Value::Text(ref m)) if m == "linear" => PredictionMethod::Linear,
+            _ => PredictionMethod::Rk4,
         },
         q1_position: r.float("control.q1_position")?,
         q1_velocity: r.float("control.q1_velocity")?,

@@ -274,6 +274,14 @@ pub static PARAMS: &[ParamSpec] = &[
         "with delay 1: predict X(t_k+1) with the model (true) or use the stale X(t_k) (false)",
     ),
     p(
+        "control.prediction_method",
+        K::Choice(&["rk4", "linear"]),
+        "-",
+        D::Text("rk4"),
+        R::ANY,
+        "how the prediction is made: rk4 = RK4 with step T2 on the nonlinear model (the paper's); linear = X_p = Phi_k X + Gamma_k u + d_k (exact, no T2)",
+    ),
+    p(
         "control.q1_position",
         K::Float,
         "-",

@@ -17,7 +17,7 @@ use crate::output::{write_table, TableFormat, WriteError};
 use crate::params::{Kind, Value, PARAMS};
 
 /// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
@@ -94,6 +94,10 @@ impl Results {
         fields.push(with_unit(
             Field::new("saturated_periods", DataType::UInt32, false),
             "periods",
+        ));
+        fields.push(with_unit(
+            Field::new("prediction_amplification", DataType::Float64, true),
+            "-",
         ));
         fields.push(with_unit(
             Field::new(
@@ -240,6 +244,9 @@ impl Results {
         }
         cols.push(Arc::new(UInt32Array::from_iter_values(
             rows.iter().map(|r| r.outcome.saturated_periods),
+        )));
+        cols.push(Arc::new(Float64Array::from_iter(
+            rows.iter().map(|r| r.outcome.prediction_amplification),
         )));
         cols.push(Arc::new(
             rows.iter()
