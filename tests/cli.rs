@@ -317,3 +317,109 @@ fn bench_prints_its_figure_last() {
     let o = armsweep(&["bench", "--robot", "nope"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn simulate_warns_when_the_rk4_prediction_amplifies_and_not_otherwise() {
+    let o = armsweep(&["simulate", "--set", "motor.bandwidth=1000", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let a = v["prediction_amplification"].as_f64().unwrap();
+    assert!(a > 100.0, "{a}");
+    assert!(
+        stderr(&o).starts_with("warning: prediction_amplification = ")
+            && stderr(&o).contains("control.prediction_method = \"linear\""),
+        "{}",
+        stderr(&o)
+    );
+    for quiet in [
+        &["simulate", "--set", "control.prediction_step=0.005"][..],
+        &[
+            "simulate",
+            "--set",
+            "control.prediction_method=linear",
+            "--json",
+        ],
+    ] {
+        let o = armsweep(quiet);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("warning"), "{quiet:?}: {}", stderr(&o));
+    }
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "control.prediction_method=linear",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert!(v["prediction_amplification"].is_null());
+    assert_eq!(v["parameters"]["control.prediction_method"], "linear");
+    let o = armsweep(&["simulate", "--set", "control.prediction_method=euler"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("rk4") && stderr(&o).contains("linear"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn run_counts_the_amplifying_cases_and_refuses_to_resume_another_layout() {
+    let dir = common::fresh_dir("cli", "amplifying");
+    let study = dir.join("s.toml");
+    std::fs::write(
+        &study,
+        "[study]\nname = \"amp\"\n[base]\nduration = 0.5\n[grid]\ncontrol.prediction_step = [0.05, 0.025, 0.005]\nmotor.bandwidth = [100, 1000]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (s, o) = (study.to_str().unwrap(), out.to_str().unwrap());
+    let r = armsweep(&["run", s, "--out", o]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    // Over these ten periods only the light rotor at T2 = T amplifies (1.07;
+    // the others stay below 0.3). Count with `simulate`, case by case.
+    let expected = {
+        let mut n = 0;
+        for step in ["0.05", "0.025", "0.005"] {
+            for bw in ["100", "1000"] {
+                let c = armsweep(&[
+                    "simulate",
+                    "--json",
+                    "--set",
+                    "duration=0.5",
+                    "--set",
+                    &format!("control.prediction_step={step}"),
+                    "--set",
+                    &format!("motor.bandwidth={bw}"),
+                ]);
+                let v: serde_json::Value = serde_json::from_str(&stdout(&c)).unwrap();
+                if v["prediction_amplification"].as_f64().unwrap() > 1.0 {
+                    n += 1;
+                }
+            }
+        }
+        n
+    };
+    assert_eq!(expected, 1);
+    assert!(
+        stderr(&r).contains(&format!(
+            "warning: in {expected} of these cases the RK4 prediction"
+        )),
+        "{}",
+        stderr(&r)
+    );
+    // A folder whose manifest records another column layout is not resumed into.
+    let manifest = out.join("_manifest.json");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    let mut m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    m["schema_version"] = serde_json::json!(1);
+    std::fs::write(&manifest, serde_json::to_string(&m).unwrap()).unwrap();
+    let r = armsweep(&["run", s, "--out", o, "--resume"]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    assert!(
+        stderr(&r).contains("column layout 1") && stderr(&r).contains("--force"),
+        "{}",
+        stderr(&r)
+    );
+    let r = armsweep(&["run", s, "--out", o, "--force", "--quiet"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+}

@@ -24,18 +24,6 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
         &resolved.case,
         trace.as_mut().map(|t| t as &mut dyn TraceSink),
     );
-    if let Some(a) = outcome.prediction_amplification.filter(|a| *a > 1.0) {
-        let c = &resolved.case;
-        eprintln!(
-            "warning: the RK4 prediction (T2 = {} s, {} step{} per period) amplifies the controller's fastest \
-             linearised mode by {a:.3} per period (prediction_amplification > 1): the errors below measure the \
-             predictor as much as the arm. A smaller control.prediction_step or control.prediction_method = \"linear\" \
-             avoids it (docs/model.md section 6).",
-            c.control.prediction_step,
-            c.prediction_steps,
-            if c.prediction_steps == 1 { "" } else { "s" }
-        );
-    }
     if let (Some(t), Some(p)) = (&trace, trace_path) {
         t.write(p, control_unit(&resolved))
             .map_err(|e| CliError::Runtime(format!("writing the trace: {e}")))?;
@@ -51,6 +39,15 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
         if let (Some(t), Some(p)) = (&trace, trace_path) {
             println!("trace: {} rows written to {}", t.rows(), p.display());
         }
+    }
+    if let Some(a) = outcome.prediction_amplification.filter(|a| *a > 1.0) {
+        eprintln!(
+            "warning: prediction_amplification = {a:.3}: the RK4 prediction (T2 = {} s) amplifies the controller's \
+             fastest linearised mode instead of damping it, so the errors may measure the predictor rather than \
+             the arm. A smaller control.prediction_step or control.prediction_method = \"linear\" avoids it \
+             (docs/model.md section 6).",
+            resolved.case.control.prediction_step
+        );
     }
     Ok(())
 }

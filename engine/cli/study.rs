@@ -107,7 +107,7 @@ pub fn run(
         if summary.amplifying > 0 {
             eprintln!(
                 "warning: in {} of these cases the RK4 prediction amplifies the controller's fastest mode \
-                 (column prediction_amplification > 1), so their errors measure the predictor more than the arm; \
+                 (column prediction_amplification > 1) and their errors may measure the predictor rather than the arm; \
                  a smaller control.prediction_step or control.prediction_method = \"linear\" avoids it (docs/model.md section 6)",
                 summary.amplifying
             );

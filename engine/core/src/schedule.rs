@@ -129,7 +129,9 @@ impl Schedule {
 
     /// The linear prediction `X_p = Φ_k x + Γ_k u + d_k` for period `k`.
     /// Panics unless the schedule [keeps the discretisation](Self::keeps_discretisation).
-    #[inline]
+    // Out of line: inlined into the simulation loop it changed how the
+    // plant's RK4 step was compiled (2 % slower with the RK4 prediction).
+    #[inline(never)]
     pub fn predict_linear(&self, k: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
         let n = self.n;
         let nx = 2 * n;
