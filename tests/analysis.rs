@@ -158,6 +158,7 @@ fn report_aggregates_only_ok_cases_and_labels_units() {
         by: vec!["payload_error".into()],
         log_x: None,
         log_y: None,
+        title: None,
     };
     let f = figure(&t, "m", &s).unwrap();
     assert_eq!(f.plot.series.len(), 2);
@@ -250,4 +251,114 @@ fn match_and_report_commands_on_a_real_small_study() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("trajectory_omega"));
     let o = armsweep(&["report", d.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "not a results folder");
+}
+
+#[test]
+fn report_draws_what_the_study_declares() {
+    let d = tmp("declared");
+    let f = d.join("s.toml");
+    std::fs::write(
+        &f,
+        r#"[study]
+name = "declared"
+[base]
+duration = 0.5
+[grid]
+actuator = ["dc_motor", "ideal"]
+payload_error = [0.05, 0.1]
+trajectory.omega = [1.0, 2.0]
+
+[[report.figure]]
+name = "by_omega"
+x = "trajectory.omega"
+y = "max_position_error"
+by = "actuator"
+log_y = false
+title = "Largest error against frequency"
+
+[report.comparison]
+name = "cells"
+title = "Ours beside made-up numbers"
+keys = ["payload_error", "trajectory.omega"]
+metrics = ["msqerr1"]
+by = "actuator"
+reference = "book"
+note = "Made up for the test."
+rows = [
+  { payload_error = 0.1, trajectory = { omega = 2.0 }, msqerr1 = 0.000031 },
+  { payload_error = 0.05, "trajectory.omega" = 1.0 },
+  { payload_error = 0.3, "trajectory.omega" = 1.0, msqerr1 = 1e-3 },
+]
+"#,
+    )
+    .unwrap();
+    let res = d.join("res");
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rep = d.join("rep");
+    let o = armsweep(&[
+        "report",
+        res.to_str().unwrap(),
+        "--out",
+        rep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Exactly the declared figure (not the default msqerr1/msqerr2) and the table.
+    let mut files: Vec<String> = std::fs::read_dir(&rep)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        ["by_omega.png", "by_omega.svg", "cells.md", "report.md"]
+    );
+    let svg = std::fs::read_to_string(rep.join("by_omega.svg")).unwrap();
+    assert!(svg.contains("Largest error against frequency"));
+    // The comparison's "ours" cells, read independently from the Parquet.
+    let t = ResultsTable::load(&res).unwrap();
+    let value = |act: &str, pe: f64, om: f64| -> f64 {
+        let (a, p, w, m) = (
+            t.column("actuator"),
+            t.num("payload_error").unwrap(),
+            t.num("trajectory_omega").unwrap(),
+            t.num("msqerr1").unwrap(),
+        );
+        let i = (0..t.rows)
+            .find(|&i| a.label(i) == act && p[i] == pe && w[i] == om)
+            .unwrap();
+        m[i]
+    };
+    let md = std::fs::read_to_string(rep.join("cells.md")).unwrap();
+    let lines: Vec<&str> = md.lines().filter(|l| l.starts_with("| ")).collect();
+    assert_eq!(
+        lines[0],
+        "| payload_error | trajectory.omega | msqerr1 book | msqerr1 ours (dc_motor) | msqerr1 ours (ideal) |"
+    );
+    assert_eq!(
+        lines[1],
+        format!(
+            "| 0.1 | 2 | 0.000031 | {:.3e} | {:.3e} |",
+            value("dc_motor", 0.1, 2.0),
+            value("ideal", 0.1, 2.0)
+        )
+    );
+    assert_eq!(
+        lines[2],
+        format!(
+            "| 0.05 | 1 | — | {:.3e} | {:.3e} |",
+            value("dc_motor", 0.05, 1.0),
+            value("ideal", 0.05, 1.0)
+        )
+    );
+    assert_eq!(lines[3], "| 0.3 | 1 | 0.001 | — | — |", "no such case");
+    assert!(md.contains("Made up for the test."));
+    let index = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    assert!(index.contains("## Ours beside made-up numbers") && index.contains("by_omega.svg"));
 }

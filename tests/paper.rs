@@ -52,7 +52,7 @@ fn committed_table1_is_current() {
     // The paper's trends (docs/model.md section 11), on the fresh numbers.
     let rows: Vec<Vec<f64>> = fresh
         .lines()
-        .filter(|l| l.starts_with("| ") && l.contains(" % |"))
+        .filter(|l| l.starts_with("| 0."))
         .map(|l| {
             l.split('|')
                 .skip(3)
@@ -61,7 +61,8 @@ fn committed_table1_is_current() {
                 .collect()
         })
         .collect();
-    // rows: (5 %, .05), (5 %, .025), (10 %, .05), (10 %, .025), (20 %, .05), (20 %, .025); cols: paper, DC, ideal.
+    // rows: (0.05, .05), (0.05, .025), (0.1, .05), (0.1, .025), (0.2, .05), (0.2, .025); cols: paper, DC, ideal.
+    assert_eq!(rows.len(), 6, "{fresh}");
     for pair in rows.chunks(2) {
         assert!(
             pair[0][1] / pair[1][1] >= 2.0,

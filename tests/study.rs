@@ -283,6 +283,49 @@ fn bad_study_files_are_refused_before_anything_is_written() {
         Some(4),
         "finite",
     );
+    // [report]: the figures and comparison a study declares.
+    refused(
+        "report-unknown-column",
+        &with("[grid]\npayload_error = [0.1, 0.2]\n[[report.figure]]\nx = \"payload_eror\"\ny = \"msqerr1\"\n"),
+        Some(6),
+        "did you mean `payload_error`",
+    );
+    refused(
+        "report-unknown-key",
+        &with("[[report.figure]]\nx = \"payload_error\"\ny = \"msqerr1\"\nlogy = true\n"),
+        Some(6),
+        "did you mean `log_y`",
+    );
+    refused(
+        "report-figure-without-y",
+        &with("[[report.figure]]\nx = \"payload_error\"\n"),
+        Some(3),
+        "needs `y",
+    );
+    refused(
+        "report-per-joint-metric",
+        &with("[[report.figure]]\nx = \"payload_error\"\ny = \"peak_command_j3\"\n"),
+        Some(5),
+        "not a column of this study's results; did you mean `peak_command_j1`",
+    );
+    refused(
+        "report-row-without-key",
+        &with("[report.comparison]\nkeys = [\"payload_error\"]\nmetrics = [\"msqerr1\"]\nrows = [{ msqerr1 = 1e-5 }]\n"),
+        Some(6),
+        "no `payload_error`",
+    );
+    refused(
+        "report-row-unknown-name",
+        &with("[report.comparison]\nkeys = [\"payload_error\"]\nmetrics = [\"msqerr1\"]\nrows = [{ payload_error = 0.1, msqerr = 1e-5 }]\n"),
+        Some(6),
+        "did you mean `msqerr1`",
+    );
+    refused(
+        "report-unknown-section",
+        &with("[report.figures]\nx = 1\n"),
+        Some(3),
+        "did you mean `figure`",
+    );
     refused(
         "unknown-robot",
         &with("[base]\nrobot = \"puma\"\n"),

@@ -67,6 +67,7 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
                     by: keys(&t, a.by.as_deref())?,
                     log_x: a.log_x,
                     log_y: a.log_y,
+                    title: None,
                 },
             )]
         }
@@ -76,7 +77,7 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
                     "--y and --by go with --x (without --x the report picks its figures)".into(),
                 ));
             }
-            default_specs(&t)
+            default_specs(&t)?
                 .into_iter()
                 .map(|(n, s)| {
                     (

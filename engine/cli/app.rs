@@ -185,9 +185,11 @@ pub enum Command {
     /// Figures (SVG, PNG) and markdown tables from a results folder.
     ///
     /// With --x: one figure of --y (default msqerr1) against --x, one line per value of
-    /// --by (comma-separated keys). Without: sensible figures for the study (the paper
-    /// studies get the paper's plots; table1 also gets table1.md beside the paper's
-    /// numbers). Only cases with status ok count; cases sharing x and line are averaged.
+    /// --by (comma-separated keys). Without: what the study file's `[report]` table
+    /// declares (figures, and a comparison table such as table1.md beside the paper's
+    /// numbers), or, for a study without one, the parameter with most values on x and
+    /// the others as lines. Only cases with status ok count; cases sharing x and line
+    /// are averaged.
     /// Keys are parameter names (control.period) or column names (bandwidth_loaded_j1).
     #[command(
         after_help = "Examples:\n  armsweep report results/fig4 --out results/paper/fig4\n  armsweep report results/quickstart --x trajectory.omega --y msqerr1 --by actuator,control.period"

@@ -39,6 +39,8 @@ pub enum ReportError {
     NothingToPlot { column: String },
     #[error("{}: drawing failed: {message}", path.display())]
     Draw { path: PathBuf, message: String },
+    #[error("the study copy beside the results cannot be read: {0}")]
+    StudyCopy(#[from] armsweep_study::StudyError),
     #[error(transparent)]
     Write(#[from] WriteError),
 }
@@ -57,6 +59,7 @@ impl ReportError {
                 | ReportError::Parquet { .. }
                 | ReportError::Arrow { .. }
                 | ReportError::Column { .. }
+                | ReportError::StudyCopy(_)
         )
     }
 

@@ -11,7 +11,7 @@ use std::path::Path;
 use super::plot::{LinePlot, Series};
 use super::table::{format_number, ResultsTable};
 use crate::ReportError;
-use armsweep_study::write_text;
+use armsweep_study::{write_text, ComparisonDecl};
 
 /// What to plot: column names (already resolved).
 #[derive(Clone, Debug, PartialEq)]
@@ -22,6 +22,8 @@ pub struct PlotSpec {
     /// `None`: decide from the data (log when positive and spanning ≥ 20×).
     pub log_x: Option<bool>,
     pub log_y: Option<bool>,
+    /// `None`: "<study>: <y> vs <x>".
+    pub title: Option<String>,
 }
 
 /// A totally ordered f64 key (for grouping by exact value).
@@ -168,7 +170,10 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
             .join(", ")
     };
     let plot = LinePlot {
-        title: format!("{}: {} vs {}", t.study_name, spec.y, spec.x),
+        title: spec
+            .title
+            .clone()
+            .unwrap_or_else(|| format!("{}: {} vs {}", t.study_name, spec.y, spec.x)),
         x_label: axis_label(t, &spec.x),
         y_label: axis_label(t, &spec.y),
         log_x,
@@ -231,194 +236,180 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
     })
 }
 
-/// The paper's Table 1 (real actuators, T = T2): payload error → (MSQERR1,
-/// MSQERR2) at T = 0.05 and at T = 0.025.
-pub const PAPER_TABLE1: [(f64, [f64; 4]); 3] = [
-    (0.05, [0.000012, 0.000447, 0.000001, 0.000118]),
-    (0.10, [0.000031, 0.000868, 0.000004, 0.00015]),
-    (0.20, [0.000088, 0.001926, 0.000019, 0.000382]),
-];
-
-/// Why our Table 1 differs from the paper's in magnitude (written under the table).
-pub const TABLE1_NOTE: &str = "The paper reports real (DC-motor) actuators only; the ideal-actuator columns are ours. \
-Magnitudes differ because the paper does not give its robot's link or motor parameters: armsweep's planar2r uses chosen \
-ones (docs/model.md, section 10), and it follows docs/model.md where the paper leaves details open (exact zero-order-hold \
-discretisation with the affine term kept, velocity weight scaled by T^2, RK4 prediction at T2, errors sampled every 1 ms). \
-Compare orders of magnitude and trends: errors rise with payload error, halving T cuts MSQERR1 severalfold, and real \
-actuators track better than ideal ones in every cell.\n";
-
-/// The default figures for a study (the paper studies by name; otherwise the
-/// parameter with most values on x and the others as lines).
-pub fn default_specs(t: &ResultsTable) -> Vec<(String, PlotSpec)> {
-    let has = |c: &str| t.columns.contains_key(c);
-    let spec = |x: &str, y: &str, by: &[&str]| PlotSpec {
-        x: x.into(),
-        y: y.into(),
-        by: by
+/// The figures for a study: those its `[report]` declares, or else the
+/// parameter with most values on x and the others (up to 10 lines) as lines.
+pub fn default_specs(t: &ResultsTable) -> Result<Vec<(String, PlotSpec)>, ReportError> {
+    if let Some(decl) = t.report.as_ref().filter(|d| !d.figures.is_empty()) {
+        return decl
+            .figures
             .iter()
-            .filter(|b| has(b))
-            .map(|b| b.to_string())
-            .collect(),
-        log_x: None,
-        log_y: None,
+            .map(|f| {
+                Ok((
+                    f.name.clone(),
+                    PlotSpec {
+                        x: t.resolve_key(&f.x)?,
+                        y: t.resolve_key(&f.y)?,
+                        by: f
+                            .by
+                            .iter()
+                            .map(|b| t.resolve_key(b))
+                            .collect::<Result<_, _>>()?,
+                        log_x: f.log_x,
+                        log_y: f.log_y,
+                        title: f.title.clone(),
+                    },
+                ))
+            })
+            .collect();
+    }
+    let varying: Vec<String> = t.varying_parameters();
+    let distinct = |c: &String| {
+        let col = t.column(c);
+        let mut v: Vec<String> = (0..t.rows).map(|i| col.label(i)).collect();
+        v.sort();
+        v.dedup();
+        v.len()
     };
-    match t.study_name.as_str() {
-        "table1" => vec![
-            (
-                "msqerr1".into(),
-                spec("payload_error", "msqerr1", &["actuator", "control_period"]),
-            ),
-            (
-                "msqerr2".into(),
-                spec("payload_error", "msqerr2", &["actuator", "control_period"]),
-            ),
-        ],
-        "fig3" => vec![
-            (
-                "msqerr1".into(),
-                spec("trajectory_velocity_amplitude_j1", "msqerr1", &["actuator"]),
-            ),
-            (
-                "msqerr2".into(),
-                spec("trajectory_velocity_amplitude_j1", "msqerr2", &["actuator"]),
-            ),
-            (
-                "peak_command".into(),
-                spec(
-                    "trajectory_velocity_amplitude_j1",
-                    "peak_command_j1",
-                    &["actuator"],
-                ),
-            ),
-        ],
-        "fig4" => vec![
-            (
-                "msqerr1".into(),
-                spec("trajectory_omega", "msqerr1", &["actuator"]),
-            ),
-            (
-                "msqerr2".into(),
-                spec("trajectory_omega", "msqerr2", &["actuator"]),
-            ),
-            (
-                "saturated_periods".into(),
-                PlotSpec {
-                    log_y: Some(false),
-                    ..spec("trajectory_omega", "saturated_periods", &["actuator"])
-                },
-            ),
-        ],
-        "delay" => vec![
-            (
-                "msqerr1".into(),
-                spec(
-                    "payload_error",
-                    "msqerr1",
-                    &[
-                        "control_delay",
-                        "control_prediction",
-                        "control_prediction_step",
-                    ],
-                ),
-            ),
-            (
-                "msqerr2".into(),
-                spec(
-                    "payload_error",
-                    "msqerr2",
-                    &[
-                        "control_delay",
-                        "control_prediction",
-                        "control_prediction_step",
-                    ],
-                ),
-            ),
-        ],
-        _ => {
-            let varying: Vec<String> = t.varying_parameters();
-            let distinct = |c: &String| {
-                let col = t.column(c);
-                let mut v: Vec<String> = (0..t.rows).map(|i| col.label(i)).collect();
-                v.sort();
-                v.dedup();
-                v.len()
-            };
-            let Some(x) = varying
-                .iter()
-                .filter(|c| t.num(c).is_some())
-                .max_by_key(|c| distinct(c))
-                .cloned()
-            else {
-                return vec![];
-            };
-            let mut by: Vec<String> = Vec::new();
-            let mut combos = 1;
-            for c in varying.iter().filter(|c| **c != x) {
-                let d = distinct(c);
-                if combos * d <= 10 {
-                    combos *= d;
-                    by.push(c.clone());
-                }
-            }
-            ["msqerr1", "msqerr2"]
-                .iter()
-                .map(|y| {
-                    (
-                        y.to_string(),
-                        PlotSpec {
-                            x: x.clone(),
-                            y: y.to_string(),
-                            by: by.clone(),
-                            log_x: None,
-                            log_y: None,
-                        },
-                    )
-                })
-                .collect()
+    let Some(x) = varying
+        .iter()
+        .filter(|c| t.num(c).is_some())
+        .max_by_key(|c| distinct(c))
+        .cloned()
+    else {
+        return Ok(vec![]);
+    };
+    let mut by: Vec<String> = Vec::new();
+    let mut combos = 1;
+    for c in varying.iter().filter(|c| **c != x) {
+        let d = distinct(c);
+        if combos * d <= 10 {
+            combos *= d;
+            by.push(c.clone());
         }
     }
+    Ok(["msqerr1", "msqerr2"]
+        .iter()
+        .map(|y| {
+            (
+                y.to_string(),
+                PlotSpec {
+                    x: x.clone(),
+                    y: y.to_string(),
+                    by: by.clone(),
+                    log_x: None,
+                    log_y: None,
+                    title: None,
+                },
+            )
+        })
+        .collect())
 }
 
-/// Table 1 of the paper beside ours (when the results are the table1 study).
-pub fn table1_markdown(t: &ResultsTable) -> Option<String> {
-    let (pe, per, act, m1, m2) = (
-        t.num("payload_error")?,
-        t.num("control_period")?,
-        t.column("actuator"),
-        t.num("msqerr1")?,
-        t.num("msqerr2")?,
-    );
-    let find = |e: f64, period: f64, a: &str| {
-        (0..t.rows)
-            .find(|&i| {
-                (pe[i] - e).abs() < 1e-12
-                    && (per[i] - period).abs() < 1e-12
-                    && act.label(i) == a
-                    && t.ok(i)
+/// The comparison table a study declares: one row per declared row (its key
+/// values), for each metric the reference value and ours (the mean over ok
+/// cases with those key values, one column per value of `by`).
+pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<String, ReportError> {
+    let key_cols: Vec<String> = c
+        .keys
+        .iter()
+        .map(|k| t.resolve_key(k))
+        .collect::<Result<_, _>>()?;
+    let keys: Vec<&[f64]> = key_cols
+        .iter()
+        .map(|k| {
+            t.num(k)
+                .ok_or_else(|| ReportError::not_numeric(k, " and cannot name a comparison row"))
+        })
+        .collect::<Result<_, _>>()?;
+    let metric_cols: Vec<String> = c
+        .metrics
+        .iter()
+        .map(|m| t.resolve_key(m))
+        .collect::<Result<_, _>>()?;
+    let metrics: Vec<&[f64]> = metric_cols
+        .iter()
+        .map(|m| {
+            t.num(m)
+                .ok_or_else(|| ReportError::not_numeric(m, " and cannot be compared"))
+        })
+        .collect::<Result<_, _>>()?;
+    let by_col = c.by.as_deref().map(|b| t.resolve_key(b)).transpose()?;
+    let mut by_values: Vec<String> = match &by_col {
+        Some(b) => (0..t.rows).map(|i| t.column(b).label(i)).collect(),
+        None => vec![String::new()],
+    };
+    by_values.sort();
+    by_values.dedup();
+    let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
+    let varying: Vec<String> = t
+        .varying_parameters()
+        .into_iter()
+        .filter(|v| !key_cols.contains(v) && by_col.as_ref() != Some(v))
+        .collect();
+    // Parameters that differ between cases averaged into one cell.
+    let mut averaged: Vec<String> = Vec::new();
+    let mut ours = |row: &armsweep_study::ComparisonRow, m: usize, by: &str| -> Option<f64> {
+        let cases: Vec<usize> = (0..t.rows)
+            .filter(|&i| {
+                t.ok(i)
+                    && metrics[m][i].is_finite()
+                    && keys.iter().zip(&row.keys).all(|(col, v)| same(col[i], *v))
+                    && by_col.as_ref().is_none_or(|b| t.column(b).label(i) == by)
             })
-            .map(|i| (m1[i], m2[i]))
+            .collect();
+        for v in &varying {
+            let col = t.column(v);
+            if cases.iter().any(|&i| col.label(i) != col.label(cases[0])) && !averaged.contains(v) {
+                averaged.push(v.clone());
+            }
+        }
+        (!cases.is_empty())
+            .then(|| cases.iter().map(|&i| metrics[m][i]).sum::<f64>() / cases.len() as f64)
     };
-    let f = |v: Option<(f64, f64)>, k: usize| {
-        v.map(|v| format!("{:.3e}", if k == 0 { v.0 } else { v.1 }))
-            .unwrap_or_else(|| "—".into())
-    };
-    let mut md = String::from("| payload error | T [s] | MSQERR1 paper | MSQERR1 ours (DC motors) | MSQERR1 ours (ideal) | MSQERR2 paper | MSQERR2 ours (DC motors) | MSQERR2 ours (ideal) |\n|---|---|---|---|---|---|---|---|\n");
-    for (e, paper) in PAPER_TABLE1 {
-        for (ti, period) in [0.05, 0.025].into_iter().enumerate() {
-            let (dc, ideal) = (find(e, period, "dc_motor"), find(e, period, "ideal"));
-            md.push_str(&format!(
-                "| {:.0} % | {period} | {:.1e} | {} | {} | {:.1e} | {} | {} |\n",
-                e * 100.0,
-                paper[2 * ti],
-                f(dc, 0),
-                f(ideal, 0),
-                paper[2 * ti + 1],
-                f(dc, 1),
-                f(ideal, 1)
-            ));
+    let mut header: Vec<String> = c.keys.clone();
+    for m in &c.metrics {
+        header.push(format!("{m} {}", c.reference));
+        for b in &by_values {
+            header.push(if b.is_empty() {
+                format!("{m} ours")
+            } else {
+                format!("{m} ours ({b})")
+            });
         }
     }
-    Some(md)
+    let mut md = format!(
+        "| {} |\n|{}\n",
+        header.join(" | "),
+        "---|".repeat(header.len())
+    );
+    for row in &c.rows {
+        let mut cells: Vec<String> = row.keys.iter().map(|v| format_number(*v)).collect();
+        for m in 0..c.metrics.len() {
+            cells.push(
+                // As given in the study file (shortest exact form).
+                row.reference[m]
+                    .map(|v| v.to_string())
+                    .unwrap_or_else(|| "—".into()),
+            );
+            for b in &by_values {
+                cells.push(
+                    ours(row, m, b)
+                        .map(|v| format!("{v:.3e}"))
+                        .unwrap_or_else(|| "—".into()),
+                );
+            }
+        }
+        md.push_str(&format!("| {} |\n", cells.join(" | ")));
+    }
+    md.push_str("\nOurs: the case with status ok and the row's values");
+    if !averaged.is_empty() {
+        md.push_str(&format!(
+            " (the mean of several, which differ in {})",
+            averaged.join(", ")
+        ));
+    }
+    md.push_str("; — where none.\n");
+    Ok(md)
 }
 
 /// Writes every figure (SVG, PNG) and a `report.md` indexing them into `out`.
@@ -436,18 +427,17 @@ pub fn write_report(
         "# Report: {}\n\n{} cases. Generated by `armsweep report`.\n",
         t.study_name, t.rows
     );
-    if let Some(md) = (t.study_name == "table1")
-        .then(|| table1_markdown(t))
-        .flatten()
-    {
-        index.push_str(&format!(
-            "\n## Table 1: ours beside the paper's\n\n{md}\n{TABLE1_NOTE}"
-        ));
-        write_text(
-            &out.join("table1.md"),
-            &format!("# Table 1: ours beside the paper's\n\n{md}\n{TABLE1_NOTE}"),
-        )?;
-        written.push("table1.md".into());
+    if let Some(c) = t.report.as_ref().and_then(|r| r.comparison.as_ref()) {
+        let md = comparison_markdown(t, c)?;
+        let note = if c.note.is_empty() {
+            String::new()
+        } else {
+            format!("\n{}\n", c.note.trim_end())
+        };
+        index.push_str(&format!("\n## {}\n\n{md}{note}", c.title));
+        let file = format!("{}.md", c.name);
+        write_text(&out.join(&file), &format!("# {}\n\n{md}{note}", c.title))?;
+        written.push(file);
     }
     for f in figures {
         let stem = out.join(&f.name);

@@ -54,6 +54,9 @@ pub fn format_number(x: f64) -> String {
 #[derive(Clone, Debug, Default)]
 pub struct ResultsTable {
     pub study_name: String,
+    /// The `[report]` the study file declares (read from the study copy
+    /// beside the results), if any.
+    pub report: Option<armsweep_study::ReportDecl>,
     pub rows: usize,
     /// Column names in file order.
     pub names: Vec<String>,
@@ -87,8 +90,14 @@ impl ResultsTable {
             })
             .collect();
         parts.sort();
+        let copy = dir.join(armsweep_study::STUDY_COPY_FILE);
+        let report = match std::fs::read_to_string(&copy) {
+            Ok(text) => armsweep_study::parse(&copy, &text)?.report,
+            Err(_) => None,
+        };
         let mut t = ResultsTable {
             study_name,
+            report,
             ..Default::default()
         };
         for p in &parts {
@@ -171,12 +180,10 @@ impl ResultsTable {
     /// The column a user's key names: a column name, or a parameter's dotted
     /// name (`motor.bandwidth` → `motor_bandwidth`, per-joint → `_j1`).
     pub fn resolve_key(&self, key: &str) -> Result<String, ReportError> {
-        let snake = key.replace('.', "_");
-        for candidate in [key.to_string(), snake.clone(), format!("{snake}_j1")] {
-            if self.columns.contains_key(&candidate) {
-                return Ok(candidate);
-            }
+        if let Some(c) = armsweep_study::resolve_column(key, &self.names) {
+            return Ok(c.to_string());
         }
+        let snake = key.replace('.', "_");
         let close =
             armsweep_study::params::closest_among(&snake, self.names.iter().map(String::as_str));
         let hint = close

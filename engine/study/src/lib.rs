@@ -26,8 +26,9 @@ pub mod schema;
 mod trace;
 
 pub use file::{
-    fnv1a_hex, listing_cell, load, parse, Axis, CaseError, Derived, Filter, ListingError, Sample,
-    SampleMethod, SampledParam, Study, StudyError, DEFAULT_MAX_CASES,
+    fnv1a_hex, listing_cell, load, parse, resolve_column, Axis, CaseError, ComparisonDecl,
+    ComparisonRow, Derived, FigureDecl, Filter, ListingError, ReportDecl, Sample, SampleMethod,
+    SampledParam, Study, StudyError, DEFAULT_MAX_CASES,
 };
 pub use output::{
     persist, temporary_sibling, temporary_sibling_keeping_extension, write_atomically, write_table,

@@ -182,7 +182,8 @@ pub fn study_schema() -> Json {
             "sample": sample,
             "derive": derive,
             "robot": { "$ref": "#/$defs/robot" },
-            "motors": { "$ref": "#/$defs/motors" }
+            "motors": { "$ref": "#/$defs/motors" },
+            "report": crate::file::report_schema()
         },
         "$defs": {
             "range": {

@@ -16,11 +16,11 @@ use crate::params::{
 };
 
 const TABLES: &[&str] = &[
-    "study", "base", "grid", "zip", "sample", "derive", "robot", "motors",
+    "study", "base", "grid", "zip", "sample", "derive", "robot", "motors", "report",
 ];
 const STUDY_KEYS: &[&str] = &["name", "description", "seed", "max_cases", "where"];
 
-pub(super) struct Ctx<'a> {
+pub(crate) struct Ctx<'a> {
     file: &'a Path,
     text: &'a str,
 }
@@ -276,7 +276,14 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         }
     };
 
-    let study = Study {
+    // [report]: parsed now, its names checked once the columns are known.
+    let report = root
+        .get("report")
+        .map(|r| super::report::parse(&cx, r))
+        .transpose()?;
+
+    let mut study = Study {
+        report: None,
         robot,
         name,
         description,
@@ -298,6 +305,16 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         };
         cx.err(off, invalid.message)
     })?;
+    if let Some((decl, refs)) = report {
+        let columns: Vec<String> = crate::results::Results::new(study.joint_count())
+            .schema()
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect();
+        super::report::check_names(&cx, &refs, &columns)?;
+        study.report = Some(decl);
+    }
     Ok(study)
 }
 

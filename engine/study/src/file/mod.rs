@@ -10,12 +10,15 @@ mod expand;
 mod listing;
 mod load;
 mod location;
+mod report;
 mod robot;
 mod sampling;
 
 pub use error::{CaseError, StudyError};
 pub use listing::{listing_cell, ListingError};
 pub use load::{load, parse};
+pub(crate) use report::report_schema;
+pub use report::{resolve_column, ComparisonDecl, ComparisonRow, FigureDecl, ReportDecl};
 pub(crate) use robot::{motors_schema, robot_schema};
 
 use crate::params::{ParamSpec, Resolved, Settings, Value};
@@ -81,6 +84,8 @@ pub struct Study {
     pub sample: Option<Sample>,
     pub derive: Vec<Derived>,
     pub filters: Vec<Filter>,
+    /// What `armsweep report` draws (`[report]`), if the study declares it.
+    pub report: Option<ReportDecl>,
     /// The study's own robot (`[robot]` + `[motors]`), used when `robot` is unset.
     pub robot: Option<crate::robots::RobotDef>,
     /// The file's text and its FNV-1a 64 hash (hex), for the manifest.
