@@ -302,17 +302,38 @@ fn energy_is_conserved_to_the_integrators_order() {
 fn planar_fast_path_agrees_with_the_spatial_algorithms() {
     use armsweep_core::dynamics::Dual;
     use armsweep_core::dynamics::{planar_path as planar, Planar};
+    use armsweep_core::dynamics::{planar_chain, PlanarLink, MAX_DOF};
     let mut rng = Rng(6);
-    for name in ["planar2r", "planar3r"] {
-        let r = builtin(name).unwrap();
-        let n = r.dof();
-        let friction: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
-        let c = r.chain(r.payload, &friction, &vec![0.0; n]);
-        let pl = Planar::of(&c).expect("planar arms are detected");
+    // The built-in arms, and chains of 1, 5 and MAX_DOF links: the one
+    // kernel at every size the dispatch instantiates.
+    let mut chains: Vec<(String, armsweep_core::dynamics::Chain)> = ["planar2r", "planar3r"]
+        .iter()
+        .map(|name| {
+            let r = builtin(name).unwrap();
+            let n = r.dof();
+            let friction: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+            (name.to_string(), r.chain(r.payload, &friction, &vec![0.0; n]))
+        })
+        .collect();
+    for n in [1, 5, MAX_DOF] {
+        let links: Vec<PlanarLink> = (0..n)
+            .map(|i| PlanarLink {
+                length: 0.3 + 0.05 * i as f64,
+                mass: 2.0 - 0.1 * i as f64,
+                com: 0.1 + 0.02 * i as f64,
+                inertia: 0.02 + 0.001 * i as f64,
+            })
+            .collect();
+        let friction: Vec<f64> = (0..n).map(|i| 0.05 * i as f64).collect();
+        chains.push((format!("{n}-link planar"), planar_chain(&links, &friction)));
+    }
+    for (name, c) in &chains {
+        let n = c.dof();
+        let pl = Planar::of(c).expect("planar arms are detected");
         for _ in 0..30 {
             let (q, qd, qdd) = (rng.vec(n, 3.0), rng.vec(n, 5.0), rng.vec(n, 20.0));
             let (mut a, mut b) = (vec![0.0; n], vec![0.0; n]);
-            rnea(&c, &q, &qd, &qdd, Gravity::On, &mut a);
+            rnea(c, &q, &qd, &qdd, Gravity::On, &mut a);
             planar::rnea(&pl, &q, &qd, &qdd, true, &mut b);
             for i in 0..n {
                 assert!(
@@ -320,7 +341,7 @@ fn planar_fast_path_agrees_with_the_spatial_algorithms() {
                     "{name} tau {i}"
                 );
             }
-            let (ma, mut mb) = (mass(&c, &q), vec![0.0; n * n]);
+            let (ma, mut mb) = (mass(c, &q), vec![0.0; n * n]);
             planar::mass(&pl, &q, &mut mb);
             for k in 0..n * n {
                 assert!((ma[k] - mb[k]).abs() < 1e-12, "{name} M {k}");
@@ -334,7 +355,7 @@ fn planar_fast_path_agrees_with_the_spatial_algorithms() {
             let dqd: Vec<Dual> = qd.iter().map(|v| Dual::new(*v, 0.0)).collect();
             let dqdd: Vec<Dual> = qdd.iter().map(|v| Dual::new(*v, 0.0)).collect();
             let (mut da, mut db) = (vec![Dual::default(); n], vec![Dual::default(); n]);
-            rnea(&c, &dq, &dqd, &dqdd, Gravity::On, &mut da);
+            rnea(c, &dq, &dqd, &dqdd, Gravity::On, &mut da);
             planar::rnea(&pl, &dq, &dqd, &dqdd, true, &mut db);
             for i in 0..n {
                 assert!(
@@ -349,7 +370,7 @@ fn planar_fast_path_agrees_with_the_spatial_algorithms() {
 }
 
 #[test]
-fn fixed_size_forward_dynamics_match_the_general_path() {
+fn planar_forward_dynamics_match_the_general_path() {
     use armsweep_study::params::{parse_assignment, resolve, Settings};
     for sets in [
         &["robot=planar2r"][..],

@@ -15,7 +15,8 @@ use crate::dynamics::planar_path as planar;
 use crate::dynamics::Real;
 use crate::dynamics::{rnea, Gravity};
 use crate::dynamics::{Chain, MAX_DOF};
-use crate::dynamics::{FixedPlanar, Planar};
+use crate::dynamics::Planar;
+use crate::dynamics::{with_joints, PlanarKinematics};
 use crate::small_linalg::solve_spd;
 
 /// How the joints are driven.
@@ -35,16 +36,98 @@ pub struct DynModel {
     actuation: Actuation,
     /// The chain's planar fast path, when it is planar (derived from `chain`).
     planar: Option<Planar>,
-    /// Fixed-size forward dynamics for planar models of 2 or 3 joints.
-    fixed: Fixed,
+    /// The actuation's constants in the form the hot loop uses (derived from
+    /// `actuation`).
+    side: ModelSide,
 }
 
-/// The fixed-size kernels (derived from the model).
+/// The map between joint space and the model state, precomputed once per
+/// model so that no evaluation divides: the one place the motor-side mass
+/// transform lives. With `s_j` the joint → model scale (Kg, or 1):
+///
+/// - joint coordinates: `q = pos ⊙ inv_scale`, `qd = vel ⊙ inv_scale`;
+/// - `Ms = M(q) ⊙ mass_scale + diag(rotor)`, `mass_scale_ij = 1 / (s_i s_j)`;
+/// - `Ms acc = gain ⊙ u − inv_scale ⊙ C(q, qd) − damping ⊙ vel`.
+///
+/// DC motors: `rotor = Jm`, `gain = Ki/Ra`, `damping = Bm + Ki Kb/Ra` (eq. 13
+/// solved for the acceleration); ideal actuators: 1, 0, 1, 0 (so every
+/// product is exact and eq. 1 comes out unchanged).
 #[derive(Clone, Debug, PartialEq)]
-enum Fixed {
-    None,
-    Two(Box<FixedPlanar<2>>),
-    Three(Box<FixedPlanar<3>>),
+struct ModelSide {
+    inv_scale: [f64; MAX_DOF],
+    /// Row-major n×n.
+    mass_scale: [f64; MAX_DOF * MAX_DOF],
+    rotor: [f64; MAX_DOF],
+    gain: [f64; MAX_DOF],
+    damping: [f64; MAX_DOF],
+}
+
+impl ModelSide {
+    fn of(actuation: &Actuation, n: usize) -> Self {
+        let mut side = ModelSide {
+            inv_scale: [1.0; MAX_DOF],
+            mass_scale: [1.0; MAX_DOF * MAX_DOF],
+            rotor: [0.0; MAX_DOF],
+            gain: [1.0; MAX_DOF],
+            damping: [0.0; MAX_DOF],
+        };
+        if let Actuation::DcMotor(m) = actuation {
+            for i in 0..n {
+                side.inv_scale[i] = 1.0 / m[i].kg;
+                for j in 0..n {
+                    side.mass_scale[i * n + j] = 1.0 / (m[i].kg * m[j].kg);
+                }
+                side.rotor[i] = m[i].jm;
+                side.gain[i] = m[i].ki / m[i].ra;
+                side.damping[i] = m[i].bm + m[i].ki * m[i].kb / m[i].ra;
+            }
+        }
+        side
+    }
+
+    /// Joint-space `M` (n×n, in place) → the model state's `Ms`.
+    #[inline(always)]
+    fn mass(&self, n: usize, m: &mut [f64]) {
+        for i in 0..n {
+            for j in 0..n {
+                m[i * n + j] *= self.mass_scale[i * n + j];
+            }
+            m[i * n + i] += self.rotor[i];
+        }
+    }
+
+    /// The right-hand side `gain u − inv_scale C − damping vel` of joint `j`.
+    #[inline(always)]
+    fn rhs(&self, j: usize, u: f64, bias: f64, vel: f64) -> f64 {
+        self.gain[j] * u - bias * self.inv_scale[j] - self.damping[j] * vel
+    }
+}
+
+/// Forward dynamics of a planar model of `N` joints: the planar kernel at
+/// fixed size, then the model side.
+#[inline]
+fn forward_planar<const N: usize>(
+    model: &DynModel,
+    pl: &Planar,
+    x: &[f64],
+    u: &[f64],
+    xdot: &mut [f64],
+) -> Result<(), SingularMass> {
+    let side = &model.side;
+    let (pos, vel) = (&x[..N], &x[N..2 * N]);
+    let q: [f64; N] = std::array::from_fn(|i| pos[i] * side.inv_scale[i]);
+    let qd: [f64; N] = std::array::from_fn(|i| vel[i] * side.inv_scale[i]);
+    let k = PlanarKinematics::<f64, N>::of(pl, &q);
+    let mut bias = [0.0; N];
+    k.rnea(pl, &qd, None, true, &mut bias);
+    let mut ms = [[0.0; N]; N];
+    k.mass(pl, ms.as_flattened_mut());
+    side.mass(N, ms.as_flattened_mut());
+    let mut acc: [f64; N] = std::array::from_fn(|i| side.rhs(i, u[i], bias[i], vel[i]));
+    solve_spd(N, ms.as_flattened_mut(), &mut acc)?;
+    xdot[..N].copy_from_slice(vel);
+    xdot[N..2 * N].copy_from_slice(&acc);
+    Ok(())
 }
 
 /// The mass matrix of the model state failed to factor (not positive definite).
@@ -62,30 +145,18 @@ impl DynModel {
     /// A model of `chain` driven by `actuation` (detects the planar fast path).
     pub fn new(chain: Chain, actuation: Actuation) -> Self {
         let planar = Planar::of(&chain);
-        let motors = match &actuation {
-            Actuation::Ideal => None,
-            Actuation::DcMotor(m) => Some(m.as_slice()),
-        };
-        let fixed =
-            match &planar {
-                Some(pl) if pl.dof() == 2 => FixedPlanar::<2>::new(pl, motors)
-                    .map_or(Fixed::None, |f| Fixed::Two(Box::new(f))),
-                Some(pl) if pl.dof() == 3 => FixedPlanar::<3>::new(pl, motors)
-                    .map_or(Fixed::None, |f| Fixed::Three(Box::new(f))),
-                _ => Fixed::None,
-            };
+        let side = ModelSide::of(&actuation, chain.dof());
         DynModel {
             chain,
             actuation,
             planar,
-            fixed,
+            side,
         }
     }
 
     /// The same model on the general spatial algorithms (for cross-checks).
     pub fn without_fast_path(mut self) -> Self {
         self.planar = None;
-        self.fixed = Fixed::None;
         self
     }
 
@@ -159,7 +230,7 @@ impl DynModel {
                 let z = T::zero();
                 let (mut q, mut qd, mut qdd) = ([z; MAX_DOF], [z; MAX_DOF], [z; MAX_DOF]);
                 for j in 0..n {
-                    let inv = 1.0 / motors[j].kg;
+                    let inv = self.side.inv_scale[j];
                     q[j] = pos[j].scale(inv);
                     qd[j] = vel[j].scale(inv);
                     qdd[j] = acc[j].scale(inv);
@@ -168,7 +239,9 @@ impl DynModel {
                 self.joint_torques(&q[..n], &qd[..n], &qdd[..n], &mut tau[..n]);
                 for j in 0..n {
                     let m = &motors[j];
-                    let load = acc[j].scale(m.jm) + tau[j].scale(1.0 / m.kg) + vel[j].scale(m.bm);
+                    let load = acc[j].scale(m.jm)
+                        + tau[j].scale(self.side.inv_scale[j])
+                        + vel[j].scale(m.bm);
                     u[j] = load.scale(m.ra / m.ki) + vel[j].scale(m.kb);
                 }
             }
@@ -181,32 +254,19 @@ impl DynModel {
     /// `M'' = Ra Ki^-1 M'`, which is not symmetric when Ra/Ki differs by joint).
     pub fn mass(&self, pos: &[f64], out: &mut [f64]) {
         let n = self.dof();
-        match &self.actuation {
-            Actuation::Ideal => self.joint_mass(pos, out),
-            Actuation::DcMotor(motors) => {
-                let mut q = [0.0; MAX_DOF];
-                for j in 0..n {
-                    q[j] = pos[j] / motors[j].kg;
-                }
-                self.joint_mass(&q[..n], out);
-                for i in 0..n {
-                    for j in 0..n {
-                        out[i * n + j] /= motors[i].kg * motors[j].kg;
-                    }
-                    out[i * n + i] += motors[i].jm;
-                }
-            }
+        let mut q = [0.0; MAX_DOF];
+        for j in 0..n {
+            q[j] = pos[j] * self.side.inv_scale[j];
         }
+        self.joint_mass(&q[..n], out);
+        self.side.mass(n, out);
     }
 
     /// Per-joint gain from the control to the generalised force of
     /// [`mass`](Self::mass): `Ms acc = g ⊙ (u - bias)`. 1 for ideal, `Ki/Ra` for DC motors.
     #[inline]
     pub fn input_gain(&self, j: usize) -> f64 {
-        match &self.actuation {
-            Actuation::Ideal => 1.0,
-            Actuation::DcMotor(m) => m[j].ki / m[j].ra,
-        }
+        self.side.gain[j]
     }
 
     /// The model's state derivative `Xdot = f(X, u)` (2n). No allocation.
@@ -215,43 +275,23 @@ impl DynModel {
     /// path), then the actuation: `Ms acc = g ⊙ (u − bias)` with the same
     /// `bias` and `Ms` as [`inverse`](Self::inverse) and [`mass`](Self::mass).
     pub fn forward(&self, x: &[f64], u: &[f64], xdot: &mut [f64]) -> Result<(), SingularMass> {
-        match &self.fixed {
-            Fixed::Two(k) => return k.forward(x, u, xdot),
-            Fixed::Three(k) => return k.forward(x, u, xdot),
-            Fixed::None => {}
+        if let Some(pl) = &self.planar {
+            return with_joints!(pl.dof(), forward_planar(self, pl, x, u, xdot));
         }
         let n = self.dof();
         let (pos, vel) = x.split_at(n);
+        let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        for j in 0..n {
+            q[j] = pos[j] * self.side.inv_scale[j];
+            qd[j] = vel[j] * self.side.inv_scale[j];
+        }
         let mut bias = [0.0; MAX_DOF];
         let mut mass = [0.0; MAX_DOF * MAX_DOF];
+        self.joint_terms(&q[..n], &qd[..n], &mut bias[..n], &mut mass[..n * n]);
+        self.side.mass(n, &mut mass[..n * n]);
         let mut acc = [0.0; MAX_DOF];
-        match &self.actuation {
-            Actuation::Ideal => {
-                self.joint_terms(pos, vel, &mut bias[..n], &mut mass[..n * n]);
-                for j in 0..n {
-                    acc[j] = u[j] - bias[j];
-                }
-            }
-            Actuation::DcMotor(motors) => {
-                let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-                for j in 0..n {
-                    let inv = 1.0 / motors[j].kg;
-                    q[j] = pos[j] * inv;
-                    qd[j] = vel[j] * inv;
-                }
-                self.joint_terms(&q[..n], &qd[..n], &mut bias[..n], &mut mass[..n * n]);
-                for i in 0..n {
-                    let m = &motors[i];
-                    for j in 0..n {
-                        mass[i * n + j] /= m.kg * motors[j].kg;
-                    }
-                    mass[i * n + i] += m.jm;
-                    // The voltage that holds acceleration at zero, as in `inverse`.
-                    let load = bias[i] * (1.0 / m.kg) + vel[i] * m.bm;
-                    let hold = load * (m.ra / m.ki) + vel[i] * m.kb;
-                    acc[i] = (m.ki / m.ra) * (u[i] - hold);
-                }
-            }
+        for j in 0..n {
+            acc[j] = self.side.rhs(j, u[j], bias[j], vel[j]);
         }
         solve_spd(n, &mut mass[..n * n], &mut acc[..n])?;
         xdot[..n].copy_from_slice(vel);
@@ -275,21 +315,18 @@ impl DynModel {
         let (vel, current) = rest.split_at(n);
         let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
         for j in 0..n {
-            q[j] = pos[j] / motors[j].kg;
-            qd[j] = vel[j] / motors[j].kg;
+            q[j] = pos[j] * self.side.inv_scale[j];
+            qd[j] = vel[j] * self.side.inv_scale[j];
         }
         // (Jm + Kg^-1 M Kg^-1) thdd = Ki ia - Bm thd - Kg^-1 C
         let mut c = [0.0; MAX_DOF];
         let mut mass = [0.0; MAX_DOF * MAX_DOF];
         self.joint_terms(&q[..n], &qd[..n], &mut c[..n], &mut mass[..n * n]);
+        self.side.mass(n, &mut mass[..n * n]);
         let mut acc = [0.0; MAX_DOF];
         for i in 0..n {
             let m = &motors[i];
-            for j in 0..n {
-                mass[i * n + j] /= m.kg * motors[j].kg;
-            }
-            mass[i * n + i] += m.jm;
-            acc[i] = m.ki * current[i] - m.bm * vel[i] - c[i] / m.kg;
+            acc[i] = m.ki * current[i] - m.bm * vel[i] - c[i] * self.side.inv_scale[i];
             xdot[2 * n + i] = (ea[i] - m.ra * current[i] - m.kb * vel[i]) / m.la;
         }
         solve_spd(n, &mut mass[..n * n], &mut acc[..n])?;

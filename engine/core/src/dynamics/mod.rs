@@ -18,7 +18,8 @@ pub use chain::{
 };
 pub use crba::crba;
 pub use kinematics::{body_poses, kinetic_energy, potential_energy, tool_position};
-pub use planar::{bias_and_mass, FixedPlanar, Planar};
+pub use planar::{bias_and_mass, Planar};
+pub(crate) use planar::{with_joints, Kinematics as PlanarKinematics};
 pub use rnea::{rnea, Gravity};
 pub use scalar::{Dual, Real};
 pub use spatial::Mat3;

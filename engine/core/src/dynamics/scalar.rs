@@ -19,6 +19,9 @@ pub trait Real:
     fn cst(x: f64) -> Self;
     fn sin(self) -> Self;
     fn cos(self) -> Self;
+    /// `(sin, cos)` together, by the inlined kernel of `trig::sin_cos` (the
+    /// planar kernel's trigonometry, for values and dual numbers alike).
+    fn sin_cos(self) -> (Self, Self);
     /// The value part (for a `Dual`, drops the derivative).
     fn value(self) -> f64;
     /// `self * k` for a plain constant `k` (cheaper than promoting `k`).
@@ -30,6 +33,10 @@ pub trait Real:
 }
 
 impl Real for f64 {
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        super::trig::sin_cos(self)
+    }
     #[inline(always)]
     fn cst(x: f64) -> Self {
         x
@@ -115,6 +122,11 @@ impl AddAssign for Dual {
 }
 
 impl Real for Dual {
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = super::trig::sin_cos(self.re);
+        (Dual::new(s, c * self.eps), Dual::new(c, -s * self.eps))
+    }
     #[inline(always)]
     fn cst(x: f64) -> Self {
         Dual::new(x, 0.0)
