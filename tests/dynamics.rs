@@ -301,8 +301,8 @@ fn energy_is_conserved_to_the_integrators_order() {
 #[test]
 fn planar_fast_path_agrees_with_the_spatial_algorithms() {
     use armsweep_core::dynamics::Dual;
-    use armsweep_core::dynamics::{planar_path as planar, Planar};
     use armsweep_core::dynamics::{planar_chain, PlanarLink, MAX_DOF};
+    use armsweep_core::dynamics::{planar_path as planar, Planar};
     let mut rng = Rng(6);
     // The built-in arms, and chains of 1, 5 and MAX_DOF links: the one
     // kernel at every size the dispatch instantiates.
@@ -312,7 +312,10 @@ fn planar_fast_path_agrees_with_the_spatial_algorithms() {
             let r = builtin(name).unwrap();
             let n = r.dof();
             let friction: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
-            (name.to_string(), r.chain(r.payload, &friction, &vec![0.0; n]))
+            (
+                name.to_string(),
+                r.chain(r.payload, &friction, &vec![0.0; n]),
+            )
         })
         .collect();
     for n in [1, 5, MAX_DOF] {

@@ -120,5 +120,98 @@ fn committed_frontier_is_current() {
             committed,
             "results/bandwidth/{file} is stale: rerun the commands in docs/paper.md"
         );
+        check_frontier_independently(&d.join("res"), &supply.replace('.', "_"), &committed);
     }
+}
+
+/// Recomputes the committed frontier from the raw results with the rule of
+/// docs/paper.md ("How `match` decides") written out here, independently of
+/// the frontier code: per (gear ratio, frequency), the least supply value
+/// whose every case is ok, meets msqerr1 <= 1e-4 and never saturates; a
+/// failing larger value marks the row non-monotone.
+fn check_frontier_independently(results: &Path, supply: &str, committed: &str) {
+    let t = armsweep_report::ResultsTable::load(results).unwrap();
+    let supply_col = if t.num(supply).is_some() {
+        supply.to_string()
+    } else {
+        format!("{supply}_j1")
+    };
+    let (kg, omega, bw, m1, sat) = (
+        t.num("motor_gear_ratio_j1").unwrap(),
+        t.num("trajectory_omega").unwrap(),
+        t.num(&supply_col).unwrap(),
+        t.num("msqerr1").unwrap(),
+        t.num("saturated_periods").unwrap(),
+    );
+    // (kg, omega) -> supply value -> passes?
+    let mut cells: std::collections::BTreeMap<(u64, u64), std::collections::BTreeMap<u64, bool>> =
+        Default::default();
+    for i in 0..t.rows {
+        let pass = t.ok(i) && m1[i] <= 1e-4 && sat[i] == 0.0;
+        let cell = cells
+            .entry((kg[i].to_bits(), omega[i].to_bits()))
+            .or_default()
+            .entry(bw[i].to_bits())
+            .or_insert(true);
+        *cell &= pass;
+    }
+    let rows: Vec<Vec<&str>> = committed
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    // Within the printing's rounding: 4 decimals in [1e-3, 1e5), else 3
+    // significant digits.
+    let close = |printed: &str, x: f64| {
+        let p: f64 = printed.parse().unwrap();
+        if (1e-3..1e5).contains(&x.abs()) {
+            (p - x).abs() <= 0.50001e-4
+        } else {
+            (p - x).abs() <= 0.50001e-2 * x.abs()
+        }
+    };
+    let mut checked = 0;
+    for ((k, w), by_supply) in &cells {
+        let (k, w) = (f64::from_bits(*k), f64::from_bits(*w));
+        let row = rows
+            .iter()
+            .find(|r| close(r[0], k) && close(r[1], w))
+            .unwrap_or_else(|| panic!("{supply}: no committed row for Kg = {k}, omega = {w}"));
+        let mut supplies: Vec<(f64, bool)> = by_supply
+            .iter()
+            .map(|(b, p)| (f64::from_bits(*b), *p))
+            .collect();
+        supplies.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_eq!(
+            row[4],
+            supplies.len().to_string(),
+            "{supply}: tested at {k}, {w}"
+        );
+        match supplies.iter().find(|(_, p)| *p) {
+            Some(&(least, _)) => {
+                assert!(
+                    close(row[2], least),
+                    "{supply}: least at Kg = {k}, omega = {w}: committed {} vs {least}",
+                    row[2]
+                );
+                assert!(close(row[3], least / w), "{supply}: ratio at {k}, {w}");
+                let fails_again = supplies.iter().any(|(b, p)| *b > least && !p);
+                assert_eq!(
+                    row[6].starts_with("non-monotone"),
+                    fails_again,
+                    "{supply}: {row:?}"
+                );
+            }
+            None => {
+                assert_eq!(row[2], "none", "{supply}: Kg = {k}, omega = {w}");
+                assert!(row[6].starts_with("no supply value suffices"));
+            }
+        }
+        checked += 1;
+    }
+    assert_eq!(
+        checked,
+        rows.len(),
+        "{supply}: every committed row recomputed"
+    );
 }

@@ -12,11 +12,11 @@
 use crate::actuator::Motor;
 use crate::dynamics::crba;
 use crate::dynamics::planar_path as planar;
+use crate::dynamics::Planar;
 use crate::dynamics::Real;
 use crate::dynamics::{rnea, Gravity};
-use crate::dynamics::{Chain, MAX_DOF};
-use crate::dynamics::Planar;
 use crate::dynamics::{with_joints, PlanarKinematics};
+use crate::dynamics::{Chain, MAX_DOF};
 use crate::small_linalg::solve_spd;
 
 /// How the joints are driven.
