@@ -423,3 +423,125 @@ fn run_counts_the_amplifying_cases_and_refuses_to_resume_another_layout() {
     let r = armsweep(&["run", s, "--out", o, "--force", "--quiet"]);
     assert!(r.status.success(), "{}", stderr(&r));
 }
+
+#[test]
+fn a_closed_pipe_ends_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    for args in [&["params"][..], &["schema"], &["schema", "--results"]] {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_armsweep"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut first = String::new();
+        BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut first)
+            .unwrap();
+        // The reader is gone (as `| head -1` leaves it).
+        let out = child.wait_with_output().unwrap();
+        assert!(!first.is_empty());
+        let err = stderr(&out);
+        assert!(
+            !err.contains("panicked") && !err.contains("Broken pipe"),
+            "{args:?}: {err}"
+        );
+        #[cfg(unix)]
+        {
+            use std::os::unix::process::ExitStatusExt;
+            // The schema (over 64 KiB) outgrows the pipe's buffer, so the
+            // write really fails; smaller outputs may finish first.
+            if args == ["schema"] {
+                assert_eq!(
+                    out.status.signal(),
+                    Some(libc_sigpipe()),
+                    "{:?}",
+                    out.status
+                );
+            } else {
+                assert!(
+                    out.status.success() || out.status.signal() == Some(libc_sigpipe()),
+                    "{args:?}: {:?}",
+                    out.status
+                );
+            }
+        }
+    }
+}
+
+#[cfg(unix)]
+fn libc_sigpipe() -> i32 {
+    13
+}
+
+#[test]
+fn unusable_output_paths_are_bad_input() {
+    let dir = common::fresh_dir("cli", "paths");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let cases: Vec<Vec<String>> = vec![
+        vec![
+            "simulate".into(),
+            "--trace".into(),
+            dir.join("no/such/x.csv").display().to_string(),
+        ],
+        vec![
+            "run".into(),
+            "studies/paper/table1.toml".into(),
+            "--out".into(),
+            file.display().to_string(),
+        ],
+        vec![
+            "expand".into(),
+            "studies/paper/table1.toml".into(),
+            "--out".into(),
+            dir.join("nodir/l.csv").display().to_string(),
+        ],
+    ];
+    for args in cases {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = armsweep(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {}", stderr(&o));
+        assert!(stderr(&o).starts_with("error: "), "{a:?}: {}", stderr(&o));
+    }
+    assert!(!dir.join("no").exists());
+}
+
+#[test]
+fn trace_csv_has_plain_decimals_and_messages_count_right() {
+    let dir = common::fresh_dir("cli", "decimals");
+    let csv = dir.join("t.csv");
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "duration=0.05",
+        "--trace",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let first = text.lines().nth(1).unwrap();
+    assert!(first.starts_with("0,"), "{first}");
+    assert!(
+        !text.contains("e-") && !text.contains("e0"),
+        "{}",
+        &text[..300.min(text.len())]
+    );
+    assert!(text.lines().nth(2).unwrap().starts_with("0.001,"));
+    let o = armsweep(&["simulate", "--set", "motor.gear_ratio=1,2,3"]);
+    assert!(stderr(&o).contains("got 3 values"));
+    let o = armsweep(&["dynamics", "--q", "0.1"]);
+    assert!(stderr(&o).contains("got 1 value;"), "{}", stderr(&o));
+    // --threads 0 means every core.
+    let o = armsweep(&[
+        "run",
+        "studies/paper/table1.toml",
+        "--out",
+        dir.join("r").to_str().unwrap(),
+        "--threads",
+        "0",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("on 0 thread"), "{}", stderr(&o));
+}

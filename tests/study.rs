@@ -571,3 +571,62 @@ fn another_studys_folder_is_refused_unless_forced() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(read_rows(&out).len(), 1, "replaced by the second study");
 }
+
+#[test]
+fn ctrl_c_says_how_to_resume_and_the_resume_completes() {
+    let d = tmp("sigint");
+    let f = write_study(
+        &d,
+        "[study]\nname = \"sigint\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 100 }\nmotor.gear_ratio = { start = 10, stop = 100, num = 50 }\n",
+    );
+    let out = d.join("out");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    let has_part = |dir: &Path| {
+        std::fs::read_dir(dir)
+            .map(|r| {
+                r.flatten()
+                    .any(|e| e.file_name().to_string_lossy().starts_with("part-"))
+            })
+            .unwrap_or(false)
+    };
+    while !has_part(&out) && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("interrupted") && err.contains("--resume"),
+        "{err}"
+    );
+    // The printed line continues the run to the full study.
+    let line = err
+        .lines()
+        .find(|l| l.trim_start().starts_with("armsweep run"))
+        .unwrap();
+    let args: Vec<&str> = line.split_whitespace().skip(1).collect();
+    let r = armsweep(&[&args[..], &["--quiet"]].concat());
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("_manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(m["rows"], 5000);
+}

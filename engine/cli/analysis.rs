@@ -52,7 +52,10 @@ pub struct ReportArgs {
 
 pub fn report(a: ReportArgs) -> Result<(), CliError> {
     let t = load(&a.dir)?;
-    let out = a.out.clone().unwrap_or_else(|| a.dir.join("report"));
+    // Inside the folder but under a `_` name, which dataset readers skip, so
+    // the folder still reads as one table.
+    let out = a.out.clone().unwrap_or_else(|| a.dir.join("_report"));
+    crate::app::usable_output_dir(&out)?;
     let specs: Vec<(String, PlotSpec)> = match &a.x {
         Some(x) => {
             let x = t.resolve_key(x).map_err(CliError::from)?;
@@ -184,10 +187,12 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
         );
     }
     if let Some(out) = &a.out {
+        crate::app::usable_output_file(out)?;
         write_rows(out, &header, &lines)?;
         println!("table written to {}", out.display());
     }
-    let stem = a.figure.clone().unwrap_or_else(|| a.dir.join("frontier"));
+    let stem = a.figure.clone().unwrap_or_else(|| a.dir.join("_frontier"));
+    crate::app::usable_output_file(&stem)?;
     let mut groups: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
     for r in &rows {
         if let Some(s) = r.supply {

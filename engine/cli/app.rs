@@ -52,7 +52,15 @@ const EXAMPLES: &str = "Examples:
   armsweep simulate --set actuator=ideal --set control.period=0.025 --json
   armsweep simulate --set motor.gear_ratio=20,40 --trace trace.parquet
   armsweep dynamics --set robot=puma560 --set robot.payload=0 --q 0,0,0,0,0,0
-  armsweep params";
+  armsweep params
+
+Exit codes:
+  0    success (a case that diverges or fails is a result, not a failure;
+       a closed output pipe, as in `armsweep params | head`, ends quietly)
+  1    a failure while working (disk full, an I/O error on a usable path)
+  2    bad input: arguments, --set values, study files, or an output path
+       that cannot be used (a missing folder, a file where a folder is needed)
+  130  interrupted by Ctrl-C (`run` prints the --resume line that continues it)";
 
 #[derive(Parser, Debug)]
 #[command(name = "armsweep", version, about = ABOUT, after_help = EXAMPLES)]
@@ -157,7 +165,7 @@ pub enum Command {
         /// Output folder (default: results/<study name>).
         #[arg(long, value_name = "DIR")]
         out: Option<std::path::PathBuf>,
-        /// Worker threads (default: all cores). Results are identical for any count.
+        /// Worker threads (default, or 0: all cores). Results are identical for any count.
         #[arg(long, value_name = "N")]
         threads: Option<usize>,
         /// Continue an interrupted run of the same study file.
@@ -197,7 +205,7 @@ pub enum Command {
     Report {
         /// The results folder (from `armsweep run`).
         dir: PathBuf,
-        /// Where to write figures and report.md (default: DIR/report).
+        /// Where to write figures and report.md (default: DIR/_report, which dataset readers skip).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
         /// The parameter on the x axis.
@@ -252,7 +260,7 @@ pub enum Command {
         /// Also write the table to FILE (.csv or .parquet).
         #[arg(long, value_name = "FILE")]
         out: Option<PathBuf>,
-        /// Figure file stem (writes .svg and .png; default DIR/frontier).
+        /// Figure file stem (writes .svg and .png; default DIR/_frontier, which dataset readers skip).
         #[arg(long, value_name = "STEM")]
         figure: Option<PathBuf>,
     },
@@ -266,7 +274,7 @@ pub enum Command {
         after_help = "Examples:\n  armsweep bench --threads 2\n  armsweep bench --threads 2 --mix distinct\n  armsweep bench --robot puma560 --cases 1000"
     )]
     Bench {
-        /// Worker threads (default: all cores).
+        /// Worker threads (default, or 0: all cores).
         #[arg(long, value_name = "N")]
         threads: Option<usize>,
         /// Cases per measurement.
@@ -428,7 +436,45 @@ pub fn cores() -> usize {
         .unwrap_or(1)
 }
 
-/// `--threads N`, defaulting to every core.
+/// An output folder the user named must be a folder, or not exist yet (it is
+/// created with its parents): anything else is bad input (exit 2).
+pub fn usable_output_dir(dir: &std::path::Path) -> Result<(), CliError> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(CliError::Input(format!(
+            "{} is a file, not a folder: choose a folder for the output",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// An output file the user named must go into an existing folder, and must
+/// not be a folder itself: anything else is bad input (exit 2).
+pub fn usable_output_file(file: &std::path::Path) -> Result<(), CliError> {
+    let parent = file
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    if !parent.is_dir() {
+        return Err(CliError::Input(format!(
+            "{}: the folder {} does not exist: create it first or choose another path",
+            file.display(),
+            parent.display()
+        )));
+    }
+    if file.is_dir() {
+        return Err(CliError::Input(format!(
+            "{} is a folder: give a file name",
+            file.display()
+        )));
+    }
+    Ok(())
+}
+
+/// `--threads N`: N threads; none given, or 0, means every core.
 pub fn threads_or_all(threads: Option<usize>) -> usize {
-    threads.unwrap_or_else(cores).max(1)
+    match threads {
+        None | Some(0) => cores(),
+        Some(n) => n,
+    }
 }

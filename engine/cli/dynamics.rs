@@ -19,8 +19,9 @@ fn parse_list(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, CliError> {
         .collect::<Result<_, _>>()?;
     if v.len() != n {
         return Err(CliError::Input(format!(
-            "--{flag}: got {} values; the robot has {n} joints, give {n} comma-separated numbers",
-            v.len()
+            "--{flag}: got {} value{}; the robot has {n} joints, give {n} comma-separated numbers",
+            v.len(),
+            if v.len() == 1 { "" } else { "s" }
         )));
     }
     Ok(v)

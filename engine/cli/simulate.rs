@@ -11,6 +11,7 @@ use armsweep_study::{TableFormat, Trace};
 
 pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Result<(), CliError> {
     if let Some(p) = trace_path {
+        crate::app::usable_output_file(p)?;
         if TableFormat::from_path(p).is_none() {
             return Err(CliError::Input(format!(
                 "--trace {}: the file name must end in .csv or .parquet",

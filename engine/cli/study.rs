@@ -27,6 +27,9 @@ fn write_err(e: std::io::Error) -> CliError {
 }
 
 pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliError> {
+    if let Some(p) = out {
+        crate::app::usable_output_file(p)?;
+    }
     let format = match out {
         Some(p) => Some(TableFormat::from_path(p).ok_or_else(|| {
             CliError::Input(format!(
@@ -72,7 +75,19 @@ pub fn run(
 ) -> Result<(), CliError> {
     let s = load(file)?;
     let out_dir = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
+    crate::app::usable_output_dir(&out_dir)?;
     let threads = crate::threads_or_all(threads);
+    // Ctrl-C: finished parts are on disk and a part in progress is a
+    // temporary file, so the run can be continued; say how.
+    let resume_line = format!(
+        "armsweep run {} --out {} --resume",
+        file.display(),
+        out_dir.display()
+    );
+    let _ = ctrlc::set_handler(move || {
+        eprintln!("\ninterrupted: every finished part is kept; continue with\n  {resume_line}");
+        std::process::exit(130);
+    });
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         threads,

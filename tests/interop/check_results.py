@@ -58,8 +58,15 @@ def main():
     ok = con.execute(f"SELECT count(*) FROM '{glob}' WHERE status = 'ok'").fetchone()[0]
     check(ok > 0, f"duckdb filters on status ({ok} ok)")
 
+    # .ci/run has run `report` and `match` on this folder with their default
+    # outputs, which must not break the folder as a table.
+    derived = sorted(p.name for p in results.iterdir() if not p.name.startswith("part-"))
+    check(any(n.startswith("_report") for n in derived) and any(n.startswith("_frontier") for n in derived),
+          f"report and match wrote their defaults into the folder: {derived}")
     pdf = pd.read_parquet(results)
     check(len(pdf) == rows, f"pandas reads {len(pdf)} rows from the folder")
+    dpl = pl.read_parquet(results / "*.parquet")
+    check(dpl.height == rows, f"polars reads {dpl.height} rows from the folder's *.parquet")
     check(pdf["case_id"].is_unique, "pandas: case ids unique")
     check(str(pdf["msqerr1"].dtype) == "float64", "pandas: msqerr1 is float64")
 

@@ -139,10 +139,11 @@ pub fn write_table(
             let mut w = arrow::csv::WriterBuilder::new()
                 .with_header(true)
                 .build(&mut *file);
-            w.write(batch).map_err(|source| WriteError::Arrow {
-                path: path.to_path_buf(),
-                source,
-            })
+            w.write(&plain_decimals(batch))
+                .map_err(|source| WriteError::Arrow {
+                    path: path.to_path_buf(),
+                    source,
+                })
         }
         TableFormat::Parquet => {
             let parquet_err = |source| WriteError::Parquet {
@@ -160,4 +161,32 @@ pub fn write_table(
             Ok(())
         }
     })
+}
+
+/// `batch` with every Float64 column as text in plain decimal notation
+/// (`0.001`, `0`, shortest round-trip digits), which every CSV reader and
+/// spreadsheet parses alike; arrow's own writer prints `1e-3` and `0e0`.
+fn plain_decimals(batch: &RecordBatch) -> RecordBatch {
+    use arrow::array::{Array, ArrayRef, Float64Array, StringArray};
+    use arrow::datatypes::{DataType, Field, Schema};
+    use std::sync::Arc;
+    let schema = batch.schema();
+    let mut fields = Vec::with_capacity(schema.fields().len());
+    let mut columns: Vec<ArrayRef> = Vec::with_capacity(batch.num_columns());
+    for (f, c) in schema.fields().iter().zip(batch.columns()) {
+        match c.as_any().downcast_ref::<Float64Array>() {
+            Some(a) => {
+                let text: StringArray = (0..a.len())
+                    .map(|i| (!a.is_null(i)).then(|| a.value(i).to_string()))
+                    .collect();
+                fields.push(Field::new(f.name(), DataType::Utf8, f.is_nullable()));
+                columns.push(Arc::new(text));
+            }
+            None => {
+                fields.push(f.as_ref().clone());
+                columns.push(c.clone());
+            }
+        }
+    }
+    RecordBatch::try_new(Arc::new(Schema::new(fields)), columns).expect("same rows, same names")
 }

@@ -85,7 +85,7 @@ impl Resolver<'_> {
                 if v.len() != self.n {
                     return Err(ParamError::new(
                         name,
-                        format!("got {} values; `{}` has {} joints: give one number for every joint or a list of {}", v.len(), self.robot.name, self.n, self.n),
+                        format!("got {} value{}; `{}` has {} joints: give one number for every joint or a list of {}", v.len(), if v.len() == 1 { "" } else { "s" }, self.robot.name, self.n, self.n),
                     ));
                 }
                 Value::List(v)
