@@ -249,6 +249,9 @@ fn match_and_report_commands_on_a_real_small_study() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("trajectory_omega"));
+    let o = armsweep(&["report", res.to_str().unwrap(), "--x", "trajectory.omga"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("did you mean `trajectory_omega`"));
     let o = armsweep(&["report", d.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "not a results folder");
 }

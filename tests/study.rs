@@ -283,6 +283,25 @@ fn bad_study_files_are_refused_before_anything_is_written() {
         Some(4),
         "finite",
     );
+    // `where` and `[derive]`: located at the expression, in our words.
+    refused(
+        "where-incomplete",
+        b"[study]\nname = \"x\"\nwhere = [\"payload_error <= \"]\n[grid]\npayload_error = [0.1, 0.2]\n",
+        Some(3),
+        "an operator needs 2 operands and has 1",
+    );
+    refused(
+        "derive-incomplete",
+        &with("[grid]\npayload_error = [0.1, 0.2]\n[derive]\n\"control.q2\" = \"payload_error * * 2\"\n"),
+        Some(6),
+        "an operator needs 2 operands",
+    );
+    refused(
+        "where-type",
+        b"[study]\nname = \"x\"\nwhere = [\"actuator > 2\"]\n[grid]\npayload_error = [0.1, 0.2]\n",
+        Some(3),
+        "is not a number",
+    );
     // [report]: the figures and comparison a study declares.
     refused(
         "report-unknown-column",
@@ -629,4 +648,44 @@ fn ctrl_c_says_how_to_resume_and_the_resume_completes() {
         serde_json::from_str(&std::fs::read_to_string(out.join("_manifest.json")).unwrap())
             .unwrap();
     assert_eq!(m["rows"], 5000);
+}
+
+#[test]
+fn a_comment_does_not_block_resume_but_a_change_of_meaning_does() {
+    let d = tmp("comment");
+    let text = "[study]\nname = \"c\"\n[base]\nduration = 0.2\n[grid]\npayload_error = [0.0, 0.1]\nmotor.gear_ratio = [20, 30]\n";
+    let f = write_study(&d, text);
+    let out = d.join("out");
+    let run = |extra: &[&str]| {
+        let mut a = vec![
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ];
+        a.extend_from_slice(extra);
+        armsweep(&a)
+    };
+    assert!(run(&[]).status.success());
+    // Comments, spacing and number spelling are not changes.
+    std::fs::write(
+        &f,
+        format!(
+            "# a note\n{}",
+            text.replace("0.1]", "0.10 ]  # ten per cent")
+        ),
+    )
+    .unwrap();
+    let r = run(&["--resume"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    // Swapping the axes reorders the cases: a real change.
+    std::fs::write(
+        &f,
+        "[study]\nname = \"c\"\n[base]\nduration = 0.2\n[grid]\nmotor.gear_ratio = [20, 30]\npayload_error = [0.0, 0.1]\n",
+    )
+    .unwrap();
+    let r = run(&["--resume"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("changed study file"));
 }

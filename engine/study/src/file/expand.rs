@@ -79,7 +79,7 @@ impl Study {
                 .map_err(|e| CaseError::DeriveFailed {
                     name: dv.spec.name,
                     expression: dv.expression.clone(),
-                    cause: e.to_string(),
+                    cause: super::load::explain(&e),
                 })?;
             let value = match v {
                 EValue::Float(f) => Value::Float(f),
@@ -114,7 +114,7 @@ impl Study {
                 Err(e) => {
                     return Err(CaseError::FilterFailed {
                         expression: f.expression.clone(),
-                        cause: e.to_string(),
+                        cause: super::load::explain(&e),
                     })
                 }
             }
@@ -164,16 +164,33 @@ fn context(settings: &Settings) -> HashMapContext<DefaultNumericTypes> {
 /// what is wrong; the loader turns it into a located [`super::StudyError`].
 pub(super) struct Invalid {
     pub key: Option<&'static str>,
+    /// The `where` or `[derive]` expression to blame, if one is.
+    pub expression: Option<String>,
     pub message: String,
 }
 
 fn invalid(key: Option<&'static str>, message: String) -> Invalid {
-    Invalid { key, message }
+    Invalid {
+        key,
+        expression: None,
+        message,
+    }
 }
 
 impl From<CaseError> for Invalid {
     fn from(e: CaseError) -> Self {
-        invalid(None, e.to_string())
+        let expression = match &e {
+            CaseError::DeriveFailed { expression, .. }
+            | CaseError::DeriveNotAValue { expression, .. }
+            | CaseError::DeriveBadValue { expression, .. }
+            | CaseError::FilterNotBool { expression, .. }
+            | CaseError::FilterFailed { expression, .. } => expression.clone(),
+        };
+        Invalid {
+            key: None,
+            expression: Some(expression),
+            message: e.to_string(),
+        }
     }
 }
 

@@ -296,12 +296,13 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         derive,
         filters,
         text: text.to_string(),
-        hash: fnv1a_hex(text.as_bytes()),
+        hash: fnv1a_hex(canonical(text).as_bytes()),
     };
     super::expand::validate(&study).map_err(|invalid| {
-        let off = match invalid.key {
-            Some(key) => origin_offset(text, key),
-            None => 0,
+        let off = match (&invalid.expression, invalid.key) {
+            (Some(e), _) => text.find(e.as_str()).unwrap_or(0),
+            (None, Some(key)) => origin_offset(text, key),
+            (None, None) => 0,
         };
         cx.err(off, invalid.message)
     })?;
@@ -316,6 +317,18 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         study.report = Some(decl);
     }
     Ok(study)
+}
+
+/// The study's content without comments, spacing or number spelling: the
+/// parsed TOML as JSON, key order kept (it orders the axes; TOML writers
+/// would move plain values ahead of tables and lose it).
+/// Its hash names the study, so a comment does not block `--resume` while
+/// any change of meaning does.
+fn canonical(text: &str) -> String {
+    toml::from_str::<toml::Table>(text)
+        .ok()
+        .and_then(|t| serde_json::to_string(&t).ok())
+        .unwrap_or_else(|| text.to_string())
 }
 
 /// Best-effort location of a parameter's key in the text, for errors found
@@ -686,8 +699,12 @@ fn expression_tree(
     at: usize,
     expression: &str,
 ) -> Result<evalexpr::Node<DefaultNumericTypes>, StudyError> {
-    let tree = build_operator_tree::<DefaultNumericTypes>(expression)
-        .map_err(|e| cx.err(at, format!("cannot parse expression `{expression}`: {e}")))?;
+    let tree = build_operator_tree::<DefaultNumericTypes>(expression).map_err(|e| {
+        cx.err(
+            at,
+            format!("cannot read the expression `{expression}`: {}", explain(&e)),
+        )
+    })?;
     for id in tree.iter_variable_identifiers() {
         if !PARAMS.iter().any(|p| p.name == id) {
             let close = closest(id);
@@ -701,5 +718,78 @@ fn expression_tree(
             ));
         }
     }
+    // A trial evaluation with every parameter at 1 finds incomplete
+    // expressions (`payload_error <= `) here, at the expression, rather than
+    // in the first case that evaluates it. Type errors are left to the cases,
+    // where parameters have their real values.
+    let mut trial = evalexpr::HashMapContext::<DefaultNumericTypes>::new();
+    for id in tree.iter_variable_identifiers() {
+        use evalexpr::ContextWithMutableVariables;
+        let _ = trial.set_value(id.to_string(), evalexpr::Value::Float(1.0));
+    }
+    if let Err(e) = tree.eval_with_context(&trial) {
+        use evalexpr::EvalexprError as E;
+        if matches!(
+            e,
+            E::WrongOperatorArgumentAmount { .. }
+                | E::WrongFunctionArgumentAmount { .. }
+                | E::FunctionIdentifierNotFound(_)
+                | E::AppendedToLeafNode
+                | E::PrecedenceViolation
+                | E::MissingOperatorOutsideOfBrace
+        ) {
+            return Err(cx.err(
+                at,
+                format!("cannot read the expression `{expression}`: {}", explain(&e)),
+            ));
+        }
+    }
     Ok(tree)
+}
+
+/// An expression evaluator's error in the project's words.
+pub(super) fn explain(e: &evalexpr::EvalexprError<DefaultNumericTypes>) -> String {
+    use evalexpr::EvalexprError as E;
+    match e {
+        E::WrongOperatorArgumentAmount { expected, actual } => format!(
+            "an operator needs {expected} operand{} and has {actual}: is a value missing?",
+            if *expected == 1 { "" } else { "s" }
+        ),
+        E::WrongFunctionArgumentAmount { expected, actual } => format!(
+            "a function takes {}..={} arguments and got {actual}",
+            expected.start(),
+            expected.end()
+        ),
+        E::FunctionIdentifierNotFound(f) => format!(
+            "there is no function `{f}` (math functions are written math::sqrt, math::ln, math::pow, ...)"
+        ),
+        E::VariableIdentifierNotFound(v) => {
+            format!("`{v}` has no value in this case: give it in [base] or on an axis")
+        }
+        E::UnmatchedLBrace | E::UnmatchedRBrace => "the parentheses do not match".into(),
+        E::UnmatchedDoubleQuote => "a string is not closed with \"".into(),
+        E::ExpectedNumber { actual } | E::ExpectedFloat { actual } | E::ExpectedInt { actual } => {
+            format!("{actual} is not a number")
+        }
+        E::ExpectedBoolean { actual } => format!("{actual} is not true or false"),
+        E::WrongTypeCombination { operator, actual } => format!(
+            "`{operator:?}` cannot combine {}",
+            actual
+                .iter()
+                .map(|t| format!("{t:?}").to_lowercase())
+                .collect::<Vec<_>>()
+                .join(" and ")
+        ),
+        E::AppendedToLeafNode | E::PrecedenceViolation | E::MissingOperatorOutsideOfBrace => {
+            "two values or operators in a row where one was expected".into()
+        }
+        other => {
+            let t = other.to_string();
+            let mut c = t.chars();
+            match c.next() {
+                Some(f) => f.to_lowercase().chain(c).collect(),
+                None => t,
+            }
+        }
+    }
 }

@@ -88,7 +88,8 @@ pub struct Study {
     pub report: Option<ReportDecl>,
     /// The study's own robot (`[robot]` + `[motors]`), used when `robot` is unset.
     pub robot: Option<crate::robots::RobotDef>,
-    /// The file's text and its FNV-1a 64 hash (hex), for the manifest.
+    /// The file's text, and the FNV-1a 64 hash (hex) of its parsed content
+    /// (comments and spacing do not count), for the manifest.
     pub text: String,
     pub hash: String,
 }
