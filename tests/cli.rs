@@ -545,3 +545,109 @@ fn trace_csv_has_plain_decimals_and_messages_count_right() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("on 0 thread"), "{}", stderr(&o));
 }
+
+#[test]
+fn frequencies_the_sampling_cannot_resolve_are_flagged_or_refused() {
+    // Above pi/T (62.8 rad/s at T = 0.05 s): a warning.
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "trajectory.omega=70",
+        "--set",
+        "duration=0.5",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("above pi/T = 62.8319"),
+        "{}",
+        stderr(&o)
+    );
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "trajectory.omega=20",
+        "--set",
+        "duration=0.5",
+    ]);
+    assert!(!stderr(&o).contains("above pi/T"), "{}", stderr(&o));
+    // Above pi/T1 (3141.6 rad/s at T1 = 1 ms): refused.
+    let o = armsweep(&["simulate", "--set", "trajectory.omega=4000"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("pi/T1"), "{}", stderr(&o));
+    // `run` counts the under-sampled cases.
+    let dir = common::fresh_dir("cli", "nyquist");
+    let study = dir.join("s.toml");
+    std::fs::write(&study, "[study]\nname = \"ny\"\n[base]\nduration = 0.5\n[grid]\ntrajectory.omega = [10.0, 70.0, 80.0]\n").unwrap();
+    let r = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    assert!(
+        stderr(&r).contains("in 2 of these cases trajectory.omega is above pi/control.period"),
+        "{}",
+        stderr(&r)
+    );
+}
+
+#[test]
+fn simulate_says_when_most_periods_saturate() {
+    let o = armsweep(&["simulate", "--set", "motor.vmax=20"]);
+    assert!(o.status.success());
+    assert!(
+        stderr(&o).contains("clipped to the supply in"),
+        "{}",
+        stderr(&o)
+    );
+    let o = armsweep(&["simulate"]);
+    assert!(!stderr(&o).contains("clipped"), "{}", stderr(&o));
+}
+
+#[test]
+fn oversized_work_is_refused_before_anything_is_allocated_or_written() {
+    let dir = common::fresh_dir("cli", "oversized");
+    let t0 = std::time::Instant::now();
+    let o = armsweep(&["simulate", "--set", "duration=1e9"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("integration.max_steps"),
+        "{}",
+        stderr(&o)
+    );
+    // Raising the bound is the documented way past it.
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "duration=20",
+        "--set",
+        "integration.max_steps=10000",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let study = dir.join("long.toml");
+    std::fs::write(&study, "[study]\nname = \"long\"\n[base]\nduration = 1e9\n").unwrap();
+    let out = dir.join("out");
+    let o = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.exists(), "nothing written");
+    // A billion-value range is counted, not built.
+    std::fs::write(
+        &study,
+        "[study]\nname = \"wide\"\n[grid]\nmotor.gear_ratio = { start = 1, stop = 1e9, step = 1 }\n",
+    )
+    .unwrap();
+    let o = armsweep(&["expand", study.to_str().unwrap(), "--count"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("more than max_cases = 10000000"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(t0.elapsed().as_secs() < 10, "refused at once");
+}

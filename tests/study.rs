@@ -689,3 +689,46 @@ fn a_comment_does_not_block_resume_but_a_change_of_meaning_does() {
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("changed study file"));
 }
+
+#[test]
+fn an_error_row_keeps_the_parameters_that_caused_it() {
+    let d = tmp("error-row");
+    // Cases 2,100 and later (beyond the 2,000 validated up front) have
+    // T = 0.015 s; those with payload_error > 0.9 derive T1 = 0.002 s, which
+    // does not divide T.
+    let f = write_study(
+        &d,
+        "[study]\nname = \"e\"\n[base]\nduration = 0.1\n[grid]\ncontrol.period = [0.05, 0.015]\npayload_error = { start = 0.0, stop = 1.0, num = 2100 }\n[derive]\n\"integration.step\" = \"if(payload_error > 0.9, 0.002, 0.001)\"\n",
+    );
+    let out = d.join("out");
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = armsweep_report::ResultsTable::load(&out).unwrap();
+    let (status, step, period, pe, wp) = (
+        t.column("status"),
+        t.num("integration_step").unwrap(),
+        t.num("control_period").unwrap(),
+        t.num("payload_error").unwrap(),
+        t.num("control_q1_position").unwrap(),
+    );
+    let errors: Vec<usize> = (0..t.rows)
+        .filter(|&i| status.label(i) == "error")
+        .collect();
+    assert!(!errors.is_empty());
+    for &i in &errors {
+        assert_eq!(step[i], 0.002, "the value that caused the error is kept");
+        assert_eq!(period[i], 0.015);
+        assert!(pe[i] > 0.9);
+        assert_eq!(wp[i], 1.0, "plain defaults are filled in");
+        assert!(t
+            .column("message")
+            .label(i)
+            .contains("not a whole multiple"));
+    }
+}

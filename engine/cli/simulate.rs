@@ -41,6 +41,24 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
             println!("trace: {} rows written to {}", t.rows(), p.display());
         }
     }
+    if outcome.saturated_periods as usize * 2 > resolved.case.periods {
+        eprintln!(
+            "warning: the command was clipped to the supply in {} of {} periods: the motors cannot follow this \
+             path, and the errors measure the saturation. Raise motor.vmax, change motor.gear_ratio, or slow the \
+             trajectory.",
+            outcome.saturated_periods, resolved.case.periods
+        );
+    }
+    if armsweep_study::params::undersampled(&resolved.case) {
+        let c = &resolved.case;
+        eprintln!(
+            "warning: trajectory.omega = {} rad/s is above pi/T = {:.4} rad/s: the controller samples the path \
+             too coarsely to follow it, so these figures describe aliasing, not tracking. Shorten control.period \
+             or lower the frequency.",
+            c.trajectory.omega,
+            std::f64::consts::PI / c.control.period
+        );
+    }
     if let Some(a) = outcome.prediction_amplification.filter(|a| *a > 1.0) {
         eprintln!(
             "warning: prediction_amplification = {a:.3}: the RK4 prediction (T2 = {} s) amplifies the controller's \

@@ -119,6 +119,13 @@ pub fn run(
                 String::new()
             }
         );
+        if summary.undersampled > 0 {
+            eprintln!(
+                "warning: in {} of these cases trajectory.omega is above pi/control.period: the controller samples \
+                 the path too coarsely to follow it, and their figures describe aliasing",
+                summary.undersampled
+            );
+        }
         if summary.amplifying > 0 {
             eprintln!(
                 "warning: in {} of these cases the RK4 prediction amplifies the controller's fastest mode \

@@ -155,6 +155,8 @@ pub struct RunSummary {
     /// Cases this run simulated whose RK4 prediction amplifies the
     /// controller's fastest mode (`prediction_amplification > 1`).
     pub amplifying: u64,
+    /// Cases this run simulated whose trajectory frequency is above pi/T.
+    pub undersampled: u64,
     pub wall: Duration,
 }
 
@@ -203,7 +205,12 @@ pub fn run_one(
         Ok(None) => return None,
         Err(e) => (None, CaseOutcome::failed(e.to_string())),
         Ok(Some(settings)) => match study.resolve(&settings) {
-            Err(e) => (None, CaseOutcome::failed(e.to_string())),
+            // The row keeps what is known (the settings that caused the
+            // error among them), so it can be filtered and understood.
+            Err(e) => (
+                Some(crate::params::known_values(&settings)),
+                CaseOutcome::failed(e.to_string()),
+            ),
             Ok(resolved) => {
                 let outcome = execute(&resolved.case, ws, cache);
                 (Some(resolved.values), outcome)
@@ -216,6 +223,24 @@ pub fn run_one(
         outcome,
         wall_time_us: start.elapsed().as_micros() as u64,
     })
+}
+
+/// Whether a result row's trajectory frequency is above pi/T.
+fn row_undersampled(row: &ResultRow) -> bool {
+    let get = |name: &str| {
+        row.values.as_ref().and_then(|v| {
+            v.iter()
+                .find(|(k, _)| *k == name)
+                .and_then(|(_, v)| match v {
+                    crate::params::Value::Float(x) => Some(*x),
+                    _ => None,
+                })
+        })
+    };
+    matches!(
+        (get("trajectory.omega"), get("control.period")),
+        (Some(w), Some(t)) if w > std::f64::consts::PI / t
+    )
 }
 
 fn part_name(chunk: u64) -> String {
@@ -371,6 +396,7 @@ pub fn run(
     };
     let ran = AtomicU64::new(0);
     let amplifying = AtomicU64::new(0);
+    let undersampled = AtomicU64::new(0);
     let t0 = Instant::now();
     let (tx, rx) = sync_channel::<(u64, Vec<ResultRow>)>(opts.threads * 2);
     let writer = {
@@ -406,6 +432,9 @@ pub fn run(
                                 .is_some_and(|a| a > 1.0)
                             {
                                 amplifying.fetch_add(1, Ordering::Relaxed);
+                            }
+                            if row_undersampled(&row) {
+                                undersampled.fetch_add(1, Ordering::Relaxed);
                             }
                             part.push(row);
                         }
@@ -445,6 +474,7 @@ pub fn run(
         skipped_done: total - pending_cases,
         counts: snapshot(),
         amplifying: amplifying.load(Ordering::Relaxed),
+        undersampled: undersampled.load(Ordering::Relaxed),
         wall,
     })
 }

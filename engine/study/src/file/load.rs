@@ -167,17 +167,19 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         Ok(())
     };
 
-    // [grid]
+    // [grid]. `budget` is how many values the next axis may have before
+    // the product exceeds max_cases: ranges are counted against it before
+    // they are made, so no study can allocate beyond its limit.
+    let mut budget = max_cases;
     let mut grid = Vec::new();
     if let Some(v) = root.get("grid") {
         let mut entries = Vec::new();
         flatten(&cx, table(&cx, v, "[grid]")?, "", &mut entries, true)?;
         for (spec, key_off, val) in entries {
             taken(&cx, spec, key_off, "[grid]")?;
-            grid.push(Axis {
-                spec,
-                values: axis_values(&cx, spec, val)?,
-            });
+            let values = axis_values(&cx, spec, val, (budget, max_cases))?;
+            budget /= values.len().max(1) as u64;
+            grid.push(Axis { spec, values });
         }
     }
 
@@ -202,7 +204,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
                 taken(&cx, spec, key_off, "[[zip]]")?;
                 let axis = Axis {
                     spec,
-                    values: axis_values(&cx, spec, val)?,
+                    values: axis_values(&cx, spec, val, (budget, max_cases))?,
                 };
                 if let Some(first) = group.first() {
                     if first.values.len() != axis.values.len() {
@@ -210,6 +212,9 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
                     }
                 }
                 group.push(axis);
+            }
+            if let Some(first) = group.first() {
+                budget /= first.values.len().max(1) as u64;
             }
             if group.is_empty() {
                 return Err(cx.err(
@@ -473,6 +478,7 @@ fn axis_values(
     cx: &Ctx,
     spec: &'static ParamSpec,
     v: &Spanned<DeValue>,
+    limit: (u64, u64),
 ) -> Result<Vec<Value>, StudyError> {
     let values: Vec<(usize, Value)> = match v.get_ref() {
         DeValue::Array(a) => {
@@ -486,7 +492,7 @@ fn axis_values(
                 .map(|x| Ok((x.span().start, convert(cx, x)?)))
                 .collect::<Result<_, StudyError>>()?
         }
-        DeValue::Table(t) => range(cx, spec, t, v.span().start)?
+        DeValue::Table(t) => range(cx, spec, t, v.span().start, limit)?
             .into_iter()
             .map(|x| (v.span().start, Value::Float(x)))
             .collect(),
@@ -521,7 +527,25 @@ fn number_field(cx: &Ctx, t: &DeTable, key: &str, at: usize) -> Result<Option<f6
 }
 
 /// `{ start, stop, num [, scale = "log"] }` or `{ start, stop, step }`.
-fn range(cx: &Ctx, spec: &ParamSpec, t: &DeTable, at: usize) -> Result<Vec<f64>, StudyError> {
+/// A range's values, counted before any is made: a range longer than the
+/// budget the axes before it leave (`limit` = (budget, the study's
+/// max_cases)) is refused in constant memory.
+fn range(
+    cx: &Ctx,
+    spec: &ParamSpec,
+    t: &DeTable,
+    at: usize,
+    (budget, max_cases): (u64, u64),
+) -> Result<Vec<f64>, StudyError> {
+    let too_many = |count: f64| {
+        cx.err(
+            at,
+            format!(
+                "the range for `{}` has {count:.0} values: alone or with the axes before it, the study would have more than max_cases = {max_cases} cases; shrink the range or raise `[study] max_cases`",
+                spec.name
+            ),
+        )
+    };
     for (k, _) in t.iter() {
         if !["start", "stop", "num", "step", "scale"].contains(&k.get_ref().as_ref()) {
             return Err(cx.err(k.span().start, format!("unknown range key `{}`: a range is {{ start, stop, num }}, {{ start, stop, num, scale = \"log\" }} or {{ start, stop, step }}", k.get_ref())));
@@ -551,6 +575,9 @@ fn range(cx: &Ctx, spec: &ParamSpec, t: &DeTable, at: usize) -> Result<Vec<f64>,
         (Some(num), None) => {
             if num < 1.0 || num.fract() != 0.0 {
                 return Err(cx.err(at, format!("`num` must be a positive integer, got {num}")));
+            }
+            if num > budget as f64 {
+                return Err(too_many(num));
             }
             let num = num as usize;
             if log && (start <= 0.0 || stop <= 0.0) {
@@ -584,8 +611,13 @@ fn range(cx: &Ctx, spec: &ParamSpec, t: &DeTable, at: usize) -> Result<Vec<f64>,
                     format!("`step` = {step} never reaches stop = {stop} from start = {start}"),
                 ));
             }
-            let count = ((stop - start) / step + 1e-9).floor() as usize + 1;
-            Ok((0..count).map(|i| start + step * i as f64).collect())
+            let count = ((stop - start) / step + 1e-9).floor() + 1.0;
+            if count.is_nan() || count > budget as f64 {
+                return Err(too_many(count));
+            }
+            Ok((0..count as usize)
+                .map(|i| start + step * i as f64)
+                .collect())
         }
         _ => Err(cx.err(
             at,

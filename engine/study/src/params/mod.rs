@@ -6,7 +6,9 @@ mod resolve;
 mod table;
 mod value;
 
-pub use resolve::{integer_ratio, resolve, resolve_with, Resolved, Settings};
+pub use resolve::{
+    integer_ratio, known_values, resolve, resolve_with, undersampled, Resolved, Settings,
+};
 pub use table::{
     closest, closest_among, did_you_mean, find, DefaultValue, Kind, ParamSpec, Range, PARAMS,
 };

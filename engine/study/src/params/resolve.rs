@@ -232,6 +232,18 @@ pub fn resolve_with(
     let prediction_steps = integer_ratio(period, prediction_step).ok_or_else(|| {
         ParamError::new("control.prediction_step", format!("T2 = {prediction_step} s does not divide control.period T = {period} s (T / T2 = {})", period / prediction_step))
     })?;
+    let max_steps = match r.resolve("integration.max_steps")? {
+        Some(Value::Int(m)) => m as f64,
+        _ => unreachable!("integration.max_steps has a default"),
+    };
+    // Counted in floating point before anything is sized by it.
+    let steps = (duration / period).round() * steps_per_period as f64;
+    if steps.is_nan() || steps > max_steps {
+        return Err(ParamError::new(
+            "duration",
+            format!("t_f = {duration} s is {steps:.3e} integration steps of T1 = {step} s, more than integration.max_steps = {max_steps:.0}: shorten the duration, lengthen integration.step, or raise integration.max_steps (memory grows with the number of control periods)"),
+        ));
+    }
     let periods = (duration / period).round() as usize;
     if periods < 1 {
         return Err(ParamError::new("duration", format!("t_f = {duration} s is shorter than half a control period (T = {period} s): no period to run")));
@@ -243,6 +255,15 @@ pub fn resolve_with(
         centre: r.joints("trajectory.centre")?,
         phase: r.joints("trajectory.phase")?,
     };
+    // Above pi/T1 the plant's own sampling cannot represent the path: no
+    // figure could mean anything. (Above pi/T the controller under-samples
+    // it: allowed, and flagged by `undersampled`.)
+    if trajectory.omega > std::f64::consts::PI / step {
+        return Err(ParamError::new(
+            "trajectory.omega",
+            format!("w = {} rad/s is above pi/T1 = {:.4} rad/s: the plant's integration step cannot resolve the trajectory, so no figure would mean anything; lower the frequency or integration.step", trajectory.omega, std::f64::consts::PI / step),
+        ));
+    }
     let control = ControlSettings {
         period,
         prediction_step,
@@ -301,4 +322,41 @@ pub fn resolve_with(
         values,
         notes,
     })
+}
+
+/// What can be said of a case's parameters without resolving it: each
+/// parameter's explicit setting, or else its plain default (following
+/// "same as" defaults). Robot-dependent defaults are left out. Error rows
+/// carry these, so that a user can filter on the values that caused the
+/// error.
+pub fn known_values(settings: &Settings) -> Vec<(&'static str, Value)> {
+    let mut out = Vec::new();
+    for spec in PARAMS {
+        let mut name = spec.name;
+        let value = loop {
+            if let Some(v) = settings.get(name) {
+                break Some(v.clone());
+            }
+            match super::find(name).map(|s| s.default) {
+                Some(DefaultValue::Float(x)) => break Some(Value::Float(x)),
+                Some(DefaultValue::PerJoint(x)) => break Some(Value::Float(x)),
+                Some(DefaultValue::Int(x)) => break Some(Value::Int(x)),
+                Some(DefaultValue::Bool(x)) => break Some(Value::Bool(x)),
+                Some(DefaultValue::Text(x)) => break Some(Value::Text(x.into())),
+                Some(DefaultValue::SameAs(other)) => name = other,
+                _ => break None,
+            }
+        };
+        if let Some(v) = value {
+            out.push((spec.name, v));
+        }
+    }
+    out
+}
+
+/// Whether the case's trajectory frequency is above what its control period
+/// can resolve (`w > pi/T`): the controller then samples the path too
+/// coarsely to follow it, and its figures describe aliasing.
+pub fn undersampled(case: &CaseModel) -> bool {
+    case.trajectory.omega > std::f64::consts::PI / case.control.period
 }

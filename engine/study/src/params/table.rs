@@ -314,6 +314,14 @@ pub static PARAMS: &[ParamSpec] = &[
         "T1, the plant's RK4 step; errors are sampled at every step",
     ),
     p(
+        "integration.max_steps",
+        K::Int,
+        "steps",
+        D::Int(10_000_000),
+        R::POSITIVE,
+        "most plant RK4 steps one case may take (t_f / T1), checked before anything is allocated; the controller's schedule holds about 100 bytes per period per joint squared",
+    ),
+    p(
         "plant.inductance",
         K::Bool,
         "-",

@@ -17,7 +17,7 @@ use crate::output::{write_table, TableFormat, WriteError};
 use crate::params::{Kind, Value, PARAMS};
 
 /// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
@@ -30,7 +30,8 @@ const JOINT_METRICS: &[(&str, &str)] = &[
 /// One case's row.
 pub struct ResultRow {
     pub case_id: u64,
-    /// Resolved parameters (table order), when the case resolved.
+    /// Resolved parameters (table order) when the case resolved; for a case
+    /// that failed to resolve, its settings and plain defaults.
     pub values: Option<Vec<(&'static str, Value)>>,
     pub outcome: CaseOutcome,
     pub wall_time_us: u64,
