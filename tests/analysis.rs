@@ -365,3 +365,99 @@ rows = [
     let index = std::fs::read_to_string(rep.join("report.md")).unwrap();
     assert!(index.contains("## Ours beside made-up numbers") && index.contains("by_omega.svg"));
 }
+
+#[test]
+fn report_orders_labels_as_numbers_and_says_what_it_cannot_draw() {
+    let d = tmp("labels");
+    let f = d.join("s.toml");
+    std::fs::write(
+        &f,
+        "[study]\nname = \"labels\"\n[base]\nduration = 0.3\n[grid]\ntrajectory.omega = [10.9, 0.5, 2.33]\npayload_error = [0.0, 0.1, 0.2]\nmotor.la = [0.002, 0.004]\n",
+    )
+    .unwrap();
+    let res = d.join("res");
+    assert!(armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
+        "--quiet"
+    ])
+    .status
+    .success());
+    let rep = d.join("rep");
+    // motor.la does not enter a case without plant inductance: its two lines coincide.
+    let o = armsweep(&[
+        "report",
+        res.to_str().unwrap(),
+        "--out",
+        rep.to_str().unwrap(),
+        "--x",
+        "payload_error",
+        "--by",
+        "trajectory.omega,motor.la",
+        "--log-x",
+        "true",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    let header = md
+        .lines()
+        .find(|l| l.starts_with("| payload_error"))
+        .unwrap();
+    let order: Vec<&str> = header.split(" | ").skip(1).collect();
+    assert!(
+        order[0].starts_with("0.5,")
+            && order[2].starts_with("2.33,")
+            && order[4].starts_with("10.9,"),
+        "{header}"
+    );
+    assert!(md.contains("(identical to 0.5, 0.002)"), "{md}");
+    assert!(
+        md.contains("at or below zero are in the table but not in the figure"),
+        "{md}"
+    );
+    assert!(
+        !md.contains("Averaged over"),
+        "nothing varies within a line: {md}"
+    );
+    let svg = std::fs::read_to_string(rep.join("msqerr1.svg")).unwrap();
+    assert!(
+        svg.contains("omega [rad/s]") && svg.contains("motor_la_j1 [H]"),
+        "legend units"
+    );
+    // An interrupted run's folder says so.
+    let big = d.join("big.toml");
+    std::fs::write(&big, "[study]\nname = \"big\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 130 }\n").unwrap();
+    let res2 = d.join("res2");
+    assert!(armsweep(&[
+        "run",
+        big.to_str().unwrap(),
+        "--out",
+        res2.to_str().unwrap(),
+        "--quiet"
+    ])
+    .status
+    .success());
+    std::fs::remove_file(res2.join("part-00001.parquet")).unwrap();
+    let manifest = res2.join("_manifest.json");
+    let mut m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifest).unwrap()).unwrap();
+    m["finished"] = serde_json::Value::Null;
+    std::fs::write(&manifest, m.to_string()).unwrap();
+    let o = armsweep(&[
+        "report",
+        res2.to_str().unwrap(),
+        "--out",
+        d.join("rep2").to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("incomplete results: 2 of 3 parts are present") && err.contains("--resume"),
+        "{err}"
+    );
+    assert!(std::fs::read_to_string(d.join("rep2/report.md"))
+        .unwrap()
+        .contains("incomplete results"));
+}

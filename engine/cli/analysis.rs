@@ -21,6 +21,9 @@ impl From<ReportError> for CliError {
 
 fn load(dir: &Path) -> Result<ResultsTable, CliError> {
     let t = ResultsTable::load(dir)?;
+    if let Some(note) = &t.incomplete {
+        eprintln!("warning: {note}");
+    }
     if t.rows == 0 {
         return Err(ReportError::Empty {
             dir: dir.to_path_buf(),

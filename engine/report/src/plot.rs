@@ -214,9 +214,24 @@ impl LinePlot {
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
                 .map_err(err)?;
-            chart
-                .draw_series(pts.iter().map(|p| Circle::new(*p, 3, c.filled())))
-                .map_err(err)?;
+            // Marker shape and size vary by line, so lines that coincide
+            // still show one marker each.
+            let size = 3 + (i / COLOURS.len()) as i32 + (i % 3) as i32;
+            match i % 3 {
+                0 => chart
+                    .draw_series(pts.iter().map(|p| Circle::new(*p, size, c.filled())))
+                    .map(|_| ()),
+                1 => chart
+                    .draw_series(
+                        pts.iter()
+                            .map(|p| TriangleMarker::new(*p, size + 1, c.filled())),
+                    )
+                    .map(|_| ()),
+                _ => chart
+                    .draw_series(pts.iter().map(|p| Cross::new(*p, size, c.stroke_width(2))))
+                    .map(|_| ()),
+            }
+            .map_err(err)?;
         }
         Ok(())
     }

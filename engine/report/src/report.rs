@@ -62,6 +62,28 @@ pub fn group_label(t: &ResultsTable, by: &[String], i: usize) -> String {
     }
 }
 
+/// Line labels in reading order: comma-separated parts compared as numbers
+/// when both are numbers (0.5 < 2.33 < 10.9), as text otherwise.
+pub fn label_order(a: &str, b: &str) -> std::cmp::Ordering {
+    let (mut pa, mut pb) = (a.split(", "), b.split(", "));
+    loop {
+        match (pa.next(), pb.next()) {
+            (None, None) => return std::cmp::Ordering::Equal,
+            (None, Some(_)) => return std::cmp::Ordering::Less,
+            (Some(_), None) => return std::cmp::Ordering::Greater,
+            (Some(x), Some(y)) => {
+                let o = match (x.parse::<f64>(), y.parse::<f64>()) {
+                    (Ok(u), Ok(v)) => u.total_cmp(&v),
+                    _ => x.cmp(y),
+                };
+                if o != std::cmp::Ordering::Equal {
+                    return o;
+                }
+            }
+        }
+    }
+}
+
 /// A column name without its common prefixes, for compact labels.
 fn short(col: &str) -> &str {
     col.strip_prefix("control_")
@@ -78,13 +100,28 @@ pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportE
         .ok_or_else(|| ReportError::not_numeric(&spec.y, " and cannot be plotted"))?;
     let mut lines: BTreeMap<String, BTreeMap<Key, (f64, usize)>> = BTreeMap::new();
     let mut skipped = 0;
+    // Per (line, x) cell, its first row: a parameter is "averaged over" only
+    // if it differs between rows of one cell.
+    let candidates: Vec<String> = t
+        .varying_parameters()
+        .into_iter()
+        .filter(|c| *c != spec.x && !spec.by.contains(c))
+        .collect();
+    let mut first_row: BTreeMap<(String, Key), usize> = BTreeMap::new();
+    let mut differs = vec![false; candidates.len()];
     for i in 0..t.rows {
         if !t.ok(i) || !y[i].is_finite() || !x[i].is_finite() {
             skipped += 1;
             continue;
         }
+        let label = group_label(t, &spec.by, i);
+        let first = *first_row.entry((label.clone(), Key(x[i]))).or_insert(i);
+        for (c, d) in candidates.iter().zip(differs.iter_mut()) {
+            let col = t.column(c);
+            *d |= col.label(i) != col.label(first);
+        }
         let e = lines
-            .entry(group_label(t, &spec.by, i))
+            .entry(label)
             .or_default()
             .entry(Key(x[i]))
             .or_insert((0.0, 0));
@@ -96,10 +133,11 @@ pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportE
             v.0 /= v.1 as f64;
         }
     }
-    let averaged_over = t
-        .varying_parameters()
+    let averaged_over = candidates
         .into_iter()
-        .filter(|c| *c != spec.x && !spec.by.contains(c))
+        .zip(differs)
+        .filter(|(_, d)| *d)
+        .map(|(c, _)| c)
         .collect();
     Ok(Aggregate {
         lines,
@@ -152,23 +190,37 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
         .collect();
     let log_x = spec.log_x.unwrap_or_else(|| wants_log(xs.iter().copied()));
     let log_y = spec.log_y.unwrap_or_else(|| wants_log(ys.iter().copied()));
-    let series = agg
-        .lines
+    let mut labels: Vec<&String> = agg.lines.keys().collect();
+    labels.sort_by(|a, b| label_order(a, b));
+    let mut series: Vec<Series> = labels
         .iter()
-        .map(|(label, pts)| Series {
-            label: label.clone(),
-            points: pts.iter().map(|(k, v)| (k.0, v.0)).collect(),
+        .map(|label| Series {
+            label: (*label).clone(),
+            points: agg.lines[*label].iter().map(|(k, v)| (k.0, v.0)).collect(),
         })
         .collect();
-    let legend_title = if spec.by.is_empty() {
-        String::new()
-    } else {
-        spec.by
-            .iter()
-            .map(|b| short(b).to_string())
-            .collect::<Vec<_>>()
-            .join(", ")
-    };
+    // A line drawn exactly over an earlier one would be invisible: say so.
+    for i in 1..series.len() {
+        if let Some(j) = (0..i).find(|&j| series[j].points == series[i].points) {
+            let same = series[j].label.clone();
+            series[i].label = format!("{} (identical to {same})", series[i].label);
+        }
+    }
+    // Points a log axis cannot show (x or y ≤ 0).
+    let hidden = series
+        .iter()
+        .flat_map(|s| &s.points)
+        .filter(|(x, y)| (log_x && *x <= 0.0) || (log_y && *y <= 0.0))
+        .count();
+    let legend_title = spec
+        .by
+        .iter()
+        .map(|b| match t.unit(b) {
+            "" => short(b).to_string(),
+            u => format!("{} [{u}]", short(b)),
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
     let plot = LinePlot {
         title: spec
             .title
@@ -185,7 +237,6 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
     let mut all_x: Vec<Key> = agg.lines.values().flat_map(|l| l.keys().copied()).collect();
     all_x.sort();
     all_x.dedup();
-    let labels: Vec<&String> = agg.lines.keys().collect();
     let mut md = format!(
         "| {} | {} |\n|---|{}\n",
         axis_label(t, &spec.x),
@@ -227,6 +278,24 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
             " {} case(s) left out (not ok or no value).",
             agg.skipped
         ));
+    }
+    if hidden > 0 {
+        md.push_str(&format!(
+            " {hidden} point(s) at or below zero are in the table but not in the figure: its log axis cannot show them."
+        ));
+    }
+    if let Some(s) = plot
+        .series
+        .iter()
+        .find(|s| s.label.contains("(identical to "))
+    {
+        md.push_str(&format!(
+            " Some lines coincide exactly ({}); the legend says which.",
+            s.label
+        ));
+    }
+    if let Some(note) = &t.incomplete {
+        md.push_str(&format!(" Warning: {note}."));
     }
     md.push('\n');
     Ok(Figure {
@@ -427,6 +496,9 @@ pub fn write_report(
         "# Report: {}\n\n{} cases. Generated by `armsweep report`.\n",
         t.study_name, t.rows
     );
+    if let Some(note) = &t.incomplete {
+        index.push_str(&format!("\n**Warning: {note}.**\n"));
+    }
     if let Some(c) = t.report.as_ref().and_then(|r| r.comparison.as_ref()) {
         let md = comparison_markdown(t, c)?;
         let note = if c.note.is_empty() {

@@ -57,6 +57,9 @@ pub struct ResultsTable {
     /// The `[report]` the study file declares (read from the study copy
     /// beside the results), if any.
     pub report: Option<armsweep_study::ReportDecl>,
+    /// Set when the run that wrote the folder has not finished: what is
+    /// missing and how to complete it.
+    pub incomplete: Option<String>,
     pub rows: usize,
     /// Column names in file order.
     pub names: Vec<String>,
@@ -68,14 +71,14 @@ impl ResultsTable {
     /// Reads every `part-*.parquet` of `dir` (and the manifest's study name).
     pub fn load(dir: &Path) -> Result<Self, ReportError> {
         let manifest = dir.join(MANIFEST_FILE);
-        let study_name = std::fs::read_to_string(&manifest)
+        let m = std::fs::read_to_string(&manifest)
             .ok()
             .and_then(|t| serde_json::from_str::<Manifest>(&t).ok())
-            .map(|m| m.study_name)
             .ok_or_else(|| ReportError::NotResults {
                 dir: dir.to_path_buf(),
                 manifest: manifest.clone(),
             })?;
+        let study_name = m.study_name.clone();
         let mut parts: Vec<_> = std::fs::read_dir(dir)
             .map_err(|source| ReportError::Io {
                 path: dir.to_path_buf(),
@@ -95,9 +98,21 @@ impl ResultsTable {
             Ok(text) => armsweep_study::parse(&copy, &text)?.report,
             Err(_) => None,
         };
+        let parts_expected = m.total_cases.div_ceil(m.chunk_size.max(1));
+        let incomplete = (m.finished.is_none() || (parts.len() as u64) < parts_expected).then(|| {
+            let missing = parts_expected.saturating_sub(parts.len() as u64);
+            format!(
+                "incomplete results: {} of {} parts are present (up to {} cases missing); finish the run with `armsweep run STUDY --out {} --resume`",
+                parts.len(),
+                parts_expected,
+                (missing * m.chunk_size).min(m.total_cases),
+                dir.display()
+            )
+        });
         let mut t = ResultsTable {
             study_name,
             report,
+            incomplete,
             ..Default::default()
         };
         for p in &parts {

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 pub struct Manifest {
     pub armsweep_version: String,
     pub study_name: String,
-    /// FNV-1a 64 of the study file's bytes.
+    /// FNV-1a 64 of the study's parsed content (comments and spacing do not count).
     pub study_hash: String,
     /// Cases in the full expansion (before `where`).
     pub total_cases: u64,
