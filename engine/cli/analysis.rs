@@ -227,6 +227,7 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
                     label
                 },
                 points,
+                marked: Vec::new(),
             })
             .collect(),
     };

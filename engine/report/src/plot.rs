@@ -22,6 +22,8 @@ pub struct Series {
     pub label: String,
     /// (x, y) points, in x order.
     pub points: Vec<(f64, f64)>,
+    /// Points to ring in black (saturated cells); empty means none.
+    pub marked: Vec<bool>,
 }
 
 /// A figure with several lines.
@@ -138,6 +140,18 @@ impl LinePlot {
                     .collect()
             })
             .collect();
+        let rings: Vec<(f64, f64)> = self
+            .series
+            .iter()
+            .flat_map(|s| {
+                s.points
+                    .iter()
+                    .zip(&s.marked)
+                    .filter(|(_, m)| **m)
+                    .map(|(p, _)| *p)
+            })
+            .filter(|p| keep(p.0, self.log_x) && keep(p.1, self.log_y))
+            .collect();
         let all: Vec<(f64, f64)> = points.iter().flatten().copied().collect();
         let span = |f: fn(&(f64, f64)) -> f64, log: bool| {
             let lo = all.iter().map(f).fold(f64::INFINITY, f64::min);
@@ -153,24 +167,27 @@ impl LinePlot {
         let (x0, x1) = span(|p| p.0, self.log_x);
         let (y0, y1) = span(|p| p.1, self.log_y);
         match (self.log_x, self.log_y) {
-            (false, false) => self.chart(&main, x0..x1, y0..y1, &points),
+            (false, false) => self.chart(&main, x0..x1, y0..y1, &points, &rings),
             (true, false) => self.chart(
                 &main,
                 (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
                 y0..y1,
                 &points,
+                &rings,
             ),
             (false, true) => self.chart(
                 &main,
                 x0..x1,
                 (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
                 &points,
+                &rings,
             ),
             (true, true) => self.chart(
                 &main,
                 (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
                 (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
                 &points,
+                &rings,
             ),
         }?;
         self.legend(&legend)
@@ -182,6 +199,7 @@ impl LinePlot {
         x: X,
         y: Y,
         points: &[Vec<(f64, f64)>],
+        rings: &[(f64, f64)],
     ) -> DrawResult
     where
         X::CoordDescType: ValueFormatter<f64>,
@@ -233,6 +251,9 @@ impl LinePlot {
             }
             .map_err(err)?;
         }
+        chart
+            .draw_series(rings.iter().map(|p| Circle::new(*p, 8, BLACK.stroke_width(2))))
+            .map_err(err)?;
         Ok(())
     }
 
@@ -253,6 +274,19 @@ impl LinePlot {
                 .map_err(err)?;
             legend
                 .draw(&Text::new(s.label.clone(), (48, y - 8), ("sans-serif", 14)))
+                .map_err(err)?;
+        }
+        if self.series.iter().any(|s| s.marked.iter().any(|m| *m)) {
+            let y = 70 + 24 * self.series.len() as i32 + 12;
+            legend
+                .draw(&Circle::new((25, y), 8, BLACK.stroke_width(2)))
+                .map_err(err)?;
+            legend
+                .draw(&Text::new(
+                    "saturated (clipped)".to_string(),
+                    (48, y - 8),
+                    ("sans-serif", 14),
+                ))
                 .map_err(err)?;
         }
         Ok(())

@@ -44,6 +44,9 @@ impl Ord for Key {
 /// One figure's data: per line label, per x, the mean y and how many cases.
 pub struct Aggregate {
     pub lines: BTreeMap<String, BTreeMap<Key, (f64, usize)>>,
+    /// Per line label, per x: how many of the cell's cases saturated
+    /// (a command clipped in at least one period).
+    pub saturated: BTreeMap<String, BTreeMap<Key, usize>>,
     pub skipped: usize,
     pub averaged_over: Vec<String>,
 }
@@ -108,6 +111,8 @@ pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportE
         .filter(|c| *c != spec.x && !spec.by.contains(c))
         .collect();
     let mut first_row: BTreeMap<(String, Key), usize> = BTreeMap::new();
+    let sat = t.num("saturated_periods");
+    let mut saturated: BTreeMap<String, BTreeMap<Key, usize>> = BTreeMap::new();
     let mut differs = vec![false; candidates.len()];
     for i in 0..t.rows {
         if !t.ok(i) || !y[i].is_finite() || !x[i].is_finite() {
@@ -119,6 +124,13 @@ pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportE
         for (c, d) in candidates.iter().zip(differs.iter_mut()) {
             let col = t.column(c);
             *d |= col.label(i) != col.label(first);
+        }
+        if sat.is_some_and(|s| s[i] > 0.0) {
+            *saturated
+                .entry(label.clone())
+                .or_default()
+                .entry(Key(x[i]))
+                .or_insert(0) += 1;
         }
         let e = lines
             .entry(label)
@@ -141,6 +153,7 @@ pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportE
         .collect();
     Ok(Aggregate {
         lines,
+        saturated,
         skipped,
         averaged_over,
     })
@@ -197,6 +210,10 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
         .map(|label| Series {
             label: (*label).clone(),
             points: agg.lines[*label].iter().map(|(k, v)| (k.0, v.0)).collect(),
+            marked: agg.lines[*label]
+                .keys()
+                .map(|k| agg.saturated.get(*label).is_some_and(|m| m.contains_key(k)))
+                .collect(),
         })
         .collect();
     // A line drawn exactly over an earlier one would be invisible: say so.
@@ -251,10 +268,13 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
         let cells: Vec<String> = labels
             .iter()
             .map(|l| {
-                agg.lines[*l]
-                    .get(x)
-                    .map(|v| format_number(v.0))
-                    .unwrap_or_else(|| "—".into())
+                match agg.lines[*l].get(x) {
+                    None => "—".into(),
+                    Some(v) => match agg.saturated.get(*l).and_then(|m| m.get(x)) {
+                        Some(k) => format!("{} *{k}/{}", format_number(v.0), v.1),
+                        None => format_number(v.0),
+                    },
+                }
             })
             .collect();
         md.push_str(&format!(
@@ -278,6 +298,9 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
             " {} case(s) left out (not ok or no value).",
             agg.skipped
         ));
+    }
+    if agg.saturated.values().any(|m| !m.is_empty()) {
+        md.push_str(" A cell marked *k/n averages n cases of which k saturated (a command clipped in at least one period); the figure rings those points.");
     }
     if hidden > 0 {
         md.push_str(&format!(
