@@ -651,3 +651,20 @@ fn oversized_work_is_refused_before_anything_is_allocated_or_written() {
     );
     assert!(t0.elapsed().as_secs() < 10, "refused at once");
 }
+
+#[test]
+fn every_built_in_robot_follows_its_default_path_without_saturating() {
+    for robot in ["planar2r", "planar3r", "puma560"] {
+        let o = armsweep(&["simulate", "--set", &format!("robot={robot}"), "--json"]);
+        assert!(o.status.success(), "{robot}: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        assert_eq!(v["saturated_periods"], 0, "{robot}");
+        assert_eq!(v["status"], "ok", "{robot}");
+        assert!(!stderr(&o).contains("clipped"), "{robot}: {}", stderr(&o));
+    }
+    // The puma's default amplitude is its own, and documented in `params`.
+    let o = armsweep(&["simulate", "--set", "robot=puma560", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["parameters"]["trajectory.velocity_amplitude"][0], 1.0);
+    assert!(stdout(&armsweep(&["params"])).contains("1 for puma560"));
+}

@@ -406,7 +406,13 @@ fn quickstart_has_exactly_its_documented_cases() {
     // Its first figure shows the paper's effect, with saturation marked.
     let d = tmp("quickstart");
     let res = d.join("res");
-    let o = armsweep(&["run", f.to_str().unwrap(), "--out", res.to_str().unwrap(), "--quiet"]);
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
+        "--quiet",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let o = armsweep(&["report", res.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -417,16 +423,27 @@ fn quickstart_has_exactly_its_documented_cases() {
         .unwrap()
         .lines()
         .filter(|l| l.starts_with("| ") && !l.starts_with("| trajectory"))
-        .map(|l| l.split(" | ").map(|c| c.trim_matches(['|', ' ']).to_string()).collect())
+        .map(|l| {
+            l.split(" | ")
+                .map(|c| c.trim_matches(['|', ' ']).to_string())
+                .collect()
+        })
         .collect();
     assert_eq!(first_table.len(), 16);
     let num = |c: &str| c.split(' ').next().unwrap().parse::<f64>().unwrap();
     // Columns: omega, dc 0.025, dc 0.05, ideal 0.025, ideal 0.05. At low
     // frequency the modelled motors track at least 5x better at each period.
     for row in &first_table[..8] {
-        assert!(num(&row[1]) * 5.0 < num(&row[3]) && num(&row[2]) * 5.0 < num(&row[4]), "{row:?}");
+        assert!(
+            num(&row[1]) * 5.0 < num(&row[3]) && num(&row[2]) * 5.0 < num(&row[4]),
+            "{row:?}"
+        );
     }
-    assert!(first_table[15][1].contains('*'), "saturation is marked: {:?}", first_table[15]);
+    assert!(
+        first_table[15][1].contains('*'),
+        "saturation is marked: {:?}",
+        first_table[15]
+    );
     assert!(!first_table[0][1].contains('*'));
 }
 

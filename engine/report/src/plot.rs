@@ -252,7 +252,11 @@ impl LinePlot {
             .map_err(err)?;
         }
         chart
-            .draw_series(rings.iter().map(|p| Circle::new(*p, 8, BLACK.stroke_width(2))))
+            .draw_series(
+                rings
+                    .iter()
+                    .map(|p| Circle::new(*p, 8, BLACK.stroke_width(2))),
+            )
             .map_err(err)?;
         Ok(())
     }

@@ -267,14 +267,12 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
     for x in &all_x {
         let cells: Vec<String> = labels
             .iter()
-            .map(|l| {
-                match agg.lines[*l].get(x) {
-                    None => "—".into(),
-                    Some(v) => match agg.saturated.get(*l).and_then(|m| m.get(x)) {
-                        Some(k) => format!("{} *{k}/{}", format_number(v.0), v.1),
-                        None => format_number(v.0),
-                    },
-                }
+            .map(|l| match agg.lines[*l].get(x) {
+                None => "—".into(),
+                Some(v) => match agg.saturated.get(*l).and_then(|m| m.get(x)) {
+                    Some(k) => format!("{} *{k}/{}", format_number(v.0), v.1),
+                    None => format_number(v.0),
+                },
             })
             .collect();
         md.push_str(&format!(

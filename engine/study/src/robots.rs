@@ -22,6 +22,9 @@ pub struct RobotDef {
     /// Default payload [kg], a point mass at the tool point.
     pub payload: f64,
     pub motors: Vec<Motor>,
+    /// Default trajectory velocity amplitude A_v [rad/s]: one the robot's
+    /// motors follow at the default frequency without saturating.
+    pub velocity_amplitude: f64,
 }
 
 /// The names `robot = ...` accepts.
@@ -117,6 +120,7 @@ fn planar2r() -> RobotDef {
             motor(1.0, 2e-3, 0.25, 2e-4, 1e-4, 30.0, 48.0),
             motor(1.5, 2e-3, 0.15, 1e-4, 5e-5, 30.0, 48.0),
         ],
+        velocity_amplitude: 4.0,
     }
 }
 
@@ -136,6 +140,7 @@ fn planar3r() -> RobotDef {
             motor(1.5, 2e-3, 0.15, 1e-4, 5e-5, 30.0, 48.0),
             motor(2.0, 2e-3, 0.1, 5e-5, 2e-5, 30.0, 48.0),
         ],
+        velocity_amplitude: 4.0,
     }
 }
 
@@ -214,5 +219,7 @@ fn puma560() -> RobotDef {
             small(71.923, 8.26e-5),
             small(76.686, 3.67e-5),
         ],
+        // At 4 rad/s the 40 V supply clips 59 of 63 periods; at 1 rad/s none.
+        velocity_amplitude: 1.0,
     }
 }

@@ -329,6 +329,7 @@ pub(super) fn parse(
         kinematics,
         payload,
         motors,
+        velocity_amplitude: 4.0,
     };
     // The linkage must have a positive-definite inertia matrix.
     let chain = def.chain(payload, &vec![0.0; n], &vec![0.0; n]);

@@ -47,6 +47,7 @@ impl Resolver<'_> {
         let per = |f: fn(&Motor) -> f64| Value::List(m.iter().map(f).collect());
         match name {
             "robot.payload" => Value::Float(self.robot.payload),
+            "trajectory.velocity_amplitude" => Value::Float(self.robot.velocity_amplitude),
             "motor.ra" => per(|m| m.ra),
             "motor.la" => per(|m| m.la),
             "motor.ki" => per(|m| m.ki),

@@ -213,9 +213,9 @@ pub static PARAMS: &[ParamSpec] = &[
         "trajectory.velocity_amplitude",
         K::PerJoint,
         "rad/s",
-        D::PerJoint(4.0),
+        D::FromRobot,
         R::ANY,
-        "A_v: qd_j(t) = A_v sin(w t + phi_j)",
+        "A_v: qd_j(t) = A_v sin(w t + phi_j); default one the robot's motors follow: 4 for planar2r, planar3r and [robot] tables, 1 for puma560",
     ),
     p(
         "trajectory.omega",
