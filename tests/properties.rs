@@ -251,10 +251,55 @@ proptest! {
                 }
             }
         }
-        if let Err(e) = parse(Path::new(SHIPPED[which].0), &text) {
-            prop_assert!(e.at.line >= 1 && e.at.column >= 1);
-            prop_assert!(e.at.line <= text.lines().count().max(1) + 1, "{} for\n{}", e, text);
-            prop_assert!(e.to_string().starts_with(SHIPPED[which].0), "{}", e);
+        match parse(Path::new(SHIPPED[which].0), &text) {
+            Err(e) => {
+                prop_assert!(e.at.line >= 1 && e.at.column >= 1);
+                prop_assert!(e.at.line <= text.lines().count().max(1) + 1, "{} for\n{}", e, text);
+                prop_assert!(e.to_string().starts_with(SHIPPED[which].0), "{}", e);
+            }
+            // A mutant that still parses expands and resolves without panicking.
+            Ok(study) => {
+                let total = study.total().unwrap();
+                for id in [0, total / 2, total - 1] {
+                    if let Ok(Some(settings)) = study.case(id) {
+                        let _ = study.resolve(&settings);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn any_set_value_is_accepted_or_refused_never_a_panic(
+        param in 0usize..armsweep_study::params::PARAMS.len(),
+        value in prop_oneof![
+            any::<f64>().prop_map(|x| x.to_string()),
+            (-1e12f64..1e12).prop_map(|x| format!("{x:e}")),
+            prop::collection::vec(-1e3f64..1e3, 0..8).prop_map(|v| v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(",")),
+            "[ -~]{0,12}",
+            Just("nan".to_string()),
+            Just("-inf".to_string()),
+            Just("1e308".to_string()),
+            Just("0".to_string()),
+        ],
+        other in prop::option::of((0usize..armsweep_study::params::PARAMS.len(), "[0-9.e-]{1,8}")),
+    ) {
+        use armsweep_study::params::{parse_assignment, resolve, Settings, PARAMS};
+        let mut settings = Settings::new();
+        for (p, v) in std::iter::once((param, value)).chain(other) {
+            match parse_assignment(&format!("{}={v}", PARAMS[p].name)) {
+                Ok((spec, v)) => { settings.insert(spec.name, v); }
+                Err(e) => prop_assert!(!e.to_string().is_empty()),
+            }
+        }
+        // Resolution refuses or builds a case; a built case has bounded work.
+        if let Ok(r) = resolve(&settings) {
+            let c = &r.case;
+            let bound = match settings.get("integration.max_steps") {
+                Some(armsweep_study::params::Value::Int(m)) => *m as f64,
+                _ => 1e7,
+            };
+            prop_assert!((c.periods * c.steps_per_period) as f64 <= bound + 1.0, "{:?}", settings);
         }
     }
 }
