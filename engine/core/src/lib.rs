@@ -64,20 +64,24 @@ pub use schedule::{
 };
 pub use schedule_cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
 pub use simulate::{
-    bandwidths, design_failure, prediction_amplification, simulate, TraceSink, Workspace,
-    DIVERGENCE_LIMIT,
+    bandwidths, design_failure, prediction_amplification, simulate, simulate_long, TraceSink,
+    Workspace, DIVERGENCE_LIMIT, LONG_CASE_PERIODS,
 };
 pub use small_linalg::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
 pub use trajectory::Sinusoid;
 
 /// Designs and simulates one case from scratch (allocating its buffers); the
 /// convenience entry point for single runs. Sweeps use [`ScheduleCache`] and
-/// reuse workspaces instead.
+/// reuse workspaces instead. Cases longer than [`LONG_CASE_PERIODS`] are
+/// designed window by window ([`simulate_long`]).
 pub fn run_case(case: &CaseModel, trace: Option<&mut dyn TraceSink>) -> CaseOutcome {
     let n = case.dof();
-    let mut schedule = Schedule::for_case(case);
     let mut dws = DesignWorkspace::new(n);
     let mut ws = Workspace::new(n);
+    if case.periods > LONG_CASE_PERIODS {
+        return simulate_long(case, &mut dws, &mut ws, trace);
+    }
+    let mut schedule = Schedule::for_case(case);
     match design(case, &mut dws, &mut schedule) {
         Ok(()) => simulate(case, &schedule, &mut ws, trace),
         Err(e) => design_failure(case, e.to_string()),

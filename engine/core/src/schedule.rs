@@ -27,6 +27,10 @@ use crate::trajectory::Sinusoid;
 #[derive(Clone, Debug, PartialEq)]
 pub struct Schedule {
     n: usize,
+    /// The case's period index of the first stored period (0 for a whole
+    /// schedule; a window of a long case starts later).
+    first: usize,
+    /// Periods stored.
     periods: usize,
     /// `K Φ` per period, n×2n row-major each.
     feedback: Vec<f64>,
@@ -76,6 +80,7 @@ impl Schedule {
         let per_period = 4 * n * n + 2 * n * n + 2 * n;
         Schedule {
             n,
+            first: 0,
             periods,
             feedback: vec![0.0; periods * 2 * n * n],
             feedforward: vec![0.0; periods * n],
@@ -95,6 +100,49 @@ impl Schedule {
         Schedule::new(case.dof(), case.periods, case.predicts_linearly())
     }
 
+    /// An empty window of `len` periods of `case`, to be designed from
+    /// period `first` on ([`design`] fills it; [`Schedule::move_to`] moves it).
+    pub fn window(case: &CaseModel, first: usize, len: usize) -> Self {
+        let mut s = Schedule::new(case.dof(), len, case.predicts_linearly());
+        s.first = first;
+        s
+    }
+
+    /// Re-aims a window at periods `[first, first + len)` (`len` at most its
+    /// size), to be designed again. No allocation.
+    pub fn move_to(&mut self, first: usize, len: usize) {
+        assert!(len <= self.fastest_mode.len());
+        self.first = first;
+        self.periods = len;
+    }
+
+    /// The case's period index of the first stored period.
+    pub fn first(&self) -> usize {
+        self.first
+    }
+
+    /// Whether period `k` (the case's index) is stored.
+    #[inline]
+    pub fn holds(&self, k: usize) -> bool {
+        k >= self.first && k < self.first + self.periods
+    }
+
+    /// The largest |R(λ_k h2)| over the stored periods `k < before` (the
+    /// case's indices), R the RK4 stability polynomial; NaN if an eigenvalue
+    /// is missing, 0 if no stored period qualifies.
+    pub fn largest_rk4_growth(&self, h2: f64, before: usize) -> f64 {
+        let end = before.saturating_sub(self.first).min(self.periods);
+        let mut worst: f64 = 0.0;
+        for &(re, im) in &self.fastest_mode[..end] {
+            let g = rk4_growth(re * h2, im * h2);
+            if g.is_nan() {
+                return f64::NAN;
+            }
+            worst = worst.max(g);
+        }
+        worst
+    }
+
     /// Whether the schedule holds Φ, Γ, d for the linear prediction.
     pub fn keeps_discretisation(&self) -> bool {
         !self.discrete.is_empty()
@@ -102,7 +150,7 @@ impl Schedule {
 
     /// The largest-modulus eigenvalue of `A_k`, (re, im ≥ 0) [1/s].
     pub fn fastest_mode(&self, k: usize) -> (f64, f64) {
-        self.fastest_mode[k]
+        self.fastest_mode[k - self.first]
     }
 
     /// The largest growth over one period T of the controller's fastest
@@ -112,19 +160,14 @@ impl Schedule {
     /// amplifies that mode. `None` with fewer than two periods; NaN if an
     /// eigenvalue could not be computed.
     pub fn prediction_amplification(&self, h2: f64, steps: usize) -> Option<f64> {
-        let predicted = &self.fastest_mode[..self.periods.saturating_sub(1)];
-        if predicted.is_empty() {
+        debug_assert_eq!(self.first, 0, "a whole schedule");
+        if self.periods < 2 {
             return None;
         }
-        let mut worst: f64 = 0.0;
-        for &(re, im) in predicted {
-            let g = rk4_growth(re * h2, im * h2);
-            if g.is_nan() {
-                return Some(f64::NAN);
-            }
-            worst = worst.max(g);
-        }
-        Some(worst.powi(steps as i32))
+        Some(
+            self.largest_rk4_growth(h2, self.periods - 1)
+                .powi(steps as i32),
+        )
     }
 
     /// The linear prediction `X_p = Φ_k x + Γ_k u + d_k` for period `k`.
@@ -136,6 +179,7 @@ impl Schedule {
         let n = self.n;
         let nx = 2 * n;
         let per_period = nx * nx + nx * n + nx;
+        let k = k - self.first;
         let block = &self.discrete[k * per_period..(k + 1) * per_period];
         let (phi, rest) = block.split_at(nx * nx);
         let (gamma, d) = rest.split_at(nx * n);
@@ -169,6 +213,7 @@ impl Schedule {
     pub fn command(&self, k: usize, x: &[f64], u: &mut [f64]) {
         let n = self.n;
         let nx = 2 * n;
+        let k = k - self.first;
         let fb = &self.feedback[k * n * nx..(k + 1) * n * nx];
         let ff = &self.feedforward[k * n..(k + 1) * n];
         for i in 0..n {
@@ -215,8 +260,10 @@ pub fn desired_state(model: &DynModel, traj: &Sinusoid, t: f64, x: &mut [f64], a
     }
 }
 
-/// Designs the whole schedule into `out` (sized by [`Schedule::new`]).
-/// Allocates nothing.
+/// Designs the periods `out` holds: the whole schedule (from
+/// [`Schedule::for_case`]) or one window of a long case (from
+/// [`Schedule::window`]). Period k's design depends on k alone, so a window
+/// holds exactly what the whole schedule would. Allocates nothing.
 pub fn design(
     case: &CaseModel,
     ws: &mut DesignWorkspace,
@@ -231,7 +278,9 @@ pub fn design(
     let (q1_pos, q1_vel) = weights(model, control);
     let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
     let (mut x_next, mut acc_next) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
-    for k in 0..out.periods {
+    for i in 0..out.periods {
+        // k: the case's period index; i: where the window stores it.
+        let k = out.first + i;
         let t = k as f64 * t_period;
         desired_state(model, &case.trajectory, t, &mut x0[..nx], &mut acc0[..n]);
         linearise(model, &x0[..nx], &acc0[..n], &mut ws.affine)
@@ -240,7 +289,7 @@ pub fn design(
             out.u0_at_start.copy_from_slice(&ws.affine.u0);
         }
         let aff = &ws.affine;
-        out.fastest_mode[k] =
+        out.fastest_mode[i] =
             largest_eigenvalue(nx, &aff.a, &mut ws.eigen).unwrap_or((f64::NAN, f64::NAN));
         ws.discretiser
             .discretise(&aff.a, &aff.b, &aff.w, t_period)
@@ -282,8 +331,8 @@ pub fn design(
             &mut x_next[..nx],
             &mut acc_next[..n],
         );
-        let fb = &mut out.feedback[k * n * nx..(k + 1) * n * nx];
-        let ff = &mut out.feedforward[k * n..(k + 1) * n];
+        let fb = &mut out.feedback[i * n * nx..(i + 1) * n * nx];
+        let ff = &mut out.feedforward[i * n..(i + 1) * n];
         for i in 0..n {
             let krow = &gain[i * nx..(i + 1) * nx];
             for j in 0..nx {
@@ -293,7 +342,7 @@ pub fn design(
         }
         if out.keeps_discretisation() {
             let per_period = nx * nx + nx * n + nx;
-            let block = &mut out.discrete[k * per_period..(k + 1) * per_period];
+            let block = &mut out.discrete[i * per_period..(i + 1) * per_period];
             for r in 0..nx {
                 for c in 0..nx {
                     block[r * nx + c] = z.phi(r, c);

@@ -13,7 +13,64 @@ use crate::dynamics::MAX_DOF;
 use crate::integrate::Rk4;
 use crate::metrics::{CaseOutcome, ErrorAccumulator, Status};
 use crate::model::SingularMass;
-use crate::schedule::{desired_state, Schedule};
+use crate::schedule::{design, desired_state, DesignError, DesignWorkspace, Schedule};
+
+/// Cases with more control periods than this are simulated with their
+/// controller designed window by window ([`simulate_long`]): per-case memory
+/// then stays bounded whatever the case's length.
+pub const LONG_CASE_PERIODS: usize = 8192;
+
+/// Periods per window of a long case.
+const WINDOW_PERIODS: usize = 1024;
+
+/// Where the simulation finds period k's control law.
+trait Periods {
+    /// The schedule holding period `k` (the case's index).
+    fn at(&mut self, k: usize) -> Result<&Schedule, DesignError>;
+}
+
+/// A whole designed schedule (shared, usually from the cache).
+struct Whole<'a>(&'a Schedule);
+
+impl Periods for Whole<'_> {
+    #[inline(always)]
+    fn at(&mut self, _k: usize) -> Result<&Schedule, DesignError> {
+        Ok(self.0)
+    }
+}
+
+/// Windows of a long case's schedule, designed as the simulation reaches
+/// them; tracks the largest RK4 growth for `prediction_amplification`.
+struct Windows<'a> {
+    case: &'a CaseModel,
+    design: &'a mut DesignWorkspace,
+    window: Schedule,
+    designed: bool,
+    growth: f64,
+}
+
+impl Periods for Windows<'_> {
+    fn at(&mut self, k: usize) -> Result<&Schedule, DesignError> {
+        if !self.designed || !self.window.holds(k) {
+            let first = k / WINDOW_PERIODS * WINDOW_PERIODS;
+            let len = WINDOW_PERIODS.min(self.case.periods - first);
+            self.window.move_to(first, len);
+            design(self.case, self.design, &mut self.window)?;
+            self.designed = true;
+            if self.case.predicts_with_rk4() {
+                let g = self
+                    .window
+                    .largest_rk4_growth(self.case.control.prediction_step, self.case.periods - 1);
+                self.growth = if g.is_nan() || self.growth.is_nan() {
+                    f64::NAN
+                } else {
+                    self.growth.max(g)
+                };
+            }
+        }
+        Ok(&self.window)
+    }
+}
 
 /// A state element beyond this magnitude counts as diverged.
 pub const DIVERGENCE_LIMIT: f64 = 1e8;
@@ -71,14 +128,48 @@ pub fn simulate(
     case: &CaseModel,
     schedule: &Schedule,
     ws: &mut Workspace,
+    trace: Option<&mut dyn TraceSink>,
+) -> CaseOutcome {
+    let amplification = prediction_amplification(case, schedule);
+    simulate_with(case, &mut Whole(schedule), ws, trace, |_| amplification)
+}
+
+/// Simulates a case of any length, designing its controller window by window
+/// as the simulation reaches each (1,024 periods at a time), so memory does
+/// not grow with the case. The figures are identical to [`simulate`] with the
+/// whole schedule: a period's design depends on that period alone.
+pub fn simulate_long(
+    case: &CaseModel,
+    dws: &mut DesignWorkspace,
+    ws: &mut Workspace,
+    trace: Option<&mut dyn TraceSink>,
+) -> CaseOutcome {
+    let mut windows = Windows {
+        case,
+        design: dws,
+        window: Schedule::window(case, 0, WINDOW_PERIODS.min(case.periods)),
+        designed: false,
+        growth: 0.0,
+    };
+    let steps = case.prediction_steps as i32;
+    simulate_with(case, &mut windows, ws, trace, |w: &Windows| {
+        (w.case.predicts_with_rk4() && w.case.periods >= 2).then(|| w.growth.powi(steps))
+    })
+}
+
+fn simulate_with<P: Periods>(
+    case: &CaseModel,
+    periods: &mut P,
+    ws: &mut Workspace,
     mut trace: Option<&mut dyn TraceSink>,
+    amplification: impl FnOnce(&P) -> Option<f64>,
 ) -> CaseOutcome {
     let n = case.dof();
     assert!(ws.n >= n, "workspace for {} joints used for {}", ws.n, n);
     let mut errors = ErrorAccumulator::default();
     let mut saturated = 0u32;
     ws.peak[..n].iter_mut().for_each(|p| *p = 0.0);
-    let result = run(case, schedule, ws, &mut errors, &mut saturated, &mut trace);
+    let result = run(case, periods, ws, &mut errors, &mut saturated, &mut trace);
     let (status, message, m1, m2, maxe) = match result {
         Ok(()) => (
             Status::Ok,
@@ -91,7 +182,7 @@ pub fn simulate(
     };
     let (electrical, no_load, loaded) = bandwidths(case);
     CaseOutcome {
-        prediction_amplification: prediction_amplification(case, schedule),
+        prediction_amplification: amplification(periods),
         status,
         message,
         msqerr1: m1,
@@ -168,9 +259,9 @@ fn command_for(
     clipped
 }
 
-fn run(
+fn run<P: Periods>(
     case: &CaseModel,
-    schedule: &Schedule,
+    periods: &mut P,
     ws: &mut Workspace,
     errors: &mut ErrorAccumulator,
     saturated: &mut u32,
@@ -201,14 +292,19 @@ fn run(
     // X(0) = X_d(0); with inductance, ia(0) = (ea0 - Kb thd_m(0)) / Ra.
     let mut acc = [0.0; MAX_DOF];
     desired_state(plant, &case.trajectory, 0.0, &mut x[..nx], &mut acc[..n]);
+    let designed = |e: DesignError| Failure {
+        status: Status::Error,
+        message: e.to_string(),
+    };
     if case.plant_inductance {
         let motors = &case.plant_motors();
+        let u0 = &periods.at(0).map_err(designed)?.u0_at_start;
         for j in 0..n {
-            x[nx + j] = (schedule.u0_at_start[j] - motors[j].kb * x[n + j]) / motors[j].ra;
+            x[nx + j] = (u0[j] - motors[j].kb * x[n + j]) / motors[j].ra;
         }
     }
     measured.copy_from_slice(&x[..nx]);
-    if command_for(case, schedule, 0, measured, command, applied, peak) {
+    if command_for(case, periods.at(0).map_err(designed)?, 0, measured, command, applied, peak) {
         *saturated += 1;
     }
     for j in 0..n {
@@ -236,9 +332,10 @@ fn run(
                                     .map_err(|_: SingularMass| Failure { status: Status::Error, message: format!("the controller's mass matrix is not positive definite while predicting at t = {} s", k as f64 * case.control.period) })?;
                             }
                         }
-                        PredictionMethod::Linear => {
-                            schedule.predict_linear(k, measured, applied, predicted)
-                        }
+                        PredictionMethod::Linear => periods
+                            .at(k)
+                            .map_err(designed)?
+                            .predict_linear(k, measured, applied, predicted),
                     }
                     if diverged(predicted) {
                         return Err(Failure {
@@ -277,7 +374,7 @@ fn run(
             Strategy::NoDelay => measured,
             Strategy::Predict | Strategy::Stale => predicted,
         };
-        if command_for(case, schedule, k + 1, source, command, applied, peak) {
+        if command_for(case, periods.at(k + 1).map_err(designed)?, k + 1, source, command, applied, peak) {
             *saturated += 1;
         }
     }

@@ -175,6 +175,11 @@ pub fn execute(case: &CaseModel, ws: &mut Workspaces, cache: &ScheduleCache) -> 
         .entry(n)
         .or_insert_with(|| (DesignWorkspace::new(n), Workspace::new(n)));
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        // A long case's schedule is designed window by window (bounded
+        // memory) and not cached; the figures are the same either way.
+        if case.periods > armsweep_core::LONG_CASE_PERIODS {
+            return armsweep_core::simulate_long(case, dws, sws, None);
+        }
         match cache.get_or_design(case, dws) {
             Ok(schedule) => simulate(case, &schedule, sws, None),
             Err(e) => design_failure(case, e.to_string()),

@@ -319,7 +319,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "steps",
         D::Int(10_000_000),
         R::POSITIVE,
-        "most plant RK4 steps one case may take (t_f / T1), checked before anything is allocated; the controller's schedule holds about 100 bytes per period per joint squared",
+        "most plant RK4 steps one case may take (t_f / T1): a bound on its run time (about 0.2 us per step for planar2r), checked before anything is allocated; memory does not grow with the case",
     ),
     p(
         "plant.inductance",
