@@ -291,8 +291,17 @@ fn long_cases_designed_window_by_window_match_the_whole_schedule_bit_for_bit() {
     for sets in [
         // 3,000 periods: three windows of 1,024 and a partial one.
         &["control.period=0.01", "duration=30"][..],
-        &["control.period=0.01", "duration=30", "control.prediction_method=linear"],
-        &["control.period=0.01", "duration=30", "plant.inductance=true", "control.prediction_step=0.005"],
+        &[
+            "control.period=0.01",
+            "duration=30",
+            "control.prediction_method=linear",
+        ],
+        &[
+            "control.period=0.01",
+            "duration=30",
+            "plant.inductance=true",
+            "control.prediction_step=0.005",
+        ],
         &["control.period=0.01", "duration=20.48", "actuator=ideal"],
         &["control.period=0.01", "duration=10", "control.delay=0"],
     ] {
@@ -301,7 +310,12 @@ fn long_cases_designed_window_by_window_match_the_whole_schedule_bit_for_bit() {
         let mut whole = Schedule::for_case(&c);
         design(&c, &mut DesignWorkspace::new(n), &mut whole).unwrap();
         let a = simulate(&c, &whole, &mut Workspace::new(n), None);
-        let b = simulate_long(&c, &mut DesignWorkspace::new(n), &mut Workspace::new(n), None);
+        let b = simulate_long(
+            &c,
+            &mut DesignWorkspace::new(n),
+            &mut Workspace::new(n),
+            None,
+        );
         assert_eq!(a.status, Status::Ok, "{sets:?}");
         assert_eq!(a, b, "{sets:?}");
     }

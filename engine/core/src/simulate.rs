@@ -304,7 +304,15 @@ fn run<P: Periods>(
         }
     }
     measured.copy_from_slice(&x[..nx]);
-    if command_for(case, periods.at(0).map_err(designed)?, 0, measured, command, applied, peak) {
+    if command_for(
+        case,
+        periods.at(0).map_err(designed)?,
+        0,
+        measured,
+        command,
+        applied,
+        peak,
+    ) {
         *saturated += 1;
     }
     for j in 0..n {
@@ -374,7 +382,15 @@ fn run<P: Periods>(
             Strategy::NoDelay => measured,
             Strategy::Predict | Strategy::Stale => predicted,
         };
-        if command_for(case, periods.at(k + 1).map_err(designed)?, k + 1, source, command, applied, peak) {
+        if command_for(
+            case,
+            periods.at(k + 1).map_err(designed)?,
+            k + 1,
+            source,
+            command,
+            applied,
+            peak,
+        ) {
             *saturated += 1;
         }
     }
