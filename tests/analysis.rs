@@ -7,12 +7,13 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use armsweep_core::{CaseOutcome, Status};
-use armsweep_report::frontier::{frontier, MatchSpec};
+use armsweep_report::frontier::{bands, bands_batch, MatchSpec};
 use armsweep_report::report::{figure, PlotSpec};
 use armsweep_report::ResultsTable;
 use armsweep_study::params::Value;
 use armsweep_study::{Manifest, MANIFEST_FILE};
 use armsweep_study::{ResultRow, Results};
+use arrow::array::Array;
 use common::armsweep;
 
 fn tmp(name: &str) -> PathBuf {
@@ -101,49 +102,159 @@ fn spec(t: &ResultsTable, allow_saturation: bool) -> MatchSpec {
     }
 }
 
-#[test]
-fn frontier_finds_the_known_answer_and_reports_missing_non_monotone_and_failing_rows() {
-    let d = tmp("frontier");
-    synthetic(&d);
-    let t = ResultsTable::load(&d).unwrap();
-    assert_eq!(t.rows, 23);
-    assert_eq!(
-        t.resolve_key("motor.bandwidth").unwrap(),
-        "motor_bandwidth_j1"
-    );
-    let rows = frontier(&t, &spec(&t, false)).unwrap();
-    assert_eq!(rows.len(), 6);
-    let get = |e: &str, w: f64| {
-        rows.iter()
-            .find(|r| r.group[0] == e && r.demand == w)
-            .unwrap()
+/// Writes a results folder whose cells are drawn as text: per row (ω), one
+/// character per supply value 1, 2, 4, 8, 16, 32: `#` pass, `.` metric above
+/// 1e-4, `s` saturated, `d` diverged, `e` error, `-` not tested. Each cell
+/// has two cases (payload errors 0 and 0.1) that agree.
+fn drawn(dir: &Path, rows: &[(f64, &str)]) {
+    let mut out = Vec::new();
+    let mut id = 0;
+    for (omega, cells) in rows {
+        for (k, c) in cells.chars().enumerate() {
+            let bw = 2f64.powi(k as i32);
+            for e in [0.0, 0.1] {
+                id += 1;
+                let (metric, status, sat) = match c {
+                    '#' => (1e-5, Status::Ok, 0),
+                    '.' => (1e-3, Status::Ok, 0),
+                    's' => (1e-5, Status::Ok, 2),
+                    'd' => (f64::NAN, Status::Diverged, 0),
+                    'e' => (f64::NAN, Status::Error, 0),
+                    _ => continue,
+                };
+                out.push(row(id, *omega, bw, e, metric, status, sat));
+            }
+        }
+    }
+    Results::new(2)
+        .write_part(&dir.join("part-00000.parquet"), &out)
+        .unwrap();
+    let m = Manifest {
+        armsweep_version: "test".into(),
+        study_name: "drawn".into(),
+        study_hash: "0".into(),
+        total_cases: id,
+        chunk_size: id.max(1),
+        schema_version: 1,
+        parts: vec!["part-00000.parquet".into()],
+        rows: Some(out.len() as u64),
+        started: 0,
+        finished: Some(0),
     };
-    // ω = 1: least bw 10; the diverged case at 80 makes it non-monotone.
-    let r = get("0", 1.0);
-    assert_eq!(r.supply, Some(10.0));
-    assert!(!r.monotone && r.note.contains("80"), "{}", r.note);
-    // ω = 2: 20 is missing, so the least tested sufficient value is 40.
-    let r = get("0", 2.0);
-    assert_eq!(
-        (r.supply, r.supply_values_tested, r.monotone),
-        (Some(40.0), 3, true)
+    std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
+}
+
+#[test]
+fn bands_have_known_answers_with_censoring_gaps_and_failure_reasons() {
+    use armsweep_report::frontier::Outcome::*;
+    let d = tmp("bands");
+    drawn(
+        &d,
+        &[
+            (1.0, "ss##.."), // one interval inside the range
+            (2.0, "#.##.#"), // three intervals; the widest is the band
+            (3.0, "###..."), // censored below
+            (4.0, "...###"), // censored above
+            (5.0, "ssssss"), // all fail by saturation
+            (6.0, "......"), // all fail by metric
+            (7.0, "s#-#d."), // a missing cell: 2 and 8 are neighbours
+            (8.0, "#e####"), // two intervals, the upper wider
+        ],
     );
-    // ω = 4: 40 meets the metric but saturates; 80 is the answer unless saturation is allowed.
-    assert_eq!(get("0", 4.0).supply, Some(80.0));
-    let allowed = frontier(&t, &spec(&t, true)).unwrap();
+    let t = ResultsTable::load(&d).unwrap();
+    let mut sp = spec(&t, false);
+    sp.by.clear();
+    let rows = bands(&t, &sp).unwrap();
+    assert_eq!(rows.len(), 8);
+    let get = |w: f64| rows.iter().find(|r| r.demand == w).unwrap();
+    let band = |w: f64| get(w).band.clone().unwrap();
+    let b = band(1.0);
     assert_eq!(
-        allowed
-            .iter()
-            .find(|r| r.group[0] == "0" && r.demand == 4.0)
-            .unwrap()
-            .supply,
-        Some(40.0)
+        (b.low, b.high, b.low_censored, b.high_censored),
+        (4.0, 8.0, false, false)
     );
-    // The all-fail group says so, with the best it saw.
-    for w in [1.0, 2.0, 4.0] {
-        let r = get("0.5", w);
-        assert_eq!(r.supply, None);
-        assert!(r.note.contains("no supply value suffices"), "{}", r.note);
+    assert_eq!(
+        (b.fail_below, b.fail_above),
+        (Some(Saturation), Some(Metric))
+    );
+    assert_eq!(
+        get(2.0).intervals,
+        vec![(1.0, 1.0), (4.0, 8.0), (32.0, 32.0)]
+    );
+    assert_eq!((band(2.0).low, band(2.0).high), (4.0, 8.0));
+    let b = band(3.0);
+    assert_eq!(
+        (b.low, b.high, b.low_censored, b.fail_below, b.fail_above),
+        (1.0, 4.0, true, None, Some(Metric))
+    );
+    let b = band(4.0);
+    assert_eq!(
+        (b.low, b.high, b.high_censored, b.fail_below, b.fail_above),
+        (8.0, 32.0, true, Some(Metric), None)
+    );
+    for (w, dominant) in [(5.0, "saturation in 6 of 6"), (6.0, "metric in 6 of 6")] {
+        let r = get(w);
+        assert!(r.band.is_none() && r.best.is_none());
+        assert!(r.note.contains(dominant), "{}", r.note);
+    }
+    let r = get(7.0);
+    assert_eq!(r.tested(), 5);
+    assert_eq!(r.cases, 10);
+    let b = r.band.clone().unwrap();
+    assert_eq!(
+        (b.low, b.high, b.fail_below, b.fail_above),
+        (2.0, 8.0, Some(Saturation), Some(Diverged))
+    );
+    let r = get(8.0);
+    assert_eq!(r.intervals, vec![(1.0, 1.0), (4.0, 32.0)]);
+    let b = r.band.clone().unwrap();
+    assert_eq!(
+        (b.low, b.fail_below, b.high_censored),
+        (4.0, Some(Error), true)
+    );
+    // Allowing saturation turns the saturated cells into passes.
+    sp.allow_saturation = true;
+    let allowed = bands(&t, &sp).unwrap();
+    let b = allowed
+        .iter()
+        .find(|r| r.demand == 1.0)
+        .unwrap()
+        .band
+        .clone()
+        .unwrap();
+    assert_eq!((b.low, b.high, b.low_censored), (1.0, 8.0, true));
+    // The typed table: floats, booleans, nulls, snake_case names.
+    let batch = bands_batch(&rows, &sp);
+    let schema = batch.schema();
+    for (name, ty) in [
+        ("trajectory_omega", arrow::datatypes::DataType::Float64),
+        ("band_low", arrow::datatypes::DataType::Float64),
+        ("low_censored", arrow::datatypes::DataType::Boolean),
+        ("fail_above", arrow::datatypes::DataType::Utf8),
+        ("tested", arrow::datatypes::DataType::UInt64),
+    ] {
+        assert_eq!(
+            schema.field_with_name(name).unwrap().data_type(),
+            &ty,
+            "{name}"
+        );
+    }
+    let low = batch
+        .column_by_name("band_low")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<arrow::array::Float64Array>()
+        .unwrap();
+    assert_eq!(low.null_count(), 2, "the two rows without a band");
+    assert!(schema.fields().iter().all(|f| !f.name().contains(' ')));
+    // schemas/bands.md documents every column.
+    let doc = armsweep_report::frontier::bands_markdown();
+    for f in schema.fields().iter().skip(1) {
+        assert!(
+            doc.contains(&format!("`{}`", f.name())),
+            "{} undocumented",
+            f.name()
+        );
     }
 }
 
@@ -249,6 +360,24 @@ fn match_and_report_commands_on_a_real_small_study() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("trajectory_omega"));
+    // An unknown --out extension is refused before any work (nothing printed).
+    let o = armsweep(&[
+        "match",
+        res.to_str().unwrap(),
+        "--demand",
+        "trajectory.omega",
+        "--supply",
+        "motor.bandwidth",
+        "--metric",
+        "msqerr1",
+        "--threshold",
+        "1e-3",
+        "--out",
+        d.join("bands.txt").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty(), "refused before the table is printed");
+    assert!(String::from_utf8_lossy(&o.stderr).contains(".csv or .parquet"));
     let o = armsweep(&["report", res.to_str().unwrap(), "--x", "trajectory.omga"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("did you mean `trajectory_omega`"));

@@ -86,14 +86,14 @@ fn committed_table1_is_current() {
 }
 
 #[test]
-fn committed_frontier_is_current() {
+fn committed_bands_are_current_and_agree_with_an_independent_computation() {
     let d = tmp("matching");
     run("studies/bandwidth/matching.toml", &d.join("res"));
     for (supply, file) in [
-        ("motor.bandwidth", "frontier.csv"),
-        ("bandwidth_loaded_j1", "frontier_loaded.csv"),
+        ("motor.bandwidth", "bands"),
+        ("bandwidth_loaded_j1", "bands_loaded"),
     ] {
-        let out = d.join(file);
+        let out = d.join(format!("{file}.csv"));
         let o = armsweep(&[
             "match",
             d.join("res").to_str().unwrap(),
@@ -106,30 +106,32 @@ fn committed_frontier_is_current() {
             "--threshold",
             "1e-4",
             "--by",
-            "motor.gear_ratio",
+            "motor.gear_ratio,control.prediction_method",
             "--out",
             out.to_str().unwrap(),
             "--figure",
-            d.join("fig").to_str().unwrap(),
+            d.join(file).to_str().unwrap(),
         ]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let committed =
-            std::fs::read_to_string(root().join("results/bandwidth").join(file)).unwrap();
+            std::fs::read_to_string(root().join(format!("results/bandwidth/{file}.csv"))).unwrap();
         assert_eq!(
             std::fs::read_to_string(&out).unwrap(),
             committed,
-            "results/bandwidth/{file} is stale: rerun the commands in docs/paper.md"
+            "results/bandwidth/{file}.csv is stale: rerun the commands in docs/paper.md"
         );
-        check_frontier_independently(&d.join("res"), &supply.replace('.', "_"), &committed);
+        check_bands_independently(&d.join("res"), &supply.replace('.', "_"), &committed);
     }
 }
 
-/// Recomputes the committed frontier from the raw results with the rule of
-/// docs/paper.md ("How `match` decides") written out here, independently of
-/// the frontier code: per (gear ratio, frequency), the least supply value
-/// whose every case is ok, meets msqerr1 <= 1e-4 and never saturates; a
-/// failing larger value marks the row non-monotone.
-fn check_frontier_independently(results: &Path, supply: &str, committed: &str) {
+/// Recomputes the committed bands from the raw results with the rule of
+/// docs/paper.md ("How `match` decides") written out here, sharing no code
+/// with `match`: per (gear ratio, method, frequency), each tested supply
+/// passes when all its cases are ok, meet msqerr1 <= 1e-4 and never
+/// saturate; the band is the widest run of consecutive passing supplies,
+/// censored where it touches the first or last value tested, and bounded by
+/// the neighbour's worst failure (error > diverged > saturation > metric).
+fn check_bands_independently(results: &Path, supply: &str, committed: &str) {
     let t = armsweep_report::ResultsTable::load(results).unwrap();
     let supply_col = if t.num(supply).is_some() {
         supply.to_string()
@@ -143,75 +145,95 @@ fn check_frontier_independently(results: &Path, supply: &str, committed: &str) {
         t.num("msqerr1").unwrap(),
         t.num("saturated_periods").unwrap(),
     );
-    // (kg, omega) -> supply value -> passes?
-    let mut cells: std::collections::BTreeMap<(u64, u64), std::collections::BTreeMap<u64, bool>> =
-        Default::default();
+    let (method, status) = (t.column("control_prediction_method"), t.column("status"));
+    // 0 pass, 1 metric, 2 saturation, 3 diverged, 4 error
+    type Cells = std::collections::BTreeMap<u64, (f64, u8)>;
+    let mut rows: std::collections::BTreeMap<(u64, String, u64), Cells> = Default::default();
     for i in 0..t.rows {
-        let pass = t.ok(i) && m1[i] <= 1e-4 && sat[i] == 0.0;
-        let cell = cells
-            .entry((kg[i].to_bits(), omega[i].to_bits()))
+        let outcome = match status.label(i).as_str() {
+            "ok" if sat[i] > 0.0 => 2,
+            "ok" if m1[i] <= 1e-4 => 0,
+            "ok" => 1,
+            "diverged" => 3,
+            _ => 4,
+        };
+        let cell = rows
+            .entry((kg[i].to_bits(), method.label(i), omega[i].to_bits()))
             .or_default()
             .entry(bw[i].to_bits())
-            .or_insert(true);
-        *cell &= pass;
+            .or_insert((bw[i], 0));
+        cell.1 = cell.1.max(outcome);
     }
-    let rows: Vec<Vec<&str>> = committed
+    let reason = |o: u8| ["pass", "metric", "saturation", "diverged", "error"][o as usize];
+    let header: Vec<&str> = committed.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let lines: Vec<Vec<&str>> = committed
         .lines()
         .skip(1)
         .map(|l| l.split(',').collect())
         .collect();
-    // Within the printing's rounding: 4 decimals in [1e-3, 1e5), else 3
-    // significant digits.
-    let close = |printed: &str, x: f64| {
-        let p: f64 = printed.parse().unwrap();
-        if (1e-3..1e5).contains(&x.abs()) {
-            (p - x).abs() <= 0.50001e-4
-        } else {
-            (p - x).abs() <= 0.50001e-2 * x.abs()
-        }
-    };
-    let mut checked = 0;
-    for ((k, w), by_supply) in &cells {
-        let (k, w) = (f64::from_bits(*k), f64::from_bits(*w));
-        let row = rows
-            .iter()
-            .find(|r| close(r[0], k) && close(r[1], w))
-            .unwrap_or_else(|| panic!("{supply}: no committed row for Kg = {k}, omega = {w}"));
-        let mut supplies: Vec<(f64, bool)> = by_supply
-            .iter()
-            .map(|(b, p)| (f64::from_bits(*b), *p))
-            .collect();
-        supplies.sort_by(|a, b| a.0.total_cmp(&b.0));
-        assert_eq!(
-            row[4],
-            supplies.len().to_string(),
-            "{supply}: tested at {k}, {w}"
-        );
-        match supplies.iter().find(|(_, p)| *p) {
-            Some(&(least, _)) => {
-                assert!(
-                    close(row[2], least),
-                    "{supply}: least at Kg = {k}, omega = {w}: committed {} vs {least}",
-                    row[2]
-                );
-                assert!(close(row[3], least / w), "{supply}: ratio at {k}, {w}");
-                let fails_again = supplies.iter().any(|(b, p)| *b > least && !p);
-                assert_eq!(
-                    row[6].starts_with("non-monotone"),
-                    fails_again,
-                    "{supply}: {row:?}"
-                );
-            }
-            None => {
-                assert_eq!(row[2], "none", "{supply}: Kg = {k}, omega = {w}");
-                assert!(row[6].starts_with("no supply value suffices"));
-            }
-        }
-        checked += 1;
-    }
+    let same = |printed: &str, x: f64| printed.parse::<f64>().unwrap() == x;
     assert_eq!(
-        checked,
+        lines.len(),
         rows.len(),
-        "{supply}: every committed row recomputed"
+        "{supply}: one committed row per computed row"
     );
+    for ((k, m, w), cells) in &rows {
+        let (k, w) = (f64::from_bits(*k), f64::from_bits(*w));
+        let line = lines
+            .iter()
+            .find(|l| {
+                same(l[col("motor_gear_ratio_j1")], k)
+                    && l[col("control_prediction_method")] == m
+                    && same(l[col("trajectory_omega")], w)
+            })
+            .unwrap_or_else(|| panic!("{supply}: no committed row for Kg = {k}, {m}, omega = {w}"));
+        let mut v: Vec<(f64, u8)> = cells.values().copied().collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        assert_eq!(line[col("tested")], v.len().to_string());
+        // The widest run of passes (the first on a tie).
+        let (mut best, mut start): (Option<(usize, usize)>, Option<usize>) = (None, None);
+        for i in 0..=v.len() {
+            let pass = i < v.len() && v[i].1 == 0;
+            match (pass, start) {
+                (true, None) => start = Some(i),
+                (false, Some(a)) => {
+                    if best.is_none_or(|(x, y)| i - 1 - a > y - x) {
+                        best = Some((a, i - 1));
+                    }
+                    start = None;
+                }
+                _ => {}
+            }
+        }
+        match best {
+            None => assert_eq!(
+                line[col("band_low")],
+                "",
+                "{supply}: Kg = {k}, {m}, omega = {w}"
+            ),
+            Some((a, b)) => {
+                let ctx = format!("{supply}: Kg = {k}, {m}, omega = {w}");
+                assert!(same(line[col("band_low")], v[a].0), "{ctx}");
+                assert!(same(line[col("band_high")], v[b].0), "{ctx}");
+                assert_eq!(line[col("low_censored")], (a == 0).to_string(), "{ctx}");
+                assert_eq!(
+                    line[col("high_censored")],
+                    (b + 1 == v.len()).to_string(),
+                    "{ctx}"
+                );
+                let below = if a == 0 { "none" } else { reason(v[a - 1].1) };
+                let above = if b + 1 == v.len() {
+                    "none"
+                } else {
+                    reason(v[b + 1].1)
+                };
+                assert_eq!(
+                    (line[col("fail_below")], line[col("fail_above")]),
+                    (below, above),
+                    "{ctx}"
+                );
+            }
+        }
+    }
 }

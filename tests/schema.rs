@@ -21,6 +21,12 @@ fn checked_in_schemas_are_current() {
     let md = armsweep_study::schema::results_markdown();
     let on_disk = std::fs::read_to_string(root().join("schemas/results.md")).unwrap();
     assert!(on_disk == md, "schemas/results.md is stale: run `cargo run --release -- schema --results > schemas/results.md`");
+    let bands = armsweep_report::frontier::bands_markdown();
+    let on_disk = std::fs::read_to_string(root().join("schemas/bands.md")).unwrap();
+    assert!(
+        on_disk == bands,
+        "schemas/bands.md is stale: run `cargo run --release -- schema --bands > schemas/bands.md`"
+    );
     // `armsweep schema` prints the same.
     let o = armsweep(&["schema"]);
     assert_eq!(String::from_utf8_lossy(&o.stdout), json);

@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use crate::CliError;
-use armsweep_report::frontier::{frontier, write_string_table, FrontierRow, MatchSpec};
-use armsweep_report::plot::{LinePlot, Series};
+use armsweep_report::bandplot::{band_plot, feasibility_map, Labels};
+use armsweep_report::frontier::{bands, bands_batch, BandRow, MatchSpec, Outcome};
 use armsweep_report::report::{default_specs, figure, write_report, PlotSpec};
 use armsweep_report::{format_number, ReportError, ResultsTable};
 use armsweep_study::TableFormat;
@@ -138,6 +138,21 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
             a.threshold
         )));
     }
+    // Refuse an unusable --out before any work.
+    let out_format = match &a.out {
+        Some(out) => {
+            crate::app::usable_output_file(out)?;
+            Some(TableFormat::from_path(out).ok_or_else(|| {
+                CliError::Input(format!(
+                    "--out {}: the file name must end in .csv or .parquet",
+                    out.display()
+                ))
+            })?)
+        }
+        None => None,
+    };
+    let stem = a.figure.clone().unwrap_or_else(|| a.dir.join("_frontier"));
+    crate::app::usable_output_file(&stem)?;
     let t = load(&a.dir)?;
     let spec = MatchSpec {
         demand: t.resolve_key(&a.demand).map_err(CliError::from)?,
@@ -147,96 +162,111 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
         by: keys(&t, a.by.as_deref())?,
         allow_saturation: a.allow_saturation,
     };
-    let rows = frontier(&t, &spec).map_err(CliError::from)?;
+    let rows = bands(&t, &spec).map_err(CliError::from)?;
+    // The printed table: one line per (group, demand), the band and its edges.
     let header: Vec<String> = spec
         .by
         .iter()
         .cloned()
-        .chain([
-            spec.demand.clone(),
-            format!("least {}", spec.supply),
-            "ratio".into(),
-            "tested".into(),
-            "cases".into(),
-            "note".into(),
-        ])
+        .chain(
+            [
+                spec.demand.as_str(),
+                "band_low",
+                "band_high",
+                "ratio_low",
+                "ratio_high",
+                "fail_below",
+                "fail_above",
+                "tested",
+                "cells (low → high supply)",
+            ]
+            .map(String::from),
+        )
         .collect();
     let lines: Vec<Vec<String>> = rows.iter().map(row_cells).collect();
     print_table(&header, &lines);
-    let ratios: Vec<f64> = rows
-        .iter()
-        .filter_map(|r| r.supply.map(|s| s / r.demand))
-        .collect();
-    if !ratios.is_empty() {
-        let mut r = ratios.clone();
-        r.sort_by(f64::total_cmp);
-        println!(
-            "frontier: {} of {} rows met {} <= {}; {} / {} at the frontier: min {}, median {}, max {}",
-            ratios.len(),
-            rows.len(),
-            spec.metric,
-            format_number(spec.threshold),
-            spec.supply,
-            spec.demand,
-            format_number(r[0]),
-            format_number(r[r.len() / 2]),
-            format_number(r[r.len() - 1])
-        );
-    } else {
-        println!(
-            "frontier: no supply value meets {} <= {} for any row",
-            spec.metric,
-            format_number(spec.threshold)
-        );
-    }
-    if let Some(out) = &a.out {
-        crate::app::usable_output_file(out)?;
-        write_rows(out, &header, &lines)?;
+    println!(
+        "cells: # pass, s saturation, . {} above {}, d diverged, e error; a band edge at the first or last cell is censored",
+        spec.metric,
+        format_number(spec.threshold)
+    );
+    let with_band = rows.iter().filter(|r| r.band.is_some()).count();
+    println!(
+        "bands: {with_band} of {} rows have supply values that pass; {} of them are censored at the low end, {} at the high end",
+        rows.len(),
+        rows.iter().filter(|r| r.band.as_ref().is_some_and(|b| b.low_censored)).count(),
+        rows.iter().filter(|r| r.band.as_ref().is_some_and(|b| b.high_censored)).count(),
+    );
+    if let (Some(out), Some(format)) = (&a.out, out_format) {
+        armsweep_study::write_table(out, &bands_batch(&rows, &spec), format)
+            .map_err(|e| CliError::Runtime(e.to_string()))?;
         println!("table written to {}", out.display());
     }
-    let stem = a.figure.clone().unwrap_or_else(|| a.dir.join("_frontier"));
-    crate::app::usable_output_file(&stem)?;
-    let mut groups: std::collections::BTreeMap<String, Vec<(f64, f64)>> = Default::default();
-    for r in &rows {
-        if let Some(s) = r.supply {
-            groups
-                .entry(r.group.join(", "))
-                .or_default()
-                .push((r.demand, s));
-        }
-    }
-    let plot = LinePlot {
-        title: format!(
-            "{}: least {} with {} <= {}",
-            t.study_name,
-            spec.supply,
-            spec.metric,
-            format_number(spec.threshold)
-        ),
-        x_label: unit_label(&t, &spec.demand),
-        y_label: unit_label(&t, &spec.supply),
-        log_x: true,
-        log_y: true,
-        legend_title: spec.by.join(", "),
-        series: groups
-            .into_iter()
-            .map(|(label, points)| Series {
-                label: if label.is_empty() {
-                    "all".into()
-                } else {
-                    label
-                },
-                points,
-                marked: Vec::new(),
-            })
-            .collect(),
-    };
     if let Some(parent) = stem.parent().filter(|p| !p.as_os_str().is_empty()) {
         std::fs::create_dir_all(parent)
             .map_err(|e| CliError::Runtime(format!("{}: {e}", parent.display())))?;
     }
-    plot.write(&stem).map_err(CliError::from)?;
-    println!("figure written to {}.svg and .png", stem.display());
+    let labels = |title: String| Labels {
+        title,
+        supply: unit_label(&t, &spec.supply),
+        demand: unit_label(&t, &spec.demand),
+        legend_title: spec.by.join(", "),
+    };
+    let mut groups: Vec<(String, Vec<&BandRow>)> = Vec::new();
+    for r in &rows {
+        let label = if r.group.is_empty() {
+            "all".to_string()
+        } else {
+            r.group.join(", ")
+        };
+        match groups.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, v)) => v.push(r),
+            None => groups.push((label, vec![r])),
+        }
+    }
+    groups.sort_by(|a, b| armsweep_report::report::label_order(&a.0, &b.0));
+    band_plot(
+        &groups,
+        &labels(format!(
+            "{}: {} that keeps {} <= {}",
+            t.study_name,
+            spec.supply,
+            spec.metric,
+            format_number(spec.threshold)
+        )),
+        &stem,
+    )
+    .map_err(CliError::from)?;
+    let stem_name = stem
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut maps = Vec::new();
+    for (label, rows) in &groups {
+        let safe: String = label
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        let map = stem.with_file_name(format!("{stem_name}_map_{safe}"));
+        feasibility_map(
+            rows,
+            &labels(format!("{}: outcome per cell ({label})", t.study_name)),
+            &map,
+        )
+        .map_err(CliError::from)?;
+        maps.push(format!("{} ({label})", map.display()));
+    }
+    println!("band plot written to {}.svg and .png", stem.display());
+    println!(
+        "feasibility maps written to {}.svg and .png",
+        maps.join(", ")
+    );
     Ok(())
 }
 
@@ -247,18 +277,43 @@ fn unit_label(t: &ResultsTable, c: &str) -> String {
     }
 }
 
-fn row_cells(r: &FrontierRow) -> Vec<String> {
+fn row_cells(r: &BandRow) -> Vec<String> {
     let mut v = r.group.clone();
     v.push(format_number(r.demand));
-    v.push(r.supply.map(format_number).unwrap_or_else(|| "none".into()));
-    v.push(
-        r.supply
-            .map(|s| format_number(s / r.demand))
-            .unwrap_or_default(),
-    );
-    v.push(r.supply_values_tested.to_string());
-    v.push(r.cases.to_string());
-    v.push(r.note.clone());
+    let num = |x: Option<f64>| x.map(format_number).unwrap_or_default();
+    let b = r.band.as_ref();
+    v.push(b.map_or("none".into(), |b| format_number(b.low)));
+    v.push(num(b.map(|b| b.high)));
+    v.push(num(b.map(|b| b.low / r.demand)));
+    v.push(num(b.map(|b| b.high / r.demand)));
+    let reason = |o: Option<Outcome>, censored: bool| {
+        if censored {
+            "none (censored)".to_string()
+        } else {
+            o.map_or(String::new(), |o| o.as_str().to_string())
+        }
+    };
+    v.push(b.map_or(String::new(), |b| reason(b.fail_below, b.low_censored)));
+    v.push(b.map_or(String::new(), |b| reason(b.fail_above, b.high_censored)));
+    v.push(r.tested().to_string());
+    let mut cells: String = r
+        .cells
+        .iter()
+        .map(|c| match c.outcome {
+            Outcome::Pass => '#',
+            Outcome::Saturation => 's',
+            Outcome::Metric => '.',
+            Outcome::Diverged => 'd',
+            Outcome::Error => 'e',
+        })
+        .collect();
+    if r.intervals.len() > 1 {
+        cells.push_str(&format!("  ({} intervals)", r.intervals.len()));
+    }
+    if !r.note.is_empty() {
+        cells.push_str(&format!("  {}", r.note));
+    }
+    v.push(cells);
     v
 }
 
@@ -286,14 +341,4 @@ fn print_table(header: &[String], rows: &[Vec<String>]) {
     for r in rows {
         println!("{}", line(r));
     }
-}
-
-fn write_rows(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result<(), CliError> {
-    let format = TableFormat::from_path(path).ok_or_else(|| {
-        CliError::Input(format!(
-            "--out {}: the file name must end in .csv or .parquet",
-            path.display()
-        ))
-    })?;
-    Ok(write_string_table(path, header, rows, format)?)
 }

@@ -189,6 +189,9 @@ pub enum Command {
         /// Print the markdown description of the results columns instead.
         #[arg(long)]
         results: bool,
+        /// Print the markdown description of `match --out`'s band columns instead.
+        #[arg(long, conflicts_with = "results")]
+        bands: bool,
     },
     /// Figures (SVG, PNG) and markdown tables from a results folder.
     ///
@@ -225,16 +228,18 @@ pub enum Command {
         #[arg(long, value_name = "BOOL")]
         log_y: Option<bool>,
     },
-    /// Actuator-bandwidth matching: the least supply that meets a metric threshold.
+    /// Actuator-bandwidth matching: the band of supply values that meets a threshold.
     ///
-    /// For each value of --demand (e.g. trajectory.omega) and each group of --by, the
-    /// least value of --supply (e.g. motor.bandwidth, bandwidth_loaded_j1 or
-    /// motor.gear_ratio) whose cases ALL finish ok with METRIC <= THRESHOLD and no
-    /// saturated period (unless --allow-saturation). Rows where no supply suffices say
-    /// so; rows where a larger supply fails again are marked non-monotone. Writes the
-    /// table (stdout, and --out .csv/.parquet) and a log-log figure of the frontier.
+    /// For each value of --demand (e.g. trajectory.omega) and each group of --by, which
+    /// tested values of --supply (e.g. motor.bandwidth, bandwidth_loaded_j1 or
+    /// motor.gear_ratio) pass: all their cases finish ok with METRIC <= THRESHOLD and no
+    /// saturated period (unless --allow-saturation). The passing values form a band,
+    /// band_low..band_high; an edge at the first or last value tested is censored, and
+    /// fail_below / fail_above say why the neighbours fail (saturation, metric, diverged,
+    /// error). Prints the table, writes --out (.csv or .parquet, typed columns listed by
+    /// `armsweep schema --bands`) and draws a band plot and one feasibility map per group.
     #[command(
-        after_help = "Example:\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --figure results/bandwidth/frontier"
+        after_help = "Example:\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --out bands.csv --figure bands"
     )]
     Match {
         /// The results folder.
@@ -304,9 +309,11 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             dynamics::run(&set.settings()?, &q, qd.as_deref(), json)
         }
         Command::Params { json } => params::run(json),
-        Command::Schema { results } => {
+        Command::Schema { results, bands } => {
             if results {
                 print!("{}", armsweep_study::schema::results_markdown());
+            } else if bands {
+                print!("{}", armsweep_report::frontier::bands_markdown());
             } else {
                 println!(
                     "{}",

@@ -1,20 +1,19 @@
-//! `armsweep match`: actuator-bandwidth matching.
+//! `armsweep match`: actuator-bandwidth matching as feasible bands.
 //!
 //! For every group of the `--by` columns and every demand value (e.g. the
-//! trajectory frequency), find the least supply value (e.g. the motor's
-//! bandwidth or gear ratio) whose cases *all* meet the requirement:
-//! status ok, `metric <= threshold`, and no saturated period (unless allowed).
+//! trajectory frequency), each tested supply value (e.g. the motors'
+//! bandwidth) is a cell. A cell passes when *all* its cases pass: status ok,
+//! `metric <= threshold`, and no saturated period (unless allowed). Other
+//! varying parameters thus count as conditions the actuator must cope with.
 //!
-//! - Ties: supply values are compared exactly; all cases that share a
-//!   (group, demand, supply) cell must pass for the cell to pass (other
-//!   varying parameters count as conditions the actuator must cope with).
-//! - Missing cases: only supply values present for that (group, demand) are
-//!   considered; the row reports how many were tested.
-//! - Non-monotone results: the least passing value is reported, and if a
-//!   larger supply value fails again the row is marked `monotone = false`
-//!   with the failing value in its note.
-//! - No supply value passes: `supply` is empty and the note gives the best
-//!   metric seen and where.
+//! - A failing cell's reason is its worst case's, in the order `error`,
+//!   `diverged`, `saturation`, `metric`.
+//! - The passing supplies form intervals of consecutive tested values; the
+//!   main band is the widest (most values; the lower on a tie).
+//! - An edge is censored when it is the lowest or highest value tested for
+//!   that row: the true edge lies beyond the study's range.
+//! - Supply values are compared exactly; only values with cases for that
+//!   (group, demand) count, and the row says how many.
 
 use std::collections::BTreeMap;
 
@@ -33,31 +32,83 @@ pub struct MatchSpec {
     pub allow_saturation: bool,
 }
 
-/// One (group, demand) row of the frontier.
+/// The outcome of one (group, demand, supply) cell.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Outcome {
+    Pass,
+    /// Every case ok and unsaturated, some metric above the threshold.
+    Metric,
+    /// Some case saturated (and saturation is not allowed).
+    Saturation,
+    /// Some case diverged.
+    Diverged,
+    /// Some case ended in error.
+    Error,
+}
+
+impl Outcome {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::Pass => "pass",
+            Outcome::Metric => "metric",
+            Outcome::Saturation => "saturation",
+            Outcome::Diverged => "diverged",
+            Outcome::Error => "error",
+        }
+    }
+}
+
+/// One tested supply value of a row.
 #[derive(Clone, Debug, PartialEq)]
-pub struct FrontierRow {
+pub struct SupplyCell {
+    pub supply: f64,
+    pub outcome: Outcome,
+    pub cases: usize,
+    /// Worst metric among the cell's ok cases (NaN if none).
+    pub worst: f64,
+}
+
+/// One (group, demand) row: its band of passing supplies.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BandRow {
     /// `--by` values, in order.
     pub group: Vec<String>,
     pub demand: f64,
-    /// The least sufficient supply value, if any.
-    pub supply: Option<f64>,
-    /// Distinct supply values with cases for this demand.
-    pub supply_values_tested: usize,
+    /// Every tested supply, ascending.
+    pub cells: Vec<SupplyCell>,
+    /// Passing intervals of consecutive tested supplies, (low, high).
+    pub intervals: Vec<(f64, f64)>,
+    /// The main (widest) interval.
+    pub band: Option<Band>,
+    /// The passing cell with the smallest metric: (supply, metric).
+    pub best: Option<(f64, f64)>,
     pub cases: usize,
-    /// Every tested supply value above `supply` passes too.
-    pub monotone: bool,
+    /// Empty when a band exists; otherwise the dominant failure and the best
+    /// metric seen.
     pub note: String,
 }
 
-#[derive(Default)]
-struct Cell {
-    cases: usize,
-    pass: bool,
-    /// Worst metric among the cell's ok cases (NaN if none).
-    worst: f64,
+/// The main band of a row and what bounds it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Band {
+    pub low: f64,
+    pub high: f64,
+    /// The edge is the lowest (highest) value tested.
+    pub low_censored: bool,
+    pub high_censored: bool,
+    /// Why the value below (above) the band fails; `None` when censored.
+    pub fail_below: Option<Outcome>,
+    pub fail_above: Option<Outcome>,
 }
 
-pub fn frontier(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<FrontierRow>, ReportError> {
+impl BandRow {
+    pub fn tested(&self) -> usize {
+        self.cells.len()
+    }
+}
+
+/// Computes every row's band.
+pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportError> {
     let demand = t
         .num(&spec.demand)
         .ok_or_else(|| ReportError::not_numeric(&spec.demand, ""))?;
@@ -68,103 +119,305 @@ pub fn frontier(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<FrontierRow>, 
         .num(&spec.metric)
         .ok_or_else(|| ReportError::not_numeric(&spec.metric, ""))?;
     let saturated = t.num("saturated_periods");
-    let mut cells: BTreeMap<(Vec<String>, Key), BTreeMap<Key, Cell>> = BTreeMap::new();
+    let status = t.columns.get("status").map(|_| t.column("status"));
+    let mut rows: BTreeMap<(Vec<String>, Key), BTreeMap<Key, SupplyCell>> = BTreeMap::new();
     for i in 0..t.rows {
         if !demand[i].is_finite() || !supply[i].is_finite() {
             continue;
         }
         let group: Vec<String> = spec.by.iter().map(|b| t.column(b).label(i)).collect();
-        let cell = cells
+        let cell = rows
             .entry((group, Key(demand[i])))
             .or_default()
             .entry(Key(supply[i]))
-            .or_insert(Cell {
+            .or_insert(SupplyCell {
+                supply: supply[i],
+                outcome: Outcome::Pass,
                 cases: 0,
-                pass: true,
                 worst: f64::NAN,
             });
         cell.cases += 1;
-        let sat_ok = spec.allow_saturation || saturated.is_none_or(|s| s[i] == 0.0);
-        let ok = t.ok(i) && metric[i].is_finite();
-        if ok {
-            cell.worst = if cell.worst.is_nan() {
-                metric[i]
-            } else {
-                cell.worst.max(metric[i])
-            };
-        }
-        cell.pass &= ok && metric[i] <= spec.threshold && sat_ok;
-    }
-    let mut rows = Vec::new();
-    for ((group, d), by_supply) in cells {
-        let least = by_supply.iter().find(|(_, c)| c.pass).map(|(s, _)| s.0);
-        let cases = by_supply.values().map(|c| c.cases).sum();
-        let (monotone, note) = match least {
-            Some(s0) => match by_supply.iter().find(|(s, c)| s.0 > s0 && !c.pass) {
-                Some((s, _)) => (
-                    false,
-                    format!(
-                        "non-monotone: fails again at {} = {}",
-                        spec.supply,
-                        format_number(s.0)
-                    ),
-                ),
-                None => (true, String::new()),
-            },
-            None => {
-                let best = by_supply
-                    .iter()
-                    .filter(|(_, c)| !c.worst.is_nan())
-                    .min_by(|a, b| a.1.worst.total_cmp(&b.1.worst));
-                let note = match best {
-                    Some((s, c)) => format!(
-                        "no supply value suffices (best: {} = {} at {} = {})",
-                        spec.metric,
-                        format_number(c.worst),
-                        spec.supply,
-                        format_number(s.0)
-                    ),
-                    None => "no supply value suffices (no case finished ok)".to_string(),
+        let case = match status.map(|s| s.label(i)).as_deref() {
+            Some("ok") if metric[i].is_finite() => {
+                cell.worst = if cell.worst.is_nan() {
+                    metric[i]
+                } else {
+                    cell.worst.max(metric[i])
                 };
-                (true, note)
+                if !spec.allow_saturation && saturated.is_some_and(|s| s[i] > 0.0) {
+                    Outcome::Saturation
+                } else if metric[i] <= spec.threshold {
+                    Outcome::Pass
+                } else {
+                    Outcome::Metric
+                }
             }
+            Some("diverged") => Outcome::Diverged,
+            _ => Outcome::Error,
         };
-        rows.push(FrontierRow {
-            group,
-            demand: d.0,
-            supply: least,
-            supply_values_tested: by_supply.len(),
-            cases,
-            monotone,
-            note,
-        });
+        cell.outcome = cell.outcome.max(case);
     }
-    Ok(rows)
+    Ok(rows
+        .into_iter()
+        .map(|((group, d), cells)| row(group, d.0, cells.into_values().collect(), spec))
+        .collect())
 }
 
-/// Writes a table of text cells (the printed frontier) as CSV or Parquet.
-pub fn write_string_table(
-    path: &std::path::Path,
-    header: &[String],
-    rows: &[Vec<String>],
-    format: armsweep_study::TableFormat,
-) -> Result<(), ReportError> {
-    use std::sync::Arc;
-    let fields: Vec<arrow::datatypes::Field> = header
+fn row(group: Vec<String>, demand: f64, cells: Vec<SupplyCell>, spec: &MatchSpec) -> BandRow {
+    let cases = cells.iter().map(|c| c.cases).sum();
+    // Runs of consecutive passing cells, as index ranges.
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for (i, c) in cells.iter().enumerate() {
+        if c.outcome == Outcome::Pass {
+            match runs.last_mut() {
+                Some((_, end)) if *end + 1 == i => *end = i,
+                _ => runs.push((i, i)),
+            }
+        }
+    }
+    let intervals = runs
         .iter()
-        .map(|h| arrow::datatypes::Field::new(h, arrow::datatypes::DataType::Utf8, false))
+        .map(|&(a, b)| (cells[a].supply, cells[b].supply))
         .collect();
-    let cols: Vec<arrow::array::ArrayRef> = (0..header.len())
-        .map(|c| {
-            Arc::new(arrow::array::StringArray::from_iter_values(
-                rows.iter().map(|r| r[c].as_str()),
-            )) as arrow::array::ArrayRef
+    // The widest run; the first (lowest) on a tie.
+    let main = runs
+        .iter()
+        .copied()
+        .fold(None, |best: Option<(usize, usize)>, r| match best {
+            Some(b) if b.1 - b.0 >= r.1 - r.0 => Some(b),
+            _ => Some(r),
+        });
+    let band = main.map(|(a, b)| Band {
+        low: cells[a].supply,
+        high: cells[b].supply,
+        low_censored: a == 0,
+        high_censored: b + 1 == cells.len(),
+        fail_below: (a > 0).then(|| cells[a - 1].outcome),
+        fail_above: (b + 1 < cells.len()).then(|| cells[b + 1].outcome),
+    });
+    let best = cells
+        .iter()
+        .filter(|c| c.outcome == Outcome::Pass)
+        .min_by(|x, y| x.worst.total_cmp(&y.worst))
+        .map(|c| (c.supply, c.worst));
+    let note = if band.is_some() {
+        String::new()
+    } else {
+        let mut count: BTreeMap<Outcome, usize> = BTreeMap::new();
+        for c in &cells {
+            *count.entry(c.outcome).or_default() += 1;
+        }
+        let dominant = count
+            .iter()
+            .max_by_key(|(o, n)| (**n, std::cmp::Reverse(**o)))
+            .map(|(o, n)| format!("{} in {n} of {}", o.as_str(), cells.len()))
+            .unwrap_or_default();
+        let seen = cells
+            .iter()
+            .filter(|c| !c.worst.is_nan())
+            .min_by(|x, y| x.worst.total_cmp(&y.worst));
+        match seen {
+            Some(c) => format!(
+                "no supply value passes ({dominant}); best {} = {} at {} = {}",
+                spec.metric,
+                format_number(c.worst),
+                spec.supply,
+                format_number(c.supply)
+            ),
+            None => format!("no supply value passes ({dominant}); no case finished ok"),
+        }
+    };
+    BandRow {
+        group,
+        demand,
+        cells,
+        intervals,
+        band,
+        best,
+        cases,
+        note,
+    }
+}
+
+/// The typed table of bands: snake_case names, numbers as float64, flags
+/// as booleans, empty cells as nulls. `group_names` are the `--by` columns'.
+pub fn bands_batch(rows: &[BandRow], spec: &MatchSpec) -> arrow::record_batch::RecordBatch {
+    use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Array};
+    use arrow::datatypes::{DataType, Field, Schema};
+    use std::sync::Arc;
+    let mut fields = Vec::new();
+    let mut cols: Vec<ArrayRef> = Vec::new();
+    for (g, name) in spec.by.iter().enumerate() {
+        // A numeric `--by` column stays a number.
+        let numbers: Option<Vec<f64>> = rows.iter().map(|r| r.group[g].parse().ok()).collect();
+        match numbers {
+            Some(v) if !v.is_empty() => {
+                fields.push(Field::new(name, DataType::Float64, false));
+                cols.push(Arc::new(Float64Array::from_iter_values(v)));
+            }
+            _ => {
+                fields.push(Field::new(name, DataType::Utf8, false));
+                cols.push(Arc::new(StringArray::from_iter_values(
+                    rows.iter().map(|r| r.group[g].as_str()),
+                )));
+            }
+        }
+    }
+    let num = |name: &str,
+               f: &dyn Fn(&BandRow) -> Option<f64>,
+               fields: &mut Vec<Field>,
+               cols: &mut Vec<ArrayRef>| {
+        fields.push(Field::new(name, DataType::Float64, true));
+        cols.push(Arc::new(Float64Array::from_iter(rows.iter().map(f))));
+    };
+    let flag = |name: &str,
+                f: &dyn Fn(&BandRow) -> Option<bool>,
+                fields: &mut Vec<Field>,
+                cols: &mut Vec<ArrayRef>| {
+        fields.push(Field::new(name, DataType::Boolean, true));
+        cols.push(Arc::new(BooleanArray::from_iter(rows.iter().map(f))));
+    };
+    let text = |name: &str,
+                f: &dyn Fn(&BandRow) -> Option<String>,
+                fields: &mut Vec<Field>,
+                cols: &mut Vec<ArrayRef>| {
+        fields.push(Field::new(name, DataType::Utf8, true));
+        cols.push(Arc::new(StringArray::from_iter(rows.iter().map(f))));
+    };
+    let reason = |o: Option<Outcome>, censored: bool| {
+        Some(if censored {
+            "none".into()
+        } else {
+            o.map_or("none", Outcome::as_str).to_string()
         })
-        .collect();
-    let batch = arrow::record_batch::RecordBatch::try_new(
-        Arc::new(arrow::datatypes::Schema::new(fields)),
-        cols,
-    )
-    .expect("one text column per header cell");
-    Ok(armsweep_study::write_table(path, &batch, format)?)
+    };
+    num(&spec.demand, &|r| Some(r.demand), &mut fields, &mut cols);
+    num(
+        "band_low",
+        &|r| r.band.as_ref().map(|b| b.low),
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "band_high",
+        &|r| r.band.as_ref().map(|b| b.high),
+        &mut fields,
+        &mut cols,
+    );
+    flag(
+        "low_censored",
+        &|r| r.band.as_ref().map(|b| b.low_censored),
+        &mut fields,
+        &mut cols,
+    );
+    flag(
+        "high_censored",
+        &|r| r.band.as_ref().map(|b| b.high_censored),
+        &mut fields,
+        &mut cols,
+    );
+    text(
+        "fail_below",
+        &|r| {
+            r.band
+                .as_ref()
+                .and_then(|b| reason(b.fail_below, b.low_censored))
+        },
+        &mut fields,
+        &mut cols,
+    );
+    text(
+        "fail_above",
+        &|r| {
+            r.band
+                .as_ref()
+                .and_then(|b| reason(b.fail_above, b.high_censored))
+        },
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "ratio_low",
+        &|r| r.band.as_ref().map(|b| b.low / r.demand),
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "ratio_high",
+        &|r| r.band.as_ref().map(|b| b.high / r.demand),
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "best_supply",
+        &|r| r.best.map(|b| b.0),
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "best_metric",
+        &|r| r.best.map(|b| b.1),
+        &mut fields,
+        &mut cols,
+    );
+    text(
+        "intervals",
+        &|r| {
+            Some(
+                r.intervals
+                    .iter()
+                    .map(|(a, b)| format!("{}-{}", format_number(*a), format_number(*b)))
+                    .collect::<Vec<_>>()
+                    .join("; "),
+            )
+        },
+        &mut fields,
+        &mut cols,
+    );
+    fields.push(Field::new("tested", DataType::UInt64, false));
+    cols.push(Arc::new(UInt64Array::from_iter_values(
+        rows.iter().map(|r| r.tested() as u64),
+    )));
+    fields.push(Field::new("cases", DataType::UInt64, false));
+    cols.push(Arc::new(UInt64Array::from_iter_values(
+        rows.iter().map(|r| r.cases as u64),
+    )));
+    text(
+        "note",
+        &|r| (!r.note.is_empty()).then(|| r.note.clone()),
+        &mut fields,
+        &mut cols,
+    );
+    arrow::record_batch::RecordBatch::try_new(Arc::new(Schema::new(fields)), cols)
+        .expect("one column per field")
+}
+
+/// `schemas/bands.md`: the columns of `armsweep match --out` (generated by
+/// `armsweep schema --bands`, checked in CI).
+pub fn bands_markdown() -> String {
+    let rows: [(&str, &str, &str); 16] = [
+        ("<by columns>", "float64 or string", "the `--by` values of the row (numbers stay numbers), one column each, named as in the results"),
+        ("<demand column>", "float64", "the demand value of the row, e.g. `trajectory_omega` [rad/s]"),
+        ("band_low", "float64, nullable", "lowest supply of the main band (the widest run of consecutive tested supplies that pass); null when none passes"),
+        ("band_high", "float64, nullable", "highest supply of the main band"),
+        ("low_censored", "bool, nullable", "band_low is the lowest supply tested: the true edge lies below the study's range"),
+        ("high_censored", "bool, nullable", "band_high is the highest supply tested: the true edge lies above the study's range"),
+        ("fail_below", "string, nullable", "why the tested supply just below the band fails: saturation, metric, diverged, error; none when censored"),
+        ("fail_above", "string, nullable", "why the tested supply just above the band fails; none when censored"),
+        ("ratio_low", "float64, nullable", "band_low / demand"),
+        ("ratio_high", "float64, nullable", "band_high / demand"),
+        ("best_supply", "float64, nullable", "the passing supply with the smallest metric"),
+        ("best_metric", "float64, nullable", "that metric (the worst of the cell's cases)"),
+        ("intervals", "string", "every passing interval, low-high, separated by `; `"),
+        ("tested", "uint64", "distinct supply values with cases for this row"),
+        ("cases", "uint64", "cases behind the row"),
+        ("note", "string, nullable", "when nothing passes: the dominant failure and the best metric seen"),
+    ];
+    let mut out = String::from(
+        "# Band columns\n\nGenerated by `armsweep schema --bands`; do not edit. One row per (`--by` group, demand value) of\n`armsweep match --out FILE.csv|FILE.parquet`. A cell (group, demand, supply) passes when all its cases\nfinish ok, meet `metric <= threshold` and never saturate (unless `--allow-saturation`); a failing cell's\nreason is its worst case's, in the order error, diverged, saturation, metric.\n\n| column | type | meaning |\n|---|---|---|\n",
+    );
+    for (name, ty, meaning) in rows {
+        out.push_str(&format!("| `{name}` | {ty} | {meaning} |\n"));
+    }
+    out
 }

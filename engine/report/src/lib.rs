@@ -5,10 +5,12 @@
 //!   columns, with units from the Parquet metadata.
 //! - [`report`]: figures (SVG and PNG, via plotters) and markdown tables of a
 //!   metric against a parameter, one line per group.
-//! - [`frontier`]: actuator-bandwidth matching (`armsweep match`).
+//! - [`frontier`]: actuator-bandwidth matching as feasible bands
+//!   (`armsweep match`), and [`bandplot`] its feasibility map and band plot.
 //!
 //! Errors are [`ReportError`]s; nothing here prints.
 
+pub mod bandplot;
 mod error;
 pub mod frontier;
 pub mod plot;
