@@ -87,6 +87,7 @@ fn synthetic(dir: &Path) {
         rows: Some(rows.len() as u64),
         started: 0,
         finished: Some(0),
+        shard: armsweep_study::Shard::WHOLE,
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }
@@ -140,6 +141,7 @@ fn drawn(dir: &Path, rows: &[(f64, &str)]) {
         rows: Some(out.len() as u64),
         started: 0,
         finished: Some(0),
+        shard: armsweep_study::Shard::WHOLE,
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }

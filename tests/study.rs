@@ -673,7 +673,7 @@ fn ctrl_c_says_how_to_resume_and_the_resume_completes() {
     assert!(kill.success());
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert_eq!(o.status.code(), Some(75), "{err}");
     assert!(
         err.contains("interrupted") && err.contains("--resume"),
         "{err}"

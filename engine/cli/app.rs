@@ -14,6 +14,8 @@ pub enum CliError {
     Runtime(String),
     /// Stop without a message (e.g. stdout closed by `| head`).
     Quiet,
+    /// Stop with this exit code; the message has been printed already.
+    Exit(i32),
 }
 
 impl From<ParamError> for CliError {
@@ -28,13 +30,14 @@ impl CliError {
             CliError::Input(_) => 2,
             CliError::Runtime(_) => 1,
             CliError::Quiet => 0,
+            CliError::Exit(code) => *code,
         }
     }
 
     pub fn message(&self) -> &str {
         match self {
             CliError::Input(m) | CliError::Runtime(m) => m,
-            CliError::Quiet => "",
+            CliError::Quiet | CliError::Exit(_) => "",
         }
     }
 }
@@ -60,7 +63,9 @@ Exit codes:
   1    a failure while working (disk full, an I/O error on a usable path)
   2    bad input: arguments, --set values, study files, or an output path
        that cannot be used (a missing folder, a file where a folder is needed)
-  130  interrupted by Ctrl-C (`run` prints the --resume line that continues it)";
+  75   interrupted by SIGTERM or Ctrl-C: `run` finished the chunks in flight (or
+       abandoned them after --grace), kept every whole part, and printed the
+       --resume line that continues it";
 
 #[derive(Parser, Debug)]
 #[command(name = "armsweep", version, about = ABOUT, after_help = EXAMPLES)]
@@ -177,6 +182,31 @@ pub enum Command {
         /// No progress output or summary.
         #[arg(long)]
         quiet: bool,
+        /// Run only shard I of N (0-based): chunk k belongs to shard k mod N, so any
+        /// layout gives the same rows. Shards write into one folder, each with its own
+        /// manifest. `auto` takes I and N from SLURM_ARRAY_TASK_ID / _COUNT (/ _MIN).
+        #[arg(long, value_name = "I/N|auto")]
+        shard: Option<String>,
+        /// On SIGTERM or Ctrl-C: seconds to let the chunks in flight finish before
+        /// abandoning them (a second signal stops at once). Then exit 75: resume me.
+        #[arg(long, value_name = "SECONDS", default_value_t = 60)]
+        grace: u64,
+    },
+    /// How far a results folder is: cases done per shard, status counts, missing chunks.
+    ///
+    /// Reads the folder's manifests (a whole run's, or every shard's) and validates each
+    /// part (its footer reads; its row count fits its chunk). Exit code 0 when every
+    /// chunk of the study is present and valid, 1 while it is incomplete (or a part is
+    /// invalid), 2 for a folder that is not a study's results.
+    #[command(
+        after_help = "Examples:\n  armsweep status results/matching\n  armsweep status results/big --json"
+    )]
+    Status {
+        /// The results folder.
+        dir: PathBuf,
+        /// Print one JSON object instead of the summary.
+        #[arg(long)]
+        json: bool,
     },
     /// Print the JSON Schema of study files (or, with --results, the results columns).
     ///
@@ -368,6 +398,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             mix,
         } => bench(threads, cases, &robot, &mix),
         Command::Expand { file, count, out } => study::expand(&file, count, out.as_deref()),
+        Command::Status { dir, json } => study::status(&dir, json),
         Command::Run {
             file,
             out,
@@ -375,7 +406,16 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             resume,
             force,
             quiet,
-        } => study::run(&file, out, threads, resume, force, quiet),
+            shard,
+            grace,
+        } => study::run(
+            &file,
+            out,
+            threads,
+            (resume, force, quiet),
+            shard.as_deref(),
+            grace,
+        ),
     }
 }
 

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::progress::Shown;
 use crate::CliError;
-use armsweep_study::{human_duration, CaseError, RunOptions, Study, TableFormat};
+use armsweep_study::{human_duration, CaseError, RunOptions, Shard, Study, TableFormat};
 
 fn load(file: &Path) -> Result<Study, CliError> {
     armsweep_study::load(file).map_err(|e| CliError::Input(e.to_string()))
@@ -40,6 +40,11 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
         None => None,
     };
     let s = load(file)?;
+    if count && s.filters.is_empty() {
+        // Without `where` filters every case of the product is kept.
+        println!("{}", s.total().expect("a loaded study has a size"));
+        return Ok(());
+    }
     if count {
         let mut kept = 0u64;
         for id in 0..s.total().expect("a loaded study has a size") {
@@ -65,35 +70,119 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
     w.flush().map_err(write_err)
 }
 
+/// Exit code of a run stopped by a signal: "interrupted, resume me".
+pub const EXIT_INTERRUPTED: i32 = 75;
+
+/// `--shard I/N` or `auto` (from Slurm's array variables).
+pub fn parse_shard(arg: Option<&str>) -> Result<Shard, CliError> {
+    let Some(arg) = arg else {
+        return Ok(Shard::WHOLE);
+    };
+    let bad = |why: String| CliError::Input(format!("--shard {arg}: {why}"));
+    let (index, count) = if arg == "auto" {
+        let var = |name: &str| {
+            std::env::var(name).ok().map(|v| {
+                v.trim()
+                    .parse::<u64>()
+                    .map_err(|_| bad(format!("{name} = `{v}` is not a whole number")))
+            })
+        };
+        let id = var("SLURM_ARRAY_TASK_ID").transpose()?.ok_or_else(|| {
+            bad(
+                "not inside a Slurm job array (SLURM_ARRAY_TASK_ID is unset); give --shard I/N"
+                    .into(),
+            )
+        })?;
+        let count = var("SLURM_ARRAY_TASK_COUNT")
+            .transpose()?
+            .ok_or_else(|| bad("SLURM_ARRAY_TASK_COUNT is unset".into()))?;
+        let min = var("SLURM_ARRAY_TASK_MIN").transpose()?.unwrap_or(0);
+        (
+            id.checked_sub(min).ok_or_else(|| {
+                bad(format!(
+                    "task id {id} is below SLURM_ARRAY_TASK_MIN = {min}"
+                ))
+            })?,
+            count,
+        )
+    } else {
+        let (i, n) = arg
+            .split_once('/')
+            .ok_or_else(|| bad("write I/N, e.g. --shard 0/8, or --shard auto".into()))?;
+        let num = |x: &str| {
+            x.trim()
+                .parse::<u64>()
+                .map_err(|_| bad(format!("`{x}` is not a whole number")))
+        };
+        (num(i)?, num(n)?)
+    };
+    if count == 0 || index >= count {
+        return Err(bad(format!("shard {index} of {count}: need 0 <= I < N")));
+    }
+    Ok(Shard { index, count })
+}
+
 pub fn run(
     file: &Path,
     out: Option<PathBuf>,
     threads: Option<usize>,
-    resume: bool,
-    force: bool,
-    quiet: bool,
+    (resume, force, quiet): (bool, bool, bool),
+    shard: Option<&str>,
+    grace: u64,
 ) -> Result<(), CliError> {
+    let shard = parse_shard(shard)?;
     let s = load(file)?;
     let out_dir = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
     crate::app::usable_output_dir(&out_dir)?;
     let threads = crate::threads_or_all(threads);
-    // Ctrl-C: finished parts are on disk and a part in progress is a
-    // temporary file, so the run can be continued; say how.
     let resume_line = format!(
-        "armsweep run {} --out {} --resume",
+        "armsweep run {} --out {}{} --resume",
         file.display(),
-        out_dir.display()
+        out_dir.display(),
+        if shard.count > 1 {
+            format!(" --shard {}/{}", shard.index, shard.count)
+        } else {
+            String::new()
+        }
     );
-    let _ = ctrlc::set_handler(move || {
-        eprintln!("\ninterrupted: every finished part is kept; continue with\n  {resume_line}");
-        std::process::exit(130);
-    });
+    // SIGTERM or Ctrl-C: stop taking chunks and let those in flight finish
+    // for `grace` seconds; a second signal, or the end of the grace period,
+    // abandons them (their temporary files are removed). Finished parts are
+    // whole files, so the run resumes exactly where it stopped.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        let dir = out_dir.clone();
+        let line = resume_line.clone();
+        let _ = ctrlc::set_handler(move || {
+            use std::sync::atomic::Ordering;
+            let abandon = {
+                let dir = dir.clone();
+                let line = line.clone();
+                move |why: &str| {
+                    armsweep_study::remove_own_temporaries(&dir);
+                    eprintln!("\ninterrupted ({why}): every finished part is kept; continue with\n  {line}");
+                    std::process::exit(EXIT_INTERRUPTED);
+                }
+            };
+            if stop.swap(true, Ordering::SeqCst) {
+                abandon("second signal");
+            }
+            eprintln!("\nstopping: no new chunks; the chunks in flight get {grace} s to finish (a second signal stops at once)");
+            std::thread::spawn(move || {
+                std::thread::sleep(std::time::Duration::from_secs(grace));
+                abandon("grace period over");
+            });
+        });
+    }
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         threads,
         resume,
         force,
         calibrate: !quiet,
+        shard,
+        stop: Some(stop),
     };
     let summary = armsweep_study::run(&s, &opts, &Shown::new(quiet)).map_err(|e| {
         if e.is_input() {
@@ -102,6 +191,13 @@ pub fn run(
             CliError::Runtime(e.to_string())
         }
     })?;
+    if summary.interrupted {
+        eprintln!(
+            "interrupted: {} cases ran, every finished part is kept; continue with\n  {resume_line}",
+            summary.ran
+        );
+        return Err(CliError::Exit(EXIT_INTERRUPTED));
+    }
     if !quiet {
         let secs = summary.wall.as_secs_f64();
         let c = summary.counts;
@@ -143,4 +239,113 @@ pub fn run(
         eprintln!("       or: python -c \"import polars as pl; print(pl.read_parquet('{}/part-*.parquet'))\"", out_dir.display());
     }
     Ok(())
+}
+
+/// `armsweep status DIR [--json]`.
+pub fn status(dir: &Path, json: bool) -> Result<(), CliError> {
+    let st = armsweep_study::folder_status(dir).map_err(|e| CliError::Input(e.to_string()))?;
+    let ranges = |r: &[(u64, u64)]| -> Vec<String> {
+        r.iter()
+            .map(|(a, b)| {
+                if a == b {
+                    a.to_string()
+                } else {
+                    format!("{a}-{b}")
+                }
+            })
+            .collect()
+    };
+    let done: u64 = st.shards.iter().map(|s| s.chunks_done).sum();
+    let cases: u64 = st.shards.iter().map(|s| s.cases_done).sum();
+    if json {
+        let shards: Vec<serde_json::Value> = st
+            .shards
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "shard": s.shard.map(|x| format!("{}/{}", x.index, x.count)),
+                    "chunks": s.chunks,
+                    "chunks_done": s.chunks_done,
+                    "cases_done": s.cases_done,
+                    "ok": s.ok,
+                    "diverged": s.diverged,
+                    "error": s.error,
+                    "missing_chunks": ranges(&s.missing),
+                    "finished": s.finished,
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "study": st.study_name,
+                "total_cases": st.total_cases,
+                "chunk_size": st.chunk_size,
+                "chunks": st.chunks,
+                "chunks_done": done,
+                "cases_done": cases,
+                "complete": st.complete(),
+                "shards": shards,
+                "invalid_parts": st.invalid.iter().map(|(n, w)| serde_json::json!({"part": n, "why": w})).collect::<Vec<_>>(),
+                "newest_activity_unix": st.newest_activity,
+            }))
+            .expect("JSON of plain data")
+        );
+    } else {
+        println!(
+            "study `{}`: {} cases in {} chunks of {}; {} of {} chunks done ({} cases){}",
+            st.study_name,
+            st.total_cases,
+            st.chunks,
+            st.chunk_size,
+            done,
+            st.chunks,
+            cases,
+            if st.complete() { ", complete" } else { "" }
+        );
+        for s in &st.shards {
+            let name = s.shard.map_or("whole run".to_string(), |x| {
+                format!("shard {}/{}", x.index, x.count)
+            });
+            let missing = ranges(&s.missing);
+            println!(
+                "  {name}: {}/{} chunks, {} cases (ok {}, diverged {}, error {}){}{}",
+                s.chunks_done,
+                s.chunks,
+                s.cases_done,
+                s.ok,
+                s.diverged,
+                s.error,
+                if s.finished { ", finished" } else { "" },
+                if missing.is_empty() {
+                    String::new()
+                } else {
+                    let shown: Vec<&String> = missing.iter().take(8).collect();
+                    format!(
+                        "; missing chunks {}{}",
+                        shown
+                            .iter()
+                            .map(|s| s.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        if missing.len() > 8 {
+                            format!(" and {} more", missing.len() - 8)
+                        } else {
+                            String::new()
+                        }
+                    )
+                }
+            );
+        }
+        for (name, why) in &st.invalid {
+            println!("  invalid part {name}: {why}");
+        }
+        let age = armsweep_study::now().saturating_sub(st.newest_activity);
+        println!("newest activity {} ago", human_duration(age as f64));
+    }
+    if st.complete() {
+        Ok(())
+    } else {
+        Err(CliError::Exit(1))
+    }
 }

@@ -71,9 +71,11 @@ impl ResultsTable {
     /// Reads every `part-*.parquet` of `dir` (and the manifest's study name).
     pub fn load(dir: &Path) -> Result<Self, ReportError> {
         let manifest = dir.join(MANIFEST_FILE);
-        let m = std::fs::read_to_string(&manifest)
-            .ok()
-            .and_then(|t| serde_json::from_str::<Manifest>(&t).ok())
+        // A whole run's manifest, or the shards' (any one names the study).
+        let manifests = armsweep_study::read_manifests(dir);
+        let m: Manifest = manifests
+            .first()
+            .cloned()
             .ok_or_else(|| ReportError::NotResults {
                 dir: dir.to_path_buf(),
                 manifest: manifest.clone(),
@@ -99,7 +101,8 @@ impl ResultsTable {
             Err(_) => None,
         };
         let parts_expected = m.total_cases.div_ceil(m.chunk_size.max(1));
-        let incomplete = (m.finished.is_none() || (parts.len() as u64) < parts_expected).then(|| {
+        let unfinished = manifests.iter().any(|m| m.finished.is_none());
+        let incomplete = (unfinished || (parts.len() as u64) < parts_expected).then(|| {
             let missing = parts_expected.saturating_sub(parts.len() as u64);
             format!(
                 "incomplete results: {} of {} parts are present (up to {} cases missing); finish the run with `armsweep run STUDY --out {} --resume`",

@@ -23,6 +23,7 @@ mod results;
 pub mod robots;
 mod runner;
 pub mod schema;
+mod status;
 mod trace;
 
 pub use file::{
@@ -35,10 +36,12 @@ pub use output::{
     write_text, TableFormat, WriteError,
 };
 pub use results::{
-    now, Manifest, ResultRow, Results, MANIFEST_FILE, SCHEMA_VERSION, STUDY_COPY_FILE,
+    is_manifest_file, now, Manifest, ResultRow, Results, Shard, MANIFEST_FILE, SCHEMA_VERSION,
+    STUDY_COPY_FILE,
 };
 pub use runner::{
-    chunk_size, execute, human_duration, run, run_one, Progress, RunError, RunOptions, RunPlan,
-    RunSummary, Silent, StatusCounts, Workspaces,
+    chunk_size, execute, human_duration, read_manifests, remove_own_temporaries, run, run_one,
+    Progress, RunError, RunOptions, RunPlan, RunSummary, Silent, StatusCounts, Workspaces,
 };
+pub use status::{folder_status, FolderStatus, ShardStatus, StatusError};
 pub use trace::Trace;

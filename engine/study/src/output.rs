@@ -73,7 +73,20 @@ pub fn temporary_sibling(path: &Path) -> PathBuf {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
+    path.with_file_name(format!(".{name}.tmp-{}-{}", std::process::id(), unique()))
+}
+
+/// A number that differs between calls and between processes started at the
+/// same moment on different hosts (temporary names of concurrent shards on a
+/// shared filesystem must not collide).
+fn unique() -> u64 {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.subsec_nanos() as u64)
+        .unwrap_or(0);
+    (nanos << 16) ^ COUNTER.fetch_add(1, Ordering::Relaxed)
 }
 
 /// A temporary sibling of `path` that keeps its extension
@@ -83,7 +96,7 @@ pub fn temporary_sibling_keeping_extension(path: &Path) -> PathBuf {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".tmp-{}-{name}", std::process::id()))
+    path.with_file_name(format!(".tmp-{}-{}-{name}", std::process::id(), unique()))
 }
 
 /// Finishes a file written at `tmp` by someone else: syncs it to disk and

@@ -21,15 +21,17 @@ use armsweep_core::{
 use crate::file::Study;
 use crate::output::{write_atomically, WriteError};
 use crate::results::{
-    now, Manifest, ResultRow, Results, MANIFEST_FILE, SCHEMA_VERSION, STUDY_COPY_FILE,
+    is_manifest_file, now, Manifest, ResultRow, Results, Shard, SCHEMA_VERSION, STUDY_COPY_FILE,
 };
 
 /// Cases per part file for a study of `total` cases: a power of two near
-/// `total / 1024`, between 64 and 4096 (so a study has at most ~2,500 parts
-/// and enough chunks to keep every thread busy). Derived from the study alone,
-/// so a resumed run finds the same layout.
+/// `total / 1024`, between 64 and 65,536. A study of up to 1.3 billion cases
+/// thus makes at most about 20,000 parts (10^9 cases: 15,259 parts of
+/// 65,536), and small studies still have enough chunks to keep every thread
+/// and shard busy. Derived from the study alone; a resumed run reuses the
+/// layout its folder's manifests record.
 pub fn chunk_size(total: u64) -> u64 {
-    (total / 1024).next_power_of_two().clamp(64, 4096)
+    (total / 1024).next_power_of_two().clamp(64, 65_536)
 }
 
 /// How to run a study.
@@ -44,6 +46,12 @@ pub struct RunOptions {
     pub force: bool,
     /// Time a few cases first so that [`RunPlan::estimate_seconds`] is known.
     pub calibrate: bool,
+    /// The share of the chunks to run ([`Shard::WHOLE`] for all of them).
+    pub shard: Shard,
+    /// Set from outside (a signal handler) to stop taking chunks: chunks in
+    /// flight finish, the manifest is written, and the run returns with
+    /// [`RunSummary::interrupted`].
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// What a run is about to do, given to [`Progress::start`].
@@ -102,6 +110,14 @@ pub enum RunError {
     },
     #[error("{} already holds results of this study: add --resume to continue it, or --force to start again", dir.display())]
     AlreadyThere { dir: PathBuf },
+    #[error("{} holds shards of a run split {theirs} ways; this run is split {ours} ways, and chunks would be owned twice: use --shard I/{theirs}, or another --out", dir.display())]
+    OtherShardCount {
+        dir: PathBuf,
+        theirs: u64,
+        ours: u64,
+    },
+    #[error("--force with --shard would delete other shards' parts in {}: empty the folder first, or choose another --out", dir.display())]
+    ForceWithShard { dir: PathBuf },
     #[error("{} holds results in column layout {theirs}; this armsweep writes layout {ours}, and one folder cannot mix them: rerun with --force (recomputes every case) or choose another --out", dir.display())]
     OtherSchema {
         dir: PathBuf,
@@ -139,6 +155,8 @@ impl RunError {
                 | RunError::AlreadyThere { .. }
                 | RunError::NotEmpty { .. }
                 | RunError::OtherSchema { .. }
+                | RunError::OtherShardCount { .. }
+                | RunError::ForceWithShard { .. }
         )
     }
 }
@@ -157,6 +175,8 @@ pub struct RunSummary {
     pub amplifying: u64,
     /// Cases this run simulated whose trajectory frequency is above pi/T.
     pub undersampled: u64,
+    /// The run was stopped (a signal) before all its chunks ran: resume it.
+    pub interrupted: bool,
     pub wall: Duration,
 }
 
@@ -254,76 +274,144 @@ fn part_name(chunk: u64) -> String {
 
 /// Prepares the output folder: refuses another study's results, cleans
 /// temporary files, and returns the chunks already done.
-fn prepare(study: &Study, opts: &RunOptions, total_chunks: u64) -> Result<BTreeSet<u64>, RunError> {
+/// The manifests in `dir` (a whole run's and every shard's).
+pub fn read_manifests(dir: &Path) -> Vec<Manifest> {
+    let mut out = Vec::new();
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        let mut names: Vec<String> = entries
+            .flatten()
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| is_manifest_file(n))
+            .collect();
+        names.sort();
+        for n in names {
+            if let Some(m) = std::fs::read_to_string(dir.join(&n))
+                .ok()
+                .and_then(|t| serde_json::from_str::<Manifest>(&t).ok())
+            {
+                out.push(m);
+            }
+        }
+    }
+    out
+}
+
+/// The chunk number of a part file or of a part's temporary file.
+fn part_chunk(name: &str) -> Option<(u64, bool)> {
+    if let Some(rest) = name.strip_prefix(".part-") {
+        return rest.split('.').next()?.parse().ok().map(|k| (k, true));
+    }
+    name.strip_prefix("part-")
+        .and_then(|s| s.strip_suffix(".parquet"))
+        .and_then(|s| s.parse().ok())
+        .map(|k| (k, false))
+}
+
+/// Prepares the output folder: refuses another study's results or another
+/// shard layout, cleans this shard's temporary files, and returns the chunk
+/// size and this shard's chunks already done.
+fn prepare(study: &Study, opts: &RunOptions, total: u64) -> Result<(u64, BTreeSet<u64>), RunError> {
     let dir = &opts.out_dir;
-    let manifest_path = dir.join(MANIFEST_FILE);
     let io = |e: std::io::Error| RunError::Io {
         path: dir.clone(),
         source: e,
     };
+    let mut chunk = chunk_size(total);
     if dir.exists() {
-        let existing: Option<Manifest> = std::fs::read_to_string(&manifest_path)
-            .ok()
-            .and_then(|t| serde_json::from_str(&t).ok());
-        let has_files = std::fs::read_dir(dir).map_err(io)?.next().is_some();
-        match existing {
-            _ if opts.force => {
-                for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
-                    let name = e.file_name().to_string_lossy().into_owned();
-                    if name.starts_with("part-")
-                        || name.starts_with(".part-")
-                        || name == MANIFEST_FILE
-                        || name == STUDY_COPY_FILE
-                    {
-                        std::fs::remove_file(e.path()).map_err(io)?;
-                    }
+        let existing = read_manifests(dir);
+        // Files that are not armsweep's own (parts, side files, temporaries of
+        // a run that may be starting beside this one).
+        let foreign_files = std::fs::read_dir(dir).map_err(io)?.flatten().any(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            !(n.starts_with("part-") || n.starts_with('.') || n.starts_with('_'))
+        });
+        if opts.force {
+            if opts.shard.count > 1 {
+                return Err(RunError::ForceWithShard { dir: dir.clone() });
+            }
+            for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
+                let name = e.file_name().to_string_lossy().into_owned();
+                if name.starts_with("part-")
+                    || name.starts_with(".part-")
+                    || is_manifest_file(&name)
+                    || name == STUDY_COPY_FILE
+                {
+                    std::fs::remove_file(e.path()).map_err(io)?;
                 }
             }
-            Some(m) if m.study_hash != study.hash => {
+        } else if let Some(m) = existing.first() {
+            if let Some(m) = existing.iter().find(|m| m.study_hash != study.hash) {
                 return Err(RunError::ForeignResults {
                     dir: dir.clone(),
                     same_name: m.study_name == study.name,
-                    their_name: m.study_name,
-                    their_hash: m.study_hash,
+                    their_name: m.study_name.clone(),
+                    their_hash: m.study_hash.clone(),
                     our_hash: study.hash.clone(),
                     resume: opts.resume,
-                })
+                });
             }
-            Some(_) if !opts.resume => return Err(RunError::AlreadyThere { dir: dir.clone() }),
-            Some(m) if m.schema_version != SCHEMA_VERSION => {
+            if let Some(m) = existing.iter().find(|m| m.schema_version != SCHEMA_VERSION) {
                 return Err(RunError::OtherSchema {
                     dir: dir.clone(),
                     theirs: m.schema_version,
                     ours: SCHEMA_VERSION,
-                })
+                });
             }
-            None if has_files && !opts.resume => {
-                return Err(RunError::NotEmpty { dir: dir.clone() })
+            if let Some(m) = existing
+                .iter()
+                .find(|m| m.shard.count > 1 && m.shard.count != opts.shard.count)
+            {
+                return Err(RunError::OtherShardCount {
+                    dir: dir.clone(),
+                    theirs: m.shard.count,
+                    ours: opts.shard.count,
+                });
+            }
+            // This shard's own earlier run (or, for a whole run, any run).
+            let ours = existing.iter().any(|e| e.shard == opts.shard);
+            if !opts.resume && (ours || opts.shard.count == 1) {
+                return Err(RunError::AlreadyThere { dir: dir.clone() });
+            }
+            // Keep the layout the folder was written with.
+            chunk = m.chunk_size;
+        } else if foreign_files && !opts.resume {
+            return Err(RunError::NotEmpty { dir: dir.clone() });
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let total_chunks = total.div_ceil(chunk);
+    let mut done = BTreeSet::new();
+    for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        match part_chunk(&name) {
+            // Only this shard's temporaries: another shard may be writing its own.
+            Some((k, true)) if opts.shard.owns(k) => std::fs::remove_file(e.path()).map_err(io)?,
+            Some((k, false)) if k < total_chunks && opts.shard.owns(k) => {
+                done.insert(k);
             }
             _ => {}
         }
     }
-    std::fs::create_dir_all(dir).map_err(io)?;
-    let mut done = BTreeSet::new();
-    for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        if name.starts_with(".part-") {
-            std::fs::remove_file(e.path()).map_err(io)?;
-        } else if let Some(k) = name
-            .strip_prefix("part-")
-            .and_then(|s| s.strip_suffix(".parquet"))
-            .and_then(|s| s.parse::<u64>().ok())
-        {
-            if k < total_chunks {
-                done.insert(k);
+    Ok((chunk, done))
+}
+
+/// Removes this process's temporary part files from `dir` (chunks abandoned
+/// when a grace period ran out). Parts are written under a name that starts
+/// with `.part-` and ends with this process's id, then renamed.
+pub fn remove_own_temporaries(dir: &Path) {
+    let mine = format!(".tmp-{}-", std::process::id());
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with(".part-") && name.contains(&mine) {
+                let _ = std::fs::remove_file(e.path());
             }
         }
     }
-    Ok(done)
 }
 
 fn write_manifest(dir: &Path, m: &Manifest) -> Result<(), WriteError> {
-    let path = dir.join(MANIFEST_FILE);
+    let path = dir.join(m.shard.manifest_file());
     let text = serde_json::to_string_pretty(m).expect("a manifest is plain data");
     write_atomically(&path, |f| {
         f.write_all(text.as_bytes())
@@ -338,10 +426,11 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<RunSummary, RunError> {
     let total = study.total().expect("a loaded study has a size");
-    let chunk = chunk_size(total);
+    let (chunk, done) = prepare(study, opts, total)?;
     let total_chunks = total.div_ceil(chunk);
-    let done = prepare(study, opts, total_chunks)?;
-    let pending: Vec<u64> = (0..total_chunks).filter(|k| !done.contains(k)).collect();
+    let pending: Vec<u64> = (0..total_chunks)
+        .filter(|k| opts.shard.owns(*k) && !done.contains(k))
+        .collect();
     let started = now();
     let mut manifest = Manifest {
         armsweep_version: env!("CARGO_PKG_VERSION").into(),
@@ -354,6 +443,7 @@ pub fn run(
         rows: None,
         started,
         finished: None,
+        shard: opts.shard,
     };
     write_manifest(&opts.out_dir, &manifest)?;
     let copy = opts.out_dir.join(STUDY_COPY_FILE);
@@ -422,6 +512,10 @@ pub fn run(
             pending
                 .par_iter()
                 .for_each_init(Workspaces::default, |ws, &k| {
+                    // After a stop request no new chunk starts.
+                    if opts.stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst)) {
+                        return;
+                    }
                     let mut part = Vec::new();
                     for id in k * chunk..((k + 1) * chunk).min(total) {
                         if let Some(row) = run_one(study, id, ws, &cache) {
@@ -461,19 +555,23 @@ pub fn run(
         path: opts.out_dir.clone(),
         source: e,
     };
+    // This shard's parts (all of them for a whole run).
     let mut parts: Vec<String> = std::fs::read_dir(&opts.out_dir)
         .map_err(io)?
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with("part-") && n.ends_with(".parquet"))
+        .filter(|n| matches!(part_chunk(n), Some((k, false)) if opts.shard.owns(k)))
         .collect();
     parts.sort();
     let rows = count_rows(&opts.out_dir, &parts)?;
+    let owned = (0..total_chunks).filter(|k| opts.shard.owns(*k)).count();
+    let interrupted = parts.len() < owned;
     manifest.parts = parts;
     manifest.rows = Some(rows);
-    manifest.finished = Some(now());
+    manifest.finished = (!interrupted).then(now);
     write_manifest(&opts.out_dir, &manifest)?;
     Ok(RunSummary {
+        interrupted,
         rows,
         ran: ran.load(Ordering::Relaxed),
         skipped_done: total - pending_cases,

@@ -11,6 +11,46 @@ pub const STUDY_COPY_FILE: &str = "_study.toml";
 
 use serde::{Deserialize, Serialize};
 
+/// Which share of a study's chunks a run takes: chunk k belongs to shard
+/// `k mod count`. A single-machine run is shard 0 of 1.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: u64,
+    pub count: u64,
+}
+
+impl Shard {
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Whether chunk `k` is this shard's.
+    pub fn owns(&self, k: u64) -> bool {
+        k % self.count == self.index
+    }
+
+    /// The manifest's file name: `_manifest.json` for a whole run,
+    /// `_manifest.shard-IIII-of-NNNN.json` for a shard (so that concurrent
+    /// shards never write the same file).
+    pub fn manifest_file(&self) -> String {
+        if self.count == 1 {
+            MANIFEST_FILE.to_string()
+        } else {
+            format!(
+                "_manifest.shard-{:04}-of-{:04}.json",
+                self.index, self.count
+            )
+        }
+    }
+}
+
+fn whole() -> Shard {
+    Shard::WHOLE
+}
+
+/// Whether `name` is a manifest file (a whole run's or a shard's).
+pub fn is_manifest_file(name: &str) -> bool {
+    name == MANIFEST_FILE || (name.starts_with("_manifest.shard-") && name.ends_with(".json"))
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Manifest {
     pub armsweep_version: String,
@@ -28,6 +68,9 @@ pub struct Manifest {
     /// Unix time [s].
     pub started: u64,
     pub finished: Option<u64>,
+    /// The share of the chunks this manifest's run takes.
+    #[serde(default = "whole")]
+    pub shard: Shard,
 }
 
 pub fn now() -> u64 {

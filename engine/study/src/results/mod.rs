@@ -5,4 +5,4 @@ mod columns;
 mod manifest;
 
 pub use columns::{ResultRow, Results, SCHEMA_VERSION};
-pub use manifest::{now, Manifest, MANIFEST_FILE, STUDY_COPY_FILE};
+pub use manifest::{is_manifest_file, now, Manifest, Shard, MANIFEST_FILE, STUDY_COPY_FILE};

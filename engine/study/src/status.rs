@@ -1,0 +1,204 @@
+//! `armsweep status`: how far a results folder is, checked part by part.
+//!
+//! Reads the folder's manifests (a whole run's or every shard's), lists the
+//! parts, and validates each: its footer must read, and its row count must fit
+//! its chunk (equal the chunk's length when the study has no `where`
+//! filter). Status counts come from each part's `status` column alone.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use crate::results::{is_manifest_file, Manifest, Shard, STUDY_COPY_FILE};
+use crate::runner::read_manifests;
+
+/// One shard's progress (the whole study for a single-machine run).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ShardStatus {
+    pub shard: Option<Shard>,
+    pub chunks: u64,
+    pub chunks_done: u64,
+    pub cases_done: u64,
+    pub ok: u64,
+    pub diverged: u64,
+    pub error: u64,
+    /// Missing chunk ids, as inclusive ranges.
+    pub missing: Vec<(u64, u64)>,
+    /// The shard's manifest says its run finished.
+    pub finished: bool,
+}
+
+/// A results folder's state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FolderStatus {
+    pub study_name: String,
+    pub total_cases: u64,
+    pub chunk_size: u64,
+    pub chunks: u64,
+    /// Per shard, in shard order (one entry for a single-machine run).
+    pub shards: Vec<ShardStatus>,
+    /// Parts that fail validation, with the reason.
+    pub invalid: Vec<(String, String)>,
+    /// Newest modification time of a part or manifest [Unix s].
+    pub newest_activity: u64,
+}
+
+impl FolderStatus {
+    /// Every chunk present and valid.
+    pub fn complete(&self) -> bool {
+        self.invalid.is_empty() && self.shards.iter().all(|s| s.chunks_done == s.chunks)
+    }
+}
+
+/// Why a folder has no status.
+#[derive(Debug, thiserror::Error)]
+pub enum StatusError {
+    #[error("{} is not a study's results folder: it holds no _manifest*.json", dir.display())]
+    NotResults { dir: PathBuf },
+    #[error("{}: {source}", dir.display())]
+    Io {
+        dir: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+fn ranges(ids: &[u64]) -> Vec<(u64, u64)> {
+    let mut out: Vec<(u64, u64)> = Vec::new();
+    for &k in ids {
+        match out.last_mut() {
+            Some((_, b)) if *b + 1 == k => *b = k,
+            _ => out.push((k, k)),
+        }
+    }
+    out
+}
+
+/// Counts of `ok`, `diverged`, `error` in a part, and its row count.
+fn read_part(path: &Path) -> Result<(u64, [u64; 3]), String> {
+    use arrow::array::{Array, AsArray};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    use parquet::arrow::ProjectionMask;
+    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let builder = ParquetRecordBatchReaderBuilder::try_new(f)
+        .map_err(|e| format!("unreadable footer: {e}"))?;
+    let rows = builder.metadata().file_metadata().num_rows() as u64;
+    let schema = builder.parquet_schema();
+    let index = (0..schema.num_columns())
+        .find(|i| schema.column(*i).name() == "status")
+        .ok_or("no status column")?;
+    let mask = ProjectionMask::leaves(schema, [index]);
+    let reader = builder
+        .with_projection(mask)
+        .build()
+        .map_err(|e| e.to_string())?;
+    let mut counts = [0u64; 3];
+    for batch in reader {
+        let batch = batch.map_err(|e| format!("unreadable data: {e}"))?;
+        let col = arrow::compute::cast(batch.column(0), &arrow::datatypes::DataType::Utf8)
+            .map_err(|e| e.to_string())?;
+        let col = col.as_string::<i32>();
+        for i in 0..col.len() {
+            match col.value(i) {
+                "ok" => counts[0] += 1,
+                "diverged" => counts[1] += 1,
+                _ => counts[2] += 1,
+            }
+        }
+    }
+    Ok((rows, counts))
+}
+
+/// The state of the results folder `dir`.
+pub fn folder_status(dir: &Path) -> Result<FolderStatus, StatusError> {
+    let io = |source| StatusError::Io {
+        dir: dir.to_path_buf(),
+        source,
+    };
+    let manifests: Vec<Manifest> = read_manifests(dir);
+    let first = manifests.first().ok_or_else(|| StatusError::NotResults {
+        dir: dir.to_path_buf(),
+    })?;
+    let (total, chunk) = (first.total_cases, first.chunk_size.max(1));
+    let chunks = total.div_ceil(chunk);
+    let filtered = std::fs::read_to_string(dir.join(STUDY_COPY_FILE))
+        .ok()
+        .and_then(|t| crate::parse(&dir.join(STUDY_COPY_FILE), &t).ok())
+        .is_none_or(|s| !s.filters.is_empty());
+    let count = manifests.iter().map(|m| m.shard.count).max().unwrap_or(1);
+    let mut newest = 0u64;
+    let mut parts: BTreeMap<u64, (u64, [u64; 3])> = BTreeMap::new();
+    let mut invalid = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let modified = e
+            .metadata()
+            .and_then(|m| m.modified())
+            .ok()
+            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+            .map_or(0, |d| d.as_secs());
+        let Some(k) = name
+            .strip_prefix("part-")
+            .and_then(|s| s.strip_suffix(".parquet"))
+            .and_then(|s| s.parse::<u64>().ok())
+        else {
+            if is_manifest_file(&name) {
+                newest = newest.max(modified);
+            }
+            continue;
+        };
+        newest = newest.max(modified);
+        let expected = (total.saturating_sub(k * chunk)).min(chunk);
+        match read_part(&e.path()) {
+            Err(why) => invalid.push((name, why)),
+            Ok(_) if k >= chunks => invalid.push((
+                name,
+                format!("chunk {k} is beyond the study's {chunks} chunks"),
+            )),
+            Ok((rows, _)) if rows > expected || (!filtered && rows != expected) => invalid.push((
+                name,
+                format!("{rows} rows, but chunk {k} has {expected} cases"),
+            )),
+            Ok(v) => {
+                parts.insert(k, v);
+            }
+        }
+    }
+    invalid.sort();
+    let shards = (0..count)
+        .map(|i| {
+            let shard = Shard { index: i, count };
+            let owned: Vec<u64> = (0..chunks).filter(|k| shard.owns(*k)).collect();
+            let mut st = ShardStatus {
+                shard: (count > 1).then_some(shard),
+                chunks: owned.len() as u64,
+                finished: manifests
+                    .iter()
+                    .any(|m| m.shard == shard && m.finished.is_some()),
+                ..Default::default()
+            };
+            let mut missing = Vec::new();
+            for k in owned {
+                match parts.get(&k) {
+                    Some((rows, [ok, dv, er])) => {
+                        st.chunks_done += 1;
+                        st.cases_done += rows;
+                        st.ok += ok;
+                        st.diverged += dv;
+                        st.error += er;
+                    }
+                    None => missing.push(k),
+                }
+            }
+            st.missing = ranges(&missing);
+            st
+        })
+        .collect();
+    Ok(FolderStatus {
+        study_name: first.study_name.clone(),
+        total_cases: total,
+        chunk_size: chunk,
+        chunks,
+        shards,
+        invalid,
+        newest_activity: newest,
+    })
+}

@@ -1,0 +1,328 @@
+//! Shards, signals and `armsweep status` (issue 11): any shard layout gives
+//! the same rows, shards share one folder, a stopped run resumes with every
+//! case exactly once, and `status` tells complete, incomplete, corrupted and
+//! foreign folders apart.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use common::armsweep;
+
+/// 1,280 short cases: 20 chunks of 64.
+const STUDY: &str = "[study]\nname = \"shards\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 64 }\nmotor.gear_ratio = { start = 10, stop = 60, num = 20 }\n";
+
+fn study(dir: &Path) -> PathBuf {
+    let p = dir.join("study.toml");
+    std::fs::write(&p, STUDY).unwrap();
+    p
+}
+
+/// Every row of a folder, sorted by case id, as text (all columns but the
+/// wall time), for exact comparison.
+fn rows(dir: &Path) -> Vec<String> {
+    let t = armsweep_report::ResultsTable::load(dir).unwrap();
+    let mut out: Vec<(u64, String)> = (0..t.rows)
+        .map(|i| {
+            let id = t.num("case_id").unwrap()[i] as u64;
+            let cells: Vec<String> = t
+                .names
+                .iter()
+                .filter(|n| *n != "wall_time_us")
+                .map(|n| match t.num(n) {
+                    Some(v) => format!("{:?}", v[i].to_bits()),
+                    None => t.column(n).label(i),
+                })
+                .collect();
+            (id, cells.join(","))
+        })
+        .collect();
+    out.sort();
+    out.into_iter().map(|(_, r)| r).collect()
+}
+
+fn run(args: &[&str]) {
+    let o = armsweep(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+#[test]
+fn any_shard_layout_gives_the_single_machine_rows_bit_for_bit() {
+    let d = common::fresh_dir("shards", "layouts");
+    let f = study(&d);
+    let f = f.to_str().unwrap();
+    let whole = d.join("whole");
+    run(&["run", f, "--out", whole.to_str().unwrap(), "--quiet"]);
+    let expected = rows(&whole);
+    assert_eq!(expected.len(), 1280);
+    for n in [1u64, 3, 7] {
+        let out = d.join(format!("n{n}"));
+        // The shards of a layout run at the same time, into one folder.
+        let children: Vec<_> = (0..n)
+            .map(|i| {
+                Command::new(env!("CARGO_BIN_EXE_armsweep"))
+                    .args([
+                        "run",
+                        f,
+                        "--out",
+                        out.to_str().unwrap(),
+                        "--quiet",
+                        "--threads",
+                        "1",
+                    ])
+                    .args(["--shard", &format!("{i}/{n}")])
+                    .stderr(Stdio::piped())
+                    .spawn()
+                    .unwrap()
+            })
+            .collect();
+        for c in children {
+            let o = c.wait_with_output().unwrap();
+            assert!(
+                o.status.success(),
+                "n = {n}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        assert_eq!(rows(&out), expected, "layout {n}");
+        let s = armsweep(&["status", out.to_str().unwrap()]);
+        assert_eq!(
+            s.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&s.stdout)
+        );
+        if n > 1 {
+            for i in 0..n {
+                assert!(out
+                    .join(format!("_manifest.shard-{i:04}-of-{n:04}.json"))
+                    .exists());
+            }
+        }
+    }
+    // A folder split one way refuses another split.
+    let o = armsweep(&[
+        "run",
+        f,
+        "--out",
+        d.join("n3").to_str().unwrap(),
+        "--shard",
+        "0/7",
+        "--resume",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("split 3 ways"));
+}
+
+#[test]
+fn shard_arguments_are_checked() {
+    let d = common::fresh_dir("shards", "args");
+    let f = study(&d);
+    for bad in ["3/3", "1", "a/b", "0/0"] {
+        let o = armsweep(&[
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            d.join("o").to_str().unwrap(),
+            "--shard",
+            bad,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+    }
+    // `auto` outside a Slurm array says so.
+    let o = Command::new(env!("CARGO_BIN_EXE_armsweep"))
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            d.join("o").to_str().unwrap(),
+            "--shard",
+            "auto",
+        ])
+        .env_remove("SLURM_ARRAY_TASK_ID")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not inside a Slurm job array"));
+    // Inside one (an array 4-6 of three tasks), task 5 is shard 1/3.
+    let o = Command::new(env!("CARGO_BIN_EXE_armsweep"))
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            d.join("auto").to_str().unwrap(),
+            "--shard",
+            "auto",
+            "--quiet",
+        ])
+        .env("SLURM_ARRAY_TASK_ID", "5")
+        .env("SLURM_ARRAY_TASK_COUNT", "3")
+        .env("SLURM_ARRAY_TASK_MIN", "4")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(d.join("auto/_manifest.shard-0001-of-0003.json").exists());
+}
+
+#[test]
+fn status_tells_complete_incomplete_corrupted_and_foreign_folders_apart() {
+    let d = common::fresh_dir("shards", "status");
+    let f = study(&d);
+    let out = d.join("out");
+    run(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let status = |dir: &Path| {
+        let o = armsweep(&["status", dir.to_str().unwrap(), "--json"]);
+        let v: serde_json::Value =
+            serde_json::from_slice(&o.stdout).unwrap_or(serde_json::Value::Null);
+        (o.status.code(), v)
+    };
+    let (code, v) = status(&out);
+    assert_eq!(code, Some(0));
+    assert_eq!(v["cases_done"], 1280);
+    assert_eq!(v["shards"][0]["ok"], 1280);
+    // Missing chunks: incomplete, with the missing ids as ranges.
+    for k in [3, 4, 5, 9] {
+        std::fs::remove_file(out.join(format!("part-{k:05}.parquet"))).unwrap();
+    }
+    let (code, v) = status(&out);
+    assert_eq!(code, Some(1));
+    assert_eq!(
+        v["shards"][0]["missing_chunks"],
+        serde_json::json!(["3-5", "9"])
+    );
+    // A truncated part is invalid, and named.
+    let p = out.join("part-00007.parquet");
+    let bytes = std::fs::read(&p).unwrap();
+    std::fs::write(&p, &bytes[..bytes.len() / 2]).unwrap();
+    let (code, v) = status(&out);
+    assert_eq!(code, Some(1));
+    assert_eq!(v["invalid_parts"][0]["part"], "part-00007.parquet");
+    // Not a study's results at all.
+    let (code, _) = status(&d);
+    assert_eq!(code, Some(2));
+    // Resuming repairs the folder: the truncated part is not a finished chunk
+    // for status, but it is for run, so remove it as a user would.
+    std::fs::remove_file(&p).unwrap();
+    run(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+    ]);
+    assert_eq!(status(&out).0, Some(0));
+}
+
+fn parts(dir: &Path) -> usize {
+    std::fs::read_dir(dir)
+        .map(|r| {
+            r.flatten()
+                .filter(|e| e.file_name().to_string_lossy().starts_with("part-"))
+                .count()
+        })
+        .unwrap_or(0)
+}
+
+#[test]
+fn sigterm_stops_cleanly_and_resume_gives_every_case_once() {
+    let d = common::fresh_dir("shards", "sigterm");
+    let f = study(&d);
+    let whole = d.join("whole");
+    run(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        whole.to_str().unwrap(),
+        "--quiet",
+    ]);
+    for second_signal in [false, true] {
+        let out = d.join(format!("out-{second_signal}"));
+        let child = Command::new(env!("CARGO_BIN_EXE_armsweep"))
+            .args([
+                "run",
+                f.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+                "--threads",
+                "1",
+            ])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        while parts(&out) < 2 && t0.elapsed().as_secs() < 60 {
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+        let term = || {
+            Command::new("kill")
+                .args(["-TERM", &child.id().to_string()])
+                .status()
+                .unwrap()
+        };
+        assert!(term().success());
+        if second_signal {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            term();
+        }
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(75), "{err}");
+        assert!(err.contains("--resume"), "{err}");
+        if second_signal {
+            assert!(err.contains("second signal"), "{err}");
+        }
+        // Only whole parts and side files are left: no temporary file.
+        for e in std::fs::read_dir(&out).unwrap().flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            assert!(!n.starts_with(".part-"), "temporary file {n} left behind");
+        }
+        assert!(parts(&out) < 20, "the stop came mid-run");
+        run(&[
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--resume",
+            "--quiet",
+        ]);
+        assert_eq!(rows(&out), rows(&whole), "second signal: {second_signal}");
+    }
+}
+
+#[test]
+fn a_billion_case_study_makes_a_bounded_number_of_parts() {
+    // The layout rule alone (nothing runs): at most about 20,000 parts.
+    for (total, chunk, parts) in [
+        (192u64, 64u64, 3u64),
+        (10_000_000, 16_384, 611),
+        (1_000_000_000, 65_536, 15_259),
+        (1_300_000_000, 65_536, 19_837),
+    ] {
+        assert_eq!(armsweep_study::chunk_size(total), chunk, "{total}");
+        assert_eq!(total.div_ceil(chunk), parts, "{total}");
+    }
+    // A real 10^9-case study file expands in constant memory and reports its layout.
+    let d = common::fresh_dir("shards", "billion");
+    let f = d.join("big.toml");
+    std::fs::write(
+        &f,
+        "[study]\nname = \"big\"\nmax_cases = 1_000_000_000\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 1000 }\nmotor.gear_ratio = { start = 10, stop = 60, num = 1000 }\ntrajectory.omega = { start = 0.5, stop = 8.0, num = 1000 }\n",
+    )
+    .unwrap();
+    let o = armsweep(&["expand", f.to_str().unwrap(), "--count"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "1000000000");
+}
