@@ -326,3 +326,136 @@ fn a_billion_case_study_makes_a_bounded_number_of_parts() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "1000000000");
 }
+
+#[test]
+fn slurm_writes_an_array_script_that_runs_shards_and_a_finishing_job() {
+    let d = common::fresh_dir("shards", "slurm");
+    let f = study(&d);
+    let out = d.join("out");
+    let o = armsweep(&[
+        "slurm",
+        f.to_str().unwrap(),
+        "--tasks",
+        "8",
+        "--out",
+        out.to_str().unwrap(),
+        "--cpus-per-task",
+        "4",
+        "--max-running",
+        "3",
+        "--time",
+        "01:00:00",
+        "--partition",
+        "short",
+        "--grace",
+        "20",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("expected") && stdout.contains("per task"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("sbatch --parsable") && stdout.contains("--dependency=afterany:$jid"),
+        "{stdout}"
+    );
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
+    // A time limit shorter than the expected time per task: a warning.
+    let o = armsweep(&[
+        "slurm",
+        f.to_str().unwrap(),
+        "--tasks",
+        "1",
+        "--out",
+        d.join("w").to_str().unwrap(),
+        "--time",
+        "00:00:00",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("warning: --time 00:00:00"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let array = std::fs::read_to_string(out.join("_slurm/array.sbatch")).unwrap();
+    for line in [
+        "#SBATCH --array=0-7%3",
+        "#SBATCH --requeue",
+        "#SBATCH --signal=B:TERM@50",
+        "#SBATCH --cpus-per-task=4",
+        "#SBATCH --partition=short",
+        "#SBATCH --time=01:00:00",
+    ] {
+        assert!(
+            array.lines().any(|l| l == line),
+            "missing `{line}` in\n{array}"
+        );
+    }
+    let task = array.lines().find(|l| l.starts_with("exec ")).unwrap();
+    for part in [
+        "run",
+        "--shard auto",
+        "--resume",
+        "--threads \"${SLURM_CPUS_PER_TASK:-1}\"",
+        "--grace 20",
+    ] {
+        assert!(task.contains(part), "{task}");
+    }
+    let finish = std::fs::read_to_string(out.join("_slurm/finish.sbatch")).unwrap();
+    assert!(
+        finish.contains(" status ") && finish.contains(" report "),
+        "{finish}"
+    );
+    // The scripts live under `_slurm`, which readers skip and `run` accepts.
+    run(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(
+        armsweep(&["status", out.to_str().unwrap()]).status.code(),
+        Some(0)
+    );
+    let o = armsweep(&["slurm", f.to_str().unwrap(), "--tasks", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn status_takes_the_folders_of_shards_run_apart_together() {
+    let d = common::fresh_dir("shards", "apart");
+    let f = study(&d);
+    let (a, b) = (d.join("a"), d.join("b"));
+    run(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        a.to_str().unwrap(),
+        "--shard",
+        "0/2",
+        "--quiet",
+    ]);
+    run(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        b.to_str().unwrap(),
+        "--shard",
+        "1/2",
+        "--quiet",
+    ]);
+    assert_eq!(
+        armsweep(&["status", a.to_str().unwrap()]).status.code(),
+        Some(1)
+    );
+    let o = armsweep(&["status", a.to_str().unwrap(), b.to_str().unwrap(), "--json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["cases_done"], 1280);
+}

@@ -192,6 +192,55 @@ pub enum Command {
         #[arg(long, value_name = "SECONDS", default_value_t = 60)]
         grace: u64,
     },
+    /// Run a study on a Slurm cluster: a job array of shards plus a finishing job.
+    ///
+    /// Writes DIR/_slurm/array.sbatch, whose task line is
+    /// `armsweep run STUDY --out DIR --shard auto --threads $SLURM_CPUS_PER_TASK --resume`
+    /// (exec'd, so Slurm's SIGTERM reaches armsweep: it finishes the chunks in flight and
+    /// exits 75; a requeued task continues). The array has --requeue and
+    /// --signal=B:TERM@<grace+30>. DIR/_slurm/finish.sbatch runs after the array
+    /// (--dependency=afterany) and does `armsweep status DIR && armsweep report DIR`.
+    /// Without --submit it prints the sbatch line; with it, it submits both. It times a
+    /// few cases first, prints the expected time per task and warns when --time is short.
+    ///
+    /// The whole flow: `armsweep slurm STUDY --tasks 64 --time 02:00:00 --submit`, then
+    /// `armsweep status DIR` (exit 0 when complete); after a failure, resubmit the same
+    /// array script: every task resumes. Read DIR with polars or DuckDB as usual.
+    #[command(
+        after_help = "Example:\n  armsweep slurm studies/bandwidth/matching.toml --tasks 8 --cpus-per-task 4 --time 01:00:00 --submit"
+    )]
+    Slurm {
+        /// The study file (TOML).
+        file: PathBuf,
+        /// Array tasks (shards).
+        #[arg(long, value_name = "N")]
+        tasks: u64,
+        /// Results folder, shared by all tasks (default: results/<study name>).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Time limit per task (HH:MM:SS or D-HH:MM:SS).
+        #[arg(long, value_name = "HH:MM:SS")]
+        time: Option<String>,
+        #[arg(long, value_name = "P")]
+        partition: Option<String>,
+        #[arg(long, value_name = "A")]
+        account: Option<String>,
+        /// CPUs (threads) per task.
+        #[arg(long, value_name = "C", default_value_t = 1)]
+        cpus_per_task: u64,
+        /// Memory per task, as Slurm writes it (e.g. 4G).
+        #[arg(long, value_name = "M")]
+        mem: Option<String>,
+        /// At most K tasks at once (`--array=0-(N-1)%K`).
+        #[arg(long, value_name = "K")]
+        max_running: Option<u64>,
+        /// Seconds a stopped task lets its chunks in flight finish.
+        #[arg(long, value_name = "SECONDS", default_value_t = 60)]
+        grace: u64,
+        /// Submit both jobs with sbatch and print their ids.
+        #[arg(long)]
+        submit: bool,
+    },
     /// How far a results folder is: cases done per shard, status counts, missing chunks.
     ///
     /// Reads the folder's manifests (a whole run's, or every shard's) and validates each
@@ -202,8 +251,10 @@ pub enum Command {
         after_help = "Examples:\n  armsweep status results/matching\n  armsweep status results/big --json"
     )]
     Status {
-        /// The results folder.
-        dir: PathBuf,
+        /// The results folder; several folders (shards run each with its own --out)
+        /// are taken together as one study.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
@@ -398,7 +449,32 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             mix,
         } => bench(threads, cases, &robot, &mix),
         Command::Expand { file, count, out } => study::expand(&file, count, out.as_deref()),
-        Command::Status { dir, json } => study::status(&dir, json),
+        Command::Status { dirs, json } => study::status(&dirs, json),
+        Command::Slurm {
+            file,
+            tasks,
+            out,
+            time,
+            partition,
+            account,
+            cpus_per_task,
+            mem,
+            max_running,
+            grace,
+            submit,
+        } => crate::slurm::slurm(crate::slurm::SlurmArgs {
+            file,
+            tasks,
+            out,
+            time,
+            partition,
+            account,
+            cpus_per_task,
+            mem,
+            max_running,
+            grace,
+            submit,
+        }),
         Command::Run {
             file,
             out,

@@ -9,6 +9,7 @@ mod dynamics;
 mod params;
 mod progress;
 mod simulate;
+mod slurm;
 mod study;
 
 pub(crate) use app::{threads_or_all, CliError};

@@ -242,8 +242,8 @@ pub fn run(
 }
 
 /// `armsweep status DIR [--json]`.
-pub fn status(dir: &Path, json: bool) -> Result<(), CliError> {
-    let st = armsweep_study::folder_status(dir).map_err(|e| CliError::Input(e.to_string()))?;
+pub fn status(dirs: &[PathBuf], json: bool) -> Result<(), CliError> {
+    let st = armsweep_study::folders_status(dirs).map_err(|e| CliError::Input(e.to_string()))?;
     let ranges = |r: &[(u64, u64)]| -> Vec<String> {
         r.iter()
             .map(|(a, b)| {

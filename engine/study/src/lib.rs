@@ -43,5 +43,5 @@ pub use runner::{
     chunk_size, execute, human_duration, read_manifests, remove_own_temporaries, run, run_one,
     Progress, RunError, RunOptions, RunPlan, RunSummary, Silent, StatusCounts, Workspaces,
 };
-pub use status::{folder_status, FolderStatus, ShardStatus, StatusError};
+pub use status::{folder_status, folders_status, FolderStatus, ShardStatus, StatusError};
 pub use trace::Trace;

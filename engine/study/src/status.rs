@@ -54,6 +54,8 @@ impl FolderStatus {
 pub enum StatusError {
     #[error("{} is not a study's results folder: it holds no _manifest*.json", dir.display())]
     NotResults { dir: PathBuf },
+    #[error("these folders hold results of different studies (or versions of one): `{first}` and `{other}`")]
+    Mixed { first: String, other: String },
     #[error("{}: {source}", dir.display())]
     Io {
         dir: PathBuf,
@@ -109,14 +111,30 @@ fn read_part(path: &Path) -> Result<(u64, [u64; 3]), String> {
 
 /// The state of the results folder `dir`.
 pub fn folder_status(dir: &Path) -> Result<FolderStatus, StatusError> {
-    let io = |source| StatusError::Io {
-        dir: dir.to_path_buf(),
-        source,
-    };
-    let manifests: Vec<Manifest> = read_manifests(dir);
+    folders_status(&[dir.to_path_buf()])
+}
+
+/// The state of one study's results spread over several folders (shards run
+/// without a shared filesystem, each with its own `--out`), taken together.
+pub fn folders_status(dirs: &[PathBuf]) -> Result<FolderStatus, StatusError> {
+    let mut manifests: Vec<Manifest> = Vec::new();
+    for d in dirs {
+        let found = read_manifests(d);
+        if found.is_empty() {
+            return Err(StatusError::NotResults { dir: d.clone() });
+        }
+        manifests.extend(found);
+    }
+    let dir = &dirs[0];
     let first = manifests.first().ok_or_else(|| StatusError::NotResults {
         dir: dir.to_path_buf(),
     })?;
+    if let Some(other) = manifests.iter().find(|m| m.study_hash != first.study_hash) {
+        return Err(StatusError::Mixed {
+            first: first.study_name.clone(),
+            other: other.study_name.clone(),
+        });
+    }
     let (total, chunk) = (first.total_cases, first.chunk_size.max(1));
     let chunks = total.div_ceil(chunk);
     let filtered = std::fs::read_to_string(dir.join(STUDY_COPY_FILE))
@@ -127,7 +145,15 @@ pub fn folder_status(dir: &Path) -> Result<FolderStatus, StatusError> {
     let mut newest = 0u64;
     let mut parts: BTreeMap<u64, (u64, [u64; 3])> = BTreeMap::new();
     let mut invalid = Vec::new();
-    for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
+    let mut entries = Vec::new();
+    for d in dirs {
+        let io = |source| StatusError::Io {
+            dir: d.clone(),
+            source,
+        };
+        entries.extend(std::fs::read_dir(d).map_err(io)?.flatten());
+    }
+    for e in entries {
         let name = e.file_name().to_string_lossy().into_owned();
         let modified = e
             .metadata()
