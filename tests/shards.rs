@@ -304,10 +304,12 @@ fn sigterm_stops_cleanly_and_resume_gives_every_case_once() {
 
 #[test]
 fn a_billion_case_study_makes_a_bounded_number_of_parts() {
-    // The layout rule alone (nothing runs): at most about 20,000 parts.
+    // The layout rule alone (nothing runs): at most about 16,384 parts up to
+    // 10^9 cases, and about 20,000 at 1.3e9.
     for (total, chunk, parts) in [
         (192u64, 64u64, 3u64),
-        (10_000_000, 16_384, 611),
+        (10_000_000, 4_096, 2_442),
+        (100_000_000, 8_192, 12_208),
         (1_000_000_000, 65_536, 15_259),
         (1_300_000_000, 65_536, 19_837),
     ] {
@@ -325,6 +327,15 @@ fn a_billion_case_study_makes_a_bounded_number_of_parts() {
     let o = armsweep(&["expand", f.to_str().unwrap(), "--count"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "1000000000");
+    // What the folder will look like over 400 array tasks.
+    let o = armsweep(&["expand", f.to_str().unwrap(), "--layout", "400"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("15259 files part-00000.parquet ... part-15258.parquet, 65536 cases each"),
+        "{text}"
+    );
+    assert!(text.contains("each with 38 or 39 parts"), "{text}");
 }
 
 #[test]

@@ -155,6 +155,10 @@ pub enum Command {
         /// Write the cases to FILE (.csv or .parquet) instead of stdout.
         #[arg(long, value_name = "FILE")]
         out: Option<std::path::PathBuf>,
+        /// Print how `run` will lay the study out (part size, part files, shares of N
+        /// shards) without running or expanding it.
+        #[arg(long, value_name = "SHARDS", num_args = 0..=1, default_missing_value = "1", conflicts_with_all = ["count", "out"])]
+        layout: Option<u64>,
     },
     /// Run every case of a study on all cores and write Parquet results.
     ///
@@ -448,7 +452,14 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             robot,
             mix,
         } => bench(threads, cases, &robot, &mix),
-        Command::Expand { file, count, out } => study::expand(&file, count, out.as_deref()),
+        Command::Expand {
+            file,
+            layout: Some(shards),
+            ..
+        } => study::layout(&file, shards),
+        Command::Expand {
+            file, count, out, ..
+        } => study::expand(&file, count, out.as_deref()),
         Command::Status { dirs, json } => study::status(&dirs, json),
         Command::Slurm {
             file,

@@ -349,3 +349,40 @@ pub fn status(dirs: &[PathBuf], json: bool) -> Result<(), CliError> {
         Err(CliError::Exit(1))
     }
 }
+
+/// `armsweep expand FILE --layout [N]`: the results folder `run` will write.
+pub fn layout(file: &Path, shards: u64) -> Result<(), CliError> {
+    if shards == 0 {
+        return Err(CliError::Input(
+            "--layout 0: give the number of shards (1 or more)".into(),
+        ));
+    }
+    let s = load(file)?;
+    let total = s.total().expect("a loaded study has a size");
+    let chunk = armsweep_study::chunk_size(total);
+    let parts = total.div_ceil(chunk);
+    let last = total - (parts - 1) * chunk;
+    println!("study `{}`: {total} cases", s.name);
+    println!(
+        "parts: {parts} files part-00000.parquet ... part-{:05}.parquet, {chunk} cases each (the last {last})",
+        parts - 1
+    );
+    if shards > 1 {
+        let per = |i: u64| (0..parts).filter(|k| k % shards == i).count();
+        println!(
+            "shards: {shards}, each with {} or {} parts; shard 0 writes part-00000, part-{:05}, ...",
+            per(shards - 1),
+            per(0),
+            shards.min(parts.saturating_sub(1))
+        );
+    }
+    println!(
+        "side files: _study.toml and {}",
+        if shards > 1 {
+            format!("_manifest.shard-IIII-of-{shards:04}.json per shard")
+        } else {
+            "_manifest.json".to_string()
+        }
+    );
+    Ok(())
+}

@@ -25,13 +25,17 @@ use crate::results::{
 };
 
 /// Cases per part file for a study of `total` cases: a power of two near
-/// `total / 1024`, between 64 and 65,536. A study of up to 1.3 billion cases
-/// thus makes at most about 20,000 parts (10^9 cases: 15,259 parts of
-/// 65,536), and small studies still have enough chunks to keep every thread
-/// and shard busy. Derived from the study alone; a resumed run reuses the
-/// layout its folder's manifests record.
+/// `total / 1024` between 64 and 4,096 (small parts for small studies, and
+/// enough chunks to keep every thread and shard busy), raised for very large
+/// studies so that a study makes at most about 16,384 parts, and capped at
+/// 65,536 cases so that memory per task stays bounded. Up to 67 million cases
+/// nothing changes; 10^9 cases make 15,259 parts of 65,536. Derived from the
+/// study alone; a resumed run reuses the layout its folder's manifests
+/// record.
 pub fn chunk_size(total: u64) -> u64 {
-    (total / 1024).next_power_of_two().clamp(64, 65_536)
+    let near = (total / 1024).next_power_of_two().clamp(64, 4096);
+    let bounded = total.div_ceil(16_384).next_power_of_two();
+    near.max(bounded).min(65_536)
 }
 
 /// How to run a study.
