@@ -114,7 +114,7 @@ pub enum RunError {
     },
     #[error("{} already holds results of this study: add --resume to continue it, or --force to start again", dir.display())]
     AlreadyThere { dir: PathBuf },
-    #[error("{} holds shards of a run split {theirs} ways; this run is split {ours} ways, and chunks would be owned twice: use --shard I/{theirs}, or another --out", dir.display())]
+    #[error("{} holds shards of a run split {theirs} ways; this run is {}, and chunks would be owned twice: use --shard I/{theirs}, or another --out", dir.display(), if *ours == 1 { "not split".to_string() } else { format!("split {ours} ways") })]
     OtherShardCount {
         dir: PathBuf,
         theirs: u64,
