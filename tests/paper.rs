@@ -237,3 +237,29 @@ fn check_bands_independently(results: &Path, supply: &str, committed: &str) {
         }
     }
 }
+
+#[test]
+fn committed_paper_reports_are_current() {
+    for s in ["table1", "fig3", "fig4", "delay", "prediction"] {
+        let d = tmp(&format!("report-{s}"));
+        run(&format!("studies/paper/{s}.toml"), &d.join("res"));
+        let o = armsweep(&[
+            "report",
+            d.join("res").to_str().unwrap(),
+            "--out",
+            d.join("rep").to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{s}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let fresh = std::fs::read_to_string(d.join("rep/report.md")).unwrap();
+        let committed =
+            std::fs::read_to_string(root().join(format!("results/paper/{s}/report.md"))).unwrap();
+        assert_eq!(
+            fresh, committed,
+            "results/paper/{s}/report.md is stale: rerun the commands in docs/paper.md"
+        );
+    }
+}

@@ -15,10 +15,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::frontier::{BandRow, Outcome};
-use super::plot::log_ticks;
+use super::plot::{log_ticks, write_figure, DrawResult};
 use super::table::format_number;
 use crate::ReportError;
-use armsweep_study::{persist, temporary_sibling_keeping_extension};
 
 /// Axis labels (with units) of both figures.
 pub struct Labels {
@@ -84,47 +83,9 @@ fn distinct(mut v: Vec<f64>) -> Vec<f64> {
     v
 }
 
-type DrawResult = Result<(), String>;
-
-fn write_both(
-    stem: &Path,
-    draw: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
-    draw_png: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> DrawResult,
-) -> Result<(), ReportError> {
-    super::plot::register_font();
-    let (svg, png) = (stem.with_extension("svg"), stem.with_extension("png"));
-    let (svg_tmp, png_tmp) = (
-        temporary_sibling_keeping_extension(&svg),
-        temporary_sibling_keeping_extension(&png),
-    );
-    let failed = |path: &Path, message: String| ReportError::Draw {
-        path: path.to_path_buf(),
-        message,
-    };
-    let drawn = (|| {
-        {
-            let root = SVGBackend::new(&svg_tmp, (1000, 600)).into_drawing_area();
-            draw(&root).map_err(|m| failed(&svg, m))?;
-            root.present().map_err(|e| failed(&svg, e.to_string()))?;
-        }
-        let root = BitMapBackend::new(&png_tmp, (1000, 600)).into_drawing_area();
-        draw_png(&root).map_err(|m| failed(&png, m))?;
-        root.present().map_err(|e| failed(&png, e.to_string()))?;
-        Ok(())
-    })();
-    if let Err(e) = drawn {
-        let _ = std::fs::remove_file(&svg_tmp);
-        let _ = std::fs::remove_file(&png_tmp);
-        return Err(e);
-    }
-    persist(&svg_tmp, &svg)?;
-    persist(&png_tmp, &png)?;
-    Ok(())
-}
-
 /// Writes the feasibility map of one group's rows to `stem.svg|png`.
 pub fn feasibility_map(rows: &[&BandRow], labels: &Labels, stem: &Path) -> Result<(), ReportError> {
-    write_both(stem, &|area| map_on(area, rows, labels), &|area| {
+    write_figure(stem, &|area| map_on(area, rows, labels), &|area| {
         map_on(area, rows, labels)
     })
 }
@@ -271,7 +232,7 @@ pub fn band_plot(
     labels: &Labels,
     stem: &Path,
 ) -> Result<(), ReportError> {
-    write_both(stem, &|area| bands_on(area, groups, labels), &|area| {
+    write_figure(stem, &|area| bands_on(area, groups, labels), &|area| {
         bands_on(area, groups, labels)
     })
 }

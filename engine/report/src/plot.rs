@@ -65,7 +65,46 @@ pub(crate) fn register_font() {
 }
 
 /// Drawing inside one backend; the message becomes a [`ReportError::Draw`].
-type DrawResult = Result<(), String>;
+pub(crate) type DrawResult = Result<(), String>;
+
+/// Draws one figure into `stem.svg` and `stem.png` (1000×600), each under a
+/// temporary name that is persisted only once complete: never half a figure.
+/// The two closures draw the same figure on the two backends.
+pub(crate) fn write_figure(
+    stem: &Path,
+    svg_draw: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
+    png_draw: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> DrawResult,
+) -> Result<(), ReportError> {
+    register_font();
+    let (svg, png) = (stem.with_extension("svg"), stem.with_extension("png"));
+    let (svg_tmp, png_tmp) = (
+        temporary_sibling_keeping_extension(&svg),
+        temporary_sibling_keeping_extension(&png),
+    );
+    let failed = |path: &Path, message: String| ReportError::Draw {
+        path: path.to_path_buf(),
+        message,
+    };
+    let drawn = (|| {
+        {
+            let root = SVGBackend::new(&svg_tmp, (1000, 600)).into_drawing_area();
+            svg_draw(&root).map_err(|m| failed(&svg, m))?;
+            root.present().map_err(|e| failed(&svg, e.to_string()))?;
+        }
+        let root = BitMapBackend::new(&png_tmp, (1000, 600)).into_drawing_area();
+        png_draw(&root).map_err(|m| failed(&png, m))?;
+        root.present().map_err(|e| failed(&png, e.to_string()))?;
+        Ok(())
+    })();
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&svg_tmp);
+        let _ = std::fs::remove_file(&png_tmp);
+        return Err(e);
+    }
+    persist(&svg_tmp, &svg)?;
+    persist(&png_tmp, &png)?;
+    Ok(())
+}
 
 /// Tick values for a log axis on `[lo, hi]`: 1, 2, 5 × 10^k, or every
 /// 1…9 × 10^k when that leaves fewer than three ticks, or only the decades
@@ -91,37 +130,7 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
 impl LinePlot {
     /// Writes `stem.svg` and `stem.png`.
     pub fn write(&self, stem: &Path) -> Result<(), ReportError> {
-        register_font();
-        let svg = stem.with_extension("svg");
-        let png = stem.with_extension("png");
-        let failed = |path: &Path, message: String| ReportError::Draw {
-            path: path.to_path_buf(),
-            message,
-        };
-        // Drawn under temporary names, then persisted: never half a figure.
-        let (svg_tmp, png_tmp) = (
-            temporary_sibling_keeping_extension(&svg),
-            temporary_sibling_keeping_extension(&png),
-        );
-        let drawn = (|| {
-            {
-                let root = SVGBackend::new(&svg_tmp, (1000, 600)).into_drawing_area();
-                self.draw(&root).map_err(|m| failed(&svg, m))?;
-                root.present().map_err(|e| failed(&svg, e.to_string()))?;
-            }
-            let root = BitMapBackend::new(&png_tmp, (1000, 600)).into_drawing_area();
-            self.draw(&root).map_err(|m| failed(&png, m))?;
-            root.present().map_err(|e| failed(&png, e.to_string()))?;
-            Ok(())
-        })();
-        if let Err(e) = drawn {
-            let _ = std::fs::remove_file(&svg_tmp);
-            let _ = std::fs::remove_file(&png_tmp);
-            return Err(e);
-        }
-        persist(&svg_tmp, &svg)?;
-        persist(&png_tmp, &png)?;
-        Ok(())
+        write_figure(stem, &|area| self.draw(area), &|area| self.draw(area))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
