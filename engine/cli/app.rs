@@ -213,38 +213,7 @@ pub enum Command {
     #[command(
         after_help = "Example:\n  armsweep slurm studies/bandwidth/matching.toml --tasks 8 --cpus-per-task 4 --time 01:00:00 --submit"
     )]
-    Slurm {
-        /// The study file (TOML).
-        file: PathBuf,
-        /// Array tasks (shards).
-        #[arg(long, value_name = "N")]
-        tasks: u64,
-        /// Results folder, shared by all tasks (default: results/<study name>).
-        #[arg(long, value_name = "DIR")]
-        out: Option<PathBuf>,
-        /// Time limit per task (HH:MM:SS or D-HH:MM:SS).
-        #[arg(long, value_name = "HH:MM:SS")]
-        time: Option<String>,
-        #[arg(long, value_name = "P")]
-        partition: Option<String>,
-        #[arg(long, value_name = "A")]
-        account: Option<String>,
-        /// CPUs (threads) per task.
-        #[arg(long, value_name = "C", default_value_t = 1)]
-        cpus_per_task: u64,
-        /// Memory per task, as Slurm writes it (e.g. 4G).
-        #[arg(long, value_name = "M")]
-        mem: Option<String>,
-        /// At most K tasks at once (`--array=0-(N-1)%K`).
-        #[arg(long, value_name = "K")]
-        max_running: Option<u64>,
-        /// Seconds a stopped task lets its chunks in flight finish.
-        #[arg(long, value_name = "SECONDS", default_value_t = 60)]
-        grace: u64,
-        /// Submit both jobs with sbatch and print their ids.
-        #[arg(long)]
-        submit: bool,
-    },
+    Slurm(crate::slurm::SlurmArgs),
     /// How far a results folder is: cases done per shard, status counts, missing chunks.
     ///
     /// Reads the folder's manifests (a whole run's, or every shard's) and validates each
@@ -461,31 +430,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             file, count, out, ..
         } => study::expand(&file, count, out.as_deref()),
         Command::Status { dirs, json } => study::status(&dirs, json),
-        Command::Slurm {
-            file,
-            tasks,
-            out,
-            time,
-            partition,
-            account,
-            cpus_per_task,
-            mem,
-            max_running,
-            grace,
-            submit,
-        } => crate::slurm::slurm(crate::slurm::SlurmArgs {
-            file,
-            tasks,
-            out,
-            time,
-            partition,
-            account,
-            cpus_per_task,
-            mem,
-            max_running,
-            grace,
-            submit,
-        }),
+        Command::Slurm(args) => crate::slurm::slurm(args),
         Command::Run {
             file,
             out,

@@ -9,17 +9,37 @@ use crate::CliError;
 use armsweep_core::ScheduleCache;
 use armsweep_study::{load, run_one, Workspaces};
 
+#[derive(clap::Args, Debug)]
 pub struct SlurmArgs {
+    /// The study file (TOML).
     pub file: PathBuf,
+    /// Array tasks (shards).
+    #[arg(long, value_name = "N")]
     pub tasks: u64,
+    /// Results folder, shared by all tasks (default: results/<study name>).
+    #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Time limit per task (HH:MM:SS or D-HH:MM:SS).
+    #[arg(long, value_name = "HH:MM:SS")]
     pub time: Option<String>,
+    #[arg(long, value_name = "P")]
     pub partition: Option<String>,
+    #[arg(long, value_name = "A")]
     pub account: Option<String>,
+    /// CPUs (threads) per task.
+    #[arg(long, value_name = "C", default_value_t = 1)]
     pub cpus_per_task: u64,
+    /// Memory per task, as Slurm writes it (e.g. 4G).
+    #[arg(long, value_name = "M")]
     pub mem: Option<String>,
+    /// At most K tasks at once (`--array=0-(N-1)%K`).
+    #[arg(long, value_name = "K")]
     pub max_running: Option<u64>,
+    /// Seconds a stopped task lets its chunks in flight finish.
+    #[arg(long, value_name = "SECONDS", default_value_t = 60)]
     pub grace: u64,
+    /// Submit both jobs with sbatch and print their ids.
+    #[arg(long)]
     pub submit: bool,
 }
 

@@ -280,15 +280,9 @@ impl DynModel {
         }
         let n = self.dof();
         let (pos, vel) = x.split_at(n);
-        let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-        for j in 0..n {
-            q[j] = pos[j] * self.side.inv_scale[j];
-            qd[j] = vel[j] * self.side.inv_scale[j];
-        }
         let mut bias = [0.0; MAX_DOF];
         let mut mass = [0.0; MAX_DOF * MAX_DOF];
-        self.joint_terms(&q[..n], &qd[..n], &mut bias[..n], &mut mass[..n * n]);
-        self.side.mass(n, &mut mass[..n * n]);
+        self.model_terms(pos, vel, &mut bias[..n], &mut mass[..n * n]);
         let mut acc = [0.0; MAX_DOF];
         for j in 0..n {
             acc[j] = self.side.rhs(j, u[j], bias[j], vel[j]);
@@ -297,6 +291,20 @@ impl DynModel {
         xdot[..n].copy_from_slice(vel);
         xdot[n..2 * n].copy_from_slice(&acc[..n]);
         Ok(())
+    }
+
+    /// The joint-space bias `C(q, qd)` and the model state's mass matrix
+    /// `Ms` at model position and velocity `pos`, `vel` (general path: the
+    /// joint coordinates, then `joint_terms`, then the motor side).
+    fn model_terms(&self, pos: &[f64], vel: &[f64], bias: &mut [f64], mass: &mut [f64]) {
+        let n = self.dof();
+        let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        for j in 0..n {
+            q[j] = pos[j] * self.side.inv_scale[j];
+            qd[j] = vel[j] * self.side.inv_scale[j];
+        }
+        self.joint_terms(&q[..n], &qd[..n], bias, mass);
+        self.side.mass(n, mass);
     }
 
     /// Plant with armature inductance (eqs. 2–3): state
@@ -313,16 +321,10 @@ impl DynModel {
         };
         let (pos, rest) = x.split_at(n);
         let (vel, current) = rest.split_at(n);
-        let (mut q, mut qd) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
-        for j in 0..n {
-            q[j] = pos[j] * self.side.inv_scale[j];
-            qd[j] = vel[j] * self.side.inv_scale[j];
-        }
         // (Jm + Kg^-1 M Kg^-1) thdd = Ki ia - Bm thd - Kg^-1 C
         let mut c = [0.0; MAX_DOF];
         let mut mass = [0.0; MAX_DOF * MAX_DOF];
-        self.joint_terms(&q[..n], &qd[..n], &mut c[..n], &mut mass[..n * n]);
-        self.side.mass(n, &mut mass[..n * n]);
+        self.model_terms(pos, vel, &mut c[..n], &mut mass[..n * n]);
         let mut acc = [0.0; MAX_DOF];
         for i in 0..n {
             let m = &motors[i];

@@ -15,7 +15,8 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::frontier::{BandRow, Outcome};
-use super::plot::{log_ticks, write_figure, DrawResult};
+use super::plot::{log_ticks, write_figure, DrawResult, COLOURS};
+use super::report::wants_log;
 use super::table::format_number;
 use crate::ReportError;
 
@@ -27,17 +28,6 @@ pub struct Labels {
     pub legend_title: String,
 }
 
-const PALETTE: [RGBColor; 8] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-    RGBColor(255, 127, 14),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-];
-
 fn outcome_colour(o: Outcome) -> RGBColor {
     match o {
         Outcome::Pass => RGBColor(44, 160, 44),
@@ -46,12 +36,6 @@ fn outcome_colour(o: Outcome) -> RGBColor {
         Outcome::Diverged => RGBColor(148, 103, 189),
         Outcome::Error => RGBColor(60, 60, 60),
     }
-}
-
-fn wants_log(v: &[f64]) -> bool {
-    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
-    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    lo > 0.0 && hi / lo >= 20.0
 }
 
 /// Cell edges around sorted distinct `values`: midpoints (geometric on a
@@ -107,7 +91,10 @@ fn map_on<DB: DrawingBackend>(
     if supplies.is_empty() || demands.is_empty() {
         return Ok(());
     }
-    let (lx, ly) = (wants_log(&supplies), wants_log(&demands));
+    let (lx, ly) = (
+        wants_log(supplies.iter().copied()),
+        wants_log(demands.iter().copied()),
+    );
     let (ex, ey) = (edges(&supplies, lx), edges(&demands, ly));
     let (x0, x1, y0, y1) = (ex[0], ex[ex.len() - 1], ey[0], ey[ey.len() - 1]);
     let mut cells = Vec::new();
@@ -256,7 +243,10 @@ fn bands_on<DB: DrawingBackend>(
     if demands.is_empty() || supplies.is_empty() {
         return Ok(());
     }
-    let (lx, ly) = (wants_log(&demands), wants_log(&supplies));
+    let (lx, ly) = (
+        wants_log(demands.iter().copied()),
+        wants_log(supplies.iter().copied()),
+    );
     let span = |v: &[f64], log: bool| {
         let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -296,7 +286,7 @@ fn bands_on<DB: DrawingBackend>(
                 .draw()
                 .map_err(err)?;
             for (k, (_, rows)) in groups.iter().enumerate() {
-                let c = PALETTE[k % PALETTE.len()];
+                let c = COLOURS[k % COLOURS.len()];
                 let with: Vec<(f64, &super::frontier::Band)> = rows
                     .iter()
                     .filter_map(|r| r.band.as_ref().map(|b| (r.demand, b)))
@@ -359,7 +349,7 @@ fn bands_on<DB: DrawingBackend>(
         .map_err(err)?;
     for (k, (label, _)) in groups.iter().enumerate() {
         let y = 70 + 24 * k as i32;
-        let c = PALETTE[k % PALETTE.len()];
+        let c = COLOURS[k % COLOURS.len()];
         legend
             .draw(&Rectangle::new(
                 [(10, y - 7), (40, y + 7)],

@@ -39,7 +39,8 @@ pub struct LinePlot {
     pub series: Vec<Series>,
 }
 
-const COLOURS: [RGBColor; 10] = [
+/// Line colours, in order (also the band plot's).
+pub(crate) const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),

@@ -159,7 +159,9 @@ pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportE
     })
 }
 
-fn wants_log(values: impl Iterator<Item = f64>) -> bool {
+/// Whether an axis over `values` should be logarithmic: positive and
+/// spanning at least 20× (non-finite values ignored).
+pub(crate) fn wants_log(values: impl Iterator<Item = f64>) -> bool {
     let v: Vec<f64> = values.filter(|x| x.is_finite()).collect();
     let (lo, hi) = (
         v.iter().copied().fold(f64::INFINITY, f64::min),

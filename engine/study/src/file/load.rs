@@ -343,7 +343,7 @@ fn origin_offset(text: &str, key: &str) -> usize {
     text.find(key).or_else(|| text.find(last)).unwrap_or(0)
 }
 
-fn table<'a, 'i>(
+pub(super) fn table<'a, 'i>(
     cx: &Ctx,
     v: &'a Spanned<DeValue<'i>>,
     what: &str,

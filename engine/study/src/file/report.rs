@@ -25,7 +25,7 @@
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
-use super::load::{convert, Ctx};
+use super::load::{convert, table, Ctx};
 use super::StudyError;
 use crate::params::{closest_among, Value};
 
@@ -162,20 +162,6 @@ fn names(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<Vec<NameRef>, Stu
             })
         })
         .collect()
-}
-
-fn table<'a, 'i>(
-    cx: &Ctx,
-    v: &'a Spanned<DeValue<'i>>,
-    what: &str,
-) -> Result<&'a DeTable<'i>, StudyError> {
-    match v.get_ref() {
-        DeValue::Table(t) => Ok(t),
-        other => Err(cx.err(
-            v.span().start,
-            format!("{what} must be a table, got a {}", other.type_str()),
-        )),
-    }
 }
 
 /// Parses `[report]`; returns the declaration and every name it refers to.
