@@ -78,7 +78,7 @@ fn trace_is_written_as_csv_and_parquet() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t,q_j1,q_j2,qd_j1,qd_j2,q_d_j1,q_d_j2,qd_d_j1,qd_d_j2,u_j1,u_j2"
+        "t,q_j1,q_j2,qd_j1,qd_j2,q_d_j1,q_d_j2,qd_d_j1,qd_d_j2,u_j1,u_j2,x_tip,y_tip,x_tip_d,y_tip_d"
     );
     // N_t + 1 samples: 10 periods of 50 steps, plus t = 0.
     assert_eq!(lines.count(), 501);

@@ -2,8 +2,6 @@
 
 use std::path::Path;
 
-use serde_json::{json, Map, Value as Json};
-
 use super::CliError;
 use armsweep_core::{Actuation, CaseOutcome, Strategy, TraceSink};
 use armsweep_study::params::{resolve, Resolved, Settings};
@@ -20,7 +18,8 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
         }
     }
     let resolved = resolve(settings)?;
-    let mut trace = trace_path.map(|_| Trace::new(resolved.case.dof()));
+    let mut trace =
+        trace_path.map(|_| Trace::new(resolved.case.dof(), resolved.planar_lengths.clone()));
     let outcome = armsweep_core::run_case(
         &resolved.case,
         trace.as_mut().map(|t| t as &mut dyn TraceSink),
@@ -32,7 +31,7 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
     if as_json {
         println!(
             "{}",
-            serde_json::to_string_pretty(&to_json(&resolved, &outcome))
+            serde_json::to_string_pretty(&armsweep_study::case_json(&resolved, &outcome))
                 .expect("JSON of plain data")
         );
     } else {
@@ -55,7 +54,7 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
             "warning: trajectory.omega = {} rad/s is above pi/T = {:.4} rad/s: the controller samples the path \
              too coarsely to follow it, so these figures describe aliasing, not tracking. Shorten control.period \
              or lower the frequency.",
-            c.trajectory.omega,
+            c.trajectory.omega().unwrap_or(f64::NAN),
             std::f64::consts::PI / c.control.period
         );
     }
@@ -76,36 +75,6 @@ fn control_unit(r: &Resolved) -> &'static str {
         Actuation::Ideal => "N m",
         Actuation::DcMotor(_) => "V",
     }
-}
-
-/// The JSON object of one case: figures, then every resolved parameter.
-pub fn to_json(r: &Resolved, o: &CaseOutcome) -> Json {
-    // NaN figures (a case that is not ok) become null.
-    let num = |x: f64| if x.is_finite() { json!(x) } else { Json::Null };
-    let list = |v: &[f64]| Json::Array(v.iter().map(|x| num(*x)).collect());
-    let mut obj = Map::new();
-    obj.insert("status".into(), json!(o.status.as_str()));
-    obj.insert("message".into(), json!(o.message));
-    obj.insert("msqerr1".into(), num(o.msqerr1));
-    obj.insert("msqerr2".into(), num(o.msqerr2));
-    obj.insert("max_position_error".into(), num(o.max_position_error));
-    obj.insert("peak_command".into(), list(&o.peak_command));
-    obj.insert("saturated_periods".into(), json!(o.saturated_periods));
-    obj.insert(
-        "prediction_amplification".into(),
-        o.prediction_amplification.map_or(Json::Null, num),
-    );
-    obj.insert("bandwidth_electrical".into(), list(&o.bandwidth_electrical));
-    obj.insert("bandwidth_no_load".into(), list(&o.bandwidth_no_load));
-    obj.insert("bandwidth_loaded".into(), list(&o.bandwidth_loaded));
-    let params: Map<String, Json> = r
-        .values
-        .iter()
-        .map(|(k, v)| (k.to_string(), serde_json::to_value(v).unwrap()))
-        .collect();
-    obj.insert("parameters".into(), Json::Object(params));
-    obj.insert("notes".into(), json!(r.notes));
-    Json::Object(obj)
 }
 
 fn list(v: &[f64]) -> String {
@@ -165,6 +134,12 @@ fn print_summary(r: &Resolved, o: &CaseOutcome) {
     println!("msqerr1                 {:.4e} rad^2", o.msqerr1);
     println!("msqerr2                 {:.4e} (rad/s)^2", o.msqerr2);
     println!("max position error      {:.4e} rad", o.max_position_error);
+    if let Some(e) = o.final_tip_error {
+        println!("final tip error         {e:.4e} m");
+    }
+    if let Some(e) = o.final_position_error {
+        println!("final position error    {e:.4e} rad");
+    }
     println!(
         "peak command            {} {}",
         list(&o.peak_command),

@@ -4,7 +4,7 @@
 
 use crate::actuator::Motor;
 use crate::model::{Actuation, DynModel};
-use crate::trajectory::Sinusoid;
+use crate::trajectory::Trajectory;
 
 /// Which state the controller uses for the next command (docs/model.md section 6).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,7 +65,7 @@ pub struct CaseModel {
     pub plant: DynModel,
     /// Whether the plant integrates the armature current (eqs. 2–3, 3n states).
     pub plant_inductance: bool,
-    pub trajectory: Sinusoid,
+    pub trajectory: Trajectory,
     pub control: ControlSettings,
     /// Plant integration step T1 [s].
     pub step: f64,

@@ -68,7 +68,9 @@ pub use simulate::{
     Workspace, DIVERGENCE_LIMIT, LONG_CASE_PERIODS,
 };
 pub use small_linalg::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
-pub use trajectory::Sinusoid;
+pub use trajectory::{
+    planar_tip, quintic, Elbow, JointMove, Sinusoid, TipMove, TipPathError, Trajectory,
+};
 
 /// Designs and simulates one case from scratch (allocating its buffers); the
 /// convenience entry point for single runs. Sweeps use [`ScheduleCache`] and

@@ -66,6 +66,12 @@ pub struct CaseOutcome {
     pub msqerr2: f64,
     /// Largest |q_j - q_d,j| over all samples and joints [rad] (NaN unless ok).
     pub max_position_error: f64,
+    /// Tip moves: distance from the tip to the target point at the end of
+    /// the case [m] (NaN unless ok); `None` for other trajectories.
+    pub final_tip_error: Option<f64>,
+    /// Joint moves: largest `|q_j - target_j|` at the end of the case [rad]
+    /// (NaN unless ok); `None` for other trajectories.
+    pub final_position_error: Option<f64>,
     /// Peak |command| per joint before clipping [V or N m].
     pub peak_command: Vec<f64>,
     /// Control periods in which any joint's command was clipped.
@@ -93,6 +99,8 @@ impl CaseOutcome {
             msqerr1: f64::NAN,
             msqerr2: f64::NAN,
             max_position_error: f64::NAN,
+            final_tip_error: None,
+            final_position_error: None,
             peak_command: Vec::new(),
             saturated_periods: 0,
             prediction_amplification: None,

@@ -21,7 +21,7 @@ use crate::eigen::{largest_eigenvalue, EigenWorkspace};
 use crate::linearise::{linearise, AffineModel};
 use crate::model::DynModel;
 use crate::small_linalg::{cholesky_in_place, cholesky_solve};
-use crate::trajectory::Sinusoid;
+use crate::trajectory::Trajectory;
 
 /// Per-period feedback and feedforward terms of the control law.
 #[derive(Clone, Debug, PartialEq)]
@@ -248,7 +248,7 @@ impl DesignWorkspace {
 
 /// Desired model state `X_d(t)` and model acceleration (joint values times
 /// the model's scale: `Kg` for DC motors).
-pub fn desired_state(model: &DynModel, traj: &Sinusoid, t: f64, x: &mut [f64], acc: &mut [f64]) {
+pub fn desired_state(model: &DynModel, traj: &Trajectory, t: f64, x: &mut [f64], acc: &mut [f64]) {
     let n = model.dof();
     let (mut q, mut qd, mut qdd) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
     traj.eval(t, &mut q[..n], &mut qd[..n], &mut qdd[..n]);

@@ -49,11 +49,7 @@ impl ScheduleKey {
                 }
             }
         }
-        let t = &case.trajectory;
-        for v in t.amplitude.iter().chain(&t.centre).chain(&t.phase) {
-            f(*v);
-        }
-        f(t.omega);
+        case.trajectory.key_values(&mut f);
         let ctl = &case.control;
         for v in [ctl.period, ctl.q1_position, ctl.q1_velocity] {
             f(v);

@@ -170,7 +170,7 @@ fn simulate_with<P: Periods>(
     let mut saturated = 0u32;
     ws.peak[..n].iter_mut().for_each(|p| *p = 0.0);
     let result = run(case, periods, ws, &mut errors, &mut saturated, &mut trace);
-    let (status, message, m1, m2, maxe) = match result {
+    let (status, message, m1, m2, maxe) = match &result {
         Ok(()) => (
             Status::Ok,
             String::new(),
@@ -178,7 +178,16 @@ fn simulate_with<P: Periods>(
             errors.msqerr2(),
             errors.max_position_error,
         ),
-        Err(f) => (f.status, f.message, f64::NAN, f64::NAN, f64::NAN),
+        Err(f) => (f.status, f.message.clone(), f64::NAN, f64::NAN, f64::NAN),
+    };
+    let (final_tip_error, final_position_error) = if result.is_ok() {
+        let mut q = [0.0; MAX_DOF];
+        for j in 0..n {
+            q[j] = ws.plant_state[j] * ws.samples.inv_scale[j];
+        }
+        case.trajectory.final_errors(&q[..n])
+    } else {
+        case.trajectory.failed_final_errors()
     };
     let (electrical, no_load, loaded) = bandwidths(case);
     CaseOutcome {
@@ -188,6 +197,8 @@ fn simulate_with<P: Periods>(
         msqerr1: m1,
         msqerr2: m2,
         max_position_error: maxe,
+        final_tip_error,
+        final_position_error,
         peak_command: ws.peak[..n].to_vec(),
         saturated_periods: saturated,
         bandwidth_electrical: electrical,
@@ -207,13 +218,14 @@ pub fn prediction_amplification(case: &CaseModel, schedule: &Schedule) -> Option
 }
 
 /// The three bandwidths of docs/model.md section 2, per joint, of the configured
-/// motors (`loaded` uses the controller's `M(q_ref)`, `q_ref` the trajectory centre).
+/// motors (`loaded` uses the controller's `M(q_ref)`, `q_ref` the trajectory's
+/// [`crate::Trajectory::reference_pose`]).
 pub fn bandwidths(case: &CaseModel) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     let n = case.dof();
     let mut m = [0.0; MAX_DOF * MAX_DOF];
     crba(
         case.controller.chain(),
-        case.trajectory.centre(),
+        case.trajectory.reference_pose(),
         &mut m[..n * n],
     );
     let motors: &[Motor] = &case.motors;
@@ -459,6 +471,8 @@ pub fn design_failure(case: &CaseModel, message: String) -> CaseOutcome {
     CaseOutcome {
         peak_command: vec![f64::NAN; case.dof()],
         prediction_amplification: None,
+        final_tip_error: case.trajectory.failed_final_errors().0,
+        final_position_error: case.trajectory.failed_final_errors().1,
         bandwidth_electrical: electrical,
         bandwidth_no_load: no_load,
         bandwidth_loaded: loaded,

@@ -13,9 +13,12 @@
 //! - [`write_table`], [`write_atomically`]: the one CSV/Parquet table writer
 //!   and the one atomic-write helper every output goes through.
 //! - [`schema`]: the JSON Schema of study files and the results columns.
+//! - [`case_json`], [`Trace`]: one case's figures and time series, as the
+//!   CLI's `simulate` and the GUI's API give them.
 //! - [`bench`]: end-to-end throughput through the runner's per-case path.
 
 pub mod bench;
+mod case_json;
 mod file;
 mod output;
 pub mod params;
@@ -26,6 +29,7 @@ pub mod schema;
 mod status;
 mod trace;
 
+pub use case_json::{case_json, trace_json};
 pub use file::{
     fnv1a_hex, listing_cell, load, parse, resolve_column, Axis, CaseError, ComparisonDecl,
     ComparisonRow, Derived, FigureDecl, Filter, ListingError, ReportDecl, Sample, SampleMethod,

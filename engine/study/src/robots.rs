@@ -38,6 +38,37 @@ impl RobotDef {
         }
     }
 
+    /// Link lengths [m] of a planar arm (`None` for DH arms).
+    pub fn planar_lengths(&self) -> Option<Vec<f64>> {
+        match &self.kinematics {
+            Kinematics::Planar(l) => Some(l.iter().map(|l| l.length).collect()),
+            Kinematics::Dh(..) => None,
+        }
+    }
+
+    /// Default start pose of joint and tip moves [rad]: for planar arms
+    /// `[0.5, -1, 0.5, 0, …]` (elbow up, away from the straight-arm
+    /// singularity), for DH arms zeros.
+    pub fn default_start(&self) -> Vec<f64> {
+        self.pose_or_zeros(&[0.5, -1.0, 0.5], 0.0)
+    }
+
+    /// Default target pose of joint moves [rad]: `[1.2, -0.6, -0.6, 0, …]`
+    /// for planar arms, 0.5 for every joint of DH arms.
+    pub fn default_target(&self) -> Vec<f64> {
+        self.pose_or_zeros(&[1.2, -0.6, -0.6], 0.5)
+    }
+
+    fn pose_or_zeros(&self, planar: &[f64], dh: f64) -> Vec<f64> {
+        let n = self.dof();
+        match &self.kinematics {
+            Kinematics::Planar(_) => (0..n)
+                .map(|j| planar.get(j).copied().unwrap_or(0.0))
+                .collect(),
+            Kinematics::Dh(..) => vec![dh; n],
+        }
+    }
+
     /// The linkage with link masses (and inertias) scaled by `1 + mass_error[j]`,
     /// link-side friction `friction`, and a point payload `payload` [kg].
     pub fn chain(&self, payload: f64, friction: &[f64], mass_error: &[f64]) -> Chain {

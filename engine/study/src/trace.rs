@@ -14,24 +14,48 @@ use armsweep_core::TraceSink;
 use crate::output::{write_table, TableFormat, WriteError};
 
 /// Columns: `t` [s], then per joint `q_jN`, `qd_jN` (actual), `q_d_jN`,
-/// `qd_d_jN` (desired) [rad, rad/s], `u_jN` (applied command, V or N m).
+/// `qd_d_jN` (desired) [rad, rad/s], `u_jN` (applied command, V or N m);
+/// for planar arms then the tip's `x_tip`, `y_tip` (actual) and `x_tip_d`,
+/// `y_tip_d` (desired) [m], by forward kinematics.
 pub struct Trace {
     n: usize,
+    /// Link lengths of a planar arm [m].
+    planar: Option<Vec<f64>>,
     names: Vec<String>,
     columns: Vec<Vec<f64>>,
 }
 
 impl Trace {
-    /// An empty trace for `n` joints.
-    pub fn new(n: usize) -> Self {
+    /// An empty trace for `n` joints; `planar` (link lengths [m]) adds the
+    /// tip columns.
+    pub fn new(n: usize, planar: Option<Vec<f64>>) -> Self {
         let mut names = vec!["t".to_string()];
         for stem in ["q", "qd", "q_d", "qd_d", "u"] {
             for j in 1..=n {
                 names.push(format!("{stem}_j{j}"));
             }
         }
+        if planar.is_some() {
+            names.extend(["x_tip", "y_tip", "x_tip_d", "y_tip_d"].map(String::from));
+        }
         let columns = vec![Vec::new(); names.len()];
-        Trace { n, names, columns }
+        Trace {
+            n,
+            planar,
+            names,
+            columns,
+        }
+    }
+
+    /// Column names, in order.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// The values of column `name`.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        let i = self.names.iter().position(|n| n == name)?;
+        Some(&self.columns[i])
     }
 
     /// Samples recorded.
@@ -44,6 +68,7 @@ impl Trace {
         match name.split("_j").next().unwrap_or(name) {
             "t" => "s".into(),
             "q" | "q_d" => "rad".into(),
+            "x_tip" | "y_tip" | "x_tip_d" | "y_tip_d" => "m".into(),
             "qd" | "qd_d" => "rad/s".into(),
             _ => control_unit.into(),
         }
@@ -87,6 +112,13 @@ impl TraceSink for Trace {
         for (block, values) in [q, qd, q_d, qd_d, u].into_iter().enumerate() {
             for (j, v) in values[..n].iter().enumerate() {
                 self.columns[1 + block * n + j].push(*v);
+            }
+        }
+        if let Some(l) = &self.planar {
+            let (x, y) = armsweep_core::planar_tip(l, q);
+            let (xd, yd) = armsweep_core::planar_tip(l, q_d);
+            for (i, v) in [x, y, xd, yd].into_iter().enumerate() {
+                self.columns[1 + 5 * n + i].push(v);
             }
         }
     }

@@ -7,9 +7,9 @@ use super::table::{DefaultValue, Kind, PARAMS};
 use super::value::{ParamError, Value};
 use crate::robots::{self, RobotDef};
 use armsweep_core::Motor;
-use armsweep_core::Sinusoid;
 use armsweep_core::{Actuation, DynModel};
 use armsweep_core::{CaseModel, ControlSettings, PredictionMethod, Strategy};
+use armsweep_core::{Elbow, JointMove, Sinusoid, TipMove, TipPathError, Trajectory};
 
 /// Explicitly set parameters, by canonical name.
 pub type Settings = BTreeMap<&'static str, Value>;
@@ -22,6 +22,8 @@ pub struct Resolved {
     pub values: Vec<(&'static str, Value)>,
     /// Derivations worth telling the user (e.g. Jm from the bandwidth).
     pub notes: Vec<String>,
+    /// Link lengths [m] when the arm is planar (its tip is traced).
+    pub planar_lengths: Option<Vec<f64>>,
 }
 
 /// Relative tolerance for "T is a multiple of T1" and "T2 divides T".
@@ -48,6 +50,8 @@ impl Resolver<'_> {
         match name {
             "robot.payload" => Value::Float(self.robot.payload),
             "trajectory.velocity_amplitude" => Value::Float(self.robot.velocity_amplitude),
+            "trajectory.start" => Value::List(self.robot.default_start()),
+            "trajectory.target" => Value::List(self.robot.default_target()),
             "motor.ra" => per(|m| m.ra),
             "motor.la" => per(|m| m.la),
             "motor.ki" => per(|m| m.ki),
@@ -218,6 +222,27 @@ pub fn resolve_with(
         ));
     }
 
+    let kind = match r.resolve("trajectory.kind")? {
+        Some(Value::Text(k)) => k,
+        _ => unreachable!("trajectory.kind has a default"),
+    };
+    for name in settings.keys() {
+        if let Some(owner) = trajectory_owner(name) {
+            if !owner.contains(&kind.as_str()) || (*name == "trajectory.tool_orientation" && n != 3)
+            {
+                let why = if *name == "trajectory.tool_orientation" && kind == "tip" {
+                    format!("is for 3-joint arms, whose last link's orientation is free; `{}` has {n} joints", r.robot.name)
+                } else {
+                    format!("belongs to trajectory.kind = {}; this case's trajectory.kind is {kind} (its keys: {})", owner.join(" or "), trajectory_keys(&kind, n).join(", "))
+                };
+                return Err(ParamError::new(*name, why));
+            }
+        }
+    }
+    if kind != "sinusoid" && !settings.contains_key("duration") {
+        let t = r.float("trajectory.move_time")? + r.float("trajectory.settle_time")?;
+        r.values.insert("duration", Value::Float(t));
+    }
     let period = r.float("control.period")?;
     let prediction_step = r.float("control.prediction_step")?;
     let step = r.float("integration.step")?;
@@ -250,21 +275,7 @@ pub fn resolve_with(
         return Err(ParamError::new("duration", format!("t_f = {duration} s is shorter than half a control period (T = {period} s): no period to run")));
     }
 
-    let trajectory = Sinusoid {
-        amplitude: r.joints("trajectory.velocity_amplitude")?,
-        omega: r.float("trajectory.omega")?,
-        centre: r.joints("trajectory.centre")?,
-        phase: r.joints("trajectory.phase")?,
-    };
-    // Above pi/T1 the plant's own sampling cannot represent the path: no
-    // figure could mean anything. (Above pi/T the controller under-samples
-    // it: allowed, and flagged by `undersampled`.)
-    if trajectory.omega > std::f64::consts::PI / step {
-        return Err(ParamError::new(
-            "trajectory.omega",
-            format!("w = {} rad/s is above pi/T1 = {:.4} rad/s: the plant's integration step cannot resolve the trajectory, so no figure would mean anything; lower the frequency or integration.step", trajectory.omega, std::f64::consts::PI / step),
-        ));
-    }
+    let trajectory = trajectory(&mut r, &kind, step, duration)?;
     let control = ControlSettings {
         period,
         prediction_step,
@@ -311,9 +322,14 @@ pub fn resolve_with(
         prediction_steps,
         motors,
     };
-    // Every parameter, in table order (derived and defaulted ones included).
+    // Every parameter, in table order (derived and defaulted ones included),
+    // but only the trajectory keys of the case's own kind.
     let mut values = Vec::with_capacity(PARAMS.len());
+    let own = trajectory_keys(&kind, n);
     for spec in PARAMS {
+        if trajectory_owner(spec.name).is_some() && !own.contains(&spec.name) {
+            continue;
+        }
         if let Some(v) = r.resolve(spec.name)? {
             values.push((spec.name, v));
         }
@@ -322,7 +338,129 @@ pub fn resolve_with(
         case,
         values,
         notes,
+        planar_lengths: r.robot.planar_lengths(),
     })
+}
+
+/// The trajectory kinds a `trajectory.*` key belongs to (`None` for
+/// `trajectory.kind` itself and every other key).
+fn trajectory_owner(name: &str) -> Option<&'static [&'static str]> {
+    Some(match name {
+        "trajectory.velocity_amplitude"
+        | "trajectory.omega"
+        | "trajectory.centre"
+        | "trajectory.phase" => &["sinusoid"],
+        "trajectory.start" | "trajectory.move_time" | "trajectory.settle_time" => &["joint", "tip"],
+        "trajectory.target" => &["joint"],
+        "trajectory.tip_radius"
+        | "trajectory.tip_angle"
+        | "trajectory.tool_orientation"
+        | "trajectory.elbow" => &["tip"],
+        _ => return None,
+    })
+}
+
+/// The `trajectory.*` keys a case of `kind` with `n` joints uses.
+fn trajectory_keys(kind: &str, n: usize) -> Vec<&'static str> {
+    PARAMS
+        .iter()
+        .map(|p| p.name)
+        .filter(|name| {
+            trajectory_owner(name).is_some_and(|o| o.contains(&kind))
+                && (*name != "trajectory.tool_orientation" || n == 3)
+        })
+        .collect()
+}
+
+/// Builds the case's trajectory of `kind` (`step` is T1, `duration` t_f).
+fn trajectory(
+    r: &mut Resolver,
+    kind: &str,
+    step: f64,
+    duration: f64,
+) -> Result<Trajectory, ParamError> {
+    if kind == "sinusoid" {
+        let trajectory = Sinusoid {
+            amplitude: r.joints("trajectory.velocity_amplitude")?,
+            omega: r.float("trajectory.omega")?,
+            centre: r.joints("trajectory.centre")?,
+            phase: r.joints("trajectory.phase")?,
+        };
+        // Above pi/T1 the plant's own sampling cannot represent the path: no
+        // figure could mean anything. (Above pi/T the controller under-samples
+        // it: allowed, and flagged by `undersampled`.)
+        if trajectory.omega > std::f64::consts::PI / step {
+            return Err(ParamError::new(
+                "trajectory.omega",
+                format!("w = {} rad/s is above pi/T1 = {:.4} rad/s: the plant's integration step cannot resolve the trajectory, so no figure would mean anything; lower the frequency or integration.step", trajectory.omega, std::f64::consts::PI / step),
+            ));
+        }
+        return Ok(Trajectory::Sinusoid(trajectory));
+    }
+    let start = r.joints("trajectory.start")?;
+    let move_time = r.float("trajectory.move_time")?;
+    if duration < move_time {
+        return Err(ParamError::new(
+            "duration",
+            format!("t_f = {duration} s ends before the move does (trajectory.move_time = {move_time} s): lengthen the duration or leave it unset (move time plus trajectory.settle_time)"),
+        ));
+    }
+    if kind == "joint" {
+        let target = r.joints("trajectory.target")?;
+        return Ok(Trajectory::Joint(JointMove {
+            start,
+            target,
+            move_time,
+        }));
+    }
+    let robot = r.robot.name.clone();
+    let lengths = r.robot.planar_lengths().ok_or_else(|| {
+        ParamError::new(
+            "trajectory.kind",
+            format!("tip paths need a planar arm of 2 or 3 joints; `{robot}` is a spatial (DH) arm: use trajectory.kind = \"joint\""),
+        )
+    })?;
+    if !matches!(lengths.len(), 2 | 3) {
+        return Err(ParamError::new(
+            "trajectory.kind",
+            format!("tip paths need a planar arm of 2 or 3 joints; `{robot}` has {}: use trajectory.kind = \"joint\"", lengths.len()),
+        ));
+    }
+    let radius = r.float("trajectory.tip_radius")?;
+    let angle = r.float("trajectory.tip_angle")?;
+    let orientation = if lengths.len() == 3 {
+        Some(r.float("trajectory.tool_orientation")?)
+    } else {
+        None
+    };
+    let elbow = match r.resolve("trajectory.elbow")? {
+        Some(Value::Text(e)) => Some(if e == "up" { Elbow::Up } else { Elbow::Down }),
+        _ => None,
+    };
+    let path = TipMove::new(
+        &lengths,
+        &start,
+        radius,
+        angle,
+        orientation,
+        elbow,
+        move_time,
+    )
+    .map_err(|e| {
+        let key = match e {
+            TipPathError::Arm(_) => "trajectory.kind",
+            TipPathError::StartSingular { .. } => "trajectory.start",
+            TipPathError::Elbow { .. } => "trajectory.elbow",
+            _ => "trajectory.tip_radius",
+        };
+        ParamError::new(key, e.to_string())
+    })?;
+    if !r.values.contains_key("trajectory.elbow") {
+        let e = Elbow::of(start[1]).expect("TipMove refuses singular starts");
+        r.values
+            .insert("trajectory.elbow", Value::Text(e.as_str().into()));
+    }
+    Ok(Trajectory::Tip(path))
 }
 
 /// What can be said of a case's parameters without resolving it: each
@@ -359,5 +497,7 @@ pub fn known_values(settings: &Settings) -> Vec<(&'static str, Value)> {
 /// can resolve (`w > pi/T`): the controller then samples the path too
 /// coarsely to follow it, and its figures describe aliasing.
 pub fn undersampled(case: &CaseModel) -> bool {
-    case.trajectory.omega > std::f64::consts::PI / case.control.period
+    case.trajectory
+        .omega()
+        .is_some_and(|w| w > std::f64::consts::PI / case.control.period)
 }

@@ -17,7 +17,7 @@ use crate::output::{write_table, TableFormat, WriteError};
 use crate::params::{Kind, Value, PARAMS};
 
 /// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 3;
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
@@ -83,6 +83,9 @@ impl Results {
             ("max_position_error", "rad"),
         ] {
             fields.push(with_unit(Field::new(name, DataType::Float64, false), unit));
+        }
+        for (name, unit) in [("final_tip_error", "m"), ("final_position_error", "rad")] {
+            fields.push(with_unit(Field::new(name, DataType::Float64, true), unit));
         }
         for (stem, unit) in JOINT_METRICS {
             for j in 1..=joints {
@@ -230,6 +233,11 @@ impl Results {
         cols.push(f(|o| o.msqerr1));
         cols.push(f(|o| o.msqerr2));
         cols.push(f(|o| o.max_position_error));
+        let optional = |g: fn(&CaseOutcome) -> Option<f64>| -> ArrayRef {
+            Arc::new(Float64Array::from_iter(rows.iter().map(|r| g(&r.outcome))))
+        };
+        cols.push(optional(|o| o.final_tip_error));
+        cols.push(optional(|o| o.final_position_error));
         let per: [fn(&CaseOutcome) -> &Vec<f64>; 4] = [
             |o| &o.peak_command,
             |o| &o.bandwidth_no_load,
@@ -246,9 +254,7 @@ impl Results {
         cols.push(Arc::new(UInt32Array::from_iter_values(
             rows.iter().map(|r| r.outcome.saturated_periods),
         )));
-        cols.push(Arc::new(Float64Array::from_iter(
-            rows.iter().map(|r| r.outcome.prediction_amplification),
-        )));
+        cols.push(optional(|o| o.prediction_amplification));
         cols.push(Arc::new(
             rows.iter()
                 .map(|r| r.outcome.status.as_str())

@@ -1,0 +1,73 @@
+//! The JSON object of one simulated case: what `armsweep simulate --json`
+//! prints and what `armsweep gui`'s `POST /api/simulate` answers (with the
+//! trace added), built in one place so the two cannot disagree.
+
+use serde_json::{json, Map, Value as Json};
+
+use armsweep_core::CaseOutcome;
+
+use crate::params::Resolved;
+use crate::trace::Trace;
+
+/// A finite number, or null (NaN figures of a case that is not ok).
+fn num(x: f64) -> Json {
+    if x.is_finite() {
+        json!(x)
+    } else {
+        Json::Null
+    }
+}
+
+/// The figures, then every resolved parameter and the resolution notes.
+pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
+    let list = |v: &[f64]| Json::Array(v.iter().map(|x| num(*x)).collect());
+    let optional = |x: Option<f64>| x.map_or(Json::Null, num);
+    let mut obj = Map::new();
+    obj.insert("status".into(), json!(o.status.as_str()));
+    obj.insert("message".into(), json!(o.message));
+    obj.insert("msqerr1".into(), num(o.msqerr1));
+    obj.insert("msqerr2".into(), num(o.msqerr2));
+    obj.insert("max_position_error".into(), num(o.max_position_error));
+    obj.insert("final_tip_error".into(), optional(o.final_tip_error));
+    obj.insert(
+        "final_position_error".into(),
+        optional(o.final_position_error),
+    );
+    obj.insert("peak_command".into(), list(&o.peak_command));
+    obj.insert("saturated_periods".into(), json!(o.saturated_periods));
+    obj.insert("periods".into(), json!(r.case.periods));
+    obj.insert(
+        "prediction_amplification".into(),
+        optional(o.prediction_amplification),
+    );
+    obj.insert("bandwidth_electrical".into(), list(&o.bandwidth_electrical));
+    obj.insert("bandwidth_no_load".into(), list(&o.bandwidth_no_load));
+    obj.insert("bandwidth_loaded".into(), list(&o.bandwidth_loaded));
+    let params: Map<String, Json> = r
+        .values
+        .iter()
+        .map(|(k, v)| {
+            (
+                k.to_string(),
+                serde_json::to_value(v).expect("plain values"),
+            )
+        })
+        .collect();
+    obj.insert("parameters".into(), Json::Object(params));
+    obj.insert("notes".into(), json!(r.notes));
+    Json::Object(obj)
+}
+
+/// The trace as `{column: [values…]}` (non-finite values as null), with
+/// the link lengths of a planar arm under `links` [m].
+pub fn trace_json(trace: &Trace, planar_lengths: Option<&[f64]>) -> Json {
+    let mut columns = Map::new();
+    for name in trace.names() {
+        let values = trace.column(name).expect("listed column");
+        columns.insert(
+            name.clone(),
+            Json::Array(values.iter().map(|x| num(*x)).collect()),
+        );
+    }
+    json!({ "columns": columns, "links": planar_lengths })
+}
