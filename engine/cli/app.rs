@@ -223,6 +223,29 @@ pub enum Command {
     #[command(
         after_help = "Examples:\n  armsweep status results/matching\n  armsweep status results/big --json"
     )]
+    /// Serve the RRR case study's web app on 127.0.0.1 until Ctrl-C.
+    ///
+    /// One case at a time, from the browser: a planar 3R (or 2R) arm, its target as joint
+    /// angles or as the tip's radius and angle, motors, T, T2, gear ratio, Vmax and payload
+    /// error; Run simulates it and animates the arm (desired pose as a ghost, tip path),
+    /// with X_T, Y_T and the joint angles, joint and tip errors and voltages against time,
+    /// MSQERR1/2, final error and saturated periods. The figures are exactly those of
+    /// `armsweep simulate --json` with the same settings. The page and its chart library
+    /// are inside the binary: nothing is fetched. The API is `POST /api/simulate` with
+    /// `{"set": {KEY: VALUE, ...}}` (docs/gui.md); one request may take at most 10^6
+    /// integration steps.
+    #[command(after_help = "Examples:
+  armsweep gui                # prints http://127.0.0.1:8765/
+  armsweep gui --port 0 --open
+  curl -s -X POST http://127.0.0.1:8765/api/simulate -d '{\"set\": {\"robot\": \"planar3r\", \"trajectory.kind\": \"tip\"}}'")]
+    Gui {
+        /// Port on 127.0.0.1; 0 picks a free one (the URL printed says which).
+        #[arg(long, default_value_t = 8765)]
+        port: u16,
+        /// Also open the page in the desktop's browser (xdg-open or open).
+        #[arg(long)]
+        open: bool,
+    },
     Status {
         /// The results folder; several folders (shards run each with its own --out)
         /// are taken together as one study.
@@ -430,6 +453,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             file, count, out, ..
         } => study::expand(&file, count, out.as_deref()),
         Command::Status { dirs, json } => study::status(&dirs, json),
+        Command::Gui { port, open } => crate::gui::serve(port, open),
         Command::Slurm(args) => crate::slurm::slurm(args),
         Command::Run {
             file,

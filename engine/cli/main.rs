@@ -6,6 +6,7 @@
 mod analysis;
 mod app;
 mod dynamics;
+mod gui;
 mod params;
 mod progress;
 mod simulate;

@@ -23,12 +23,28 @@ pub struct Trace {
     planar: Option<Vec<f64>>,
     names: Vec<String>,
     columns: Vec<Vec<f64>>,
+    /// Every `stride`-th sample is kept (1: all of them).
+    stride: usize,
+    /// Samples seen.
+    seen: usize,
+    /// The latest sample, one value per column.
+    row: Vec<f64>,
+    /// Whether `row` holds a sample the stride skipped (kept by
+    /// [`Trace::finish`]).
+    pending: bool,
 }
 
 impl Trace {
     /// An empty trace for `n` joints; `planar` (link lengths [m]) adds the
     /// tip columns.
     pub fn new(n: usize, planar: Option<Vec<f64>>) -> Self {
+        Self::sampled(n, planar, 1)
+    }
+
+    /// Like [`Trace::new`], keeping every `stride`-th sample (the first
+    /// included) and, after [`Trace::finish`], the last: a plot's worth of
+    /// a long case, in bounded memory.
+    pub fn sampled(n: usize, planar: Option<Vec<f64>>, stride: usize) -> Self {
         let mut names = vec!["t".to_string()];
         for stem in ["q", "qd", "q_d", "qd_d", "u"] {
             for j in 1..=n {
@@ -39,11 +55,26 @@ impl Trace {
             names.extend(["x_tip", "y_tip", "x_tip_d", "y_tip_d"].map(String::from));
         }
         let columns = vec![Vec::new(); names.len()];
+        let names_len = names.len();
         Trace {
             n,
             planar,
             names,
             columns,
+            stride: stride.max(1),
+            seen: 0,
+            row: Vec::with_capacity(names_len),
+            pending: false,
+        }
+    }
+
+    /// Keeps the last sample seen if the stride skipped it.
+    pub fn finish(&mut self) {
+        if self.pending {
+            for (c, v) in self.columns.iter_mut().zip(&self.row) {
+                c.push(*v);
+            }
+            self.pending = false;
         }
     }
 
@@ -108,18 +139,24 @@ impl Trace {
 impl TraceSink for Trace {
     fn record(&mut self, t: f64, q: &[f64], qd: &[f64], q_d: &[f64], qd_d: &[f64], u: &[f64]) {
         let n = self.n;
-        self.columns[0].push(t);
-        for (block, values) in [q, qd, q_d, qd_d, u].into_iter().enumerate() {
-            for (j, v) in values[..n].iter().enumerate() {
-                self.columns[1 + block * n + j].push(*v);
-            }
+        let keep = self.seen % self.stride == 0;
+        self.seen += 1;
+        let row = &mut self.row;
+        row.clear();
+        row.push(t);
+        for values in [q, qd, q_d, qd_d, u] {
+            row.extend_from_slice(&values[..n]);
         }
         if let Some(l) = &self.planar {
             let (x, y) = armsweep_core::planar_tip(l, q);
             let (xd, yd) = armsweep_core::planar_tip(l, q_d);
-            for (i, v) in [x, y, xd, yd].into_iter().enumerate() {
-                self.columns[1 + 5 * n + i].push(v);
+            row.extend([x, y, xd, yd]);
+        }
+        if keep {
+            for (c, v) in self.columns.iter_mut().zip(&self.row) {
+                c.push(*v);
             }
         }
+        self.pending = !keep;
     }
 }

@@ -1,0 +1,222 @@
+// armsweep gui: reads the form, POSTs /api/simulate with the same
+// parameter names as `armsweep simulate --set`, then animates the arm and
+// plots the trace. Every figure shown carries its exact value in
+// `data-value` (the JSON number, unrounded) for checking.
+"use strict";
+
+const $ = (id) => document.getElementById(id);
+const COLOURS = ["#1f6feb", "#d1242f", "#1a7f37", "#9a6700", "#8250df", "#bf3989"];
+let last = null;      // the latest answer
+let plots = [];
+let frame = null;
+
+function joints() { return $("robot").value === "planar2r" ? 2 : 3; }
+function mode() { return $("mode-tip").checked ? "tip" : "joint"; }
+
+// Sliders and number inputs mirror each other.
+for (const range of document.querySelectorAll("input[type=range]")) {
+  const box = $(range.id.replace(/-range$/, ""));
+  range.value = box.value;
+  range.addEventListener("input", () => { box.value = range.value; });
+  box.addEventListener("input", () => { range.value = box.value; });
+}
+
+function layout() {
+  const n = joints();
+  document.querySelector('.slider[data-joint="3"]').hidden = n < 3;
+  for (const el of document.querySelectorAll(".j3")) el.hidden = n < 3;
+  $("joint-inputs").hidden = mode() !== "joint";
+  $("tip-inputs").hidden = mode() !== "tip";
+  $("vmax").disabled = $("vmax-range").disabled = $("actuator").value === "ideal";
+}
+for (const id of ["robot", "mode-joint", "mode-tip", "actuator"]) $(id).addEventListener("change", layout);
+layout();
+
+function number(id) {
+  const v = $(id).value.trim();
+  const x = Number(v);
+  // Sent as typed when it is not a number: the server names what is wrong.
+  return v !== "" && Number.isFinite(x) ? x : v;
+}
+
+/// The request's settings, keyed as `--set` keys them.
+function settings() {
+  const set = { "robot": $("robot").value, "trajectory.kind": mode() };
+  if (mode() === "joint") {
+    set["trajectory.target"] = [1, 2, 3].slice(0, joints()).map((j) => number("theta" + j));
+  }
+  for (const el of document.querySelectorAll("[data-key]")) {
+    if (el.id === "robot" || el.disabled || el.closest("[hidden]")) continue;
+    set[el.dataset.key] = el.tagName === "SELECT" ? el.value : number(el.id);
+  }
+  return set;
+}
+
+function show(id, value, digits) {
+  const el = $(id);
+  if (value === null || value === undefined) {
+    el.textContent = "–";
+    el.dataset.value = "null";
+    return;
+  }
+  el.dataset.value = String(value);
+  el.textContent = typeof value === "number" ? (digits === 0 ? String(value) : value.toPrecision(digits || 5)) : String(value);
+}
+
+async function run(event) {
+  if (event) event.preventDefault();
+  const button = $("run");
+  button.disabled = true;
+  $("error").hidden = true;
+  document.body.dataset.state = "running";
+  try {
+    const response = await fetch("api/simulate", {
+      method: "POST",
+      headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ set: settings() }),
+    });
+    const answer = await response.json();
+    if (!response.ok) throw new Error(answer.error || response.statusText);
+    last = answer;
+    figures(answer);
+    draw_plots(answer);
+    animate(answer);
+    document.body.dataset.state = "done";
+  } catch (e) {
+    $("error").textContent = "error: " + e.message;
+    $("error").hidden = false;
+    document.body.dataset.state = "error";
+  } finally {
+    button.disabled = false;
+  }
+}
+$("controls").addEventListener("submit", run);
+
+function figures(a) {
+  show("status", a.status);
+  show("msqerr1", a.msqerr1);
+  show("msqerr2", a.msqerr2);
+  show("max-position-error", a.max_position_error);
+  show("amplification", a.prediction_amplification);
+  const tip = a.parameters["trajectory.kind"] === "tip";
+  $("final-error-label").textContent = tip ? "final tip error" : "final position error";
+  $("final-error-unit").textContent = tip ? "m" : "rad";
+  show("final-error", tip ? a.final_tip_error : a.final_position_error);
+  show("saturated", a.saturated_periods + " of " + a.periods, 0);
+  $("saturated").dataset.value = String(a.saturated_periods);
+  const c = a.trace.columns, k = c.t.length - 1;
+  show("final-tip", c.x_tip[k].toFixed(6) + ", " + c.y_tip[k].toFixed(6), 0);
+  $("final-tip").dataset.value = JSON.stringify([c.x_tip[k], c.y_tip[k]]);
+  $("message").textContent = a.message || "";
+}
+
+function series(c, stem, n) { return [1, 2, 3].slice(0, n).map((j) => c[stem + "_j" + j]); }
+
+// Tick labels that stay readable for tiny errors (1e-6 m) and volts alike.
+function tick_labels(u, ticks) {
+  const big = Math.max(...ticks.map(Math.abs));
+  return ticks.map((v) => (big !== 0 && (big < 1e-2 || big >= 1e4) ? v.toExponential(1) : String(+v.toPrecision(6))));
+}
+
+function draw_plots(a) {
+  for (const p of plots) p.destroy();
+  plots = [];
+  const c = a.trace.columns, n = a.trace.links.length;
+  const t = c.t;
+  const width = Math.max(260, document.querySelector(".plot").clientWidth - 12);
+  const opts = (label, ser) => ({
+    width, height: 220,
+    scales: { x: { time: false } },
+    axes: [{ label: "t [s]" }, { label, size: 70, values: tick_labels }],
+    series: [{ label: "t" }].concat(ser),
+  });
+  const q = series(c, "q", n), qd = series(c, "q_d", n), u = series(c, "u", n);
+  const errs = q.map((col, j) => col.map((v, i) => v - qd[j][i]));
+  plots.push(new uPlot(opts("rad", errs.map((_, j) => ({ label: "joint " + (j + 1), stroke: COLOURS[j] }))), [t].concat(errs), $("plot-joint")));
+  const tipErr = t.map((_, i) => Math.hypot(c.x_tip[i] - c.x_tip_d[i], c.y_tip[i] - c.y_tip_d[i]));
+  plots.push(new uPlot(opts("m", [{ label: "tip error", stroke: COLOURS[0] }]), [t, tipErr], $("plot-tip")));
+  const dc = a.parameters.actuator === "dc_motor";
+  const ser = u.map((_, j) => ({ label: "u" + (j + 1), stroke: COLOURS[j] }));
+  const data = [t].concat(u);
+  $("plot-u-title").textContent = dc ? "Voltages u [V] with ±Vmax" : "Torques u [N m]";
+  if (dc) {
+    const vmax = a.parameters["motor.vmax"];
+    for (const sign of [1, -1]) {
+      data.push(t.map(() => sign * vmax[0]));
+      ser.push({ label: sign > 0 ? "+Vmax" : "−Vmax", stroke: "#888", dash: [6, 4], width: 1 });
+    }
+  }
+  plots.push(new uPlot(opts(dc ? "V" : "N m", ser), data, $("plot-u")));
+}
+
+// --- the arm -------------------------------------------------------------
+
+function fk(links, q) {
+  const pts = [[0, 0]];
+  let th = 0, x = 0, y = 0;
+  for (let j = 0; j < links.length; j++) {
+    th += q[j];
+    x += links[j] * Math.cos(th);
+    y += links[j] * Math.sin(th);
+    pts.push([x, y]);
+  }
+  return pts;
+}
+
+function draw_arm(a, i) {
+  const cv = $("arm"), g = cv.getContext("2d");
+  const c = a.trace.columns, links = a.trace.links, n = links.length;
+  const reach = links.reduce((s, l) => s + l, 0) * 1.08;
+  const scale = Math.min(cv.width, cv.height) / (2 * reach);
+  const X = (x) => cv.width / 2 + x * scale, Y = (y) => cv.height / 2 - y * scale;
+  g.clearRect(0, 0, cv.width, cv.height);
+  // Workspace circle and axes.
+  g.strokeStyle = "#e3e7ee"; g.lineWidth = 1;
+  g.beginPath(); g.arc(X(0), Y(0), (reach / 1.08) * scale, 0, 2 * Math.PI); g.stroke();
+  g.beginPath(); g.moveTo(X(-reach), Y(0)); g.lineTo(X(reach), Y(0)); g.moveTo(X(0), Y(-reach)); g.lineTo(X(0), Y(reach)); g.stroke();
+  // Desired tip path (dashed) and the path so far.
+  const path = (xs, ys, upto, style, dash) => {
+    g.strokeStyle = style; g.setLineDash(dash); g.beginPath();
+    for (let k = 0; k <= upto; k++) (k ? g.lineTo : g.moveTo).call(g, X(xs[k]), Y(ys[k]));
+    g.stroke(); g.setLineDash([]);
+  };
+  path(c.x_tip_d, c.y_tip_d, c.t.length - 1, "#9aa4b5", [5, 4]);
+  path(c.x_tip, c.y_tip, i, COLOURS[1], []);
+  const arm = (q, style, width) => {
+    const p = fk(links, q);
+    g.strokeStyle = style; g.lineWidth = width; g.lineCap = "round";
+    g.beginPath(); p.forEach(([x, y], k) => (k ? g.lineTo(X(x), Y(y)) : g.moveTo(X(x), Y(y)))); g.stroke();
+    g.fillStyle = style;
+    for (const [x, y] of p) { g.beginPath(); g.arc(X(x), Y(y), width * 0.7, 0, 2 * Math.PI); g.fill(); }
+  };
+  const at = (stem) => [1, 2, 3].slice(0, n).map((j) => c[stem + "_j" + j][i]);
+  arm(at("q_d"), "rgba(31,111,235,0.25)", 9);
+  arm(at("q"), "#1d2330", 6);
+  const k = c.t.length - 1;
+  g.strokeStyle = COLOURS[2]; g.lineWidth = 2;
+  g.beginPath(); g.arc(X(c.x_tip_d[k]), Y(c.y_tip_d[k]), 6, 0, 2 * Math.PI); g.stroke();
+  g.lineWidth = 1;
+  // Live readouts.
+  show("live-t", c.t[i], 4);
+  show("live-x", c.x_tip[i], 5);
+  show("live-y", c.y_tip[i], 5);
+  for (let j = 1; j <= n; j++) show("live-q" + j, c["q_j" + j][i], 5);
+}
+
+function animate(a) {
+  if (frame) cancelAnimationFrame(frame);
+  const c = a.trace.columns, k = c.t.length - 1, tEnd = c.t[k];
+  const start = performance.now();
+  document.body.dataset.animation = "running";
+  $("replay").disabled = false;
+  const step = (now) => {
+    const t = (now - start) / 1000;
+    let i = 0;
+    while (i < k && c.t[i + 1] <= t) i++;
+    draw_arm(a, t >= tEnd ? k : i);
+    if (t < tEnd) frame = requestAnimationFrame(step);
+    else { frame = null; document.body.dataset.animation = "done"; }
+  };
+  frame = requestAnimationFrame(step);
+}
+$("replay").addEventListener("click", () => last && animate(last));

@@ -1,0 +1,214 @@
+#!/usr/bin/env python3
+"""Drives `armsweep gui` in headless Chromium (Debian's chromium and
+chromium-driver) through Selenium, as a user would:
+
+1. loads the page;
+2. runs the default joint-angle case, then switches to tip mode, sets the
+   radius and angle, and runs;
+3. waits for the plots and the animation;
+4. compares every figure shown, and the final tip coordinates, with
+   `armsweep simulate --json` / `--trace` for the same settings;
+5. sends malformed, unknown, oversized and too-long requests to the API
+   (each must get a 4xx JSON error with the CLI's message), then checks that
+   the page still runs a case and shows a bad value's error.
+
+Usage: check_gui.py BINARY [--screenshots DIR]
+Prints "N passed, 0 failed" and exits 0 when every check holds.
+"""
+
+import argparse
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import urllib.error
+import urllib.request
+
+from selenium import webdriver
+from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.by import By
+from selenium.webdriver.support.ui import WebDriverWait
+
+CHECKS = []
+
+
+def check(condition, what):
+    if not condition:
+        raise AssertionError(what)
+    CHECKS.append(what)
+
+
+def cli(binary, settings, *extra):
+    args = [binary, "simulate"]
+    for k, v in settings.items():
+        text = "[" + ", ".join(repr(float(x)) for x in v) + "]" if isinstance(v, list) else str(v)
+        args += ["--set", f"{k}={text}"]
+    return subprocess.run(args + list(extra), capture_output=True, text=True)
+
+
+def post(url, body):
+    request = urllib.request.Request(url + "api/simulate", data=body, method="POST",
+                                     headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(request, timeout=60) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read())
+
+
+def shown(driver, element_id):
+    raw = driver.find_element(By.ID, element_id).get_attribute("data-value")
+    return None if raw == "null" else json.loads(raw) if raw.startswith("[") else raw
+
+
+def wait_done(driver, timeout=60):
+    WebDriverWait(driver, timeout).until(
+        lambda d: d.find_element(By.TAG_NAME, "body").get_attribute("data-state") in ("done", "error"))
+    state = driver.find_element(By.TAG_NAME, "body").get_attribute("data-state")
+    if state == "done":
+        WebDriverWait(driver, timeout).until(
+            lambda d: d.find_element(By.TAG_NAME, "body").get_attribute("data-animation") == "done")
+    return state
+
+
+def click_run(driver):
+    """Clears the page's state marks, then presses Run."""
+    driver.execute_script("document.body.dataset.state = ''; document.body.dataset.animation = '';")
+    driver.find_element(By.ID, "run").click()
+
+
+def set_input(driver, element_id, value):
+    el = driver.find_element(By.ID, element_id)
+    el.clear()
+    el.send_keys(str(value))
+
+
+def compare_with_cli(binary, driver, label):
+    """Every figure on the page equals `simulate --json`; the final tip, the trace's last row."""
+    settings = driver.execute_script("return settings()")
+    out = cli(binary, settings, "--json")
+    check(out.returncode == 0, f"{label}: the CLI runs the page's settings {settings}: {out.stderr}")
+    want = json.loads(out.stdout)
+    tip = settings["trajectory.kind"] == "tip"
+    for element_id, key in [("msqerr1", "msqerr1"), ("msqerr2", "msqerr2"),
+                            ("max-position-error", "max_position_error"),
+                            ("amplification", "prediction_amplification"),
+                            ("final-error", "final_tip_error" if tip else "final_position_error"),
+                            ("saturated", "saturated_periods"), ("status", "status")]:
+        got = shown(driver, element_id)
+        expected = want[key]
+        if isinstance(expected, (int, float)) and got is not None:
+            got = float(got)
+        check(got == expected, f"{label}: {key} shown {got!r} equals the CLI's {expected!r}")
+    with tempfile.TemporaryDirectory() as d:
+        trace = os.path.join(d, "t.csv")
+        out = cli(binary, settings, "--trace", trace)
+        check(out.returncode == 0, f"{label}: the CLI writes the trace")
+        with open(trace) as f:
+            rows = f.read().splitlines()
+        header, last = rows[0].split(","), [float(v) for v in rows[-1].split(",")]
+        x, y = last[header.index("x_tip")], last[header.index("y_tip")]
+    gx, gy = shown(driver, "final-tip")
+    check(abs(gx - x) <= 1e-12 and abs(gy - y) <= 1e-12,
+          f"{label}: final tip ({gx}, {gy}) equals the CLI trace's ({x}, {y})")
+    live = (float(shown(driver, "live-x")), float(shown(driver, "live-y")))
+    check(live == (gx, gy), f"{label}: the live X_T, Y_T end at the final tip")
+    return want
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("binary")
+    parser.add_argument("--screenshots", help="folder for gui-joint.png and gui-tip.png")
+    a = parser.parse_args()
+
+    server = subprocess.Popen([a.binary, "gui", "--port", "0"], stdout=subprocess.PIPE, text=True)
+    line = server.stdout.readline()
+    url = line.split()[2]
+    check(url.startswith("http://127.0.0.1:") and url.endswith("/"), f"the server prints its URL: {line.strip()}")
+
+    options = webdriver.ChromeOptions()
+    options.binary_location = "/usr/bin/chromium"
+    for arg in ["--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1440,1000",
+                "--disable-gpu", "--hide-scrollbars"]:
+        options.add_argument(arg)
+    driver = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=options)
+    try:
+        driver.get(url)
+        check("armsweep" in driver.title, "the page loads")
+        check(driver.execute_script("return typeof uPlot") == "function", "the embedded uPlot loads")
+
+        # Joint-angle mode (the default).
+        set_input(driver, "theta1", 1.0)
+        click_run(driver)
+        check(wait_done(driver) == "done", "joint mode runs")
+        check(len(driver.find_elements(By.CSS_SELECTOR, ".uplot")) == 3, "three plots are drawn")
+        sent = driver.execute_script("return settings()")
+        check(sent["trajectory.kind"] == "joint" and sent["trajectory.target"] == [1.0, -0.6, -0.6],
+              f"the page sends the joint targets it shows: {sent}")
+        compare_with_cli(a.binary, driver, "joint mode")
+        if a.screenshots:
+            driver.save_screenshot(os.path.join(a.screenshots, "gui-joint.png"))
+
+        # Tip mode.
+        driver.find_element(By.ID, "mode-tip").click()
+        check(driver.find_element(By.ID, "tip-radius").is_displayed(), "tip mode shows the radius and angle")
+        set_input(driver, "tip-radius", 0.55)
+        set_input(driver, "tip-angle", 2.2)
+        click_run(driver)
+        check(wait_done(driver) == "done", "tip mode runs")
+        sent = driver.execute_script("return settings()")
+        check(sent["trajectory.tip_radius"] == 0.55 and sent["trajectory.tip_angle"] == 2.2
+              and "trajectory.target" not in sent, f"the page sends the tip target: {sent}")
+        tip = compare_with_cli(a.binary, driver, "tip mode")
+        gx, gy = shown(driver, "final-tip")
+        check(abs(math.hypot(gx, gy) - 0.55) < 1e-3 and abs(math.atan2(gy, gx) - 2.2) < 1e-2,
+              "the tip ends at the radius and angle asked for")
+        if a.screenshots:
+            driver.save_screenshot(os.path.join(a.screenshots, "gui-tip.png"))
+
+        # The API refuses bad requests with the CLI's own messages.
+        status, body = post(url, b'{"set": ')
+        check(status == 400 and "not JSON" in body["error"], f"malformed JSON gets 400: {status} {body}")
+        status, body = post(url, b'{"set": {"control.perod": 0.01}}')
+        cli_error = cli(a.binary, {"control.perod": 0.01}).stderr.strip()
+        check(status == 400 and "error: " + body["error"] == cli_error,
+              f"an unknown key gets 400 and the CLI's message: {body} vs {cli_error}")
+        status, body = post(url, b'{"set": {"control.period": -1}}')
+        check(status == 400 and "control.period" in body["error"], f"a bad value gets 400: {body}")
+        status, body = post(url, b'{"set": {"robot": "planar3r"}, "x": ' + b"1" * 100_000 + b"}")
+        check(status == 413, f"an oversized body gets 413: {status}")
+        status, body = post(url, b'{"set": {"duration": 5000}}')
+        check(status == 422 and "integration steps" in body["error"], f"too much work gets 422: {body}")
+        status, body = post(url, b'{"set": {"robot": "planar2r", "trajectory.kind": "tip", "trajectory.tip_radius": 0.6}}')
+        check(status == 200 and body["final_tip_error"] is not None, "the server is still up after the refusals")
+
+        # The page still works, and shows a bad value's error.
+        set_input(driver, "tip-radius", 0.7)
+        click_run(driver)
+        check(wait_done(driver) == "done", "the page runs again after the refusals")
+        check(float(shown(driver, "msqerr1")) != tip["msqerr1"], "the new case's figures replace the old")
+        set_input(driver, "period", 0.0123)
+        click_run(driver)
+        check(wait_done(driver) == "error", "a bad value ends in an error")
+        message = driver.find_element(By.ID, "error").text
+        check("control.period" in message and "integration.step" in message,
+              f"the page shows the server's message: {message}")
+    finally:
+        driver.quit()
+        server.send_signal(signal.SIGINT)
+        code = server.wait(timeout=20)
+    check(code == 0, f"Ctrl-C stops the server cleanly (exit {code})")
+    print(f"{len(CHECKS)} passed, 0 failed")
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except AssertionError as e:
+        print(f"FAILED: {e}", file=sys.stderr)
+        print(f"{len(CHECKS)} passed, 1 failed")
+        sys.exit(1)
