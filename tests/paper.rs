@@ -239,10 +239,14 @@ fn check_bands_independently(results: &Path, supply: &str, committed: &str) {
 }
 
 #[test]
-fn committed_paper_reports_are_current() {
-    for s in ["table1", "fig3", "fig4", "delay", "prediction"] {
-        let d = tmp(&format!("report-{s}"));
-        run(&format!("studies/paper/{s}.toml"), &d.join("res"));
+fn committed_paper_and_rrr_reports_are_current() {
+    let studies = ["table1", "fig3", "fig4", "delay", "prediction"]
+        .map(|s| format!("paper/{s}"))
+        .into_iter()
+        .chain(["rrr/tip".to_string(), "rrr/joint".to_string()]);
+    for s in studies {
+        let d = tmp(&format!("report-{}", s.replace('/', "-")));
+        run(&format!("studies/{s}.toml"), &d.join("res"));
         let o = armsweep(&[
             "report",
             d.join("res").to_str().unwrap(),
@@ -256,10 +260,10 @@ fn committed_paper_reports_are_current() {
         );
         let fresh = std::fs::read_to_string(d.join("rep/report.md")).unwrap();
         let committed =
-            std::fs::read_to_string(root().join(format!("results/paper/{s}/report.md"))).unwrap();
+            std::fs::read_to_string(root().join(format!("results/{s}/report.md"))).unwrap();
         assert_eq!(
             fresh, committed,
-            "results/paper/{s}/report.md is stale: rerun the commands in docs/paper.md"
+            "results/{s}/report.md is stale: rerun the commands in docs/paper.md or the README"
         );
     }
 }
