@@ -69,6 +69,17 @@ fn loops_do_not_allocate() {
         &["control.delay=0"],
         &["control.prediction=false"],
         &["robot=puma560", "trajectory.velocity_amplitude=1"],
+        &[
+            "robot=planar3r",
+            "trajectory.kind=tip",
+            "trajectory.move_time=0.4",
+        ],
+        &[
+            "robot=planar2r",
+            "trajectory.kind=tip",
+            "trajectory.move_time=0.4",
+        ],
+        &["trajectory.kind=joint", "trajectory.move_time=0.4"],
     ] {
         let short: Vec<&str> = extra.iter().copied().chain(["duration=0.5"]).collect();
         let long: Vec<&str> = extra.iter().copied().chain(["duration=3"]).collect();

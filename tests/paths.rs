@@ -306,3 +306,108 @@ fn moves_report_their_final_error_and_trace_the_tip() {
     assert!(j["final_tip_error"].is_null() && j["final_position_error"].is_null());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A tip study through the runner: an out-of-reach target is refused before
+/// anything runs, at its axis's line; then final_tip_error and the tip keys
+/// are in the Parquet rows, the sinusoid's keys null, with the same numbers
+/// as `simulate`.
+#[test]
+fn tip_studies_refuse_bad_targets_up_front_and_write_their_figures() {
+    use arrow::array::{Array, AsArray};
+    use arrow::datatypes::Float64Type;
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+    let dir = fresh_dir("paths", "study");
+    let study = dir.join("tip.toml");
+    std::fs::write(
+        &study,
+        "[study]\nname = \"tip-test\"\n[base]\nrobot = \"planar3r\"\ntrajectory.kind = \"tip\"\ntrajectory.move_time = 0.3\ncontrol.prediction_method = \"linear\"\n[grid]\ntrajectory.tip_radius = [0.5, 1.5]\ntrajectory.tip_angle = [1.0, -2.0]\n",
+    )
+    .unwrap();
+    let out = dir.join("res");
+    let o = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("tip.toml:9:1") && e.contains("= 1.5") && e.contains("0.3000 to 0.9000 m"),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing written");
+    let text = std::fs::read_to_string(&study)
+        .unwrap()
+        .replace("[0.5, 1.5]", "[0.5, 0.7]");
+    std::fs::write(&study, text).unwrap();
+    let o = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let part = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .unwrap();
+    let reader = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(part).unwrap())
+        .unwrap()
+        .build()
+        .unwrap();
+    let batches: Vec<_> = reader.map(|b| b.unwrap()).collect();
+    let b = arrow::compute::concat_batches(&batches[0].schema(), &batches).unwrap();
+    assert_eq!(b.num_rows(), 4);
+    let f = |name: &str| {
+        b.column_by_name(name)
+            .unwrap_or_else(|| panic!("{name}"))
+            .as_primitive::<Float64Type>()
+            .clone()
+    };
+    let (radius, tip, joint, omega) = (
+        f("trajectory_tip_radius"),
+        f("final_tip_error"),
+        f("final_position_error"),
+        f("trajectory_omega"),
+    );
+    let status = arrow::compute::cast(
+        b.column_by_name("status").unwrap(),
+        &arrow::datatypes::DataType::Utf8,
+    )
+    .unwrap();
+    let status = status.as_string::<i32>();
+    for i in 0..4 {
+        assert!(omega.is_null(i), "no sinusoid keys in a tip row");
+        assert!(joint.is_null(i), "no joint-move figure in a tip row");
+        assert_eq!(status.value(i), "ok");
+        assert!(
+            tip.value(i) > 0.0 && tip.value(i) < 1e-3,
+            "row {i}: {}",
+            tip.value(i)
+        );
+    }
+    // The same case through `simulate` gives the same figure.
+    let o = simulate(
+        &[
+            "robot=planar3r",
+            "trajectory.kind=tip",
+            "trajectory.move_time=0.3",
+            "control.prediction_method=linear",
+            "trajectory.tip_radius=0.5",
+            "trajectory.tip_angle=-2.0",
+        ],
+        &["--json"],
+    );
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let row = (0..4)
+        .find(|&i| radius.value(i) == 0.5 && f("trajectory_tip_angle").value(i) == -2.0)
+        .unwrap();
+    assert_eq!(j["final_tip_error"].as_f64().unwrap(), tip.value(row));
+    let _ = std::fs::remove_dir_all(dir);
+}
