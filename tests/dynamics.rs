@@ -258,7 +258,7 @@ fn energy_drift(c: &Chain, q0: &[f64], h: f64) -> f64 {
     let steps = (1.0 / h).round() as usize;
     let mut worst: f64 = 0.0;
     for _ in 0..steps {
-        rk.step::<()>(&mut x, h, |s, d| {
+        let failed = rk.step(&mut x, h, &mut |s: &[f64], d: &mut [f64]| {
             let (q, qd) = s.split_at(n);
             let mut m = [0.0; MAX_DOF * MAX_DOF];
             crba(c, q, &mut m[..n * n]);
@@ -269,9 +269,9 @@ fn energy_drift(c: &Chain, q0: &[f64], h: f64) -> f64 {
             cholesky_solve(n, &m[..n * n], &mut acc[..n]);
             d[..n].copy_from_slice(qd);
             d[n..].copy_from_slice(&acc[..n]);
-            Ok(())
-        })
-        .unwrap();
+            0
+        });
+        assert_eq!(failed, 0);
         worst = worst.max((energy(&x) - e0).abs() / e0.abs().max(1.0));
     }
     worst

@@ -1,17 +1,38 @@
-//! Classic fixed-step fourth-order Runge–Kutta with caller-owned stage buffers.
+//! Classic fixed-step fourth-order Runge–Kutta with caller-owned stage
+//! buffers, generic over the lane type ([`crate::Lane`]): one state, or one
+//! state per lane of a batch, with the same operations either way.
 
-/// Stage buffers for RK4 on states up to `capacity` long.
-pub struct Rk4 {
-    k1: Vec<f64>,
-    k2: Vec<f64>,
-    k3: Vec<f64>,
-    k4: Vec<f64>,
-    tmp: Vec<f64>,
+use crate::lanes::Lane;
+
+/// A right-hand side `xdot = f(x)` for [`Rk4::step`]; returns the lanes
+/// (bit set, [`crate::Lane`]) where it failed, 0 when none did. A trait
+/// rather than a closure so that it is inlined into the batched loop and
+/// compiled for its instruction set.
+pub trait Derivative<T> {
+    fn eval(&mut self, x: &[T], xdot: &mut [T]) -> u32;
 }
 
-impl Rk4 {
+/// Any `FnMut(x, xdot) -> failed lanes` is a right-hand side (for one-off
+/// uses; the hot loop's are structs, inlined for certain).
+impl<T, F: FnMut(&[T], &mut [T]) -> u32> Derivative<T> for F {
+    #[inline(always)]
+    fn eval(&mut self, x: &[T], xdot: &mut [T]) -> u32 {
+        self(x, xdot)
+    }
+}
+
+/// Stage buffers for RK4 on states up to `capacity` long.
+pub struct Rk4<T = f64> {
+    k1: Vec<T>,
+    k2: Vec<T>,
+    k3: Vec<T>,
+    k4: Vec<T>,
+    tmp: Vec<T>,
+}
+
+impl<T: Lane> Rk4<T> {
     pub fn new(capacity: usize) -> Self {
-        let z = || vec![0.0; capacity];
+        let z = || vec![T::zero(); capacity];
         Rk4 {
             k1: z(),
             k2: z(),
@@ -21,14 +42,10 @@ impl Rk4 {
         }
     }
 
-    /// Advances `x` by one step `h` of `xdot = f(x)`. No allocation.
-    #[inline]
-    pub fn step<E>(
-        &mut self,
-        x: &mut [f64],
-        h: f64,
-        mut f: impl FnMut(&[f64], &mut [f64]) -> Result<(), E>,
-    ) -> Result<(), E> {
+    /// Advances `x` by one step `h` of `xdot = f(x)`; returns the lanes
+    /// where a stage failed (every stage runs). No allocation.
+    #[inline(always)]
+    pub fn step<F: Derivative<T>>(&mut self, x: &mut [T], h: f64, f: &mut F) -> u32 {
         let n = x.len();
         let (k1, k2, k3, k4, tmp) = (
             &mut self.k1[..n],
@@ -37,23 +54,26 @@ impl Rk4 {
             &mut self.k4[..n],
             &mut self.tmp[..n],
         );
-        f(x, k1)?;
+        // `0.5 * h * k` is `(0.5 h) k`: the products below keep that order.
+        let half = 0.5 * h;
+        let mut bad = f.eval(x, k1);
         for i in 0..n {
-            tmp[i] = x[i] + 0.5 * h * k1[i];
+            tmp[i] = x[i] + k1[i].scale(half);
         }
-        f(tmp, k2)?;
+        bad |= f.eval(tmp, k2);
         for i in 0..n {
-            tmp[i] = x[i] + 0.5 * h * k2[i];
+            tmp[i] = x[i] + k2[i].scale(half);
         }
-        f(tmp, k3)?;
+        bad |= f.eval(tmp, k3);
         for i in 0..n {
-            tmp[i] = x[i] + h * k3[i];
+            tmp[i] = x[i] + k3[i].scale(h);
         }
-        f(tmp, k4)?;
+        bad |= f.eval(tmp, k4);
+        let sixth = h / 6.0;
         for i in 0..n {
-            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            x[i] += (k1[i] + k2[i].scale(2.0) + k3[i].scale(2.0) + k4[i]).scale(sixth);
         }
-        Ok(())
+        bad
     }
 }
 
@@ -67,14 +87,17 @@ mod tests {
         let err = |steps: usize| {
             let h = 1.0 / steps as f64;
             let mut x = [1.0, 0.0];
-            let mut rk = Rk4::new(2);
-            for _ in 0..steps {
-                rk.step::<()>(&mut x, h, |s, d| {
+            struct Oscillator;
+            impl Derivative<f64> for Oscillator {
+                fn eval(&mut self, s: &[f64], d: &mut [f64]) -> u32 {
                     d[0] = s[1];
                     d[1] = -s[0];
-                    Ok(())
-                })
-                .unwrap();
+                    0
+                }
+            }
+            let mut rk = Rk4::<f64>::new(2);
+            for _ in 0..steps {
+                assert_eq!(rk.step(&mut x, h, &mut Oscillator), 0);
             }
             (x[0] - 1f64.cos()).abs()
         };

@@ -39,6 +39,7 @@ mod discretise;
 mod eigen;
 mod expm;
 mod integrate;
+mod lanes;
 mod linearise;
 mod metrics;
 mod model;
@@ -55,7 +56,8 @@ pub use eigen::{
     eigenvalues_in_place, largest_eigenvalue, EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
 };
 pub use expm::{expm, ExpmError, ExpmWorkspace};
-pub use integrate::Rk4;
+pub use integrate::{Derivative, Rk4};
+pub use lanes::{Isa, Lane, Lanes, LANES};
 pub use linearise::{linearise, AffineModel};
 pub use metrics::{CaseOutcome, ErrorAccumulator, Status};
 pub use model::{Actuation, DynModel, SingularMass};
@@ -64,8 +66,9 @@ pub use schedule::{
 };
 pub use schedule_cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
 pub use simulate::{
-    bandwidths, design_failure, prediction_amplification, simulate, simulate_long, TraceSink,
-    Workspace, DIVERGENCE_LIMIT, LONG_CASE_PERIODS,
+    bandwidths, batchable, design_failure, prediction_amplification, simulate, simulate_batch,
+    simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, DIVERGENCE_LIMIT,
+    LONG_CASE_PERIODS,
 };
 pub use small_linalg::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
 pub use trajectory::{

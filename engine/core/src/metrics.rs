@@ -1,5 +1,7 @@
 //! Figures of merit of one case (docs/model.md section 9).
 
+use crate::lanes::Lane;
+
 /// How a case ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Status {
@@ -18,21 +20,22 @@ impl Status {
     }
 }
 
-/// Running sums of the tracking errors, sampled at every integration step.
+/// Running sums of the tracking errors, sampled at every integration step
+/// (per lane of a batch when `T` is [`crate::Lanes`]).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct ErrorAccumulator {
+pub struct ErrorAccumulator<T = f64> {
     pub samples: u64,
-    pub sum_position_sq: f64,
-    pub sum_velocity_sq: f64,
-    pub max_position_error: f64,
+    pub sum_position_sq: T,
+    pub sum_velocity_sq: T,
+    pub max_position_error: T,
 }
 
-impl ErrorAccumulator {
+impl<T: Lane> ErrorAccumulator<T> {
     /// Adds one sample: joint-space position and velocity errors.
-    #[inline]
-    pub fn add(&mut self, dq: &[f64], dqd: &[f64]) {
-        let mut p = 0.0;
-        let mut v = 0.0;
+    #[inline(always)]
+    pub fn add(&mut self, dq: &[T], dqd: &[T]) {
+        let mut p = T::zero();
+        let mut v = T::zero();
         for j in 0..dq.len() {
             p += dq[j] * dq[j];
             v += dqd[j] * dqd[j];
@@ -43,6 +46,18 @@ impl ErrorAccumulator {
         self.samples += 1;
     }
 
+    /// Lane `l`'s sums.
+    pub fn lane(&self, l: usize) -> ErrorAccumulator {
+        ErrorAccumulator {
+            samples: self.samples,
+            sum_position_sq: self.sum_position_sq.lane(l),
+            sum_velocity_sq: self.sum_velocity_sq.lane(l),
+            max_position_error: self.max_position_error.lane(l),
+        }
+    }
+}
+
+impl ErrorAccumulator {
     /// MSQERR1 [rad^2].
     pub fn msqerr1(&self) -> f64 {
         self.sum_position_sq / self.samples as f64

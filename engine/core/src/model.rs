@@ -17,7 +17,8 @@ use crate::dynamics::Real;
 use crate::dynamics::{rnea, Gravity};
 use crate::dynamics::{with_joints, PlanarKinematics};
 use crate::dynamics::{Chain, MAX_DOF};
-use crate::small_linalg::solve_spd;
+use crate::lanes::Lane;
+use crate::small_linalg::{solve_spd, solve_spd_lanes};
 
 /// How the joints are driven.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,17 +53,33 @@ pub struct DynModel {
 /// DC motors: `rotor = Jm`, `gain = Ki/Ra`, `damping = Bm + Ki Kb/Ra` (eq. 13
 /// solved for the acceleration); ideal actuators: 1, 0, 1, 0 (so every
 /// product is exact and eq. 1 comes out unchanged).
+///
+/// Generic over the lane type: `f64` for one model, [`crate::Lanes`] for a
+/// batch of plants ([`ModelSide::lanes`]).
 #[derive(Clone, Debug, PartialEq)]
-struct ModelSide {
-    inv_scale: [f64; MAX_DOF],
+pub(crate) struct ModelSide<T = f64> {
+    inv_scale: [T; MAX_DOF],
     /// Row-major n×n.
-    mass_scale: [f64; MAX_DOF * MAX_DOF],
-    rotor: [f64; MAX_DOF],
-    gain: [f64; MAX_DOF],
-    damping: [f64; MAX_DOF],
+    mass_scale: [T; MAX_DOF * MAX_DOF],
+    rotor: [T; MAX_DOF],
+    gain: [T; MAX_DOF],
+    damping: [T; MAX_DOF],
 }
 
 impl ModelSide {
+    /// One model side per lane (`each[l]`, the last repeated into unused lanes).
+    pub(crate) fn lanes<L: Lane>(each: &[&ModelSide]) -> ModelSide<L> {
+        let at = |l: usize| each[l.min(each.len() - 1)];
+        let per = |f: &dyn Fn(&ModelSide) -> &[f64], i: usize| L::gather(|l| f(at(l))[i]);
+        ModelSide {
+            inv_scale: std::array::from_fn(|i| per(&|m| &m.inv_scale, i)),
+            mass_scale: std::array::from_fn(|i| per(&|m| &m.mass_scale, i)),
+            rotor: std::array::from_fn(|i| per(&|m| &m.rotor, i)),
+            gain: std::array::from_fn(|i| per(&|m| &m.gain, i)),
+            damping: std::array::from_fn(|i| per(&|m| &m.damping, i)),
+        }
+    }
+
     fn of(actuation: &Actuation, n: usize) -> Self {
         let mut side = ModelSide {
             inv_scale: [1.0; MAX_DOF],
@@ -84,13 +101,15 @@ impl ModelSide {
         }
         side
     }
+}
 
+impl<T: Lane> ModelSide<T> {
     /// Joint-space `M` (n×n, in place) → the model state's `Ms`.
     #[inline(always)]
-    fn mass(&self, n: usize, m: &mut [f64]) {
+    fn mass(&self, n: usize, m: &mut [T]) {
         for i in 0..n {
             for j in 0..n {
-                m[i * n + j] *= self.mass_scale[i * n + j];
+                m[i * n + j] = m[i * n + j] * self.mass_scale[i * n + j];
             }
             m[i * n + i] += self.rotor[i];
         }
@@ -98,13 +117,45 @@ impl ModelSide {
 
     /// The right-hand side `gain u − inv_scale C − damping vel` of joint `j`.
     #[inline(always)]
-    fn rhs(&self, j: usize, u: f64, bias: f64, vel: f64) -> f64 {
+    fn rhs(&self, j: usize, u: T, bias: T, vel: T) -> T {
         self.gain[j] * u - bias * self.inv_scale[j] - self.damping[j] * vel
     }
 }
 
-/// Forward dynamics of a planar model of `N` joints: the planar kernel at
-/// fixed size, then the model side.
+/// Forward dynamics of a planar model of `N` joints on every lane: the
+/// planar kernel at fixed size, then the model side. Returns the lanes whose
+/// mass matrix was not positive definite. The one implementation: a single
+/// model is the one-lane case.
+#[inline(always)]
+pub(crate) fn forward_planar_lanes<T: Lane, const N: usize>(
+    side: &ModelSide<T>,
+    pl: &Planar<T>,
+    x: &[T],
+    u: &[T],
+    xdot: &mut [T],
+) -> u32 {
+    let (pos, vel) = (&x[..N], &x[N..2 * N]);
+    let (mut q, mut qd) = ([T::zero(); N], [T::zero(); N]);
+    for i in 0..N {
+        q[i] = pos[i] * side.inv_scale[i];
+        qd[i] = vel[i] * side.inv_scale[i];
+    }
+    let k = PlanarKinematics::<T, N>::of(pl, &q);
+    let mut bias = [T::zero(); N];
+    k.rnea(pl, &qd, None, true, &mut bias);
+    let mut ms = [[T::zero(); N]; N];
+    k.mass(pl, ms.as_flattened_mut());
+    side.mass(N, ms.as_flattened_mut());
+    let mut acc = [T::zero(); N];
+    for i in 0..N {
+        acc[i] = side.rhs(i, u[i], bias[i], vel[i]);
+    }
+    let bad = solve_spd_lanes(N, ms.as_flattened_mut(), &mut acc);
+    xdot[..N].copy_from_slice(vel);
+    xdot[N..2 * N].copy_from_slice(&acc);
+    bad
+}
+
 #[inline]
 fn forward_planar<const N: usize>(
     model: &DynModel,
@@ -113,21 +164,10 @@ fn forward_planar<const N: usize>(
     u: &[f64],
     xdot: &mut [f64],
 ) -> Result<(), SingularMass> {
-    let side = &model.side;
-    let (pos, vel) = (&x[..N], &x[N..2 * N]);
-    let q: [f64; N] = std::array::from_fn(|i| pos[i] * side.inv_scale[i]);
-    let qd: [f64; N] = std::array::from_fn(|i| vel[i] * side.inv_scale[i]);
-    let k = PlanarKinematics::<f64, N>::of(pl, &q);
-    let mut bias = [0.0; N];
-    k.rnea(pl, &qd, None, true, &mut bias);
-    let mut ms = [[0.0; N]; N];
-    k.mass(pl, ms.as_flattened_mut());
-    side.mass(N, ms.as_flattened_mut());
-    let mut acc: [f64; N] = std::array::from_fn(|i| side.rhs(i, u[i], bias[i], vel[i]));
-    solve_spd(N, ms.as_flattened_mut(), &mut acc)?;
-    xdot[..N].copy_from_slice(vel);
-    xdot[N..2 * N].copy_from_slice(&acc);
-    Ok(())
+    match forward_planar_lanes::<f64, N>(&model.side, pl, x, u, xdot) {
+        0 => Ok(()),
+        _ => Err(SingularMass),
+    }
 }
 
 /// The mass matrix of the model state failed to factor (not positive definite).
@@ -161,6 +201,16 @@ impl DynModel {
     }
 
     /// The rigid linkage.
+    /// The planar fast path's description, when the chain is planar.
+    pub(crate) fn planar(&self) -> Option<&Planar> {
+        self.planar.as_ref()
+    }
+
+    /// The motor-side constants of the hot loop.
+    pub(crate) fn side(&self) -> &ModelSide {
+        &self.side
+    }
+
     pub fn chain(&self) -> &Chain {
         &self.chain
     }

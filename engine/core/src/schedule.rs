@@ -18,6 +18,7 @@ use crate::case::{CaseModel, ControlSettings};
 use crate::discretise::Discretiser;
 use crate::dynamics::MAX_DOF;
 use crate::eigen::{largest_eigenvalue, EigenWorkspace};
+use crate::lanes::Lane;
 use crate::linearise::{linearise, AffineModel};
 use crate::model::DynModel;
 use crate::small_linalg::{cholesky_in_place, cholesky_solve};
@@ -175,7 +176,7 @@ impl Schedule {
     // Out of line: inlined into the simulation loop it changed how the
     // plant's RK4 step was compiled (2 % slower with the RK4 prediction).
     #[inline(never)]
-    pub fn predict_linear(&self, k: usize, x: &[f64], u: &[f64], out: &mut [f64]) {
+    pub fn predict_linear<T: Lane>(&self, k: usize, x: &[T], u: &[T], out: &mut [T]) {
         let n = self.n;
         let nx = 2 * n;
         let per_period = nx * nx + nx * n + nx;
@@ -184,12 +185,12 @@ impl Schedule {
         let (phi, rest) = block.split_at(nx * nx);
         let (gamma, d) = rest.split_at(nx * n);
         for r in 0..nx {
-            let mut s = d[r];
+            let mut s = T::cst(d[r]);
             for c in 0..nx {
-                s += phi[r * nx + c] * x[c];
+                s += x[c].scale(phi[r * nx + c]);
             }
             for c in 0..n {
-                s += gamma[r * n + c] * u[c];
+                s += u[c].scale(gamma[r * n + c]);
             }
             out[r] = s;
         }
@@ -210,7 +211,9 @@ impl Schedule {
 
     /// `u = K Φ x + K (d - X_d(k+1))` for period `k` (unclipped command).
     #[inline]
-    pub fn command(&self, k: usize, x: &[f64], u: &mut [f64]) {
+    /// (Generic over the lane type: one state, or one per lane of a batch
+    /// sharing this schedule.)
+    pub fn command<T: Lane>(&self, k: usize, x: &[T], u: &mut [T]) {
         let n = self.n;
         let nx = 2 * n;
         let k = k - self.first;
@@ -218,9 +221,9 @@ impl Schedule {
         let ff = &self.feedforward[k * n..(k + 1) * n];
         for i in 0..n {
             let row = &fb[i * nx..(i + 1) * nx];
-            let mut s = ff[i];
+            let mut s = T::cst(ff[i]);
             for j in 0..nx {
-                s += row[j] * x[j];
+                s += x[j].scale(row[j]);
             }
             u[i] = s;
         }

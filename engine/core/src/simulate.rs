@@ -9,11 +9,12 @@
 use crate::actuator::Motor;
 use crate::case::{CaseModel, PredictionMethod, Strategy};
 use crate::dynamics::crba;
-use crate::dynamics::MAX_DOF;
-use crate::integrate::Rk4;
+use crate::dynamics::{Planar, MAX_DOF};
+use crate::integrate::{Derivative, Rk4};
+use crate::lanes::{Isa, Lane, Lanes, LANES};
 use crate::metrics::{CaseOutcome, ErrorAccumulator, Status};
-use crate::model::SingularMass;
-use crate::schedule::{design, desired_state, DesignError, DesignWorkspace, Schedule};
+use crate::model::{forward_planar_lanes, DynModel, ModelSide};
+use crate::schedule::{design, DesignError, DesignWorkspace, Schedule};
 
 /// Cases with more control periods than this are simulated with their
 /// controller designed window by window ([`simulate_long`]): per-case memory
@@ -82,45 +83,59 @@ pub trait TraceSink {
     fn record(&mut self, t: f64, q: &[f64], qd: &[f64], q_d: &[f64], qd_d: &[f64], u: &[f64]);
 }
 
-/// Per-thread mutable buffers for [`simulate`].
-pub struct Workspace {
+/// Per-thread mutable buffers for [`simulate`] (`T = f64`) and for the
+/// batched loop (`T` = [`crate::Lanes`], one case per lane).
+pub struct Workspace<T: Lane = f64> {
     n: usize,
-    plant_state: Vec<f64>,
-    measured: Vec<f64>,
-    predicted: Vec<f64>,
-    command: Vec<f64>,
-    applied: Vec<f64>,
-    peak: Vec<f64>,
-    plant_rk: Rk4,
-    predict_rk: Rk4,
-    samples: SampleBuffers,
+    plant_state: Vec<T>,
+    measured: Vec<T>,
+    predicted: Vec<T>,
+    command: Vec<T>,
+    applied: Vec<T>,
+    peak: Vec<T>,
+    plant_rk: Rk4<T>,
+    predict_rk: Rk4<T>,
+    samples: SampleBuffers<T>,
 }
 
-impl Workspace {
+impl<T: Lane> Workspace<T> {
     /// Buffers for cases of up to `n` joints.
     pub fn new(n: usize) -> Self {
+        let z = |len: usize| vec![T::zero(); len];
         Workspace {
             n,
-            plant_state: vec![0.0; 3 * n],
-            measured: vec![0.0; 2 * n],
-            predicted: vec![0.0; 2 * n],
-            command: vec![0.0; n],
-            applied: vec![0.0; n],
-            peak: vec![0.0; n],
+            plant_state: z(3 * n),
+            measured: z(2 * n),
+            predicted: z(2 * n),
+            command: z(n),
+            applied: z(n),
+            peak: z(n),
             plant_rk: Rk4::new(3 * n),
             predict_rk: Rk4::new(2 * n),
             samples: SampleBuffers::new(n),
         }
     }
+
+    /// Joints the buffers hold.
+    pub fn joints(&self) -> usize {
+        self.n
+    }
 }
 
+#[derive(Clone, Debug)]
 struct Failure {
     status: Status,
     message: String,
 }
 
-fn diverged(x: &[f64]) -> bool {
-    x.iter().any(|v| !(v.abs() <= DIVERGENCE_LIMIT))
+/// Lanes with a state element beyond [`DIVERGENCE_LIMIT`] (or not a number).
+#[inline(always)]
+fn diverged<T: Lane>(x: &[T]) -> u32 {
+    let mut m = 0;
+    for v in x {
+        m |= v.beyond(DIVERGENCE_LIMIT);
+    }
+    m
 }
 
 /// Simulates `case` with the designed `schedule`; returns its figures.
@@ -131,7 +146,9 @@ pub fn simulate(
     trace: Option<&mut dyn TraceSink>,
 ) -> CaseOutcome {
     let amplification = prediction_amplification(case, schedule);
-    simulate_with(case, &mut Whole(schedule), ws, trace, |_| amplification)
+    simulate_with(&[case], &mut Whole(schedule), ws, trace, |_| amplification)
+        .pop()
+        .expect("one outcome per case")
 }
 
 /// Simulates a case of any length, designing its controller window by window
@@ -152,59 +169,195 @@ pub fn simulate_long(
         growth: 0.0,
     };
     let steps = case.prediction_steps as i32;
-    simulate_with(case, &mut windows, ws, trace, |w: &Windows| {
+    simulate_with(&[case], &mut windows, ws, trace, |w: &Windows| {
         (w.case.predicts_with_rk4() && w.case.periods >= 2).then(|| w.growth.powi(steps))
     })
+    .pop()
+    .expect("one outcome per case")
 }
 
-fn simulate_with<P: Periods>(
-    case: &CaseModel,
+/// Whether two cases can share a batch: the same schedule (its cache key:
+/// the controller's model without La and Vmax, the trajectory, the control
+/// settings) and the same loop shape (integration step, periods, prediction
+/// step and strategy, plant state length, joint count). The plants and the
+/// supplies may differ.
+pub fn batchable(a: &CaseModel, b: &CaseModel) -> bool {
+    a.dof() == b.dof()
+        && a.step.to_bits() == b.step.to_bits()
+        && a.periods == b.periods
+        && a.steps_per_period == b.steps_per_period
+        && a.prediction_steps == b.prediction_steps
+        && a.control.prediction_step.to_bits() == b.control.prediction_step.to_bits()
+        && a.control.period.to_bits() == b.control.period.to_bits()
+        && a.control.strategy == b.control.strategy
+        && a.control.prediction_method == b.control.prediction_method
+        && a.plant_inductance == b.plant_inductance
+        && a.periods <= LONG_CASE_PERIODS
+        && crate::ScheduleKey::of(a) == crate::ScheduleKey::of(b)
+}
+
+/// Simulates up to `W` cases that share `schedule` (checked with
+/// [`batchable`]) in lockstep, one per lane of `ws`; returns their outcomes
+/// in order. Each outcome is bit for bit what [`simulate`] gives the case
+/// alone: a lane that fails is masked and the others go on.
+#[inline(always)]
+pub fn simulate_lanes<const W: usize>(
+    cases: &[&CaseModel],
+    schedule: &Schedule,
+    ws: &mut Workspace<Lanes<W>>,
+) -> Vec<CaseOutcome> {
+    assert!(!cases.is_empty() && cases.len() <= W && W <= 32);
+    debug_assert!(cases.iter().all(|c| batchable(cases[0], c)));
+    let amplification = prediction_amplification(cases[0], schedule);
+    simulate_with(cases, &mut Whole(schedule), ws, None, |_| amplification)
+}
+
+/// A per-thread workspace for batches of [`LANES`] cases, with the
+/// instruction set its loop is dispatched to.
+pub struct BatchWorkspace {
+    isa: Isa,
+    lanes: Workspace<Lanes<LANES>>,
+}
+
+impl BatchWorkspace {
+    /// Buffers for batches of cases of up to `n` joints, on the best
+    /// instruction set this processor has.
+    pub fn new(n: usize) -> Self {
+        Self::with_isa(n, Isa::detect())
+    }
+
+    /// As [`BatchWorkspace::new`] on `isa`, or on the best available one if
+    /// this processor lacks `isa` (the results are the same on every one).
+    pub fn with_isa(n: usize, isa: Isa) -> Self {
+        BatchWorkspace {
+            isa: if isa.available() { isa } else { Isa::detect() },
+            lanes: Workspace::new(n),
+        }
+    }
+
+    pub fn isa(&self) -> Isa {
+        self.isa
+    }
+
+    /// Joints the buffers hold.
+    pub fn joints(&self) -> usize {
+        self.lanes.n
+    }
+}
+
+/// [`simulate_lanes`] with [`LANES`] lanes, compiled for the workspace's
+/// instruction set.
+pub fn simulate_batch(
+    cases: &[&CaseModel],
+    schedule: &Schedule,
+    ws: &mut BatchWorkspace,
+) -> Vec<CaseOutcome> {
+    let lanes = &mut ws.lanes;
+    match ws.isa {
+        // SAFETY: `BatchWorkspace` holds only instruction sets
+        // `Isa::available` confirmed on this processor.
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { batch_avx512(cases, schedule, lanes) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { batch_avx2(cases, schedule, lanes) },
+        _ => simulate_lanes(cases, schedule, lanes),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
+unsafe fn batch_avx512(
+    cases: &[&CaseModel],
+    schedule: &Schedule,
+    ws: &mut Workspace<Lanes<LANES>>,
+) -> Vec<CaseOutcome> {
+    simulate_lanes(cases, schedule, ws)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn batch_avx2(
+    cases: &[&CaseModel],
+    schedule: &Schedule,
+    ws: &mut Workspace<Lanes<LANES>>,
+) -> Vec<CaseOutcome> {
+    simulate_lanes(cases, schedule, ws)
+}
+
+#[inline(always)]
+fn simulate_with<T: Lane, P: Periods>(
+    cases: &[&CaseModel],
     periods: &mut P,
-    ws: &mut Workspace,
+    ws: &mut Workspace<T>,
     mut trace: Option<&mut dyn TraceSink>,
     amplification: impl FnOnce(&P) -> Option<f64>,
-) -> CaseOutcome {
+) -> Vec<CaseOutcome> {
+    let case = cases[0];
     let n = case.dof();
     assert!(ws.n >= n, "workspace for {} joints used for {}", ws.n, n);
-    let mut errors = ErrorAccumulator::default();
-    let mut saturated = 0u32;
-    ws.peak[..n].iter_mut().for_each(|p| *p = 0.0);
-    let result = run(case, periods, ws, &mut errors, &mut saturated, &mut trace);
-    let (status, message, m1, m2, maxe) = match &result {
-        Ok(()) => (
-            Status::Ok,
-            String::new(),
-            errors.msqerr1(),
-            errors.msqerr2(),
-            errors.max_position_error,
-        ),
-        Err(f) => (f.status, f.message.clone(), f64::NAN, f64::NAN, f64::NAN),
-    };
-    let (final_tip_error, final_position_error) = if result.is_ok() {
-        let mut q = [0.0; MAX_DOF];
-        for j in 0..n {
-            q[j] = ws.plant_state[j] * ws.samples.inv_scale[j];
-        }
-        case.trajectory.final_errors(&q[..n])
-    } else {
-        case.trajectory.failed_final_errors()
-    };
-    let (electrical, no_load, loaded) = bandwidths(case);
-    CaseOutcome {
-        prediction_amplification: amplification(periods),
-        status,
-        message,
-        msqerr1: m1,
-        msqerr2: m2,
-        max_position_error: maxe,
-        final_tip_error,
-        final_position_error,
-        peak_command: ws.peak[..n].to_vec(),
-        saturated_periods: saturated,
-        bandwidth_electrical: electrical,
-        bandwidth_no_load: no_load,
-        bandwidth_loaded: loaded,
-    }
+    let mut errors = ErrorAccumulator::<T>::default();
+    let mut saturated = [0u32; 32];
+    ws.peak[..n].iter_mut().for_each(|p| *p = T::zero());
+    let mut failures: [Option<Failure>; 32] = [const { None }; 32];
+    run(
+        cases,
+        periods,
+        ws,
+        &mut errors,
+        &mut saturated,
+        &mut failures,
+        &mut trace,
+    );
+    let amplification = amplification(periods);
+    let mut shared = Some(bandwidths(case));
+    cases
+        .iter()
+        .enumerate()
+        .map(|(l, c)| {
+            // The bandwidths describe the configured motors, which the batch
+            // shares (they are the controller's).
+            let (electrical, no_load, loaded) = if l + 1 == cases.len() {
+                shared.take().expect("taken once, by the last lane")
+            } else {
+                shared.clone().expect("present until the last lane")
+            };
+            let lane_errors = errors.lane(l);
+            let (status, message, m1, m2, maxe) = match &failures[l] {
+                None => (
+                    Status::Ok,
+                    String::new(),
+                    lane_errors.msqerr1(),
+                    lane_errors.msqerr2(),
+                    lane_errors.max_position_error,
+                ),
+                Some(f) => (f.status, f.message.clone(), f64::NAN, f64::NAN, f64::NAN),
+            };
+            let (final_tip_error, final_position_error) = if failures[l].is_none() {
+                let mut q = [0.0; MAX_DOF];
+                for j in 0..n {
+                    q[j] = ws.plant_state[j].lane(l) * ws.samples.inv_scale[j].lane(l);
+                }
+                c.trajectory.final_errors(&q[..n])
+            } else {
+                c.trajectory.failed_final_errors()
+            };
+            CaseOutcome {
+                prediction_amplification: amplification,
+                status,
+                message,
+                msqerr1: m1,
+                msqerr2: m2,
+                max_position_error: maxe,
+                final_tip_error,
+                final_position_error,
+                peak_command: ws.peak[..n].iter().map(|p| p.lane(l)).collect(),
+                saturated_periods: saturated[l],
+                bandwidth_electrical: electrical,
+                bandwidth_no_load: no_load,
+                bandwidth_loaded: loaded,
+            }
+        })
+        .collect()
 }
 
 /// The case's `prediction_amplification` (docs/model.md section 6): the
@@ -240,51 +393,234 @@ pub fn bandwidths(case: &CaseModel) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     )
 }
 
-/// Computes the command for period `k` from `state`, records its peak and
-/// clips it into `applied`; returns whether any joint was clipped.
-fn command_for(
-    case: &CaseModel,
-    schedule: &Schedule,
-    k: usize,
-    state: &[f64],
-    command: &mut [f64],
-    applied: &mut [f64],
-    peak: &mut [f64],
-) -> bool {
-    schedule.command(k, state, command);
-    let mut clipped = false;
-    for j in 0..command.len() {
-        let c = command[j];
-        peak[j] = peak[j].max(c.abs());
-        applied[j] = match case.controller.limit(j) {
-            Some(v) if c > v => {
-                clipped = true;
-                v
-            }
-            Some(v) if c < -v => {
-                clipped = true;
-                -v
-            }
-            _ => c,
-        };
-    }
-    clipped
+/// How one side (plant or controller) of a batch is evaluated. Built once
+/// per batch and read in the hot loop: kept inline rather than boxed.
+#[allow(clippy::large_enum_variant)]
+enum Eval<T: Lane> {
+    /// The planar kernel on every lane at once (no inductance, up to
+    /// [`LANE_KERNEL_JOINTS`] joints).
+    Planar {
+        n: usize,
+        planar: Planar<T>,
+        side: ModelSide<T>,
+    },
+    /// Each lane by its own model's `forward` (spatial arms, inductance).
+    PerLane,
 }
 
-fn run<P: Periods>(
-    case: &CaseModel,
+/// Joint counts the planar lane kernel is instantiated for.
+const LANE_KERNEL_JOINTS: usize = 6;
+
+impl<T: Lane> Eval<T> {
+    fn of(models: &[&DynModel], inductance: bool) -> Self {
+        let n = models[0].dof();
+        if inductance || n > LANE_KERNEL_JOINTS {
+            return Eval::PerLane;
+        }
+        let Some(first) = models[0].planar() else {
+            return Eval::PerLane;
+        };
+        let (mut planars, mut sides) = ([first; 32], [models[0].side(); 32]);
+        for (l, m) in models.iter().enumerate() {
+            match m.planar() {
+                Some(p) => planars[l] = p,
+                None => return Eval::PerLane,
+            }
+            sides[l] = m.side();
+        }
+        let len = models.len();
+        match Planar::lanes::<T>(&planars[..len]) {
+            Some(planar) => Eval::Planar {
+                n,
+                planar,
+                side: ModelSide::lanes(&sides[..len]),
+            },
+            None => Eval::PerLane,
+        }
+    }
+
+    /// `xdot = f(x, u)` on every lane; returns the lanes whose mass matrix
+    /// was not positive definite.
+    #[inline(always)]
+    fn forward(
+        &self,
+        models: &[&DynModel],
+        inductance: bool,
+        x: &[T],
+        u: &[T],
+        xdot: &mut [T],
+    ) -> u32 {
+        match self {
+            Eval::Planar { n, planar, side } => match n {
+                1 => forward_planar_lanes::<T, 1>(side, planar, x, u, xdot),
+                2 => forward_planar_lanes::<T, 2>(side, planar, x, u, xdot),
+                3 => forward_planar_lanes::<T, 3>(side, planar, x, u, xdot),
+                4 => forward_planar_lanes::<T, 4>(side, planar, x, u, xdot),
+                5 => forward_planar_lanes::<T, 5>(side, planar, x, u, xdot),
+                _ => forward_planar_lanes::<T, 6>(side, planar, x, u, xdot),
+            },
+            Eval::PerLane => per_lane(models, inductance, x, u, xdot),
+        }
+    }
+}
+
+/// One side's `xdot = f(x, u)` under the held command `u`, for [`Rk4`].
+struct Rhs<'a, T: Lane> {
+    eval: &'a Eval<T>,
+    models: &'a [&'a DynModel],
+    inductance: bool,
+    u: &'a [T],
+}
+
+impl<T: Lane> Derivative<T> for Rhs<'_, T> {
+    #[inline(always)]
+    fn eval(&mut self, x: &[T], xdot: &mut [T]) -> u32 {
+        self.eval
+            .forward(self.models, self.inductance, x, self.u, xdot)
+    }
+}
+
+/// Each lane through its own model (the scalar `forward`).
+fn per_lane<T: Lane>(
+    models: &[&DynModel],
+    inductance: bool,
+    x: &[T],
+    u: &[T],
+    xdot: &mut [T],
+) -> u32 {
+    let (len, nu) = (x.len(), u.len());
+    let mut bad = 0;
+    for l in 0..T::WIDTH {
+        let model = models[l.min(models.len() - 1)];
+        let (mut xl, mut ul, mut dl) = ([0.0; 3 * MAX_DOF], [0.0; MAX_DOF], [0.0; 3 * MAX_DOF]);
+        for i in 0..len {
+            xl[i] = x[i].lane(l);
+        }
+        for i in 0..nu {
+            ul[i] = u[i].lane(l);
+        }
+        let r = if inductance {
+            model.forward_with_current(&xl[..len], &ul[..nu], &mut dl[..len])
+        } else {
+            model.forward(&xl[..len], &ul[..nu], &mut dl[..len])
+        };
+        if r.is_err() {
+            bad |= 1 << l;
+        }
+        for i in 0..len {
+            xdot[i].set_lane(l, dl[i]);
+        }
+    }
+    bad
+}
+
+/// Computes the command for period `k` from `state` on every lane, records
+/// its peak on the live lanes and clips it into `applied`; returns the lanes
+/// clipped.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)] // the loop's buffers, passed apart to be borrowed apart
+fn command_for<T: Lane>(
+    schedule: &Schedule,
+    limit: Option<&[T]>,
+    k: usize,
+    state: &[T],
+    command: &mut [T],
+    applied: &mut [T],
+    peak: &mut [T],
+    live: u32,
+) -> u32 {
+    schedule.command(k, state, command);
+    let mut clipped = 0;
+    for j in 0..command.len() {
+        let c = command[j];
+        let mut p = peak[j].max(c.abs());
+        if live != full_mask::<T>() {
+            for l in 0..T::WIDTH {
+                if live & (1 << l) == 0 {
+                    p.set_lane(l, peak[j].lane(l));
+                }
+            }
+        }
+        peak[j] = p;
+        applied[j] = match limit {
+            Some(v) => {
+                let (a, m) = c.clip(v[j]);
+                clipped |= m;
+                a
+            }
+            None => c,
+        };
+    }
+    clipped & live
+}
+
+#[inline(always)]
+fn full_mask<T: Lane>() -> u32 {
+    if T::WIDTH >= 32 {
+        u32::MAX
+    } else {
+        (1u32 << T::WIDTH) - 1
+    }
+}
+
+/// Records `failure` for the live lanes in `lanes`; returns them.
+fn fail(
+    failures: &mut [Option<Failure>],
+    live: &mut u32,
+    lanes: u32,
+    status: Status,
+    message: impl Fn() -> String,
+) {
+    let lanes = lanes & *live;
+    if lanes == 0 {
+        return;
+    }
+    let message = message();
+    for (l, f) in failures.iter_mut().enumerate().take(32) {
+        if lanes & (1 << l) != 0 {
+            *f = Some(Failure {
+                status,
+                message: message.clone(),
+            });
+        }
+    }
+    *live &= !lanes;
+}
+
+/// The one simulation loop: a single case when `T = f64`, a batch of cases
+/// sharing one schedule, one per lane, when `T` is [`Lanes`]. Lanes past
+/// `cases.len()` repeat the last case and are never reported.
+#[inline(always)]
+fn run<T: Lane, P: Periods>(
+    cases: &[&CaseModel],
     periods: &mut P,
-    ws: &mut Workspace,
-    errors: &mut ErrorAccumulator,
-    saturated: &mut u32,
+    ws: &mut Workspace<T>,
+    errors: &mut ErrorAccumulator<T>,
+    saturated: &mut [u32; 32],
+    failures: &mut [Option<Failure>; 32],
     trace: &mut Option<&mut dyn TraceSink>,
-) -> Result<(), Failure> {
+) {
+    let case = cases[0];
+    let lane_case = |l: usize| cases[l.min(cases.len() - 1)];
     let n = case.dof();
     let nx = 2 * n;
-    let plant = &case.plant;
-    let controller = &case.controller;
     let h = case.step;
     let sx = case.plant_state_len();
+    let inductance = case.plant_inductance;
+    let (mut plants, mut controllers) = ([&case.plant; 32], [&case.controller; 32]);
+    for (l, c) in cases.iter().enumerate() {
+        (plants[l], controllers[l]) = (&c.plant, &c.controller);
+    }
+    let (plants, controllers) = (&plants[..cases.len()], &controllers[..cases.len()]);
+    let plant = Eval::<T>::of(plants, inductance);
+    let controller = Eval::<T>::of(controllers, false);
+    let mut limit = [T::zero(); MAX_DOF];
+    let has_limit = case.controller.limit(0).is_some();
+    for (j, lim) in limit.iter_mut().enumerate().take(n) {
+        *lim = T::gather(|l| lane_case(l).controller.limit(j).unwrap_or(f64::INFINITY));
+    }
+    let limit = has_limit.then_some(&limit[..n]);
+    let mut live: u32 = full_mask::<T>() & ((1u64 << cases.len()) - 1) as u32;
     let Workspace {
         plant_state,
         measured,
@@ -302,40 +638,53 @@ fn run<P: Periods>(
     let (command, applied, peak) = (&mut command[..n], &mut applied[..n], &mut peak[..n]);
 
     // X(0) = X_d(0); with inductance, ia(0) = (ea0 - Kb thd_m(0)) / Ra.
-    let mut acc = [0.0; MAX_DOF];
-    desired_state(plant, &case.trajectory, 0.0, &mut x[..nx], &mut acc[..n]);
-    let designed = |e: DesignError| Failure {
-        status: Status::Error,
-        message: e.to_string(),
-    };
-    if case.plant_inductance {
-        let motors = &case.plant_motors();
-        let u0 = &periods.at(0).map_err(designed)?.u0_at_start;
+    // (desired_state's products `s q_d`, with each lane's plant scale s.)
+    let (mut q0, mut qd0, mut qdd0) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
+    case.trajectory
+        .eval(0.0, &mut q0[..n], &mut qd0[..n], &mut qdd0[..n]);
+    for j in 0..n {
+        samples.inv_scale[j] = T::gather(|l| 1.0 / lane_case(l).plant.scale(j));
+        x[j] = T::gather(|l| lane_case(l).plant.scale(j) * q0[j]);
+        x[n + j] = T::gather(|l| lane_case(l).plant.scale(j) * qd0[j]);
+    }
+    // A design failure is the whole batch's: every lane shares the schedule.
+    macro_rules! designed {
+        ($e:expr) => {
+            match $e {
+                Ok(s) => s,
+                Err(e) => {
+                    let e: DesignError = e;
+                    let all = live;
+                    fail(failures, &mut live, all, Status::Error, || e.to_string());
+                    return;
+                }
+            }
+        };
+    }
+    if inductance {
+        let mut u0 = [0.0; MAX_DOF];
+        u0[..n].copy_from_slice(&designed!(periods.at(0)).u0_at_start[..n]);
         for j in 0..n {
-            x[nx + j] = (u0[j] - motors[j].kb * x[n + j]) / motors[j].ra;
+            x[nx + j] = T::gather(|l| {
+                let m = &lane_case(l).plant_motors()[j];
+                (u0[j] - m.kb * x[n + j].lane(l)) / m.ra
+            });
         }
     }
     measured.copy_from_slice(&x[..nx]);
-    if command_for(
-        case,
-        periods.at(0).map_err(designed)?,
+    let clipped = command_for(
+        designed!(periods.at(0)),
+        limit,
         0,
         measured,
         command,
         applied,
         peak,
-    ) {
-        *saturated += 1;
-    }
-    for j in 0..n {
-        samples.inv_scale[j] = 1.0 / case.plant.scale(j);
-    }
+        live,
+    );
+    count(saturated, clipped);
     sample(case, x, applied, 0.0, errors, trace, samples);
 
-    let singular = |t: f64| Failure {
-        status: Status::Error,
-        message: format!("the plant's mass matrix is not positive definite at t = {t} s"),
-    };
     for k in 0..case.periods {
         let last = k + 1 == case.periods;
         // Delay 1: during period k the controller computes u(k+1) from X(t_k).
@@ -346,26 +695,36 @@ fn run<P: Periods>(
                         PredictionMethod::Rk4 => {
                             predicted.copy_from_slice(measured);
                             let h2 = case.control.prediction_step;
+                            let mut bad = 0;
+                            let mut rhs = Rhs {
+                                eval: &controller,
+                                models: controllers,
+                                inductance: false,
+                                u: applied,
+                            };
                             for _ in 0..case.prediction_steps {
-                                predict_rk
-                                    .step(predicted, h2, |s, d| controller.forward(s, applied, d))
-                                    .map_err(|_: SingularMass| Failure { status: Status::Error, message: format!("the controller's mass matrix is not positive definite while predicting at t = {} s", k as f64 * case.control.period) })?;
+                                bad |= predict_rk.step(predicted, h2, &mut rhs);
                             }
+                            fail(failures, &mut live, bad, Status::Error, || {
+                                format!("the controller's mass matrix is not positive definite while predicting at t = {} s", k as f64 * case.control.period)
+                            });
                         }
-                        PredictionMethod::Linear => periods
-                            .at(k)
-                            .map_err(designed)?
-                            .predict_linear(k, measured, applied, predicted),
+                        PredictionMethod::Linear => {
+                            designed!(periods.at(k)).predict_linear(k, measured, applied, predicted)
+                        }
                     }
-                    if diverged(predicted) {
-                        return Err(Failure {
-                            status: Status::Diverged,
-                            message: format!(
+                    fail(
+                        failures,
+                        &mut live,
+                        diverged(predicted),
+                        Status::Diverged,
+                        || {
+                            format!(
                                 "the controller's prediction diverged at t = {} s",
                                 k as f64 * case.control.period
-                            ),
-                        });
-                    }
+                            )
+                        },
+                    );
                 }
                 Strategy::Stale => predicted.copy_from_slice(measured),
                 Strategy::NoDelay => {}
@@ -375,14 +734,21 @@ fn run<P: Periods>(
         for i in 0..case.steps_per_period {
             let step_index = k * case.steps_per_period + i + 1;
             let t = step_index as f64 * h;
-            let r = if case.plant_inductance {
-                plant_rk.step(x, h, |s, d| plant.forward_with_current(s, applied, d))
-            } else {
-                plant_rk.step(x, h, |s, d| plant.forward(s, applied, d))
+            let mut rhs = Rhs {
+                eval: &plant,
+                models: plants,
+                inductance,
+                u: applied,
             };
-            r.map_err(|_| singular(t))?;
-            if diverged(x) {
-                return Err(Failure { status: Status::Diverged, message: format!("the plant's state diverged (non-finite or beyond {DIVERGENCE_LIMIT:e}) at t = {t} s") });
+            let bad = plant_rk.step(x, h, &mut rhs);
+            fail(failures, &mut live, bad, Status::Error, || {
+                format!("the plant's mass matrix is not positive definite at t = {t} s")
+            });
+            fail(failures, &mut live, diverged(x), Status::Diverged, || {
+                format!("the plant's state diverged (non-finite or beyond {DIVERGENCE_LIMIT:e}) at t = {t} s")
+            });
+            if live == 0 {
+                return;
             }
             sample(case, x, applied, t, errors, trace, samples);
         }
@@ -390,46 +756,48 @@ fn run<P: Periods>(
         if last {
             break;
         }
-        let source: &[f64] = match case.control.strategy {
+        let source: &[T] = match case.control.strategy {
             Strategy::NoDelay => measured,
             Strategy::Predict | Strategy::Stale => predicted,
         };
-        if command_for(
-            case,
-            periods.at(k + 1).map_err(designed)?,
+        let clipped = command_for(
+            designed!(periods.at(k + 1)),
+            limit,
             k + 1,
             source,
             command,
             applied,
             peak,
-        ) {
-            *saturated += 1;
+            live,
+        );
+        count(saturated, clipped);
+    }
+}
+
+#[inline(always)]
+fn count(saturated: &mut [u32; 32], clipped: u32) {
+    if clipped != 0 {
+        for (l, s) in saturated.iter_mut().enumerate() {
+            *s += (clipped >> l) & 1;
         }
     }
-    Ok(())
 }
 
 /// Scratch for [`sample`], preallocated in the [`Workspace`].
-struct SampleBuffers {
+struct SampleBuffers<T> {
     /// 1 / (joint → model scale) per joint.
-    inv_scale: Vec<f64>,
-    q_d: Vec<f64>,
-    qd_d: Vec<f64>,
-    qdd_d: Vec<f64>,
-    q: Vec<f64>,
-    qd: Vec<f64>,
-    dq: Vec<f64>,
-    dqd: Vec<f64>,
+    inv_scale: Vec<T>,
+    q: Vec<T>,
+    qd: Vec<T>,
+    dq: Vec<T>,
+    dqd: Vec<T>,
 }
 
-impl SampleBuffers {
+impl<T: Lane> SampleBuffers<T> {
     fn new(n: usize) -> Self {
-        let z = || vec![0.0; n];
+        let z = || vec![T::zero(); n];
         SampleBuffers {
             inv_scale: z(),
-            q_d: z(),
-            qd_d: z(),
-            qdd_d: z(),
             q: z(),
             qd: z(),
             dq: z(),
@@ -438,30 +806,37 @@ impl SampleBuffers {
     }
 }
 
-/// Adds the tracking error at time `t` to the sums (and the trace).
-#[inline]
-fn sample(
+/// Adds the tracking error at time `t` to the sums (and the trace, which
+/// only a one-lane run has). The desired state is the batch's shared one.
+#[inline(always)]
+fn sample<T: Lane>(
     case: &CaseModel,
-    x: &[f64],
-    applied: &[f64],
+    x: &[T],
+    applied: &[T],
     t: f64,
-    errors: &mut ErrorAccumulator,
+    errors: &mut ErrorAccumulator<T>,
     trace: &mut Option<&mut dyn TraceSink>,
-    b: &mut SampleBuffers,
+    b: &mut SampleBuffers<T>,
 ) {
     let n = case.dof();
+    let (mut q_d, mut qd_d, mut qdd_d) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
     case.trajectory
-        .eval(t, &mut b.q_d[..n], &mut b.qd_d[..n], &mut b.qdd_d[..n]);
+        .eval(t, &mut q_d[..n], &mut qd_d[..n], &mut qdd_d[..n]);
     for j in 0..n {
         let inv = b.inv_scale[j];
         b.q[j] = x[j] * inv;
         b.qd[j] = x[n + j] * inv;
-        b.dq[j] = b.q[j] - b.q_d[j];
-        b.dqd[j] = b.qd[j] - b.qd_d[j];
+        b.dq[j] = b.q[j] - T::cst(q_d[j]);
+        b.dqd[j] = b.qd[j] - T::cst(qd_d[j]);
     }
     errors.add(&b.dq[..n], &b.dqd[..n]);
     if let Some(sink) = trace.as_deref_mut() {
-        sink.record(t, &b.q[..n], &b.qd[..n], &b.q_d[..n], &b.qd_d[..n], applied);
+        assert_eq!(T::WIDTH, 1, "traces are of single cases");
+        let lane0 = |v: &[T]| -> [f64; MAX_DOF] {
+            std::array::from_fn(|j| v.get(j).map_or(0.0, |x| x.lane(0)))
+        };
+        let (q, qd, u) = (lane0(&b.q[..n]), lane0(&b.qd[..n]), lane0(&applied[..n]));
+        sink.record(t, &q[..n], &qd[..n], &q_d[..n], &qd_d[..n], &u[..n]);
     }
 }
 

@@ -5,6 +5,8 @@
 //! n = 2…6 its general machinery costs more than the arithmetic, so the
 //! mass-matrix solves that run four times per RK4 step live here.
 
+use crate::lanes::Lane;
+
 /// A matrix that should be symmetric positive definite is not: the first
 /// non-positive (or non-finite) pivot of its factorisation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
@@ -62,33 +64,77 @@ pub fn cholesky_solve(n: usize, l: &[f64], b: &mut [f64]) {
 /// division); larger n use [`cholesky_in_place`] and [`cholesky_solve`].
 #[inline]
 pub fn solve_spd(n: usize, a: &mut [f64], b: &mut [f64]) -> Result<(), NotPositiveDefinite> {
+    match solve_spd_lanes(n, a, b) {
+        0 => Ok(()),
+        _ => {
+            // Which pivot failed (the lane form only says that one did).
+            let pivot = match n {
+                1 => 0,
+                2 if !(a[0] > 0.0) || !a[0].is_finite() => 0,
+                2 => 1,
+                _ => (0..n)
+                    .find(|&j| !(a[j * n + j] > 0.0) || !a[j * n + j].is_finite())
+                    .unwrap_or(n - 1),
+            };
+            Err(NotPositiveDefinite { pivot })
+        }
+    }
+}
+
+/// [`solve_spd`] on every lane at once: the same operations per lane, run
+/// to the end whatever a lane's pivots; returns the lanes whose matrix was
+/// not positive definite (their `b` is meaningless).
+#[inline(always)]
+pub fn solve_spd_lanes<T: Lane>(n: usize, a: &mut [T], b: &mut [T]) -> u32 {
     match n {
         1 => {
-            if !(a[0] > 0.0) || !a[0].is_finite() {
-                return Err(NotPositiveDefinite { pivot: 0 });
-            }
-            b[0] /= a[0];
-            Ok(())
+            let bad = a[0].not_positive_finite();
+            b[0] = b[0] / a[0];
+            bad
         }
         2 => {
             // Symmetric 2×2 by its determinant: one division on the critical path.
             let det = a[0] * a[3] - a[1] * a[2];
-            if !(a[0] > 0.0) || !a[0].is_finite() {
-                return Err(NotPositiveDefinite { pivot: 0 });
-            }
-            if !(det > 0.0) || !det.is_finite() {
-                return Err(NotPositiveDefinite { pivot: 1 });
-            }
-            let inv = 1.0 / det;
+            let bad = a[0].not_positive_finite() | det.not_positive_finite();
+            let inv = T::cst(1.0) / det;
             let (b0, b1) = (b[0], b[1]);
             b[0] = (a[3] * b0 - a[1] * b1) * inv;
             b[1] = (a[0] * b1 - a[2] * b0) * inv;
-            Ok(())
+            bad
         }
         _ => {
-            cholesky_in_place(n, a)?;
-            cholesky_solve(n, a, b);
-            Ok(())
+            let mut bad = 0;
+            for j in 0..n {
+                let mut d = a[j * n + j];
+                for k in 0..j {
+                    d = d - a[j * n + k] * a[j * n + k];
+                }
+                bad |= d.not_positive_finite();
+                let d = d.sqrt();
+                a[j * n + j] = d;
+                for i in j + 1..n {
+                    let mut s = a[i * n + j];
+                    for k in 0..j {
+                        s = s - a[i * n + k] * a[j * n + k];
+                    }
+                    a[i * n + j] = s / d;
+                }
+            }
+            for i in 0..n {
+                let mut s = b[i];
+                for k in 0..i {
+                    s = s - a[i * n + k] * b[k];
+                }
+                b[i] = s / a[i * n + i];
+            }
+            for i in (0..n).rev() {
+                let mut s = b[i];
+                for k in i + 1..n {
+                    s = s - a[k * n + i] * b[k];
+                }
+                b[i] = s / a[i * n + i];
+            }
+            bad
         }
     }
 }

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use crate::params::{resolve, Settings, Value};
-use crate::runner::{execute, Workspaces};
+use crate::runner::{execute, execute_many, Workspaces, BLOCK_CASES};
 use armsweep_core::ScheduleCache;
 use armsweep_core::Status;
 
@@ -84,14 +84,27 @@ pub fn run(robot: &str, mix: Mix, cases: usize, threads: usize) -> Result<BenchR
     });
     let cache = ScheduleCache::default();
     let start = Instant::now();
+    // Blocks of cases as `run` takes them: batches form within a block.
+    let blocks: Vec<std::ops::Range<usize>> = (0..cases)
+        .step_by(BLOCK_CASES)
+        .map(|b| b..(b + BLOCK_CASES).min(cases))
+        .collect();
     let not_ok: usize = pool.install(|| {
-        (0..cases)
+        blocks
             .into_par_iter()
-            .with_min_len(16)
-            .map_init(Workspaces::default, |ws, i| {
-                let r = resolve(&case_settings(robot, mix, i, cases))
-                    .expect("benchmark settings are valid");
-                usize::from(execute(&r.case, ws, &cache).status != Status::Ok)
+            .map_init(Workspaces::default, |ws, block| {
+                let resolved: Vec<_> = block
+                    .map(|i| {
+                        resolve(&case_settings(robot, mix, i, cases))
+                            .expect("benchmark settings are valid")
+                            .case
+                    })
+                    .collect();
+                let refs: Vec<&armsweep_core::CaseModel> = resolved.iter().collect();
+                execute_many(&refs, ws, &cache)
+                    .iter()
+                    .filter(|o| o.status != Status::Ok)
+                    .count()
             })
             .sum()
     });

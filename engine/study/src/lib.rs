@@ -44,8 +44,9 @@ pub use results::{
     STUDY_COPY_FILE,
 };
 pub use runner::{
-    chunk_size, execute, human_duration, read_manifests, remove_own_temporaries, run, run_one,
-    Progress, RunError, RunOptions, RunPlan, RunSummary, Silent, StatusCounts, Workspaces,
+    batch_isa, chunk_size, execute, execute_many, human_duration, read_manifests,
+    remove_own_temporaries, run, run_block, run_one, Progress, RunError, RunOptions, RunPlan,
+    RunSummary, Silent, StatusCounts, Workspaces, BLOCK_CASES,
 };
 pub use status::{folder_status, folders_status, FolderStatus, ShardStatus, StatusError};
 pub use trace::Trace;

@@ -13,9 +13,11 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
+use std::sync::Arc;
+
 use armsweep_core::{
-    design_failure, simulate, CaseModel, CaseOutcome, DesignWorkspace, ScheduleCache, Status,
-    Workspace,
+    design_failure, simulate, simulate_batch, BatchWorkspace, CaseModel, CaseOutcome,
+    DesignWorkspace, Isa, Schedule, ScheduleCache, Status, Workspace, LANES,
 };
 
 use crate::file::Study;
@@ -188,6 +190,90 @@ pub struct RunSummary {
 #[derive(Default)]
 pub struct Workspaces {
     by_dof: HashMap<usize, (DesignWorkspace, Workspace)>,
+    batches: HashMap<usize, BatchWorkspace>,
+}
+
+/// Cases resolved and simulated together by [`run`]: batches form among them.
+pub const BLOCK_CASES: usize = 64;
+
+/// Designs (or takes from `cache`) and simulates `cases`, batching those
+/// that share a schedule and a loop shape [`LANES`] at a time
+/// (docs/performance.md, "Lanes"); the rest, and batches of one, take the
+/// scalar path. Each outcome is bit for bit what [`execute`] gives the case
+/// alone. Never panics: a panicking batch is rerun case by case.
+pub fn execute_many(
+    cases: &[&CaseModel],
+    ws: &mut Workspaces,
+    cache: &ScheduleCache,
+) -> Vec<CaseOutcome> {
+    let mut out: Vec<Option<CaseOutcome>> = vec![None; cases.len()];
+    // Groups by (schedule, loop shape); the schedule's pointer stands for its key.
+    let mut groups: Vec<(Arc<Schedule>, Vec<usize>)> = Vec::new();
+    for (i, case) in cases.iter().enumerate() {
+        if case.periods > armsweep_core::LONG_CASE_PERIODS {
+            out[i] = Some(execute(case, ws, cache));
+            continue;
+        }
+        let n = case.dof();
+        let dws = &mut ws
+            .by_dof
+            .entry(n)
+            .or_insert_with(|| (DesignWorkspace::new(n), Workspace::new(n)))
+            .0;
+        let schedule = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            cache.get_or_design(case, dws)
+        })) {
+            Ok(Ok(s)) => s,
+            // Failed designs and panics: the scalar path says what happened.
+            _ => {
+                out[i] = Some(execute(case, ws, cache));
+                continue;
+            }
+        };
+        match groups.iter_mut().find(|(s, members)| {
+            Arc::ptr_eq(s, &schedule) && armsweep_core::batchable(cases[members[0]], case)
+        }) {
+            Some((_, members)) => members.push(i),
+            None => groups.push((schedule, vec![i])),
+        }
+    }
+    for (schedule, members) in &groups {
+        for batch in members.chunks(LANES) {
+            if batch.len() == 1 {
+                out[batch[0]] = Some(execute(cases[batch[0]], ws, cache));
+                continue;
+            }
+            let n = cases[batch[0]].dof();
+            let bws = ws
+                .batches
+                .entry(n)
+                .or_insert_with(|| BatchWorkspace::new(n));
+            let refs: Vec<&CaseModel> = batch.iter().map(|&i| cases[i]).collect();
+            match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                simulate_batch(&refs, schedule, bws)
+            })) {
+                Ok(outcomes) => {
+                    for (&i, o) in batch.iter().zip(outcomes) {
+                        out[i] = Some(o);
+                    }
+                }
+                Err(_) => {
+                    ws.batches.remove(&n);
+                    for &i in batch {
+                        out[i] = Some(execute(cases[i], ws, cache));
+                    }
+                }
+            }
+        }
+    }
+    out.into_iter()
+        .map(|o| o.expect("every case simulated"))
+        .collect()
+}
+
+/// The instruction set and lane width batches run with on this machine.
+pub fn batch_isa() -> (Isa, usize) {
+    (Isa::detect(), LANES)
 }
 
 /// Designs (or takes from `cache`) and simulates one resolved case, never
@@ -219,6 +305,57 @@ pub fn execute(case: &CaseModel, ws: &mut Workspaces, cache: &ScheduleCache) -> 
         ws.by_dof.remove(&n);
         CaseOutcome::failed(format!("panic inside the case: {what}"))
     })
+}
+
+/// Cases `ids` of a study, start to finish: the rows to write (cases a
+/// `where` filter drops have none), simulated with [`execute_many`]. A
+/// batched case's `wall_time_us` is its batch's time shared equally.
+pub fn run_block(
+    study: &Study,
+    ids: std::ops::Range<u64>,
+    ws: &mut Workspaces,
+    cache: &ScheduleCache,
+) -> Vec<ResultRow> {
+    let start = Instant::now();
+    let mut rows = Vec::with_capacity((ids.end - ids.start) as usize);
+    let mut cases = Vec::new();
+    for id in ids {
+        let (values, outcome, case) = match study.case(id) {
+            Ok(None) => continue,
+            Err(e) => (None, CaseOutcome::failed(e.to_string()), None),
+            Ok(Some(settings)) => match study.resolve(&settings) {
+                Err(e) => (
+                    Some(crate::params::known_values(&settings)),
+                    CaseOutcome::failed(e.to_string()),
+                    None,
+                ),
+                Ok(resolved) => (
+                    Some(resolved.values),
+                    CaseOutcome::failed(String::new()),
+                    Some(resolved.case),
+                ),
+            },
+        };
+        if let Some(c) = case {
+            cases.push((rows.len(), c));
+        }
+        rows.push(ResultRow {
+            case_id: id,
+            values,
+            outcome,
+            wall_time_us: 0,
+        });
+    }
+    let refs: Vec<&CaseModel> = cases.iter().map(|(_, c)| c).collect();
+    let outcomes = execute_many(&refs, ws, cache);
+    for ((row, _), o) in cases.iter().zip(outcomes) {
+        rows[*row].outcome = o;
+    }
+    let each = start.elapsed().as_micros() as u64 / rows.len().max(1) as u64;
+    for r in &mut rows {
+        r.wall_time_us = each;
+    }
+    rows
 }
 
 /// One case of a study, start to finish: the row to write, or `None` when a
@@ -521,8 +658,11 @@ pub fn run(
                         return;
                     }
                     let mut part = Vec::new();
-                    for id in k * chunk..((k + 1) * chunk).min(total) {
-                        if let Some(row) = run_one(study, id, ws, &cache) {
+                    let (first, end) = (k * chunk, ((k + 1) * chunk).min(total));
+                    let mut block = first;
+                    while block < end {
+                        let block_end = (block + BLOCK_CASES as u64).min(end);
+                        for row in run_block(study, block..block_end, ws, &cache) {
                             let idx = match row.outcome.status {
                                 Status::Ok => 0,
                                 Status::Diverged => 1,
@@ -541,8 +681,10 @@ pub fn run(
                             }
                             part.push(row);
                         }
-                        let r = ran.fetch_add(1, Ordering::Relaxed) + 1;
+                        let r =
+                            ran.fetch_add(block_end - block, Ordering::Relaxed) + block_end - block;
                         progress.case_done(r, snapshot());
+                        block = block_end;
                     }
                     // A send fails only if the writer stopped on an I/O error, reported below.
                     let _ = tx.send((k, part));

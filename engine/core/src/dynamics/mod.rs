@@ -21,7 +21,7 @@ pub use kinematics::{body_poses, kinetic_energy, potential_energy, tool_position
 pub use planar::{bias_and_mass, Planar};
 pub(crate) use planar::{with_joints, Kinematics as PlanarKinematics};
 pub use rnea::{rnea, Gravity};
-pub use scalar::{Dual, Real};
+pub use scalar::{Dual, Real, Scale};
 pub use spatial::Mat3;
 
 /// The planar algorithms by name (`planar::rnea`, `planar::mass`), beside the spatial ones.

@@ -17,27 +17,70 @@
 //! - RNEA with accelerations `a(p) = a(p_i) + α_i ⊥(p − p_i) − ω_i² (p − p_i)`.
 
 use super::chain::{Chain, MAX_DOF};
-use super::scalar::Real;
+use super::scalar::{Real, Scale};
+use crate::lanes::Lane;
 
 /// The planar description of a chain, when it is one. Fixed-capacity
 /// arrays (entries past `dof()` are zero), so the kernel's loads need no
-/// pointer chase and no bounds check.
+/// pointer chase and no bounds check. The inertial parameters are of type
+/// `P`: `f64`, or one value per lane for a batch of plants
+/// ([`Planar::lanes`]); the geometry is shared.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Planar {
+pub struct Planar<P = f64> {
     n: usize,
     /// Joint i's origin in body i−1's frame (x, y) [m].
     pub origin: [[f64; 2]; MAX_DOF],
     /// Body i's centre of mass in its frame (x, y) [m].
-    pub com: [[f64; 2]; MAX_DOF],
-    pub mass: [f64; MAX_DOF],
+    pub com: [[P; 2]; MAX_DOF],
+    pub mass: [P; MAX_DOF],
     /// Inertia about the centre of mass, about z [kg m^2].
-    pub inertia: [f64; MAX_DOF],
-    pub friction: [f64; MAX_DOF],
+    pub inertia: [P; MAX_DOF],
+    pub friction: [P; MAX_DOF],
     /// Gravity (x, y) [m/s^2].
     pub gravity: [f64; 2],
 }
 
+impl<P> Planar<P> {
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+}
+
 impl Planar {
+    /// One planar chain per lane (`each[l]`, the last repeated into unused
+    /// lanes), all of the same geometry: `None` if their joint counts,
+    /// origins or gravity differ.
+    pub fn lanes<L: Lane>(each: &[&Planar]) -> Option<Planar<L>> {
+        let first = each.first()?;
+        if each
+            .iter()
+            .any(|p| p.n != first.n || p.origin != first.origin || p.gravity != first.gravity)
+        {
+            return None;
+        }
+        let at = |l: usize| each[l.min(each.len() - 1)];
+        let z = L::default();
+        let mut out = Planar {
+            n: first.n,
+            origin: first.origin,
+            com: [[z; 2]; MAX_DOF],
+            mass: [z; MAX_DOF],
+            inertia: [z; MAX_DOF],
+            friction: [z; MAX_DOF],
+            gravity: first.gravity,
+        };
+        for i in 0..first.n {
+            out.com[i] = [
+                L::gather(|l| at(l).com[i][0]),
+                L::gather(|l| at(l).com[i][1]),
+            ];
+            out.mass[i] = L::gather(|l| at(l).mass[i]);
+            out.inertia[i] = L::gather(|l| at(l).inertia[i]);
+            out.friction[i] = L::gather(|l| at(l).friction[i]);
+        }
+        Some(out)
+    }
+
     /// The planar form of `chain`, if every joint frame is unrotated
     /// (axes parallel to base z) and gravity has no z component.
     pub fn of(chain: &Chain) -> Option<Planar> {
@@ -65,10 +108,6 @@ impl Planar {
             pl.friction[i] = chain.friction.get(i).copied().unwrap_or(0.0);
         }
         Some(pl)
-    }
-
-    pub fn dof(&self) -> usize {
-        self.n
     }
 }
 
@@ -110,7 +149,10 @@ pub(crate) struct Kinematics<T, const N: usize> {
 impl<T: Real, const N: usize> Kinematics<T, N> {
     /// Forward kinematics, one `sin_cos` per joint.
     #[inline(always)]
-    pub(crate) fn of(pl: &Planar, q: &[T]) -> Self {
+    pub(crate) fn of<P: Copy>(pl: &Planar<P>, q: &[T]) -> Self
+    where
+        T: Scale<P>,
+    {
         let z = T::zero();
         let (origin, com) = (&pl.origin, &pl.com);
         let (mut p, mut c) = ([[z; 2]; N], [[z; 2]; N]);
@@ -127,8 +169,8 @@ impl<T: Real, const N: usize> Kinematics<T, N> {
             (cos, sin) = (cos * ci - sin * si, sin * ci + cos * si);
             let m = com[i];
             c[i] = [
-                at[0] + cos.scale(m[0]) - sin.scale(m[1]),
-                at[1] + sin.scale(m[0]) + cos.scale(m[1]),
+                at[0] + cos.scale_by(m[0]) - sin.scale_by(m[1]),
+                at[1] + sin.scale_by(m[0]) + cos.scale_by(m[1]),
             ];
         }
         Kinematics { p, c }
@@ -140,14 +182,16 @@ impl<T: Real, const N: usize> Kinematics<T, N> {
     /// zero joint accelerations (the bias `C` alone, without the α terms'
     /// arithmetic; the same bits as zeros).
     #[inline(always)]
-    pub(crate) fn rnea(
+    pub(crate) fn rnea<P: Copy>(
         &self,
-        pl: &Planar,
+        pl: &Planar<P>,
         qd: &[T],
         qdd: Option<&[T]>,
         gravity: bool,
         tau: &mut [T],
-    ) {
+    ) where
+        T: Scale<P>,
+    {
         let z = T::zero();
         let (p, c) = (&self.p, &self.c);
         let mut force = [[z; 2]; N];
@@ -155,13 +199,7 @@ impl<T: Real, const N: usize> Kinematics<T, N> {
         let (mut w, mut al) = (z, z);
         let g = if gravity { pl.gravity } else { [0.0, 0.0] };
         let mut a = [T::cst(-g[0]), T::cst(-g[1])];
-        // a(r) for the lever r from p_i.
-        let at = |a: [T; 2], al: T, w2: T, r: [T; 2]| -> [T; 2] {
-            match qdd {
-                Some(_) => [a[0] - al * r[1] - w2 * r[0], a[1] + al * r[0] - w2 * r[1]],
-                None => [a[0] - w2 * r[0], a[1] - w2 * r[1]],
-            }
-        };
+        let with_alpha = qdd.is_some();
         for i in 0..N {
             w += qd[i];
             if let Some(qdd) = qdd {
@@ -169,10 +207,10 @@ impl<T: Real, const N: usize> Kinematics<T, N> {
                 alpha[i] = al;
             }
             let w2 = w * w;
-            let ac = at(a, al, w2, sub(c[i], p[i]));
-            force[i] = [ac[0].scale(pl.mass[i]), ac[1].scale(pl.mass[i])];
+            let ac = accel_at(with_alpha, a, al, w2, sub(c[i], p[i]));
+            force[i] = [ac[0].scale_by(pl.mass[i]), ac[1].scale_by(pl.mass[i])];
             if i + 1 < N {
-                a = at(a, al, w2, sub(p[i + 1], p[i]));
+                a = accel_at(with_alpha, a, al, w2, sub(p[i + 1], p[i]));
             }
         }
         let (mut f, mut m) = ([z, z], z);
@@ -181,7 +219,7 @@ impl<T: Real, const N: usize> Kinematics<T, N> {
             let rc = sub(c[i], p[i]);
             let lever = rc[0] * force[i][1] - rc[1] * force[i][0];
             let mut mi = match qdd {
-                Some(_) => alpha[i].scale(pl.inertia[i]) + lever,
+                Some(_) => alpha[i].scale_by(pl.inertia[i]) + lever,
                 None => lever,
             };
             if i + 1 < N {
@@ -190,19 +228,19 @@ impl<T: Real, const N: usize> Kinematics<T, N> {
             }
             f = [force[i][0] + f[0], force[i][1] + f[1]];
             m = mi;
-            tau[i] = mi + qd[i].scale(pl.friction[i]);
+            tau[i] = mi + qd[i].scale_by(pl.friction[i]);
         }
     }
 }
 
-impl<const N: usize> Kinematics<f64, N> {
+impl<T: Lane, const N: usize> Kinematics<T, N> {
     /// `M_ij = Σ_{k ≥ max(i,j)} m_k (c_k − p_i)·(c_k − p_j) + I_k`, row-major N×N.
     #[inline(always)]
-    pub(crate) fn mass(&self, pl: &Planar, m: &mut [f64]) {
+    pub(crate) fn mass(&self, pl: &Planar<T>, m: &mut [T]) {
         let (p, c) = (&self.p, &self.c);
         for i in 0..N {
             for j in i..N {
-                let mut s = 0.0;
+                let mut s = T::zero();
                 for b in j..N {
                     let (ri, rj) = (sub(c[b], p[i]), sub(c[b], p[j]));
                     s += pl.mass[b] * (ri[0] * rj[0] + ri[1] * rj[1]) + pl.inertia[b];
@@ -211,6 +249,17 @@ impl<const N: usize> Kinematics<f64, N> {
                 m[j * N + i] = s;
             }
         }
+    }
+}
+
+/// `a(r) = a + α ⊥r − ω² r` for the lever `r` (without the α term when the
+/// joint accelerations are zero).
+#[inline(always)]
+fn accel_at<T: Real>(with_alpha: bool, a: [T; 2], al: T, w2: T, r: [T; 2]) -> [T; 2] {
+    if with_alpha {
+        [a[0] - al * r[1] - w2 * r[0], a[1] + al * r[0] - w2 * r[1]]
+    } else {
+        [a[0] - w2 * r[0], a[1] - w2 * r[1]]
     }
 }
 

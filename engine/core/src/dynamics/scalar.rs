@@ -32,6 +32,19 @@ pub trait Real:
     }
 }
 
+/// Multiplication by a model parameter of type `P`: a plain `f64` shared by
+/// every lane, or one value per lane (a batch whose plants differ).
+pub trait Scale<P> {
+    fn scale_by(self, k: P) -> Self;
+}
+
+impl<T: Real> Scale<f64> for T {
+    #[inline(always)]
+    fn scale_by(self, k: f64) -> Self {
+        self.scale(k)
+    }
+}
+
 impl Real for f64 {
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {

@@ -53,6 +53,40 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// [`sin_cos`] of every lane, bit for bit: the reduction and kernel run on
+/// all lanes at once when every argument is in the reduced range, and the
+/// quadrant is chosen per lane by selects; otherwise each lane takes the
+/// scalar function.
+#[inline(always)]
+pub fn sin_cos_lanes<const W: usize>(x: [f64; W]) -> ([f64; W], [f64; W]) {
+    let mut in_range = true;
+    for v in x {
+        in_range &= v.abs() < 1.0e6;
+    }
+    if !in_range {
+        let mut out = ([0.0; W], [0.0; W]);
+        for l in 0..W {
+            (out.0[l], out.1[l]) = sin_cos(x[l]);
+        }
+        return out;
+    }
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    let (mut sin, mut cos) = ([0.0; W], [0.0; W]);
+    for l in 0..W {
+        let shifted = x[l] * INV_PIO2 + SHIFT;
+        let k = shifted - SHIFT;
+        let r = (x[l] - k * PIO2_1) - k * PIO2_1T;
+        let (s, c) = kernel(r);
+        // `shifted`'s low mantissa bits hold k in two's complement, so this
+        // is `(k as i64) & 3` of the scalar function.
+        let quadrant = shifted.to_bits() & 3;
+        let (a, b) = if quadrant & 1 == 0 { (s, c) } else { (c, s) };
+        sin[l] = if quadrant & 2 == 0 { a } else { -a };
+        cos[l] = if (quadrant + 1) & 2 == 0 { b } else { -b };
+    }
+    (sin, cos)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -60,6 +94,32 @@ mod tests {
     fn ulps(a: f64, b: f64) -> f64 {
         let ulp = f64::EPSILON * b.abs().max(f64::MIN_POSITIVE);
         (a - b).abs() / ulp
+    }
+
+    #[test]
+    fn lanes_are_bit_identical_to_the_scalar_function() {
+        let mut x = -2000.0;
+        while x < 2000.0 {
+            let xs = [x, -x, x * 0.37, x + 1e-3, x * 1e-4, 1e-300, -0.0, x * 3.1];
+            let (s, c) = sin_cos_lanes(xs);
+            for l in 0..8 {
+                let (s0, c0) = sin_cos(xs[l]);
+                assert_eq!(
+                    (s[l].to_bits(), c[l].to_bits()),
+                    (s0.to_bits(), c0.to_bits()),
+                    "{}",
+                    xs[l]
+                );
+            }
+            x += 0.013_579;
+        }
+        // Out of range in one lane: every lane still equals the scalar.
+        let xs = [1.0, 2e7, f64::NAN, -3.0];
+        let (s, c) = sin_cos_lanes(xs);
+        for l in 0..4 {
+            let (s0, c0) = sin_cos(xs[l]);
+            assert!(s[l].to_bits() == s0.to_bits() && c[l].to_bits() == c0.to_bits());
+        }
     }
 
     #[test]

@@ -1,0 +1,288 @@
+//! Several cases in lockstep (docs/performance.md, "Lanes"): [`Lanes`] holds
+//! one `f64` per case, and every operation on it is the scalar operation
+//! applied to each lane, in the same order, with no reassociation and no
+//! fused multiply-add. The simulation loop, the planar kernel, the small SPD
+//! solve and RK4 are written once, generic over [`Lane`]; `f64` is the
+//! one-lane instance, so a case's numbers cannot depend on which cases share
+//! its batch, on the lane width or on the instruction set the loop was
+//! compiled for.
+//!
+//! Masks are `u32` bit sets, bit `l` for lane `l`.
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
+
+use crate::dynamics::trig;
+use crate::dynamics::{Real, Scale};
+
+/// Lanes per batch: 8 `f64` fill one AVX-512 register (two AVX2 ones).
+pub const LANES: usize = 8;
+
+/// A number per lane, for the generic hot loop.
+pub trait Lane: Real + Scale<Self> + Scale<f64> + Default + Send + Sync + 'static {
+    /// Lanes held.
+    const WIDTH: usize;
+    /// The value of lane `l`.
+    fn lane(self, l: usize) -> f64;
+    /// Sets lane `l`.
+    fn set_lane(&mut self, l: usize, v: f64);
+    /// Lanes from a function of the lane index.
+    fn gather(f: impl FnMut(usize) -> f64) -> Self;
+    /// Lanes where `!(|self| <= limit)`: beyond `limit` or not a number.
+    fn beyond(self, limit: f64) -> u32;
+    /// Lanes where `!(self > 0) || !self.is_finite()`.
+    fn not_positive_finite(self) -> u32;
+    fn abs(self) -> Self;
+    /// `f64::max` per lane.
+    fn max(self, o: Self) -> Self;
+    fn sqrt(self) -> Self;
+    /// Clips to `[-limit, limit]` as the command clip does (`> limit` gives
+    /// `limit`, `< -limit` gives `-limit`); returns the lanes clipped.
+    fn clip(self, limit: Self) -> (Self, u32);
+}
+
+impl Lane for f64 {
+    const WIDTH: usize = 1;
+    #[inline(always)]
+    fn lane(self, _l: usize) -> f64 {
+        self
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, _l: usize, v: f64) {
+        *self = v;
+    }
+    #[inline(always)]
+    fn gather(mut f: impl FnMut(usize) -> f64) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn beyond(self, limit: f64) -> u32 {
+        u32::from(!(self.abs() <= limit))
+    }
+    #[inline(always)]
+    fn not_positive_finite(self) -> u32 {
+        u32::from(!(self > 0.0) || !self.is_finite())
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        f64::max(self, o)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn clip(self, limit: Self) -> (Self, u32) {
+        if self > limit {
+            (limit, 1)
+        } else if self < -limit {
+            (-limit, 1)
+        } else {
+            (self, 0)
+        }
+    }
+}
+
+/// `W` values, one per lane; see the module documentation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(transparent)]
+pub struct Lanes<const W: usize>(pub [f64; W]);
+
+impl<const W: usize> Default for Lanes<W> {
+    fn default() -> Self {
+        Lanes([0.0; W])
+    }
+}
+
+macro_rules! lanewise {
+    ($tr:ident, $f:ident, $op:tt) => {
+        impl<const W: usize> $tr for Lanes<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                let mut r = self.0;
+                for l in 0..W {
+                    r[l] = self.0[l] $op o.0[l];
+                }
+                Lanes(r)
+            }
+        }
+    };
+}
+lanewise!(Add, add, +);
+lanewise!(Sub, sub, -);
+lanewise!(Mul, mul, *);
+lanewise!(Div, div, /);
+
+impl<const W: usize> Neg for Lanes<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = -*v;
+        }
+        Lanes(r)
+    }
+}
+
+impl<const W: usize> AddAssign for Lanes<W> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        for l in 0..W {
+            self.0[l] += o.0[l];
+        }
+    }
+}
+
+impl<const W: usize> Scale<Lanes<W>> for Lanes<W> {
+    #[inline(always)]
+    fn scale_by(self, k: Lanes<W>) -> Self {
+        self * k
+    }
+}
+
+impl<const W: usize> Real for Lanes<W> {
+    #[inline(always)]
+    fn cst(x: f64) -> Self {
+        Lanes([x; W])
+    }
+    fn sin(self) -> Self {
+        Lanes(self.0.map(f64::sin))
+    }
+    fn cos(self) -> Self {
+        Lanes(self.0.map(f64::cos))
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = trig::sin_cos_lanes(self.0);
+        (Lanes(s), Lanes(c))
+    }
+    /// Lane 0 (the single-lane view).
+    fn value(self) -> f64 {
+        self.0[0]
+    }
+    #[inline(always)]
+    fn scale(self, k: f64) -> Self {
+        let mut r = self.0;
+        for v in &mut r {
+            *v *= k;
+        }
+        Lanes(r)
+    }
+}
+
+impl<const W: usize> Lane for Lanes<W> {
+    const WIDTH: usize = W;
+    #[inline(always)]
+    fn lane(self, l: usize) -> f64 {
+        self.0[l]
+    }
+    #[inline(always)]
+    fn set_lane(&mut self, l: usize, v: f64) {
+        self.0[l] = v;
+    }
+    #[inline(always)]
+    fn gather(f: impl FnMut(usize) -> f64) -> Self {
+        Lanes(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn beyond(self, limit: f64) -> u32 {
+        let mut m = 0;
+        for l in 0..W {
+            m |= u32::from(!(self.0[l].abs() <= limit)) << l;
+        }
+        m
+    }
+    #[inline(always)]
+    fn not_positive_finite(self) -> u32 {
+        let mut m = 0;
+        for l in 0..W {
+            let v = self.0[l];
+            m |= u32::from(!(v > 0.0) || !v.is_finite()) << l;
+        }
+        m
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = v.abs();
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        let mut r = self.0;
+        for l in 0..W {
+            r[l] = f64::max(self.0[l], o.0[l]);
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        let mut r = self.0;
+        for v in &mut r {
+            *v = v.sqrt();
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn clip(self, limit: Self) -> (Self, u32) {
+        let (mut r, mut m) = (self.0, 0);
+        for l in 0..W {
+            let (v, c) = f64::clip(self.0[l], limit.0[l]);
+            r[l] = v;
+            m |= c << l;
+        }
+        (Lanes(r), m)
+    }
+}
+
+/// The instruction set the batched loop runs with on this machine.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Isa {
+    Avx512,
+    Avx2,
+    /// Whatever the build's baseline is (SSE2 on x86-64).
+    Baseline,
+}
+
+impl Isa {
+    /// The best one this processor has (runtime detection).
+    pub fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+            {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Baseline
+    }
+
+    /// Whether this processor has it.
+    pub fn available(self) -> bool {
+        match self {
+            Isa::Baseline => true,
+            Isa::Avx2 => matches!(Isa::detect(), Isa::Avx2 | Isa::Avx512),
+            Isa::Avx512 => Isa::detect() == Isa::Avx512,
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Isa::Avx512 => "avx512",
+            Isa::Avx2 => "avx2",
+            Isa::Baseline => "baseline",
+        }
+    }
+}
