@@ -501,6 +501,11 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
             "shared"
         }
     );
+    let (isa, lanes) = armsweep_study::batch_isa();
+    println!(
+        "lanes: {lanes} x f64 on {} (cases sharing a schedule run {lanes} at a time; docs/performance.md)",
+        isa.as_str()
+    );
     let report = |r: &armsweep_study::bench::BenchResult| {
         println!(
             "{} thread{}: {:.0} cases/s ({:.2} s; schedules designed {}, reused {}; cases not ok {})",

@@ -8,8 +8,8 @@ use rayon::prelude::*;
 
 use crate::params::{resolve, Settings, Value};
 use crate::runner::{execute, execute_many, Workspaces, BLOCK_CASES};
-use armsweep_core::ScheduleCache;
 use armsweep_core::Status;
+use armsweep_core::{ScheduleCache, LANES};
 
 /// Which cases the benchmark runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -84,10 +84,12 @@ pub fn run(robot: &str, mix: Mix, cases: usize, threads: usize) -> Result<BenchR
     });
     let cache = ScheduleCache::default();
     let start = Instant::now();
-    // Blocks of cases as `run` takes them: batches form within a block.
+    // Blocks of cases as `run` takes them (batches form within a block),
+    // smaller when there are too few cases to keep every thread busy.
+    let block = (cases / (threads * 8)).clamp(LANES, BLOCK_CASES);
     let blocks: Vec<std::ops::Range<usize>> = (0..cases)
-        .step_by(BLOCK_CASES)
-        .map(|b| b..(b + BLOCK_CASES).min(cases))
+        .step_by(block)
+        .map(|b| b..(b + block).min(cases))
         .collect();
     let not_ok: usize = pool.install(|| {
         blocks

@@ -240,7 +240,7 @@ pub fn execute_many(
     for (schedule, members) in &groups {
         for batch in members.chunks(LANES) {
             if batch.len() == 1 {
-                out[batch[0]] = Some(execute(cases[batch[0]], ws, cache));
+                out[batch[0]] = Some(simulate_alone(cases[batch[0]], schedule, ws));
                 continue;
             }
             let n = cases[batch[0]].dof();
@@ -271,6 +271,30 @@ pub fn execute_many(
         .collect()
 }
 
+/// The scalar path with a schedule in hand (a panic becomes an `error`).
+fn simulate_alone(case: &CaseModel, schedule: &Schedule, ws: &mut Workspaces) -> CaseOutcome {
+    let n = case.dof();
+    let sws = &mut ws
+        .by_dof
+        .entry(n)
+        .or_insert_with(|| (DesignWorkspace::new(n), Workspace::new(n)))
+        .1;
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        simulate(case, schedule, sws, None)
+    }))
+    .unwrap_or_else(|p| {
+        ws.by_dof.remove(&n);
+        CaseOutcome::failed(format!("panic inside the case: {}", panic_text(p.as_ref())))
+    })
+}
+
+fn panic_text(p: &(dyn std::any::Any + Send)) -> String {
+    p.downcast_ref::<String>()
+        .cloned()
+        .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_default()
+}
+
 /// The instruction set and lane width batches run with on this machine.
 pub fn batch_isa() -> (Isa, usize) {
     (Isa::detect(), LANES)
@@ -296,14 +320,9 @@ pub fn execute(case: &CaseModel, ws: &mut Workspaces, cache: &ScheduleCache) -> 
         }
     }))
     .unwrap_or_else(|p| {
-        let what = p
-            .downcast_ref::<String>()
-            .cloned()
-            .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-            .unwrap_or_default();
         // The workspace may be half-updated: start afresh.
         ws.by_dof.remove(&n);
-        CaseOutcome::failed(format!("panic inside the case: {what}"))
+        CaseOutcome::failed(format!("panic inside the case: {}", panic_text(p.as_ref())))
     })
 }
 
