@@ -373,13 +373,22 @@ fn planar_fast_path_agrees_with_the_spatial_algorithms() {
 }
 
 #[test]
-fn planar_forward_dynamics_match_the_general_path() {
+fn fast_forward_dynamics_match_the_general_path() {
     use armsweep_study::params::{parse_assignment, resolve, Settings};
+    // The planar kernel, and the fused spatial one (puma560: one trig pass
+    // shared by RNEA and CRBA) against the general RNEA, CRBA and Cholesky.
     for sets in [
         &["robot=planar2r"][..],
         &["robot=planar3r"],
         &["robot=planar2r", "actuator=ideal"],
         &["robot=planar3r", "actuator=ideal", "robot.friction=0.2"],
+        &["robot=puma560"],
+        &[
+            "robot=puma560",
+            "actuator=ideal",
+            "robot.friction=0.1",
+            "payload_error=0.3",
+        ],
     ] {
         let mut settings = Settings::new();
         for s in sets {
@@ -387,7 +396,7 @@ fn planar_forward_dynamics_match_the_general_path() {
             settings.insert(spec.name, v);
         }
         let model = resolve(&settings).unwrap().case.plant;
-        assert!(model.is_planar());
+        assert_eq!(model.is_planar(), !sets[0].contains("puma"));
         let general = model.clone().without_fast_path();
         let n = model.dof();
         let mut rng = Rng(7);

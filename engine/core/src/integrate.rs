@@ -43,7 +43,8 @@ impl<T: Lane> Rk4<T> {
     }
 
     /// Advances `x` by one step `h` of `xdot = f(x)`; returns the lanes
-    /// where a stage failed (every stage runs). No allocation.
+    /// where a stage failed (every stage runs). No allocation. The stages
+    /// are a loop around one call of `f`, so that `f` is inlined once.
     #[inline(always)]
     pub fn step<F: Derivative<T>>(&mut self, x: &mut [T], h: f64, f: &mut F) -> u32 {
         let n = x.len();
@@ -56,19 +57,25 @@ impl<T: Lane> Rk4<T> {
         );
         // `0.5 * h * k` is `(0.5 h) k`: the products below keep that order.
         let half = 0.5 * h;
-        let mut bad = f.eval(x, k1);
-        for i in 0..n {
-            tmp[i] = x[i] + k1[i].scale(half);
+        let mut bad = 0;
+        for stage in 0..4 {
+            let (input, out): (&[T], &mut [T]) = match stage {
+                0 => (x, &mut *k1),
+                1 => (tmp, &mut *k2),
+                2 => (tmp, &mut *k3),
+                _ => (tmp, &mut *k4),
+            };
+            bad |= f.eval(input, out);
+            let (k, w): (&[T], f64) = match stage {
+                0 => (k1, half),
+                1 => (k2, half),
+                2 => (k3, h),
+                _ => break,
+            };
+            for i in 0..n {
+                tmp[i] = x[i] + k[i].scale(w);
+            }
         }
-        bad |= f.eval(tmp, k2);
-        for i in 0..n {
-            tmp[i] = x[i] + k2[i].scale(half);
-        }
-        bad |= f.eval(tmp, k3);
-        for i in 0..n {
-            tmp[i] = x[i] + k3[i].scale(h);
-        }
-        bad |= f.eval(tmp, k4);
         let sixth = h / 6.0;
         for i in 0..n {
             x[i] += (k1[i] + k2[i].scale(2.0) + k3[i].scale(2.0) + k4[i]).scale(sixth);

@@ -38,10 +38,21 @@ pub trait Lane: Real + Scale<Self> + Scale<f64> + Default + Send + Sync + 'stati
     /// Clips to `[-limit, limit]` as the command clip does (`> limit` gives
     /// `limit`, `< -limit` gives `-limit`); returns the lanes clipped.
     fn clip(self, limit: Self) -> (Self, u32);
+    /// The values as plain `f64`s, for one lane (`None` for several).
+    fn as_scalars(v: &[Self]) -> Option<&[f64]>;
+    fn as_scalars_mut(v: &mut [Self]) -> Option<&mut [f64]>;
 }
 
 impl Lane for f64 {
     const WIDTH: usize = 1;
+    #[inline(always)]
+    fn as_scalars(v: &[Self]) -> Option<&[f64]> {
+        Some(v)
+    }
+    #[inline(always)]
+    fn as_scalars_mut(v: &mut [Self]) -> Option<&mut [f64]> {
+        Some(v)
+    }
     #[inline(always)]
     fn lane(self, _l: usize) -> f64 {
         self
@@ -177,6 +188,14 @@ impl<const W: usize> Real for Lanes<W> {
 
 impl<const W: usize> Lane for Lanes<W> {
     const WIDTH: usize = W;
+    #[inline(always)]
+    fn as_scalars(_v: &[Self]) -> Option<&[f64]> {
+        None
+    }
+    #[inline(always)]
+    fn as_scalars_mut(_v: &mut [Self]) -> Option<&mut [f64]> {
+        None
+    }
     #[inline(always)]
     fn lane(self, l: usize) -> f64 {
         self.0[l]

@@ -15,8 +15,13 @@ use crate::dynamics::planar_path as planar;
 use crate::dynamics::Planar;
 use crate::dynamics::Real;
 use crate::dynamics::{rnea, Gravity};
+use crate::dynamics::{spatial_bias_and_mass, Spatial};
 use crate::dynamics::{with_joints, PlanarKinematics};
 use crate::dynamics::{Chain, MAX_DOF};
+
+/// Joint counts the fixed-size kernels (planar lanes, fused spatial) are
+/// instantiated for.
+pub(crate) const FUSED_JOINTS: usize = 6;
 use crate::lanes::Lane;
 use crate::small_linalg::{solve_spd, solve_spd_lanes};
 
@@ -37,6 +42,9 @@ pub struct DynModel {
     actuation: Actuation,
     /// The chain's planar fast path, when it is planar (derived from `chain`).
     planar: Option<Planar>,
+    /// The fused spatial fast path, for other chains of up to
+    /// [`FUSED_JOINTS`] joints (derived from `chain`).
+    spatial: Option<Spatial>,
     /// The actuation's constants in the form the hot loop uses (derived from
     /// `actuation`).
     side: ModelSide,
@@ -122,14 +130,37 @@ impl<T: Lane> ModelSide<T> {
     }
 }
 
-/// Forward dynamics of a planar model of `N` joints on every lane: the
-/// planar kernel at fixed size, then the model side. Returns the lanes whose
-/// mass matrix was not positive definite. The one implementation: a single
-/// model is the one-lane case.
+/// A fixed-size kernel for the joint-space bias `C(q, qd)` and mass matrix
+/// `M(q)` of `N` joints, on every lane of `T`: the planar one or the fused
+/// spatial one.
+pub(crate) trait JointTerms<T: Lane, const N: usize> {
+    fn bias_and_mass(&self, q: &[T; N], qd: &[T; N], bias: &mut [T; N], m: &mut [T]);
+}
+
+impl<T: Lane, const N: usize> JointTerms<T, N> for Planar<T> {
+    #[inline(always)]
+    fn bias_and_mass(&self, q: &[T; N], qd: &[T; N], bias: &mut [T; N], m: &mut [T]) {
+        let k = PlanarKinematics::<T, N>::of(self, q);
+        k.rnea(self, qd, None, true, bias);
+        k.mass(self, m);
+    }
+}
+
+impl<T: Lane, const N: usize> JointTerms<T, N> for Spatial<T> {
+    #[inline(always)]
+    fn bias_and_mass(&self, q: &[T; N], qd: &[T; N], bias: &mut [T; N], m: &mut [T]) {
+        spatial_bias_and_mass::<T, N>(self, q, qd, bias, m);
+    }
+}
+
+/// Forward dynamics of a model of `N` joints on every lane: a fixed-size
+/// kernel, then the model side. Returns the lanes whose mass matrix was not
+/// positive definite. The one implementation: a single model is the
+/// one-lane case.
 #[inline(always)]
-pub(crate) fn forward_planar_lanes<T: Lane, const N: usize>(
+pub(crate) fn forward_lanes<T: Lane, K: JointTerms<T, N>, const N: usize>(
     side: &ModelSide<T>,
-    pl: &Planar<T>,
+    kernel: &K,
     x: &[T],
     u: &[T],
     xdot: &mut [T],
@@ -140,11 +171,9 @@ pub(crate) fn forward_planar_lanes<T: Lane, const N: usize>(
         q[i] = pos[i] * side.inv_scale[i];
         qd[i] = vel[i] * side.inv_scale[i];
     }
-    let k = PlanarKinematics::<T, N>::of(pl, &q);
     let mut bias = [T::zero(); N];
-    k.rnea(pl, &qd, None, true, &mut bias);
     let mut ms = [[T::zero(); N]; N];
-    k.mass(pl, ms.as_flattened_mut());
+    kernel.bias_and_mass(&q, &qd, &mut bias, ms.as_flattened_mut());
     side.mass(N, ms.as_flattened_mut());
     let mut acc = [T::zero(); N];
     for i in 0..N {
@@ -164,7 +193,21 @@ fn forward_planar<const N: usize>(
     u: &[f64],
     xdot: &mut [f64],
 ) -> Result<(), SingularMass> {
-    match forward_planar_lanes::<f64, N>(&model.side, pl, x, u, xdot) {
+    match forward_lanes::<f64, Planar, N>(&model.side, pl, x, u, xdot) {
+        0 => Ok(()),
+        _ => Err(SingularMass),
+    }
+}
+
+#[inline]
+fn forward_spatial<const N: usize>(
+    model: &DynModel,
+    sp: &Spatial,
+    x: &[f64],
+    u: &[f64],
+    xdot: &mut [f64],
+) -> Result<(), SingularMass> {
+    match forward_lanes::<f64, Spatial, N>(&model.side, sp, x, u, xdot) {
         0 => Ok(()),
         _ => Err(SingularMass),
     }
@@ -185,11 +228,17 @@ impl DynModel {
     /// A model of `chain` driven by `actuation` (detects the planar fast path).
     pub fn new(chain: Chain, actuation: Actuation) -> Self {
         let planar = Planar::of(&chain);
+        let spatial = if planar.is_none() && chain.dof() <= FUSED_JOINTS {
+            Spatial::lanes::<f64>(&[&chain])
+        } else {
+            None
+        };
         let side = ModelSide::of(&actuation, chain.dof());
         DynModel {
             chain,
             actuation,
             planar,
+            spatial,
             side,
         }
     }
@@ -197,6 +246,7 @@ impl DynModel {
     /// The same model on the general spatial algorithms (for cross-checks).
     pub fn without_fast_path(mut self) -> Self {
         self.planar = None;
+        self.spatial = None;
         self
     }
 
@@ -204,6 +254,11 @@ impl DynModel {
     /// The planar fast path's description, when the chain is planar.
     pub(crate) fn planar(&self) -> Option<&Planar> {
         self.planar.as_ref()
+    }
+
+    /// The fused spatial fast path's description, when there is one.
+    pub(crate) fn spatial(&self) -> Option<&Spatial> {
+        self.spatial.as_ref()
     }
 
     /// The motor-side constants of the hot loop.
@@ -327,6 +382,16 @@ impl DynModel {
     pub fn forward(&self, x: &[f64], u: &[f64], xdot: &mut [f64]) -> Result<(), SingularMass> {
         if let Some(pl) = &self.planar {
             return with_joints!(pl.dof(), forward_planar(self, pl, x, u, xdot));
+        }
+        if let Some(sp) = &self.spatial {
+            return match sp.dof() {
+                1 => forward_spatial::<1>(self, sp, x, u, xdot),
+                2 => forward_spatial::<2>(self, sp, x, u, xdot),
+                3 => forward_spatial::<3>(self, sp, x, u, xdot),
+                4 => forward_spatial::<4>(self, sp, x, u, xdot),
+                5 => forward_spatial::<5>(self, sp, x, u, xdot),
+                _ => forward_spatial::<6>(self, sp, x, u, xdot),
+            };
         }
         let n = self.dof();
         let (pos, vel) = x.split_at(n);

@@ -9,11 +9,12 @@
 use crate::actuator::Motor;
 use crate::case::{CaseModel, PredictionMethod, Strategy};
 use crate::dynamics::crba;
+use crate::dynamics::Spatial;
 use crate::dynamics::{Planar, MAX_DOF};
 use crate::integrate::{Derivative, Rk4};
 use crate::lanes::{Isa, Lane, Lanes, LANES};
 use crate::metrics::{CaseOutcome, ErrorAccumulator, Status};
-use crate::model::{forward_planar_lanes, DynModel, ModelSide};
+use crate::model::{forward_lanes, DynModel, JointTerms, ModelSide};
 use crate::schedule::{design, DesignError, DesignWorkspace, Schedule};
 
 /// Cases with more control periods than this are simulated with their
@@ -146,7 +147,7 @@ pub fn simulate(
     trace: Option<&mut dyn TraceSink>,
 ) -> CaseOutcome {
     let amplification = prediction_amplification(case, schedule);
-    simulate_with(&[case], &mut Whole(schedule), ws, trace, |_| amplification)
+    simulate_with::<_, _, Baseline>(&[case], &mut Whole(schedule), ws, trace, |_| amplification)
         .pop()
         .expect("one outcome per case")
 }
@@ -169,7 +170,7 @@ pub fn simulate_long(
         growth: 0.0,
     };
     let steps = case.prediction_steps as i32;
-    simulate_with(&[case], &mut windows, ws, trace, |w: &Windows| {
+    simulate_with::<_, _, Baseline>(&[case], &mut windows, ws, trace, |w: &Windows| {
         (w.case.predicts_with_rk4() && w.case.periods >= 2).then(|| w.growth.powi(steps))
     })
     .pop()
@@ -200,8 +201,17 @@ pub fn batchable(a: &CaseModel, b: &CaseModel) -> bool {
 /// [`batchable`]) in lockstep, one per lane of `ws`; returns their outcomes
 /// in order. Each outcome is bit for bit what [`simulate`] gives the case
 /// alone: a lane that fails is masked and the others go on.
-#[inline(always)]
+/// (The baseline instruction set; [`simulate_batch`] dispatches.)
 pub fn simulate_lanes<const W: usize>(
+    cases: &[&CaseModel],
+    schedule: &Schedule,
+    ws: &mut Workspace<Lanes<W>>,
+) -> Vec<CaseOutcome> {
+    simulate_lanes_on::<W, Baseline>(cases, schedule, ws)
+}
+
+#[inline(always)]
+fn simulate_lanes_on<const W: usize, I: KernelIsa>(
     cases: &[&CaseModel],
     schedule: &Schedule,
     ws: &mut Workspace<Lanes<W>>,
@@ -209,7 +219,112 @@ pub fn simulate_lanes<const W: usize>(
     assert!(!cases.is_empty() && cases.len() <= W && W <= 32);
     debug_assert!(cases.iter().all(|c| batchable(cases[0], c)));
     let amplification = prediction_amplification(cases[0], schedule);
-    simulate_with(cases, &mut Whole(schedule), ws, None, |_| amplification)
+    simulate_with::<_, _, I>(cases, &mut Whole(schedule), ws, None, |_| amplification)
+}
+
+/// Where the fixed-size kernels of a batch are compiled: one out-of-line
+/// copy per kernel and instruction set, called from the loop (the loop
+/// itself is compiled for the same instruction set).
+trait KernelIsa {
+    fn forward<T: Lane, K: JointTerms<T, N>, const N: usize>(
+        side: &ModelSide<T>,
+        kernel: &K,
+        x: &[T],
+        u: &[T],
+        xdot: &mut [T],
+    ) -> u32;
+}
+
+/// The build's baseline instruction set.
+struct Baseline;
+
+impl KernelIsa for Baseline {
+    #[inline(always)]
+    fn forward<T: Lane, K: JointTerms<T, N>, const N: usize>(
+        side: &ModelSide<T>,
+        kernel: &K,
+        x: &[T],
+        u: &[T],
+        xdot: &mut [T],
+    ) -> u32 {
+        forward_baseline::<T, K, N>(side, kernel, x, u, xdot)
+    }
+}
+
+#[inline(never)]
+fn forward_baseline<T: Lane, K: JointTerms<T, N>, const N: usize>(
+    side: &ModelSide<T>,
+    kernel: &K,
+    x: &[T],
+    u: &[T],
+    xdot: &mut [T],
+) -> u32 {
+    forward_lanes::<T, K, N>(side, kernel, x, u, xdot)
+}
+
+/// AVX2; used only by [`batch_avx2`], which runs only where it is available.
+#[cfg(target_arch = "x86_64")]
+struct OnAvx2;
+
+#[cfg(target_arch = "x86_64")]
+impl KernelIsa for OnAvx2 {
+    #[inline(always)]
+    fn forward<T: Lane, K: JointTerms<T, N>, const N: usize>(
+        side: &ModelSide<T>,
+        kernel: &K,
+        x: &[T],
+        u: &[T],
+        xdot: &mut [T],
+    ) -> u32 {
+        // SAFETY: instantiated only under `batch_avx2`, itself called only
+        // when the processor has AVX2.
+        unsafe { forward_avx2::<T, K, N>(side, kernel, x, u, xdot) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn forward_avx2<T: Lane, K: JointTerms<T, N>, const N: usize>(
+    side: &ModelSide<T>,
+    kernel: &K,
+    x: &[T],
+    u: &[T],
+    xdot: &mut [T],
+) -> u32 {
+    forward_lanes::<T, K, N>(side, kernel, x, u, xdot)
+}
+
+/// AVX-512; used only by [`batch_avx512`], which runs only where it is
+/// available.
+#[cfg(target_arch = "x86_64")]
+struct OnAvx512;
+
+#[cfg(target_arch = "x86_64")]
+impl KernelIsa for OnAvx512 {
+    #[inline(always)]
+    fn forward<T: Lane, K: JointTerms<T, N>, const N: usize>(
+        side: &ModelSide<T>,
+        kernel: &K,
+        x: &[T],
+        u: &[T],
+        xdot: &mut [T],
+    ) -> u32 {
+        // SAFETY: instantiated only under `batch_avx512`, itself called
+        // only when the processor has AVX-512 F, DQ and VL.
+        unsafe { forward_avx512::<T, K, N>(side, kernel, x, u, xdot) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
+unsafe fn forward_avx512<T: Lane, K: JointTerms<T, N>, const N: usize>(
+    side: &ModelSide<T>,
+    kernel: &K,
+    x: &[T],
+    u: &[T],
+    xdot: &mut [T],
+) -> u32 {
+    forward_lanes::<T, K, N>(side, kernel, x, u, xdot)
 }
 
 /// A per-thread workspace for batches of [`LANES`] cases, with the
@@ -271,7 +386,7 @@ unsafe fn batch_avx512(
     schedule: &Schedule,
     ws: &mut Workspace<Lanes<LANES>>,
 ) -> Vec<CaseOutcome> {
-    simulate_lanes(cases, schedule, ws)
+    simulate_lanes_on::<LANES, OnAvx512>(cases, schedule, ws)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -281,11 +396,11 @@ unsafe fn batch_avx2(
     schedule: &Schedule,
     ws: &mut Workspace<Lanes<LANES>>,
 ) -> Vec<CaseOutcome> {
-    simulate_lanes(cases, schedule, ws)
+    simulate_lanes_on::<LANES, OnAvx2>(cases, schedule, ws)
 }
 
 #[inline(always)]
-fn simulate_with<T: Lane, P: Periods>(
+fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
     cases: &[&CaseModel],
     periods: &mut P,
     ws: &mut Workspace<T>,
@@ -299,7 +414,7 @@ fn simulate_with<T: Lane, P: Periods>(
     let mut saturated = [0u32; 32];
     ws.peak[..n].iter_mut().for_each(|p| *p = T::zero());
     let mut failures: [Option<Failure>; 32] = [const { None }; 32];
-    run(
+    run::<T, P, I>(
         cases,
         periods,
         ws,
@@ -404,31 +519,58 @@ enum Eval<T: Lane> {
         planar: Planar<T>,
         side: ModelSide<T>,
     },
-    /// Each lane by its own model's `forward` (spatial arms, inductance).
+    /// The fused spatial kernel on every lane at once (6 joints).
+    Spatial {
+        spatial: Spatial<T>,
+        side: ModelSide<T>,
+    },
+    /// Each lane by its own model's `forward` (inductance, or more joints
+    /// than the fixed-size kernels take).
     PerLane,
 }
 
-/// Joint counts the planar lane kernel is instantiated for.
-const LANE_KERNEL_JOINTS: usize = 6;
+const LANE_KERNEL_JOINTS: usize = crate::model::FUSED_JOINTS;
 
 impl<T: Lane> Eval<T> {
     fn of(models: &[&DynModel], inductance: bool) -> Self {
         let n = models[0].dof();
-        if inductance || n > LANE_KERNEL_JOINTS {
+        // One lane: the model's own `forward` runs the same kernels.
+        if T::WIDTH == 1 || inductance || n > LANE_KERNEL_JOINTS {
             return Eval::PerLane;
+        }
+        let mut sides = [models[0].side(); 32];
+        for (l, m) in models.iter().enumerate() {
+            sides[l] = m.side();
+        }
+        let len = models.len();
+        // The fused spatial kernel is batched at 6 joints (the arms it is
+        // for); other spatial joint counts take their lanes one by one.
+        if models[0].spatial().is_some() && n == 6 {
+            let mut chains = [models[0].chain(); 32];
+            for (l, m) in models.iter().enumerate() {
+                if m.spatial().is_none() {
+                    return Eval::PerLane;
+                }
+                chains[l] = m.chain();
+            }
+            return match Spatial::lanes::<T>(&chains[..len]) {
+                Some(spatial) => Eval::Spatial {
+                    spatial,
+                    side: ModelSide::lanes(&sides[..len]),
+                },
+                None => Eval::PerLane,
+            };
         }
         let Some(first) = models[0].planar() else {
             return Eval::PerLane;
         };
-        let (mut planars, mut sides) = ([first; 32], [models[0].side(); 32]);
+        let mut planars = [first; 32];
         for (l, m) in models.iter().enumerate() {
             match m.planar() {
                 Some(p) => planars[l] = p,
                 None => return Eval::PerLane,
             }
-            sides[l] = m.side();
         }
-        let len = models.len();
         match Planar::lanes::<T>(&planars[..len]) {
             Some(planar) => Eval::Planar {
                 n,
@@ -442,7 +584,7 @@ impl<T: Lane> Eval<T> {
     /// `xdot = f(x, u)` on every lane; returns the lanes whose mass matrix
     /// was not positive definite.
     #[inline(always)]
-    fn forward(
+    fn forward<I: KernelIsa>(
         &self,
         models: &[&DynModel],
         inductance: bool,
@@ -452,31 +594,33 @@ impl<T: Lane> Eval<T> {
     ) -> u32 {
         match self {
             Eval::Planar { n, planar, side } => match n {
-                1 => forward_planar_lanes::<T, 1>(side, planar, x, u, xdot),
-                2 => forward_planar_lanes::<T, 2>(side, planar, x, u, xdot),
-                3 => forward_planar_lanes::<T, 3>(side, planar, x, u, xdot),
-                4 => forward_planar_lanes::<T, 4>(side, planar, x, u, xdot),
-                5 => forward_planar_lanes::<T, 5>(side, planar, x, u, xdot),
-                _ => forward_planar_lanes::<T, 6>(side, planar, x, u, xdot),
+                1 => I::forward::<T, _, 1>(side, planar, x, u, xdot),
+                2 => I::forward::<T, _, 2>(side, planar, x, u, xdot),
+                3 => I::forward::<T, _, 3>(side, planar, x, u, xdot),
+                4 => I::forward::<T, _, 4>(side, planar, x, u, xdot),
+                5 => I::forward::<T, _, 5>(side, planar, x, u, xdot),
+                _ => I::forward::<T, _, 6>(side, planar, x, u, xdot),
             },
+            Eval::Spatial { spatial, side } => I::forward::<T, _, 6>(side, spatial, x, u, xdot),
             Eval::PerLane => per_lane(models, inductance, x, u, xdot),
         }
     }
 }
 
 /// One side's `xdot = f(x, u)` under the held command `u`, for [`Rk4`].
-struct Rhs<'a, T: Lane> {
+struct Rhs<'a, T: Lane, I> {
     eval: &'a Eval<T>,
     models: &'a [&'a DynModel],
     inductance: bool,
     u: &'a [T],
+    isa: std::marker::PhantomData<I>,
 }
 
-impl<T: Lane> Derivative<T> for Rhs<'_, T> {
+impl<T: Lane, I: KernelIsa> Derivative<T> for Rhs<'_, T, I> {
     #[inline(always)]
     fn eval(&mut self, x: &[T], xdot: &mut [T]) -> u32 {
         self.eval
-            .forward(self.models, self.inductance, x, self.u, xdot)
+            .forward::<I>(self.models, self.inductance, x, self.u, xdot)
     }
 }
 
@@ -488,6 +632,16 @@ fn per_lane<T: Lane>(
     u: &[T],
     xdot: &mut [T],
 ) -> u32 {
+    if let (Some(x), Some(u), Some(xdot)) =
+        (T::as_scalars(x), T::as_scalars(u), T::as_scalars_mut(xdot))
+    {
+        let r = if inductance {
+            models[0].forward_with_current(x, u, xdot)
+        } else {
+            models[0].forward(x, u, xdot)
+        };
+        return u32::from(r.is_err());
+    }
     let (len, nu) = (x.len(), u.len());
     let mut bad = 0;
     for l in 0..T::WIDTH {
@@ -591,7 +745,7 @@ fn fail(
 /// sharing one schedule, one per lane, when `T` is [`Lanes`]. Lanes past
 /// `cases.len()` repeat the last case and are never reported.
 #[inline(always)]
-fn run<T: Lane, P: Periods>(
+fn run<T: Lane, P: Periods, I: KernelIsa>(
     cases: &[&CaseModel],
     periods: &mut P,
     ws: &mut Workspace<T>,
@@ -701,6 +855,7 @@ fn run<T: Lane, P: Periods>(
                                 models: controllers,
                                 inductance: false,
                                 u: applied,
+                                isa: std::marker::PhantomData::<I>,
                             };
                             for _ in 0..case.prediction_steps {
                                 bad |= predict_rk.step(predicted, h2, &mut rhs);
@@ -739,6 +894,7 @@ fn run<T: Lane, P: Periods>(
                 models: plants,
                 inductance,
                 u: applied,
+                isa: std::marker::PhantomData::<I>,
             };
             let bad = plant_rk.step(x, h, &mut rhs);
             fail(failures, &mut live, bad, Status::Error, || {

@@ -10,6 +10,7 @@ mod planar;
 mod rnea;
 mod scalar;
 mod spatial;
+mod spatial_kernel;
 pub(crate) mod trig;
 
 pub use chain::{
@@ -23,6 +24,8 @@ pub(crate) use planar::{with_joints, Kinematics as PlanarKinematics};
 pub use rnea::{rnea, Gravity};
 pub use scalar::{Dual, Real, Scale};
 pub use spatial::Mat3;
+pub(crate) use spatial_kernel::bias_and_mass_lanes as spatial_bias_and_mass;
+pub use spatial_kernel::Spatial;
 
 /// The planar algorithms by name (`planar::rnea`, `planar::mass`), beside the spatial ones.
 pub mod planar_path {
