@@ -82,38 +82,63 @@ fn alone(c: &CaseModel, schedule: &Schedule) -> String {
 }
 
 fn check_family(base: &[&str]) {
-    let cases = family(base);
+    check_cases(base, family(base), true);
+}
+
+/// `cases` alone against every batching of them; `shared`: they must share
+/// one schedule (otherwise each lane follows its own).
+fn check_cases(base: &[&str], cases: Vec<CaseModel>, shared: bool) {
     let cache = ScheduleCache::default();
     let mut dws = DesignWorkspace::new(cases[0].dof());
-    let schedule = cache.get_or_design(&cases[0], &mut dws).unwrap();
-    for c in &cases {
+    let schedules: Vec<_> = cases
+        .iter()
+        .map(|c| cache.get_or_design(c, &mut dws).unwrap())
+        .collect();
+    for (c, s) in cases.iter().zip(&schedules) {
         assert!(
             batchable(&cases[0], c),
             "{base:?}: the family shares a batch"
         );
+        if shared {
+            assert!(
+                std::sync::Arc::ptr_eq(&schedules[0], s),
+                "{base:?}: and a schedule"
+            );
+        }
+    }
+    if !shared {
         assert!(
-            std::sync::Arc::ptr_eq(&schedule, &cache.get_or_design(c, &mut dws).unwrap()),
-            "and a schedule"
+            !std::sync::Arc::ptr_eq(&schedules[0], &schedules[1]),
+            "{base:?}: own schedules"
         );
     }
-    let want: Vec<String> = cases.iter().map(|c| alone(c, &schedule)).collect();
-    let fallback = base
+    let want: Vec<String> = cases
         .iter()
-        .any(|s| s.contains("inductance") || s.contains("puma"));
+        .zip(&schedules)
+        .map(|(c, s)| alone(c, s))
+        .collect();
+    let fallback = !shared
+        || base
+            .iter()
+            .any(|s| s.contains("inductance") || s.contains("puma"));
     assert!(
         fallback || want.iter().any(|f| f.starts_with("Diverged")),
         "{base:?}: a lane diverges"
     );
     assert!(
-        want.iter().any(|f| f.split('|').nth(6) != Some("0")),
-        "{base:?}: some lanes saturate"
-    );
-    assert!(
         want.iter().any(|f| f.starts_with("Ok")),
         "{base:?}: lanes succeed"
     );
+    if shared {
+        assert!(
+            want.iter().any(|f| f.split('|').nth(6) != Some("0")),
+            "{base:?}: some lanes saturate"
+        );
+    }
     let refs: Vec<&CaseModel> = cases.iter().collect();
     let n = cases[0].dof();
+    let lane_schedules =
+        |chunk: &[usize]| -> Vec<&Schedule> { chunk.iter().map(|&i| &*schedules[i]).collect() };
     // Every instruction set this processor has, full and ragged batches,
     // in two different groupings.
     for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512]
@@ -130,7 +155,7 @@ fn check_family(base: &[&str]) {
             }
             for chunk in idx.chunks(LANES) {
                 let batch: Vec<&CaseModel> = chunk.iter().map(|&i| refs[i]).collect();
-                let got = simulate_batch(&batch, &schedule, &mut ws);
+                let got = simulate_batch(&batch, &lane_schedules(chunk), &mut ws);
                 for (k, &i) in chunk.iter().enumerate() {
                     assert_eq!(
                         fingerprint(&got[k]),
@@ -144,16 +169,13 @@ fn check_family(base: &[&str]) {
     // Other lane widths, generic code on the baseline instruction set.
     let mut w1 = Workspace::<Lanes<1>>::new(n);
     let mut w4 = Workspace::<Lanes<4>>::new(n);
-    for (i, c) in refs.iter().enumerate() {
-        assert_eq!(
-            fingerprint(&simulate_lanes(&[c], &schedule, &mut w1)[0]),
-            want[i],
-            "width 1, case {i}"
-        );
+    for i in 0..cases.len() {
+        let got = simulate_lanes(&[refs[i]], &lane_schedules(&[i]), &mut w1);
+        assert_eq!(fingerprint(&got[0]), want[i], "width 1, case {i}");
     }
     for chunk in (0..cases.len()).collect::<Vec<_>>().chunks(4) {
         let batch: Vec<&CaseModel> = chunk.iter().map(|&i| refs[i]).collect();
-        let got = simulate_lanes(&batch, &schedule, &mut w4);
+        let got = simulate_lanes(&batch, &lane_schedules(chunk), &mut w4);
         for (k, &i) in chunk.iter().enumerate() {
             assert_eq!(fingerprint(&got[k]), want[i], "width 4, case {i}");
         }
@@ -182,10 +204,41 @@ fn batched_planar3r_and_moves_are_bit_identical_to_alone() {
 }
 
 #[test]
-fn batched_per_lane_fallbacks_are_bit_identical_to_alone() {
-    // Inductance and the spatial arm take each lane through its own model.
+fn batched_per_lane_fallbacks_and_puma_are_bit_identical_to_alone() {
+    // Inductance takes each lane through its own model; puma560 the fused
+    // spatial kernel in lanes.
     check_family(&["duration=0.3", "plant.inductance=true"]);
     check_family(&["robot=puma560", "duration=0.2"]);
+}
+
+#[test]
+fn lanes_with_their_own_controllers_are_bit_identical_to_alone() {
+    // Gear ratios and weights differ: every lane follows its own schedule.
+    for (robot, extra) in [
+        ("planar2r", "duration=1"),
+        ("planar3r", "duration=1"),
+        ("planar2r", "control.prediction_method=linear"),
+        ("puma560", "duration=0.3"),
+    ] {
+        let cases: Vec<CaseModel> = (0..11)
+            .map(|i| {
+                let kg = [
+                    10.0, 20.0, 30.0, 40.0, 60.0, 15.0, 25.0, 35.0, 45.0, 50.0, 70.0,
+                ][i];
+                case(&[
+                    format!("robot={robot}"),
+                    format!(
+                        "motor.gear_ratio={}",
+                        if robot == "puma560" { 2.0 * kg } else { kg }
+                    ),
+                    format!("control.q1_velocity={}", 0.5 + 0.1 * i as f64),
+                    format!("payload_error={}", 0.02 * i as f64),
+                    extra.to_string(),
+                ])
+            })
+            .collect();
+        check_cases(&[robot, extra], cases, false);
+    }
 }
 
 #[test]
@@ -193,11 +246,12 @@ fn cases_that_cannot_share_a_batch_are_told_apart() {
     let a = case(&["payload_error=0.1".into()]);
     for other in [
         "control.period=0.025",
-        "motor.gear_ratio=20",
         "integration.step=0.0005",
         "trajectory.omega=3",
         "control.delay=0",
         "duration=2",
+        "actuator=ideal",
+        "control.prediction_step=0.025",
     ] {
         assert!(!batchable(&a, &case(&[other.to_string()])), "{other}");
     }
@@ -205,4 +259,11 @@ fn cases_that_cannot_share_a_batch_are_told_apart() {
         &a,
         &case(&["payload_error=0.3".into(), "motor.vmax=20".into()])
     ));
+    assert!(
+        batchable(
+            &a,
+            &case(&["motor.gear_ratio=20".into(), "control.q2=1e-4".into()])
+        ),
+        "controllers may differ"
+    );
 }

@@ -147,9 +147,11 @@ pub fn simulate(
     trace: Option<&mut dyn TraceSink>,
 ) -> CaseOutcome {
     let amplification = prediction_amplification(case, schedule);
-    simulate_with::<_, _, Baseline>(&[case], &mut Whole(schedule), ws, trace, |_| amplification)
-        .pop()
-        .expect("one outcome per case")
+    simulate_with::<_, _, Baseline>(&[case], &mut Whole(schedule), None, ws, trace, |_, _| {
+        amplification
+    })
+    .pop()
+    .expect("one outcome per case")
 }
 
 /// Simulates a case of any length, designing its controller window by window
@@ -170,17 +172,17 @@ pub fn simulate_long(
         growth: 0.0,
     };
     let steps = case.prediction_steps as i32;
-    simulate_with::<_, _, Baseline>(&[case], &mut windows, ws, trace, |w: &Windows| {
+    simulate_with::<_, _, Baseline>(&[case], &mut windows, None, ws, trace, |w: &Windows, _| {
         (w.case.predicts_with_rk4() && w.case.periods >= 2).then(|| w.growth.powi(steps))
     })
     .pop()
     .expect("one outcome per case")
 }
 
-/// Whether two cases can share a batch: the same schedule (its cache key:
-/// the controller's model without La and Vmax, the trajectory, the control
-/// settings) and the same loop shape (integration step, periods, prediction
-/// step and strategy, plant state length, joint count). The plants and the
+/// Whether two cases can share a batch: the same loop shape (integration
+/// step, periods, control period, prediction step and strategy, plant state
+/// length, joint count), the same desired trajectory and the same kind of
+/// actuation. Their controllers (and so their schedules), plants and
 /// supplies may differ.
 pub fn batchable(a: &CaseModel, b: &CaseModel) -> bool {
     a.dof() == b.dof()
@@ -194,32 +196,42 @@ pub fn batchable(a: &CaseModel, b: &CaseModel) -> bool {
         && a.control.prediction_method == b.control.prediction_method
         && a.plant_inductance == b.plant_inductance
         && a.periods <= LONG_CASE_PERIODS
-        && crate::ScheduleKey::of(a) == crate::ScheduleKey::of(b)
+        && a.controller.limit(0).is_some() == b.controller.limit(0).is_some()
+        && a.trajectory == b.trajectory
 }
 
-/// Simulates up to `W` cases that share `schedule` (checked with
-/// [`batchable`]) in lockstep, one per lane of `ws`; returns their outcomes
-/// in order. Each outcome is bit for bit what [`simulate`] gives the case
-/// alone: a lane that fails is masked and the others go on.
+/// Simulates up to `W` cases (checked with [`batchable`]) in lockstep, one
+/// per lane of `ws`, case `i` under its designed `schedules[i]`; returns
+/// their outcomes in order. Each outcome is bit for bit what [`simulate`]
+/// gives the case alone: a lane that fails is masked and the others go on.
 /// (The baseline instruction set; [`simulate_batch`] dispatches.)
 pub fn simulate_lanes<const W: usize>(
     cases: &[&CaseModel],
-    schedule: &Schedule,
+    schedules: &[&Schedule],
     ws: &mut Workspace<Lanes<W>>,
 ) -> Vec<CaseOutcome> {
-    simulate_lanes_on::<W, Baseline>(cases, schedule, ws)
+    simulate_lanes_on::<W, Baseline>(cases, schedules, ws)
 }
 
 #[inline(always)]
 fn simulate_lanes_on<const W: usize, I: KernelIsa>(
     cases: &[&CaseModel],
-    schedule: &Schedule,
+    schedules: &[&Schedule],
     ws: &mut Workspace<Lanes<W>>,
 ) -> Vec<CaseOutcome> {
     assert!(!cases.is_empty() && cases.len() <= W && W <= 32);
+    assert_eq!(cases.len(), schedules.len(), "one schedule per case");
     debug_assert!(cases.iter().all(|c| batchable(cases[0], c)));
-    let amplification = prediction_amplification(cases[0], schedule);
-    simulate_with::<_, _, I>(cases, &mut Whole(schedule), ws, None, |_| amplification)
+    let shared = schedules.iter().all(|s| std::ptr::eq(*s, schedules[0]));
+    let per_lane = (!shared).then_some(schedules);
+    simulate_with::<_, _, I>(
+        cases,
+        &mut Whole(schedules[0]),
+        per_lane,
+        ws,
+        None,
+        |_, l| prediction_amplification(cases[l], schedules[l]),
+    )
 }
 
 /// Where the fixed-size kernels of a batch are compiled: one out-of-line
@@ -364,7 +376,7 @@ impl BatchWorkspace {
 /// instruction set.
 pub fn simulate_batch(
     cases: &[&CaseModel],
-    schedule: &Schedule,
+    schedules: &[&Schedule],
     ws: &mut BatchWorkspace,
 ) -> Vec<CaseOutcome> {
     let lanes = &mut ws.lanes;
@@ -372,10 +384,10 @@ pub fn simulate_batch(
         // SAFETY: `BatchWorkspace` holds only instruction sets
         // `Isa::available` confirmed on this processor.
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { batch_avx512(cases, schedule, lanes) },
+        Isa::Avx512 => unsafe { batch_avx512(cases, schedules, lanes) },
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { batch_avx2(cases, schedule, lanes) },
-        _ => simulate_lanes(cases, schedule, lanes),
+        Isa::Avx2 => unsafe { batch_avx2(cases, schedules, lanes) },
+        _ => simulate_lanes(cases, schedules, lanes),
     }
 }
 
@@ -383,29 +395,30 @@ pub fn simulate_batch(
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
 unsafe fn batch_avx512(
     cases: &[&CaseModel],
-    schedule: &Schedule,
+    schedules: &[&Schedule],
     ws: &mut Workspace<Lanes<LANES>>,
 ) -> Vec<CaseOutcome> {
-    simulate_lanes_on::<LANES, OnAvx512>(cases, schedule, ws)
+    simulate_lanes_on::<LANES, OnAvx512>(cases, schedules, ws)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn batch_avx2(
     cases: &[&CaseModel],
-    schedule: &Schedule,
+    schedules: &[&Schedule],
     ws: &mut Workspace<Lanes<LANES>>,
 ) -> Vec<CaseOutcome> {
-    simulate_lanes_on::<LANES, OnAvx2>(cases, schedule, ws)
+    simulate_lanes_on::<LANES, OnAvx2>(cases, schedules, ws)
 }
 
 #[inline(always)]
 fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
     cases: &[&CaseModel],
     periods: &mut P,
+    per_lane: Option<&[&Schedule]>,
     ws: &mut Workspace<T>,
     mut trace: Option<&mut dyn TraceSink>,
-    amplification: impl FnOnce(&P) -> Option<f64>,
+    amplification: impl Fn(&P, usize) -> Option<f64>,
 ) -> Vec<CaseOutcome> {
     let case = cases[0];
     let n = case.dof();
@@ -417,25 +430,19 @@ fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
     run::<T, P, I>(
         cases,
         periods,
+        per_lane,
         ws,
         &mut errors,
         &mut saturated,
         &mut failures,
         &mut trace,
     );
-    let amplification = amplification(periods);
-    let mut shared = Some(bandwidths(case));
     cases
         .iter()
         .enumerate()
         .map(|(l, c)| {
-            // The bandwidths describe the configured motors, which the batch
-            // shares (they are the controller's).
-            let (electrical, no_load, loaded) = if l + 1 == cases.len() {
-                shared.take().expect("taken once, by the last lane")
-            } else {
-                shared.clone().expect("present until the last lane")
-            };
+            let amplification = amplification(periods, l);
+            let (electrical, no_load, loaded) = bandwidths(c);
             let lane_errors = errors.lane(l);
             let (status, message, m1, m2, maxe) = match &failures[l] {
                 None => (
@@ -675,6 +682,7 @@ fn per_lane<T: Lane>(
 #[allow(clippy::too_many_arguments)] // the loop's buffers, passed apart to be borrowed apart
 fn command_for<T: Lane>(
     schedule: &Schedule,
+    per_lane: Option<&[&Schedule]>,
     limit: Option<&[T]>,
     k: usize,
     state: &[T],
@@ -683,7 +691,10 @@ fn command_for<T: Lane>(
     peak: &mut [T],
     live: u32,
 ) -> u32 {
-    schedule.command(k, state, command);
+    match per_lane {
+        None => schedule.command(k, state, command),
+        Some(schedules) => each_lane(schedules, state, command, |s, x, u| s.command(k, x, u)),
+    }
     let mut clipped = 0;
     for j in 0..command.len() {
         let c = command[j];
@@ -706,6 +717,70 @@ fn command_for<T: Lane>(
         };
     }
     clipped & live
+}
+
+/// `f(schedule_l, x_l, out_l)` for every lane `l` on plain `f64`s: the
+/// scalar operations of a case alone, lane by lane (batches whose lanes
+/// follow different schedules).
+#[inline(always)]
+fn each_lane<T: Lane>(
+    schedules: &[&Schedule],
+    x: &[T],
+    out: &mut [T],
+    f: impl Fn(&Schedule, &[f64], &mut [f64]),
+) {
+    let (nx, nu) = (x.len(), out.len());
+    for l in 0..T::WIDTH {
+        let (mut xl, mut ol) = ([0.0; 3 * MAX_DOF], [0.0; 2 * MAX_DOF]);
+        for i in 0..nx {
+            xl[i] = x[i].lane(l);
+        }
+        f(
+            schedules[l.min(schedules.len() - 1)],
+            &xl[..nx],
+            &mut ol[..nu],
+        );
+        for i in 0..nu {
+            out[i].set_lane(l, ol[i]);
+        }
+    }
+}
+
+/// The linear prediction `Φ_k X + Γ_k u + d_k` on every lane.
+#[inline(always)]
+fn predict_linear<T: Lane>(
+    schedule: &Schedule,
+    per_lane: Option<&[&Schedule]>,
+    k: usize,
+    measured: &[T],
+    applied: &[T],
+    predicted: &mut [T],
+) {
+    match per_lane {
+        None => schedule.predict_linear(k, measured, applied, predicted),
+        Some(schedules) => {
+            let (nx, n) = (measured.len(), applied.len());
+            for l in 0..T::WIDTH {
+                let (mut xl, mut ul, mut pl) =
+                    ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF], [0.0; 2 * MAX_DOF]);
+                for i in 0..nx {
+                    xl[i] = measured[i].lane(l);
+                }
+                for i in 0..n {
+                    ul[i] = applied[i].lane(l);
+                }
+                schedules[l.min(schedules.len() - 1)].predict_linear(
+                    k,
+                    &xl[..nx],
+                    &ul[..n],
+                    &mut pl[..nx],
+                );
+                for i in 0..nx {
+                    predicted[i].set_lane(l, pl[i]);
+                }
+            }
+        }
+    }
 }
 
 #[inline(always)]
@@ -748,6 +823,7 @@ fn fail(
 fn run<T: Lane, P: Periods, I: KernelIsa>(
     cases: &[&CaseModel],
     periods: &mut P,
+    per_lane: Option<&[&Schedule]>,
     ws: &mut Workspace<T>,
     errors: &mut ErrorAccumulator<T>,
     saturated: &mut [u32; 32],
@@ -816,18 +892,22 @@ fn run<T: Lane, P: Periods, I: KernelIsa>(
         };
     }
     if inductance {
-        let mut u0 = [0.0; MAX_DOF];
-        u0[..n].copy_from_slice(&designed!(periods.at(0)).u0_at_start[..n]);
+        let shared_u0 = designed!(periods.at(0));
         for j in 0..n {
             x[nx + j] = T::gather(|l| {
+                let u0 = match per_lane {
+                    Some(s) => s[l.min(s.len() - 1)].u0_at_start[j],
+                    None => shared_u0.u0_at_start[j],
+                };
                 let m = &lane_case(l).plant_motors()[j];
-                (u0[j] - m.kb * x[n + j].lane(l)) / m.ra
+                (u0 - m.kb * x[n + j].lane(l)) / m.ra
             });
         }
     }
     measured.copy_from_slice(&x[..nx]);
     let clipped = command_for(
         designed!(periods.at(0)),
+        per_lane,
         limit,
         0,
         measured,
@@ -864,9 +944,14 @@ fn run<T: Lane, P: Periods, I: KernelIsa>(
                                 format!("the controller's mass matrix is not positive definite while predicting at t = {} s", k as f64 * case.control.period)
                             });
                         }
-                        PredictionMethod::Linear => {
-                            designed!(periods.at(k)).predict_linear(k, measured, applied, predicted)
-                        }
+                        PredictionMethod::Linear => predict_linear(
+                            designed!(periods.at(k)),
+                            per_lane,
+                            k,
+                            measured,
+                            applied,
+                            predicted,
+                        ),
                     }
                     fail(
                         failures,
@@ -918,6 +1003,7 @@ fn run<T: Lane, P: Periods, I: KernelIsa>(
         };
         let clipped = command_for(
             designed!(periods.at(k + 1)),
+            per_lane,
             limit,
             k + 1,
             source,

@@ -197,7 +197,7 @@ pub struct Workspaces {
 pub const BLOCK_CASES: usize = 64;
 
 /// Designs (or takes from `cache`) and simulates `cases`, batching those
-/// that share a schedule and a loop shape [`LANES`] at a time
+/// that share a loop shape ([`armsweep_core::batchable`]) [`LANES`] at a time
 /// (docs/performance.md, "Lanes"); the rest, and batches of one, take the
 /// scalar path. Each outcome is bit for bit what [`execute`] gives the case
 /// alone. Never panics: a panicking batch is rerun case by case.
@@ -207,8 +207,9 @@ pub fn execute_many(
     cache: &ScheduleCache,
 ) -> Vec<CaseOutcome> {
     let mut out: Vec<Option<CaseOutcome>> = vec![None; cases.len()];
-    // Groups by (schedule, loop shape); the schedule's pointer stands for its key.
-    let mut groups: Vec<(Arc<Schedule>, Vec<usize>)> = Vec::new();
+    // Groups by loop shape (`armsweep_core::batchable`); each case keeps its schedule.
+    let mut schedules: Vec<Option<Arc<Schedule>>> = vec![None; cases.len()];
+    let mut groups: Vec<Vec<usize>> = Vec::new();
     for (i, case) in cases.iter().enumerate() {
         if case.periods > armsweep_core::LONG_CASE_PERIODS {
             out[i] = Some(execute(case, ws, cache));
@@ -230,17 +231,21 @@ pub fn execute_many(
                 continue;
             }
         };
-        match groups.iter_mut().find(|(s, members)| {
-            Arc::ptr_eq(s, &schedule) && armsweep_core::batchable(cases[members[0]], case)
-        }) {
-            Some((_, members)) => members.push(i),
-            None => groups.push((schedule, vec![i])),
+        schedules[i] = Some(schedule);
+        match groups
+            .iter_mut()
+            .find(|members| armsweep_core::batchable(cases[members[0]], case))
+        {
+            Some(members) => members.push(i),
+            None => groups.push(vec![i]),
         }
     }
-    for (schedule, members) in &groups {
+    for members in &groups {
         for batch in members.chunks(LANES) {
+            let schedule_of = |i: usize| schedules[i].clone().expect("designed above");
             if batch.len() == 1 {
-                out[batch[0]] = Some(simulate_alone(cases[batch[0]], schedule, ws));
+                let schedule = schedule_of(batch[0]);
+                out[batch[0]] = Some(simulate_alone(cases[batch[0]], &schedule, ws));
                 continue;
             }
             let n = cases[batch[0]].dof();
@@ -249,8 +254,10 @@ pub fn execute_many(
                 .entry(n)
                 .or_insert_with(|| BatchWorkspace::new(n));
             let refs: Vec<&CaseModel> = batch.iter().map(|&i| cases[i]).collect();
+            let held: Vec<Arc<Schedule>> = batch.iter().map(|&i| schedule_of(i)).collect();
+            let lane_schedules: Vec<&Schedule> = held.iter().map(|s| s.as_ref()).collect();
             match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                simulate_batch(&refs, schedule, bws)
+                simulate_batch(&refs, &lane_schedules, bws)
             })) {
                 Ok(outcomes) => {
                     for (&i, o) in batch.iter().zip(outcomes) {
