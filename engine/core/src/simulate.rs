@@ -423,20 +423,18 @@ fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
     let case = cases[0];
     let n = case.dof();
     assert!(ws.n >= n, "workspace for {} joints used for {}", ws.n, n);
-    let mut errors = ErrorAccumulator::<T>::default();
-    let mut saturated = [0u32; 32];
+    let mut tallies = Tallies::<T> {
+        errors: ErrorAccumulator::default(),
+        saturated: [0; 32],
+        failures: [const { None }; 32],
+    };
     ws.peak[..n].iter_mut().for_each(|p| *p = T::zero());
-    let mut failures: [Option<Failure>; 32] = [const { None }; 32];
-    run::<T, P, I>(
-        cases,
-        periods,
-        per_lane,
-        ws,
-        &mut errors,
-        &mut saturated,
-        &mut failures,
-        &mut trace,
-    );
+    run::<T, P, I>(cases, periods, per_lane, ws, &mut tallies, &mut trace);
+    let Tallies {
+        errors,
+        saturated,
+        failures,
+    } = tallies;
     cases
         .iter()
         .enumerate()
@@ -825,11 +823,14 @@ fn run<T: Lane, P: Periods, I: KernelIsa>(
     periods: &mut P,
     per_lane: Option<&[&Schedule]>,
     ws: &mut Workspace<T>,
-    errors: &mut ErrorAccumulator<T>,
-    saturated: &mut [u32; 32],
-    failures: &mut [Option<Failure>; 32],
+    tallies: &mut Tallies<T>,
     trace: &mut Option<&mut dyn TraceSink>,
 ) {
+    let Tallies {
+        errors,
+        saturated,
+        failures,
+    } = tallies;
     let case = cases[0];
     let lane_case = |l: usize| cases[l.min(cases.len() - 1)];
     let n = case.dof();
@@ -1014,6 +1015,14 @@ fn run<T: Lane, P: Periods, I: KernelIsa>(
         );
         count(saturated, clipped);
     }
+}
+
+/// What the loop accumulates per lane: the error sums, the saturated
+/// periods and the first failure.
+struct Tallies<T> {
+    errors: ErrorAccumulator<T>,
+    saturated: [u32; 32],
+    failures: [Option<Failure>; 32],
 }
 
 #[inline(always)]
