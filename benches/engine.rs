@@ -112,6 +112,44 @@ fn cases(c: &mut Criterion) {
         "planar2r/one control period (50 RK4 steps + command)",
         |b| b.iter(|| simulate(&one_period, &schedule, &mut ws, None)),
     );
+    // Eight default cases sharing a schedule: one by one on the scalar path,
+    // then as one batch of 8 lanes (docs/performance.md, "Lanes").
+    for robot in ["planar2r", "planar3r", "puma560"] {
+        let eight: Vec<armsweep_core::CaseModel> = (0..8)
+            .map(|i| {
+                resolve(&settings(&[
+                    ("robot", Value::Text(robot.into())),
+                    ("payload_error", Value::Float(0.025 * i as f64)),
+                ]))
+                .unwrap()
+                .case
+            })
+            .collect();
+        let n = eight[0].dof();
+        let mut full = Schedule::for_case(&eight[0]);
+        design(&eight[0], &mut DesignWorkspace::new(n), &mut full).unwrap();
+        let mut ws = Workspace::new(n);
+        g.bench_function(
+            format!("{robot}/8 default cases one by one (scalar)"),
+            |b| {
+                b.iter(|| {
+                    for c in &eight {
+                        black_box(simulate(c, &full, &mut ws, None));
+                    }
+                })
+            },
+        );
+        let mut bws = armsweep_core::BatchWorkspace::new(n);
+        let refs: Vec<&armsweep_core::CaseModel> = eight.iter().collect();
+        let schedules = vec![&full; 8];
+        g.bench_function(
+            format!(
+                "{robot}/8 default cases as one batch ({} x 8 lanes)",
+                bws.isa().as_str()
+            ),
+            |b| b.iter(|| black_box(armsweep_core::simulate_batch(&refs, &schedules, &mut bws))),
+        );
+    }
     let r = resolve(&settings(&[("payload_error", Value::Float(0.1))])).unwrap();
     g.bench_function("planar2r/whole default case (design + simulate)", |b| {
         b.iter(|| armsweep_core::run_case(&r.case, None))
