@@ -97,9 +97,12 @@ impl Lane for f64 {
     }
 }
 
-/// `W` values, one per lane; see the module documentation.
+/// `W` values, one per lane; see the module documentation. Aligned to 64
+/// bytes, so that 8 lanes are one aligned AVX-512 register wherever they are
+/// stored (unaligned buffers made the batched loop 20 % slower, depending on
+/// where the allocator put them).
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(transparent)]
+#[repr(C, align(64))]
 pub struct Lanes<const W: usize>(pub [f64; W]);
 
 impl<const W: usize> Default for Lanes<W> {
