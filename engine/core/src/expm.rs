@@ -99,18 +99,40 @@ fn one_norm(m: MatRef<'_, f64>) -> f64 {
         })
 }
 
-/// `dst = Σ c_k M_k + c_I I` for matrices of one size.
+/// `dst = Σ c_k M_k + c_I I` for matrices of one size (the sums in the
+/// terms' order, column by column over contiguous storage).
 fn lin_comb(mut dst: MatMut<'_, f64>, terms: &[(f64, MatRef<'_, f64>)], identity: f64) {
     let n = dst.nrows();
     for j in 0..n {
-        for i in 0..n {
-            let mut s = if i == j { identity } else { 0.0 };
-            for (c, m) in terms {
-                s += c * m[(i, j)];
+        let out = column_mut(&mut dst, j);
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = if i == j { identity } else { 0.0 };
+        }
+        for (c, m) in terms {
+            let col = column(m, j);
+            for i in 0..n {
+                out[i] += c * col[i];
             }
-            dst[(i, j)] = s;
         }
     }
+}
+
+/// Column `j` of a column-major matrix as a slice.
+#[inline(always)]
+fn column<'a>(m: &MatRef<'a, f64>, j: usize) -> &'a [f64] {
+    m.col(j)
+        .try_as_col_major()
+        .expect("workspace matrices are column-major")
+        .as_slice()
+}
+
+#[inline(always)]
+fn column_mut<'a>(m: &'a mut MatMut<'_, f64>, j: usize) -> &'a mut [f64] {
+    m.rb_mut()
+        .col_mut(j)
+        .try_as_col_major_mut()
+        .expect("workspace matrices are column-major")
+        .as_slice_mut()
 }
 
 /// Writes `exp(m)` into `out` (both dim×dim). No allocation. Fails if `m`
