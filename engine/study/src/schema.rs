@@ -249,7 +249,7 @@ fn column_meaning(name: &str) -> String {
         "prediction_amplification" => "max over periods of \\|R(λ_max(A_k) T2)\\|^(T/T2), R the RK4 stability polynomial: growth of the controller's fastest linearised mode over one prediction; above 1 the prediction amplifies it (null unless the controller predicts with RK4)",
         "status" => "ok, diverged or error",
         "message" => "empty when ok; otherwise what happened and when",
-        "wall_time_us" => "time spent on the case (design and simulation)",
+        "wall_time_us" => "time spent on the case: its block of up to 64 cases (resolution, design and simulation, batched in SIMD lanes where cases share a loop shape) divided evenly among them",
         _ => "",
     }
     .to_string()
