@@ -274,70 +274,63 @@ fn forward_baseline<T: Lane, K: JointTerms<T, N>, const N: usize>(
     forward_lanes::<T, K, N>(side, kernel, x, u, xdot)
 }
 
-/// AVX2; used only by [`batch_avx2`], which runs only where it is available.
-#[cfg(target_arch = "x86_64")]
-struct OnAvx2;
+/// An instruction set's marker, its out-of-line kernel and its batch entry:
+/// the loop and every fixed-size kernel compiled with `$features`.
+macro_rules! instruction_set {
+    ($marker:ident, $kernel:ident, $batch:ident, $features:literal, $what:literal) => {
+        #[doc = concat!("Kernels compiled for ", $what, "; instantiated only under [`", stringify!($batch), "`].")]
+        #[cfg(target_arch = "x86_64")]
+        struct $marker;
 
-#[cfg(target_arch = "x86_64")]
-impl KernelIsa for OnAvx2 {
-    #[inline(always)]
-    fn forward<T: Lane, K: JointTerms<T, N>, const N: usize>(
-        side: &ModelSide<T>,
-        kernel: &K,
-        x: &[T],
-        u: &[T],
-        xdot: &mut [T],
-    ) -> u32 {
-        // SAFETY: instantiated only under `batch_avx2`, itself called only
-        // when the processor has AVX2.
-        unsafe { forward_avx2::<T, K, N>(side, kernel, x, u, xdot) }
-    }
+        #[cfg(target_arch = "x86_64")]
+        impl KernelIsa for $marker {
+            #[inline(always)]
+            fn forward<T: Lane, K: JointTerms<T, N>, const N: usize>(
+                side: &ModelSide<T>,
+                kernel: &K,
+                x: &[T],
+                u: &[T],
+                xdot: &mut [T],
+            ) -> u32 {
+                // SAFETY: this marker is used only by its batch entry, which
+                // `simulate_batch` calls only where the processor has
+                // these features (`Isa::available`).
+                unsafe { $kernel::<T, K, N>(side, kernel, x, u, xdot) }
+            }
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $kernel<T: Lane, K: JointTerms<T, N>, const N: usize>(
+            side: &ModelSide<T>,
+            kernel: &K,
+            x: &[T],
+            u: &[T],
+            xdot: &mut [T],
+        ) -> u32 {
+            forward_lanes::<T, K, N>(side, kernel, x, u, xdot)
+        }
+
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        unsafe fn $batch(
+            cases: &[&CaseModel],
+            schedules: &[&Schedule],
+            ws: &mut Workspace<Lanes<LANES>>,
+        ) -> Vec<CaseOutcome> {
+            simulate_lanes_on::<LANES, $marker>(cases, schedules, ws)
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn forward_avx2<T: Lane, K: JointTerms<T, N>, const N: usize>(
-    side: &ModelSide<T>,
-    kernel: &K,
-    x: &[T],
-    u: &[T],
-    xdot: &mut [T],
-) -> u32 {
-    forward_lanes::<T, K, N>(side, kernel, x, u, xdot)
-}
-
-/// AVX-512; used only by [`batch_avx512`], which runs only where it is
-/// available.
-#[cfg(target_arch = "x86_64")]
-struct OnAvx512;
-
-#[cfg(target_arch = "x86_64")]
-impl KernelIsa for OnAvx512 {
-    #[inline(always)]
-    fn forward<T: Lane, K: JointTerms<T, N>, const N: usize>(
-        side: &ModelSide<T>,
-        kernel: &K,
-        x: &[T],
-        u: &[T],
-        xdot: &mut [T],
-    ) -> u32 {
-        // SAFETY: instantiated only under `batch_avx512`, itself called
-        // only when the processor has AVX-512 F, DQ and VL.
-        unsafe { forward_avx512::<T, K, N>(side, kernel, x, u, xdot) }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
-unsafe fn forward_avx512<T: Lane, K: JointTerms<T, N>, const N: usize>(
-    side: &ModelSide<T>,
-    kernel: &K,
-    x: &[T],
-    u: &[T],
-    xdot: &mut [T],
-) -> u32 {
-    forward_lanes::<T, K, N>(side, kernel, x, u, xdot)
-}
+instruction_set!(OnAvx2, forward_avx2, batch_avx2, "avx2", "AVX2");
+instruction_set!(
+    OnAvx512,
+    forward_avx512,
+    batch_avx512,
+    "avx512f,avx512dq,avx512vl,avx2",
+    "AVX-512 F, DQ and VL"
+);
 
 /// A per-thread workspace for batches of [`LANES`] cases, with the
 /// instruction set its loop is dispatched to.
@@ -389,26 +382,6 @@ pub fn simulate_batch(
         Isa::Avx2 => unsafe { batch_avx2(cases, schedules, lanes) },
         _ => simulate_lanes(cases, schedules, lanes),
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx2")]
-unsafe fn batch_avx512(
-    cases: &[&CaseModel],
-    schedules: &[&Schedule],
-    ws: &mut Workspace<Lanes<LANES>>,
-) -> Vec<CaseOutcome> {
-    simulate_lanes_on::<LANES, OnAvx512>(cases, schedules, ws)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn batch_avx2(
-    cases: &[&CaseModel],
-    schedules: &[&Schedule],
-    ws: &mut Workspace<Lanes<LANES>>,
-) -> Vec<CaseOutcome> {
-    simulate_lanes_on::<LANES, OnAvx2>(cases, schedules, ws)
 }
 
 #[inline(always)]
