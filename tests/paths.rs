@@ -411,3 +411,30 @@ fn tip_studies_refuse_bad_targets_up_front_and_write_their_figures() {
     assert_eq!(j["final_tip_error"].as_f64().unwrap(), tip.value(row));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Error rows carry what can be known without resolving; for a move that is
+/// its own kind's keys and its derived duration, as a resolved row has.
+#[test]
+fn error_rows_of_moves_know_their_duration_and_keys() {
+    use armsweep_study::params::{known_values, parse_assignment, Settings, Value};
+    let mut settings = Settings::new();
+    for s in ["trajectory.kind=tip", "trajectory.move_time=0.8"] {
+        let (spec, v) = parse_assignment(s).unwrap();
+        settings.insert(spec.name, v);
+    }
+    let known = known_values(&settings);
+    let get = |k: &str| known.iter().find(|(n, _)| *n == k).map(|(_, v)| v.clone());
+    assert_eq!(get("duration"), Some(Value::Float(1.3)));
+    assert_eq!(get("trajectory.tip_radius"), Some(Value::Float(0.6)));
+    assert_eq!(
+        get("trajectory.omega"),
+        None,
+        "no sinusoid key in a tip row"
+    );
+    // The sinusoid keeps its own.
+    let known = known_values(&Settings::new());
+    assert!(known
+        .iter()
+        .any(|(n, v)| *n == "duration" && *v == Value::Float(std::f64::consts::PI)));
+    assert!(!known.iter().any(|(n, _)| *n == "trajectory.tip_radius"));
+}

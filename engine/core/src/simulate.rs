@@ -116,11 +116,6 @@ impl<T: Lane> Workspace<T> {
             samples: SampleBuffers::new(n),
         }
     }
-
-    /// Joints the buffers hold.
-    pub fn joints(&self) -> usize {
-        self.n
-    }
 }
 
 #[derive(Clone, Debug)]
@@ -357,11 +352,6 @@ impl BatchWorkspace {
 
     pub fn isa(&self) -> Isa {
         self.isa
-    }
-
-    /// Joints the buffers hold.
-    pub fn joints(&self) -> usize {
-        self.lanes.n
     }
 }
 

@@ -171,7 +171,7 @@ impl TipMove {
     }
 
     /// The joint angles at path parameter `s` (0 at the start, 1 at the
-    /// target), without the 2 pi offsets' check.
+    /// target), with the 2 pi offsets fixed at construction.
     fn pose(&self, s: f64) -> Result<[f64; 3], super::planar_ik::Unreachable> {
         let r = self.radius.0 + (self.radius.1 - self.radius.0) * s;
         let a = self.angle.0 + (self.angle.1 - self.angle.0) * s;

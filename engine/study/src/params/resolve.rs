@@ -469,9 +469,36 @@ fn trajectory(
 /// carry these, so that a user can filter on the values that caused the
 /// error.
 pub fn known_values(settings: &Settings) -> Vec<(&'static str, Value)> {
+    let kind = match settings.get("trajectory.kind") {
+        Some(Value::Text(k)) => k.as_str(),
+        _ => "sinusoid",
+    };
     let mut out = Vec::new();
     for spec in PARAMS {
         let mut name = spec.name;
+        // As `resolve` lists them: another kind's trajectory keys only when
+        // set, and a move's duration from its move and settle times.
+        if !settings.contains_key(name) {
+            if trajectory_owner(name).is_some_and(|o| !o.contains(&kind)) {
+                continue;
+            }
+            if name == "duration" && kind != "sinusoid" {
+                let time = |k: &'static str| match settings.get(k) {
+                    Some(Value::Float(x)) => Some(*x),
+                    Some(_) => None,
+                    None => match super::find(k).map(|s| s.default) {
+                        Some(DefaultValue::Float(x)) => Some(x),
+                        _ => None,
+                    },
+                };
+                if let (Some(m), Some(t)) =
+                    (time("trajectory.move_time"), time("trajectory.settle_time"))
+                {
+                    out.push((spec.name, Value::Float(m + t)));
+                }
+                continue;
+            }
+        }
         let value = loop {
             if let Some(v) = settings.get(name) {
                 break Some(v.clone());
