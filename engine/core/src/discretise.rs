@@ -1,20 +1,24 @@
 //! Exact zero-order-hold discretisation of `Xdot = A X + B u + w` over T
 //! (docs/model.md section 5): `X(k+1) = Φ X(k) + Γ u(k) + d` with `Φ = e^{AT}`,
 //! `Γ = Ψ B`, `d = Ψ w`, `Ψ = ∫_0^T e^{As} ds`, read off the top block row of
-//! `exp([[A, B, w], [0, 0, 0]] T)`.
+//! `exp([[A, B, w], [0, 0, 0]] T)`, which is all
+//! [`expm_augmented`](crate::expm_augmented) computes.
 
-use faer::Mat;
-
-use crate::expm::{expm, ExpmError, ExpmWorkspace};
+use crate::expm::ExpmError;
+use crate::expm_augmented::{expm_augmented, AugmentedExpm};
 
 /// Buffers for one (state, input) size; after [`discretise`] the results are
 /// read with [`phi`](Self::phi), [`gamma`](Self::gamma), [`d`](Self::d).
 pub struct Discretiser {
     nx: usize,
     nu: usize,
-    augmented: Mat<f64>,
-    exponential: Mat<f64>,
-    expm: ExpmWorkspace,
+    /// Columns of the augmented matrix, nx + nu + 1.
+    dim: usize,
+    /// The augmented matrix's top rows `[A, B, w] T` (nx×dim, row-major).
+    augmented: Vec<f64>,
+    /// The exponential's top rows `[Φ, Γ, d]` (nx×dim, row-major).
+    exponential: Vec<f64>,
+    expm: AugmentedExpm,
 }
 
 impl Discretiser {
@@ -23,28 +27,29 @@ impl Discretiser {
         Discretiser {
             nx,
             nu,
-            augmented: Mat::zeros(dim, dim),
-            exponential: Mat::zeros(dim, dim),
-            expm: ExpmWorkspace::new(dim),
+            dim,
+            augmented: vec![0.0; nx * dim],
+            exponential: vec![0.0; nx * dim],
+            expm: AugmentedExpm::new(nx, nu + 1),
         }
     }
 
     /// Φ(i, j).
     #[inline]
     pub fn phi(&self, i: usize, j: usize) -> f64 {
-        self.exponential[(i, j)]
+        self.exponential[i * self.dim + j]
     }
 
     /// Γ(i, j).
     #[inline]
     pub fn gamma(&self, i: usize, j: usize) -> f64 {
-        self.exponential[(i, self.nx + j)]
+        self.exponential[i * self.dim + self.nx + j]
     }
 
     /// d(i).
     #[inline]
     pub fn d(&self, i: usize) -> f64 {
-        self.exponential[(i, self.nx + self.nu)]
+        self.exponential[i * self.dim + self.nx + self.nu]
     }
 
     /// Discretises row-major `a` (nx×nx), `b` (nx×nu), `w` (nx) over `period`
@@ -56,22 +61,18 @@ impl Discretiser {
         w: &[f64],
         period: f64,
     ) -> Result<(), ExpmError> {
-        let (nx, nu) = (self.nx, self.nu);
-        self.augmented.fill(0.0);
+        let (nx, nu, dim) = (self.nx, self.nu, self.dim);
         for i in 0..nx {
+            let row = &mut self.augmented[i * dim..(i + 1) * dim];
             for j in 0..nx {
-                self.augmented[(i, j)] = a[i * nx + j] * period;
+                row[j] = a[i * nx + j] * period;
             }
             for j in 0..nu {
-                self.augmented[(i, nx + j)] = b[i * nu + j] * period;
+                row[nx + j] = b[i * nu + j] * period;
             }
-            self.augmented[(i, nx + nu)] = w[i] * period;
+            row[nx + nu] = w[i] * period;
         }
-        expm(
-            self.augmented.as_ref(),
-            self.exponential.as_mut(),
-            &mut self.expm,
-        )
+        expm_augmented(&self.augmented, &mut self.exponential, &mut self.expm)
     }
 }
 

@@ -38,6 +38,7 @@ mod case;
 mod discretise;
 mod eigen;
 mod expm;
+mod expm_augmented;
 mod integrate;
 mod lanes;
 mod linearise;
@@ -56,6 +57,7 @@ pub use eigen::{
     eigenvalues_in_place, largest_eigenvalue, EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
 };
 pub use expm::{expm, ExpmError, ExpmWorkspace};
+pub use expm_augmented::{expm_augmented, AugmentedExpm};
 pub use integrate::{Derivative, Rk4};
 pub use lanes::{Isa, Lane, Lanes, LANES};
 pub use linearise::{linearise, AffineModel};

@@ -1,0 +1,187 @@
+//! The structured exponential of the augmented matrix (docs/model.md section
+//! 5; docs/performance.md, "Designs") against the dense Padé-13 exponential
+//! of the whole (nx+nu+1)² matrix with Higham's 2005 norm-based scaling, on
+//! the linearisations the designs actually exponentiate, and on matrices
+//! chosen to exercise each branch of the scaling choice.
+
+use armsweep_core::{
+    desired_state, expm, expm_augmented, linearise, AffineModel, AugmentedExpm, CaseModel,
+    Discretiser, ExpmError, ExpmWorkspace,
+};
+use armsweep_study::params::{parse_assignment, resolve, Settings};
+use faer::Mat;
+
+fn case(sets: &[&str]) -> CaseModel {
+    let mut settings = Settings::new();
+    for s in sets {
+        let (spec, v) = parse_assignment(s).unwrap();
+        settings.insert(spec.name, v);
+    }
+    resolve(&settings).unwrap().case
+}
+
+/// Top rows `[Φ, Γ, d]` by the dense exponential of `[[A, B, w], [0, 0, 0]] T`.
+fn dense(a: &[f64], b: &[f64], w: &[f64], nx: usize, nu: usize, t: f64) -> Mat<f64> {
+    let dim = nx + nu + 1;
+    let m = Mat::from_fn(dim, dim, |i, j| {
+        if i >= nx {
+            0.0
+        } else if j < nx {
+            a[i * nx + j] * t
+        } else if j < nx + nu {
+            b[i * nu + j - nx] * t
+        } else {
+            w[i] * t
+        }
+    });
+    let mut out = Mat::zeros(dim, dim);
+    expm(m.as_ref(), out.as_mut(), &mut ExpmWorkspace::new(dim)).unwrap();
+    out
+}
+
+/// The largest difference between the Discretiser's blocks and the dense
+/// exponential's, entry by entry relative to the largest entry of the same
+/// block column (Φ's column, Γ's column, d): the 1e-12 budget of issue 13.
+fn worst_relative_difference(c: &CaseModel, periods: usize) -> f64 {
+    let n = c.dof();
+    let nx = 2 * n;
+    let t_period = c.control.period;
+    let (mut x, mut acc) = (vec![0.0; nx], vec![0.0; n]);
+    let mut lin = AffineModel::zeros(n);
+    let mut z = Discretiser::new(nx, n);
+    let mut worst: f64 = 0.0;
+    for k in 0..periods {
+        let t = k as f64 * t_period;
+        desired_state(&c.controller, &c.trajectory, t, &mut x, &mut acc);
+        linearise(&c.controller, &x, &acc, &mut lin).unwrap();
+        z.discretise(&lin.a, &lin.b, &lin.w, t_period).unwrap();
+        let e = dense(&lin.a, &lin.b, &lin.w, nx, n, t_period);
+        let ours = |i: usize, j: usize| match j {
+            j if j < nx => z.phi(i, j),
+            j if j < nx + n => z.gamma(i, j - nx),
+            _ => z.d(i),
+        };
+        for j in 0..nx + n + 1 {
+            let scale = (0..nx).map(|i| e[(i, j)].abs()).fold(0.0, f64::max);
+            for i in 0..nx {
+                let diff = (ours(i, j) - e[(i, j)]).abs();
+                worst = worst.max(if scale > 0.0 { diff / scale } else { diff });
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn designs_exponentiate_as_the_dense_exponential_does() {
+    for sets in [
+        &["control.period=0.05"][..],
+        &["control.period=0.02", "motor.gear_ratio=24"],
+        &["control.period=0.1", "motor.gear_ratio=60"],
+        &["robot=planar3r", "control.period=0.025"],
+        &[
+            "robot=planar3r",
+            "trajectory.kind=tip",
+            "trajectory.tip_radius=0.6",
+        ],
+        &["robot=puma560", "control.period=0.01"],
+        &["actuator=ideal"],
+        &["trajectory.kind=joint", "motor.gear_ratio=120"],
+    ] {
+        let c = case(sets);
+        let worst = worst_relative_difference(&c, c.periods.min(80));
+        eprintln!("{sets:?}: worst relative difference {worst:.2e}");
+        assert!(worst < 1e-13, "{sets:?}: {worst:e}");
+    }
+}
+
+/// `exp([[a, b], [0, 0]])` top row `[e^a, b (e^a - 1) / a]` for one state.
+fn scalar_closed_form(a: f64, b: f64) -> (f64, f64) {
+    (a.exp(), b * a.exp_m1() / a)
+}
+
+#[test]
+fn scaling_branches_all_match_closed_forms() {
+    // One state, one input column: no squaring (small a), squarings for a
+    // large |a| (the d_k bound), and an input column so large that the
+    // 1-norm alone would ask for 38 squarings where d8 asks for 4.
+    let mut ws = AugmentedExpm::new(1, 1);
+    let mut out = [0.0; 2];
+    for (a, b, squarings) in [
+        (-0.5, 2.0, 0),
+        (-30.0, 1.0, 3),
+        (12.0, -3.0, 2),
+        (-2.0, 1e12, 4),
+    ] {
+        expm_augmented(&[a, b], &mut out, &mut ws).unwrap();
+        assert_eq!(ws.squarings(), squarings, "a={a}, b={b}");
+        let (e, g) = scalar_closed_form(a, b);
+        assert!((out[0] - e).abs() <= 1e-14 * e, "a={a}: {} vs {e}", out[0]);
+        assert!(
+            (out[1] - g).abs() <= 1e-14 * g.abs(),
+            "a={a}: {} vs {g}",
+            out[1]
+        );
+    }
+}
+
+#[test]
+fn a_jordan_block_takes_fewer_squarings_than_its_norm_asks() {
+    // A = [[λ, c], [0, λ]]: exp(A) = e^λ [[1, c], [0, 1]]. ||M||_1 = 3001.5
+    // asks Higham 2005 for 10 squarings; d8 = ||M^8||^(1/8) ≈ 5 asks for 1.
+    let (lam, c) = (-1.5, 3.0e3);
+    let mut ws = AugmentedExpm::new(2, 1);
+    let m = [lam, c, 1.0, 0.0, lam, 2.0];
+    let mut out = [0.0; 6];
+    expm_augmented(&m, &mut out, &mut ws).unwrap();
+    assert_eq!(ws.squarings(), 1);
+    let e = lam.exp();
+    let want_phi = [e, c * e, 0.0, e];
+    for (k, w) in want_phi.iter().enumerate() {
+        let (i, j) = (k / 2, k % 2);
+        let got = out[i * 3 + j];
+        assert!(
+            (got - w).abs() <= 1e-13 * (c * e),
+            "Φ({i},{j}) {got} vs {w}"
+        );
+    }
+    let d = dense(&[lam, c, 0.0, lam], &[1.0, 2.0], &[0.0, 0.0], 2, 1, 1.0);
+    for i in 0..2 {
+        let got = out[i * 3 + 2];
+        assert!(
+            (got - d[(i, 2)]).abs() <= 1e-13 * d[(0, 2)].abs(),
+            "Γ({i}) {got} vs {}",
+            d[(i, 2)]
+        );
+    }
+}
+
+#[test]
+fn cancellation_in_the_powers_gets_the_extra_squarings_of_ell() {
+    // A = 10 [[1, 1], [-1, -1]] is nilpotent (A² = 0), so every d_k is 0,
+    // but |A|^27 is huge: Al-Mohy and Higham's ℓ adds 2 squarings. Exactly,
+    // exp(A) = I + A and ∫_0^1 e^{As} ds N = (I + A/2) N.
+    let mut ws = AugmentedExpm::new(2, 1);
+    let m = [10.0, 10.0, 1000.0, -10.0, -10.0, 0.0];
+    let mut out = [0.0; 6];
+    expm_augmented(&m, &mut out, &mut ws).unwrap();
+    assert_eq!(ws.squarings(), 2);
+    let want = [11.0, 10.0, 6000.0, -10.0, -9.0, -5000.0];
+    for (got, w) in out.iter().zip(want) {
+        assert!((got - w).abs() <= 1e-12 * 6000.0, "{out:?} vs {want:?}");
+    }
+}
+
+#[test]
+fn non_finite_input_is_refused() {
+    let mut ws = AugmentedExpm::new(2, 1);
+    let mut out = [0.0; 6];
+    assert_eq!(
+        expm_augmented(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 1.0], &mut out, &mut ws),
+        Err(ExpmError::NonFinite)
+    );
+    assert_eq!(
+        expm_augmented(&[0.0, 1.0, 0.0, 0.0, 0.0, f64::INFINITY], &mut out, &mut ws),
+        Err(ExpmError::NonFinite)
+    );
+}
