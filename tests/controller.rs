@@ -5,7 +5,7 @@
 use armsweep_core::CaseModel;
 use armsweep_core::Discretiser;
 use armsweep_core::{design, desired_state, weights, DesignWorkspace, Schedule};
-use armsweep_core::{linearise, AffineModel};
+use armsweep_core::{linearise, linearise_each_direction, AffineModel};
 use armsweep_core::{CaseOutcome, Status};
 use armsweep_study::params::{parse_assignment, resolve, Resolved, Settings};
 
@@ -78,6 +78,38 @@ fn dual_number_jacobians_match_finite_differences() {
                     (b - fd).abs() < 1e-6 * (1.0 + fd.abs()),
                     "{sets:?} B[{i},{k}] {b} vs {fd}"
                 );
+            }
+        }
+    }
+}
+
+#[test]
+fn one_jet_pass_gives_the_bits_of_one_dual_pass_per_direction() {
+    for sets in [
+        &["robot=planar2r"][..],
+        &["robot=planar2r", "actuator=ideal", "payload_error=0.2"],
+        &["robot=planar3r"],
+        &["robot=planar3r", "trajectory.kind=tip"],
+        &["robot=puma560"],
+        &["robot=puma560", "actuator=ideal"],
+    ] {
+        let case = resolved(sets).case;
+        let model = &case.controller;
+        let n = model.dof();
+        for t in [0.0, 0.37, 1.1, 2.9] {
+            let (mut x0, mut acc0) = (vec![0.0; 2 * n], vec![0.0; n]);
+            desired_state(model, &case.trajectory, t, &mut x0, &mut acc0);
+            let (mut jet, mut each) = (AffineModel::zeros(n), AffineModel::zeros(n));
+            linearise(model, &x0, &acc0, &mut jet).unwrap();
+            linearise_each_direction(model, &x0, &acc0, &mut each).unwrap();
+            for (name, a, b) in [
+                ("A", &jet.a, &each.a),
+                ("B", &jet.b, &each.b),
+                ("w", &jet.w, &each.w),
+                ("u0", &jet.u0, &each.u0),
+            ] {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(a), bits(b), "{sets:?} t={t}: {name}");
             }
         }
     }

@@ -60,7 +60,7 @@ pub use expm::{expm, ExpmError, ExpmWorkspace};
 pub use expm_augmented::{expm_augmented, AugmentedExpm};
 pub use integrate::{Derivative, Rk4};
 pub use lanes::{Isa, Lane, Lanes, LANES};
-pub use linearise::{linearise, AffineModel};
+pub use linearise::{linearise, linearise_each_direction, AffineModel};
 pub use metrics::{CaseOutcome, ErrorAccumulator, Status};
 pub use model::{Actuation, DynModel, SingularMass};
 pub use schedule::{

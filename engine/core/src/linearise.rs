@@ -7,8 +7,8 @@
 //! so at the nominal point `∂acc/∂X = -Ms^-1 diag(g) ∂u/∂X` (acceleration
 //! held at its nominal value) and `∂acc/∂u = Ms^-1 diag(g)`.
 
-use crate::dynamics::Dual;
 use crate::dynamics::MAX_DOF;
+use crate::dynamics::{Dual, Jet, Real};
 use crate::model::{DynModel, SingularMass};
 use crate::small_linalg::{cholesky_in_place, cholesky_solve};
 
@@ -35,7 +35,52 @@ impl AffineModel {
 
 /// Linearises `model` at state `x0 = [pos; vel]` with nominal model
 /// acceleration `acc0`; `u0` is computed by inverse dynamics. No allocation.
+///
+/// Arms of 2, 3 and 6 joints take every Jacobian column in one pass of
+/// [`Jet`] numbers; other joint counts take one [`Dual`] pass per column
+/// ([`linearise_each_direction`]). Both give the same bits.
 pub fn linearise(
+    model: &DynModel,
+    x0: &[f64],
+    acc0: &[f64],
+    out: &mut AffineModel,
+) -> Result<(), SingularMass> {
+    match model.dof() {
+        2 => linearise_in_one_pass::<4>(model, x0, acc0, out),
+        3 => linearise_in_one_pass::<6>(model, x0, acc0, out),
+        6 => linearise_in_one_pass::<12>(model, x0, acc0, out),
+        _ => linearise_each_direction(model, x0, acc0, out),
+    }
+}
+
+/// [`linearise`] with `K = 2n` derivative directions in one inverse-dynamics
+/// pass; `u0` is its value part.
+fn linearise_in_one_pass<const K: usize>(
+    model: &DynModel,
+    x0: &[f64],
+    acc0: &[f64],
+    out: &mut AffineModel,
+) -> Result<(), SingularMass> {
+    let n = K / 2;
+    debug_assert_eq!(model.dof(), n);
+    let (pos, vel) = x0.split_at(n);
+    let z = Jet::<K>::cst(0.0);
+    let (mut jp, mut jv, mut ja, mut ju) = ([z; MAX_DOF], [z; MAX_DOF], [z; MAX_DOF], [z; MAX_DOF]);
+    for j in 0..n {
+        jp[j] = Jet::seeded(pos[j], j);
+        jv[j] = Jet::seeded(vel[j], n + j);
+        ja[j] = Jet::cst(acc0[j]);
+    }
+    model.inverse(&jp[..n], &jv[..n], &ja[..n], &mut ju[..n]);
+    for i in 0..n {
+        out.u0[i] = ju[i].re;
+    }
+    assemble(model, x0, acc0, |i, k| ju[i].eps[k], out)
+}
+
+/// [`linearise`] by one [`Dual`] inverse-dynamics pass per state direction
+/// (any joint count).
+pub fn linearise_each_direction(
     model: &DynModel,
     x0: &[f64],
     acc0: &[f64],
@@ -45,7 +90,42 @@ pub fn linearise(
     let nx = 2 * n;
     let (pos, vel) = x0.split_at(n);
     model.inverse(pos, vel, acc0, &mut out.u0);
+    let mut dp = [Dual::default(); MAX_DOF];
+    let mut dv = [Dual::default(); MAX_DOF];
+    let mut da = [Dual::default(); MAX_DOF];
+    for j in 0..n {
+        da[j] = Dual::new(acc0[j], 0.0);
+    }
+    let mut du = [Dual::default(); MAX_DOF];
+    // ∂u_i/∂X_k, column k at [k * MAX_DOF + i].
+    let mut jac = [0.0; 2 * MAX_DOF * MAX_DOF];
+    for k in 0..nx {
+        for j in 0..n {
+            dp[j] = Dual::new(pos[j], if k == j { 1.0 } else { 0.0 });
+            dv[j] = Dual::new(vel[j], if k == n + j { 1.0 } else { 0.0 });
+        }
+        model.inverse(&dp[..n], &dv[..n], &da[..n], &mut du[..n]);
+        for i in 0..n {
+            jac[k * MAX_DOF + i] = du[i].eps;
+        }
+    }
+    assemble(model, x0, acc0, |i, k| jac[k * MAX_DOF + i], out)
+}
 
+/// A, B and w from `u0` (already in `out`) and `du(i, k) = ∂u_i/∂X_k`:
+/// `∂acc/∂X = -Ms^-1 diag(g) ∂u/∂X`, `∂acc/∂u = Ms^-1 diag(g)`,
+/// `w = f(x0, u0) - A x0 - B u0`.
+#[inline(always)]
+fn assemble(
+    model: &DynModel,
+    x0: &[f64],
+    acc0: &[f64],
+    du: impl Fn(usize, usize) -> f64,
+    out: &mut AffineModel,
+) -> Result<(), SingularMass> {
+    let n = model.dof();
+    let nx = 2 * n;
+    let (pos, vel) = x0.split_at(n);
     let mut mass = [0.0; MAX_DOF * MAX_DOF];
     model.mass(pos, &mut mass[..n * n]);
     cholesky_in_place(n, &mut mass[..n * n])?;
@@ -55,22 +135,10 @@ pub fn linearise(
     for i in 0..n {
         out.a[i * nx + n + i] = 1.0; // d(pos)/dt = vel
     }
-    let mut dp = [Dual::default(); MAX_DOF];
-    let mut dv = [Dual::default(); MAX_DOF];
-    let mut da = [Dual::default(); MAX_DOF];
-    for j in 0..n {
-        da[j] = Dual::new(acc0[j], 0.0);
-    }
-    let mut du = [Dual::default(); MAX_DOF];
     let mut col = [0.0; MAX_DOF];
     for k in 0..nx {
-        for j in 0..n {
-            dp[j] = Dual::new(pos[j], if k == j { 1.0 } else { 0.0 });
-            dv[j] = Dual::new(vel[j], if k == n + j { 1.0 } else { 0.0 });
-        }
-        model.inverse(&dp[..n], &dv[..n], &da[..n], &mut du[..n]);
         for i in 0..n {
-            col[i] = -model.input_gain(i) * du[i].eps;
+            col[i] = -model.input_gain(i) * du(i, k);
         }
         cholesky_solve(n, &mass[..n * n], &mut col[..n]);
         for i in 0..n {

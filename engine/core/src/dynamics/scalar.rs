@@ -1,6 +1,7 @@
-//! The scalar type the dynamics are generic over: `f64` for simulation and
+//! The scalar type the dynamics are generic over: `f64` for simulation,
 //! [`Dual`] (forward-mode automatic differentiation, one derivative direction)
-//! for the exact linearisation Jacobians.
+//! and [`Jet`] (K directions in one pass) for the exact linearisation
+//! Jacobians.
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
@@ -164,6 +165,120 @@ impl Real for Dual {
     }
 }
 
+/// A dual number with `K` derivative directions, `re + Σ eps[k] ε_k` with
+/// `ε_i ε_j = 0`: one evaluation gives the value and K directional
+/// derivatives. Each direction follows exactly the arithmetic a [`Dual`]
+/// seeded with it would (the same operations in the same order), and the
+/// value exactly that of `f64`, so a Jacobian from one `Jet` pass is bit for
+/// bit the one from K `Dual` passes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Jet<const K: usize> {
+    pub re: f64,
+    pub eps: [f64; K],
+}
+
+impl<const K: usize> Jet<K> {
+    /// A variable seeded with derivative 1 in direction `k`.
+    #[inline(always)]
+    pub fn seeded(re: f64, k: usize) -> Self {
+        let mut eps = [0.0; K];
+        eps[k] = 1.0;
+        Jet { re, eps }
+    }
+
+    #[inline(always)]
+    fn map(re: f64, f: impl Fn(usize) -> f64) -> Self {
+        Jet {
+            re,
+            eps: std::array::from_fn(f),
+        }
+    }
+}
+
+impl<const K: usize> Add for Jet<K> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        Jet::map(self.re + o.re, |k| self.eps[k] + o.eps[k])
+    }
+}
+impl<const K: usize> Sub for Jet<K> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        Jet::map(self.re - o.re, |k| self.eps[k] - o.eps[k])
+    }
+}
+impl<const K: usize> Mul for Jet<K> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        Jet::map(self.re * o.re, |k| self.re * o.eps[k] + self.eps[k] * o.re)
+    }
+}
+impl<const K: usize> Div for Jet<K> {
+    type Output = Self;
+    #[inline(always)]
+    fn div(self, o: Self) -> Self {
+        let inv = 1.0 / o.re;
+        Jet::map(self.re * inv, |k| {
+            (self.eps[k] * o.re - self.re * o.eps[k]) * inv * inv
+        })
+    }
+}
+impl<const K: usize> Neg for Jet<K> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Jet::map(-self.re, |k| -self.eps[k])
+    }
+}
+impl<const K: usize> AddAssign for Jet<K> {
+    #[inline(always)]
+    fn add_assign(&mut self, o: Self) {
+        self.re += o.re;
+        for (e, oe) in self.eps.iter_mut().zip(o.eps) {
+            *e += oe;
+        }
+    }
+}
+
+impl<const K: usize> Real for Jet<K> {
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        let (s, c) = super::trig::sin_cos(self.re);
+        (
+            Jet::map(s, |k| c * self.eps[k]),
+            Jet::map(c, |k| -s * self.eps[k]),
+        )
+    }
+    #[inline(always)]
+    fn cst(x: f64) -> Self {
+        Jet {
+            re: x,
+            eps: [0.0; K],
+        }
+    }
+    #[inline(always)]
+    fn sin(self) -> Self {
+        let (s, c) = self.re.sin_cos();
+        Jet::map(s, |k| c * self.eps[k])
+    }
+    #[inline(always)]
+    fn cos(self) -> Self {
+        let (s, c) = self.re.sin_cos();
+        Jet::map(c, |k| -s * self.eps[k])
+    }
+    #[inline(always)]
+    fn value(self) -> f64 {
+        self.re
+    }
+    #[inline(always)]
+    fn scale(self, k: f64) -> Self {
+        Jet::map(self.re * k, |i| self.eps[i] * k)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -182,5 +297,22 @@ mod tests {
             f.eps,
             expected
         );
+    }
+
+    #[test]
+    fn a_jet_carries_each_direction_as_its_own_dual_would() {
+        // g(x, y) = sin(x) y / cos(y) - x (x + y) / y, by one Jet<2> pass and
+        // by two Dual passes: the same bits.
+        fn g<T: Real>(x: T, y: T) -> T {
+            let (sx, _) = x.sin_cos();
+            sx * y / y.cos() - x * (x + y) / y + (-x).scale(0.5)
+        }
+        let (x, y) = (0.7, -1.3);
+        let j = g(Jet::<2>::seeded(x, 0), Jet::<2>::seeded(y, 1));
+        let dx = g(Dual::new(x, 1.0), Dual::new(y, 0.0));
+        let dy = g(Dual::new(x, 0.0), Dual::new(y, 1.0));
+        assert_eq!(j.re.to_bits(), g(x, y).to_bits());
+        assert_eq!(j.eps[0].to_bits(), dx.eps.to_bits());
+        assert_eq!(j.eps[1].to_bits(), dy.eps.to_bits());
     }
 }
