@@ -6,7 +6,7 @@
 
 use armsweep_core::{
     desired_state, expm, expm_augmented, linearise, AffineModel, AugmentedExpm, CaseModel,
-    Discretiser, ExpmError, ExpmWorkspace,
+    Discretiser, ExpmError, ExpmWorkspace, Isa,
 };
 use armsweep_study::params::{parse_assignment, resolve, Settings};
 use faer::Mat;
@@ -184,4 +184,55 @@ fn non_finite_input_is_refused() {
         expm_augmented(&[0.0, 1.0, 0.0, 0.0, 0.0, f64::INFINITY], &mut out, &mut ws),
         Err(ExpmError::NonFinite)
     );
+}
+
+#[test]
+fn every_instruction_set_computes_the_same_bits() {
+    // The fixed-size copies (2R, 3R, 6 joints) and the general one (5
+    // states), on each instruction set this processor has.
+    for sets in [
+        &["control.period=0.05"][..],
+        &["robot=planar3r", "control.period=0.025"],
+        &["robot=puma560", "control.period=0.01"],
+    ] {
+        let c = case(sets);
+        let n = c.dof();
+        let nx = 2 * n;
+        let dim = nx + n + 1;
+        let (mut x, mut acc) = (vec![0.0; nx], vec![0.0; n]);
+        let mut lin = AffineModel::zeros(n);
+        for k in 0..20 {
+            let t = k as f64 * 0.13;
+            desired_state(&c.controller, &c.trajectory, t, &mut x, &mut acc);
+            linearise(&c.controller, &x, &acc, &mut lin).unwrap();
+            let mut top = vec![0.0; nx * dim];
+            for i in 0..nx {
+                for j in 0..nx {
+                    top[i * dim + j] = lin.a[i * nx + j] * c.control.period;
+                }
+                for j in 0..n {
+                    top[i * dim + nx + j] = lin.b[i * n + j] * c.control.period;
+                }
+                top[i * dim + nx + n] = lin.w[i] * c.control.period;
+            }
+            let run = |isa: Isa, top: &[f64], nx: usize, m: usize| {
+                let mut ws = AugmentedExpm::with_isa(nx, m, isa);
+                let mut out = vec![0.0; top.len()];
+                expm_augmented(top, &mut out, &mut ws).unwrap();
+                out.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+            };
+            // A 5-state matrix (no fixed-size copy) takes the general one.
+            let five: Vec<f64> = (0..30)
+                .map(|idx| (0.37 * idx as f64 + t).sin() * if idx % 6 == 5 { 40.0 } else { 2.0 })
+                .collect();
+            let base = run(Isa::Baseline, &top, nx, n + 1);
+            let base5 = run(Isa::Baseline, &five, 5, 1);
+            for isa in [Isa::Avx2, Isa::Avx512] {
+                if isa.available() {
+                    assert_eq!(run(isa, &top, nx, n + 1), base, "{sets:?} t={t} {isa:?}");
+                    assert_eq!(run(isa, &five, 5, 1), base5, "{sets:?} t={t} {isa:?}");
+                }
+            }
+        }
+    }
 }

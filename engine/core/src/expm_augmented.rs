@@ -27,6 +27,7 @@
 //! call allocates nothing.
 
 use crate::expm::ExpmError;
+use crate::lanes::Isa;
 
 /// Padé-13 coefficients b_0 … b_13 (Higham 2005).
 const B13: [f64; 14] = [
@@ -74,11 +75,21 @@ pub struct AugmentedExpm {
     row_next: Vec<f64>,
     /// Squarings the last call took.
     squarings: i32,
+    /// The instruction set the fixed-size copies run with.
+    isa: Isa,
 }
 
 impl AugmentedExpm {
-    /// Buffers for `A` of nx×nx and `N` of nx×m.
+    /// Buffers for `A` of nx×nx and `N` of nx×m, computing with the best
+    /// instruction set this processor has.
     pub fn new(nx: usize, m: usize) -> Self {
+        Self::with_isa(nx, m, Isa::detect())
+    }
+
+    /// As [`new`](Self::new) on a chosen instruction set (the results are
+    /// the same bits on every one). Panics if the processor lacks it.
+    pub fn with_isa(nx: usize, m: usize, isa: Isa) -> Self {
+        assert!(isa.available(), "this processor has no {}", isa.as_str());
         let dim = nx + m;
         let top = || vec![0.0; nx * dim];
         AugmentedExpm {
@@ -97,6 +108,7 @@ impl AugmentedExpm {
             row: vec![0.0; dim],
             row_next: vec![0.0; dim],
             squarings: 0,
+            isa,
         }
     }
 
@@ -266,17 +278,54 @@ pub fn expm_augmented(
     ws: &mut AugmentedExpm,
 ) -> Result<(), ExpmError> {
     // The common shapes get their own copy with the sizes as constants,
-    // which LLVM unrolls and vectorises; the arithmetic is the same.
-    match (ws.nx, ws.dim) {
-        (4, 7) => fixed::<4, 7>(m_top, out, ws),
-        (6, 10) => fixed::<6, 10>(m_top, out, ws),
-        (12, 19) => fixed::<12, 19>(m_top, out, ws),
-        (nx, dim) => sized(nx, dim, m_top, out, ws),
+    // which LLVM unrolls and vectorises, once per instruction set. No FMA
+    // is enabled and nothing is reassociated, so every copy computes the
+    // same bits.
+    macro_rules! shapes {
+        ($f:ident) => {
+            match (ws.nx, ws.dim) {
+                (4, 7) => $f::<4, 7>(m_top, out, ws),
+                (6, 10) => $f::<6, 10>(m_top, out, ws),
+                (12, 19) => $f::<12, 19>(m_top, out, ws),
+                (nx, dim) => sized(nx, dim, m_top, out, ws),
+            }
+        };
+    }
+    match ws.isa {
+        // SAFETY: `ws.isa` is only ever an instruction set this processor
+        // has (`AugmentedExpm::with_isa` checks).
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { shapes!(fixed_avx512) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { shapes!(fixed_avx2) },
+        _ => shapes!(fixed),
     }
 }
 
 /// [`sized`] at compile-time sizes: planar 2R and 3R arms and 6-joint arms.
 fn fixed<const NX: usize, const DIM: usize>(
+    m_top: &[f64],
+    out: &mut [f64],
+    ws: &mut AugmentedExpm,
+) -> Result<(), ExpmError> {
+    sized(NX, DIM, m_top, out, ws)
+}
+
+/// [`fixed`] compiled for AVX2 (without FMA).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn fixed_avx2<const NX: usize, const DIM: usize>(
+    m_top: &[f64],
+    out: &mut [f64],
+    ws: &mut AugmentedExpm,
+) -> Result<(), ExpmError> {
+    sized(NX, DIM, m_top, out, ws)
+}
+
+/// [`fixed`] compiled for AVX-512 (F, DQ, VL; without FMA).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+fn fixed_avx512<const NX: usize, const DIM: usize>(
     m_top: &[f64],
     out: &mut [f64],
     ws: &mut AugmentedExpm,

@@ -209,6 +209,7 @@ impl<const K: usize> Sub for Jet<K> {
         Jet::map(self.re - o.re, |k| self.eps[k] - o.eps[k])
     }
 }
+#[allow(clippy::suspicious_arithmetic_impl)] // the product rule
 impl<const K: usize> Mul for Jet<K> {
     type Output = Self;
     #[inline(always)]
@@ -216,6 +217,7 @@ impl<const K: usize> Mul for Jet<K> {
         Jet::map(self.re * o.re, |k| self.re * o.eps[k] + self.eps[k] * o.re)
     }
 }
+#[allow(clippy::suspicious_arithmetic_impl)] // the quotient rule
 impl<const K: usize> Div for Jet<K> {
     type Output = Self;
     #[inline(always)]
