@@ -65,6 +65,43 @@ fn dynamics(c: &mut Criterion) {
                     .unwrap()
             })
         });
+        if name == "puma560" {
+            // Beside Pinocchio's aba, rnea and crba (benches/pinocchio/run.sh).
+            let ideal = resolve(&settings(&[
+                ("robot", Value::Text(name.into())),
+                ("actuator", Value::Text("ideal".into())),
+            ]))
+            .unwrap()
+            .case
+            .plant;
+            let x: Vec<f64> = q.iter().chain(&qd).copied().collect();
+            g.bench_function(
+                format!("{name}/forward dynamics, ideal actuators (as aba)"),
+                |b| {
+                    b.iter(|| {
+                        ideal
+                            .forward(black_box(&x), black_box(&u), &mut xdot)
+                            .unwrap()
+                    })
+                },
+            );
+            let qdd: Vec<f64> = (0..n).map(|i| 0.5 - 0.1 * i as f64).collect();
+            g.bench_function(format!("{name}/rnea (as Pinocchio's)"), |b| {
+                b.iter(|| {
+                    rnea(
+                        &chain,
+                        black_box(&q),
+                        black_box(&qd),
+                        black_box(&qdd),
+                        Gravity::On,
+                        &mut bias,
+                    )
+                })
+            });
+            g.bench_function(format!("{name}/crba (as Pinocchio's)"), |b| {
+                b.iter(|| crba(&chain, black_box(&q), &mut m))
+            });
+        }
     }
     g.finish();
 }

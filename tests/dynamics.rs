@@ -223,6 +223,56 @@ fn puma560_gravity_at_zero_matches_the_published_values() {
     }
 }
 
+/// Pinocchio 4.1.0's RNEA and ABA for the same Puma 560 (no payload, no
+/// motors) at the fixed state of benches/pinocchio/puma560.cpp, as that
+/// program printed them (`bash benches/pinocchio/run.sh`).
+#[test]
+fn puma560_agrees_with_pinocchio() {
+    let c = chain("puma560", Some(0.0));
+    let q = [0.1, -0.4, 0.7, 0.3, -0.9, 1.2];
+    let qd = [0.5, -0.2, 0.3, -0.6, 0.4, 0.1];
+    let qdd = [-0.3, 0.8, 0.2, 0.5, -0.7, 0.9];
+    let tau = [3.0, -20.0, 5.0, 0.2, -0.1, 0.05];
+    let pin_rnea = [
+        -0.91691264962513996,
+        33.597995711619639,
+        -2.0453672228834696,
+        -0.0016022845557409791,
+        0.017672161141465505,
+        3.0428811356150353e-05,
+    ];
+    let pin_aba = [
+        4.1147828729895153,
+        -34.730837513678054,
+        33.898267048994818,
+        89.132693743068401,
+        -162.01409352785467,
+        1191.0220613756112,
+    ];
+    let mut t = [0.0; 6];
+    rnea(&c, &q, &qd, &qdd, Gravity::On, &mut t);
+    let close = |a: &[f64], b: &[f64], what: &str| {
+        let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for j in 0..6 {
+            assert!(
+                (a[j] - b[j]).abs() <= 1e-12 * scale,
+                "{what} joint {}: {} vs Pinocchio {}",
+                j + 1,
+                a[j],
+                b[j]
+            );
+        }
+    };
+    close(&t, &pin_rnea, "RNEA");
+    // Forward dynamics M^-1 (tau - C) by CRBA, RNEA and a Cholesky solve.
+    let mut m = mass(&c, &q);
+    let b = bias(&c, &q, &qd, Gravity::On);
+    let mut acc: Vec<f64> = (0..6).map(|j| tau[j] - b[j]).collect();
+    cholesky_in_place(6, &mut m).unwrap();
+    cholesky_solve(6, &m, &mut acc);
+    close(&acc, &pin_aba, "forward dynamics");
+}
+
 #[test]
 fn velocity_product_terms_vanish_at_rest_and_friction_adds_linearly() {
     let r = builtin("planar3r").unwrap();
