@@ -11,6 +11,7 @@ use armsweep_core::dynamics::{planar_path as planar, Planar};
 use armsweep_core::dynamics::{rnea, Gravity};
 use armsweep_core::Discretiser;
 use armsweep_core::{design, desired_state, DesignWorkspace, Schedule};
+use armsweep_core::{expm_augmented_lanes, AugmentedExpm, Lanes, LANES};
 use armsweep_core::{largest_eigenvalue, EigenWorkspace};
 use armsweep_core::{linearise, AffineModel};
 use armsweep_core::{simulate, Workspace};
@@ -121,6 +122,26 @@ fn design_parts(c: &mut Criterion) {
         "planar2r/expm of the 7x7 augmented matrix (Phi, Gamma, d)",
         |b| b.iter(|| z.discretise(black_box(&lin.a), &lin.b, &lin.w, 0.05)),
     );
+    {
+        // The same matrix in 8 lanes (per-lane squarings coincide here).
+        let dim = 7;
+        let mut top = [0.0; 28];
+        for i in 0..4 {
+            for j in 0..4 {
+                top[i * dim + j] = lin.a[i * 4 + j] * 0.05;
+            }
+            for j in 0..2 {
+                top[i * dim + 4 + j] = lin.b[i * 2 + j] * 0.05;
+            }
+            top[i * dim + 6] = lin.w[i] * 0.05;
+        }
+        let input: Vec<Lanes<LANES>> = top.iter().map(|&v| Lanes([v; LANES])).collect();
+        let mut out = input.clone();
+        let mut ws = AugmentedExpm::<Lanes<LANES>>::new(4, 3);
+        g.bench_function("planar2r/expm of 8 augmented matrices as lanes", |b| {
+            b.iter(|| expm_augmented_lanes(black_box(&input), &mut out, &mut ws))
+        });
+    }
     let mut eig = EigenWorkspace::new(4);
     g.bench_function("planar2r/fastest mode (largest eigenvalue of A_k)", |b| {
         b.iter(|| largest_eigenvalue(4, black_box(&lin.a), &mut eig).unwrap())

@@ -8,6 +8,7 @@ use armsweep_core::{
     desired_state, expm, expm_augmented, linearise, AffineModel, AugmentedExpm, CaseModel,
     Discretiser, ExpmError, ExpmWorkspace, Isa,
 };
+use armsweep_core::{expm_augmented_lanes, Lanes, LANES};
 use armsweep_study::params::{parse_assignment, resolve, Settings};
 use faer::Mat;
 
@@ -233,6 +234,92 @@ fn every_instruction_set_computes_the_same_bits() {
                     assert_eq!(run(isa, &five, 5, 1), base5, "{sets:?} t={t} {isa:?}");
                 }
             }
+        }
+    }
+}
+
+/// Top rows `[A, B, w] T` of period k's augmented matrix for `c`.
+fn augmented_top(c: &CaseModel, k: usize) -> Vec<f64> {
+    let n = c.dof();
+    let nx = 2 * n;
+    let dim = nx + n + 1;
+    let t_period = c.control.period;
+    let (mut x, mut acc) = (vec![0.0; nx], vec![0.0; n]);
+    let mut lin = AffineModel::zeros(n);
+    desired_state(
+        &c.controller,
+        &c.trajectory,
+        k as f64 * t_period,
+        &mut x,
+        &mut acc,
+    );
+    linearise(&c.controller, &x, &acc, &mut lin).unwrap();
+    let mut top = vec![0.0; nx * dim];
+    for i in 0..nx {
+        for j in 0..nx {
+            top[i * dim + j] = lin.a[i * nx + j] * t_period;
+        }
+        for j in 0..n {
+            top[i * dim + nx + j] = lin.b[i * n + j] * t_period;
+        }
+        top[i * dim + nx + n] = lin.w[i] * t_period;
+    }
+    top
+}
+
+#[test]
+fn eight_lanes_give_each_matrix_its_own_bits() {
+    // Eight designs' matrices side by side, with different squarings per
+    // lane (periods 0.01 to 0.2 s, so 0 to several), one lane far from
+    // normal, and one non-finite lane, which fails alone.
+    for robot in ["planar2r", "planar3r", "puma560"] {
+        let periods = [0.01, 0.2, 0.05, 0.1, 0.02, 0.15, 0.03, 0.08];
+        let mut mats: Vec<Vec<f64>> = periods
+            .iter()
+            .enumerate()
+            .map(|(l, t)| {
+                let c = case(&[
+                    &format!("robot={robot}"),
+                    &format!("control.period={t}"),
+                    &format!("motor.gear_ratio={}", 10 + 7 * l),
+                ]);
+                augmented_top(&c, 3 + l)
+            })
+            .collect();
+        let len = mats[0].len();
+        let nx = (0..).find(|nx| nx * (nx + nx / 2 + 1) == len).unwrap();
+        let m = len / nx - nx;
+        mats[5][1] *= 1e4;
+        mats[6][2] = f64::NAN;
+        for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
+            if !isa.available() {
+                continue;
+            }
+            let input: Vec<Lanes<LANES>> = (0..len)
+                .map(|idx| Lanes(std::array::from_fn(|l| mats[l][idx])))
+                .collect();
+            let mut out = vec![Lanes([0.0; LANES]); len];
+            let mut ws = AugmentedExpm::<Lanes<LANES>>::with_isa(nx, m, isa);
+            let failed = expm_augmented_lanes(&input, &mut out, &mut ws);
+            let mut squarings = std::collections::BTreeSet::new();
+            for (l, mat) in mats.iter().enumerate() {
+                let mut alone = vec![0.0; len];
+                let mut sws = AugmentedExpm::<f64>::with_isa(nx, m, isa);
+                let r = expm_augmented(mat, &mut alone, &mut sws);
+                assert_eq!(failed.of(l), r.err(), "{robot} {isa:?} lane {l}");
+                if r.is_ok() {
+                    squarings.insert(sws.squarings());
+                    assert_eq!(ws.squarings_of(l), sws.squarings(), "{robot} lane {l}");
+                    for idx in 0..len {
+                        assert_eq!(
+                            out[idx].0[l].to_bits(),
+                            alone[idx].to_bits(),
+                            "{robot} {isa:?} lane {l} entry {idx}"
+                        );
+                    }
+                }
+            }
+            assert!(squarings.len() >= 3, "{robot}: squarings {squarings:?}");
         }
     }
 }

@@ -25,9 +25,16 @@
 //!
 //! Row-major slices throughout; [`AugmentedExpm`] holds every buffer, so a
 //! call allocates nothing.
+//!
+//! **Lanes.** The code is generic over [`Lane`]: `f64` is one matrix,
+//! `Lanes<8>` eight of one shape at once (the designs of eight cases,
+//! docs/performance.md, "Designs"). Each lane takes its own number of
+//! squarings and its own pivots, decided from its own values by the scalar
+//! rules, and every arithmetic operation is the scalar one per lane, so a
+//! lane's result is bit for bit the matrix's exponential computed alone.
 
 use crate::expm::ExpmError;
-use crate::lanes::Isa;
+use crate::lanes::{Isa, Lane, Lanes, LANES};
 
 /// Padé-13 coefficients b_0 … b_13 (Higham 2005).
 const B13: [f64; 14] = [
@@ -54,32 +61,34 @@ const THETA13_2005: f64 = 5.371920351148152;
 /// backward error series (as tabulated by Al-Mohy and Higham).
 const ABS_C27_RECIP: f64 = 1.1325077560602111e35;
 
-/// Buffers for the exponential of one (nx, m) shape.
-pub struct AugmentedExpm {
+/// Buffers for the exponential of one (nx, m) shape, one matrix per lane of
+/// `T`.
+pub struct AugmentedExpm<T: Lane = f64> {
     nx: usize,
     dim: usize,
     /// The scaled top rows of M, nx×dim; then the powers' top rows.
-    a: Vec<f64>,
-    a2: Vec<f64>,
-    a4: Vec<f64>,
-    a6: Vec<f64>,
-    t1: Vec<f64>,
-    t2: Vec<f64>,
-    u: Vec<f64>,
-    v: Vec<f64>,
+    a: Vec<T>,
+    a2: Vec<T>,
+    a4: Vec<T>,
+    a6: Vec<T>,
+    t1: Vec<T>,
+    t2: Vec<T>,
+    u: Vec<T>,
+    v: Vec<T>,
     /// The nx×nx LU factors of the denominator's top-left block.
-    lu: Vec<f64>,
+    lu: Vec<T>,
+    /// Row swapped into row k, for lane l at `k * LANES + l`.
     pivots: Vec<usize>,
     /// Two row vectors of length dim for `|| |M|^27 ||_1`.
-    row: Vec<f64>,
-    row_next: Vec<f64>,
-    /// Squarings the last call took.
-    squarings: i32,
+    row: Vec<T>,
+    row_next: Vec<T>,
+    /// Squarings the last call took, per lane.
+    squarings: [i32; LANES],
     /// The instruction set the fixed-size copies run with.
     isa: Isa,
 }
 
-impl AugmentedExpm {
+impl<T: Lane> AugmentedExpm<T> {
     /// Buffers for `A` of nx×nx and `N` of nx×m, computing with the best
     /// instruction set this processor has.
     pub fn new(nx: usize, m: usize) -> Self {
@@ -90,8 +99,9 @@ impl AugmentedExpm {
     /// the same bits on every one). Panics if the processor lacks it.
     pub fn with_isa(nx: usize, m: usize, isa: Isa) -> Self {
         assert!(isa.available(), "this processor has no {}", isa.as_str());
+        assert!(T::WIDTH <= LANES);
         let dim = nx + m;
-        let top = || vec![0.0; nx * dim];
+        let top = || vec![T::zero(); nx * dim];
         AugmentedExpm {
             nx,
             dim,
@@ -103,19 +113,19 @@ impl AugmentedExpm {
             t2: top(),
             u: top(),
             v: top(),
-            lu: vec![0.0; nx * nx],
-            pivots: vec![0; nx],
-            row: vec![0.0; dim],
-            row_next: vec![0.0; dim],
-            squarings: 0,
+            lu: vec![T::zero(); nx * nx],
+            pivots: vec![0; nx * LANES],
+            row: vec![T::zero(); dim],
+            row_next: vec![T::zero(); dim],
+            squarings: [0; LANES],
             isa,
         }
     }
 
-    /// How many squarings the last [`expm_augmented`] took (the scaling
+    /// How many squarings the last call took in lane `l` (the scaling
     /// choice, for tests and diagnostics).
-    pub fn squarings(&self) -> i32 {
-        self.squarings
+    pub fn squarings_of(&self, l: usize) -> i32 {
+        self.squarings[l]
     }
 
     /// The number of columns, nx + m.
@@ -124,34 +134,83 @@ impl AugmentedExpm {
     }
 }
 
+impl AugmentedExpm<f64> {
+    /// How many squarings the last [`expm_augmented`] took.
+    pub fn squarings(&self) -> i32 {
+        self.squarings[0]
+    }
+}
+
+/// Why each lane's exponential failed: bit sets, bit l for lane l.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LaneFailures {
+    pub non_finite: u32,
+    pub singular: u32,
+}
+
+impl LaneFailures {
+    /// Lane `l`'s error, if it failed.
+    pub fn of(&self, l: usize) -> Option<ExpmError> {
+        if self.non_finite >> l & 1 == 1 {
+            Some(ExpmError::NonFinite)
+        } else if self.singular >> l & 1 == 1 {
+            Some(ExpmError::SingularDenominator)
+        } else {
+            None
+        }
+    }
+}
+
 /// `z = x[:, :nx] · y` for top-row blocks (nx×dim, row-major): the top rows
 /// of the product of two matrices with zero lower rows. Sums over k in
 /// ascending order.
 #[inline(always)]
-fn mul_top(nx: usize, dim: usize, x: &[f64], y: &[f64], z: &mut [f64]) {
+fn mul_top<T: Lane>(nx: usize, dim: usize, x: &[T], y: &[T], z: &mut [T]) {
     for (z_row, x_row) in z.chunks_exact_mut(dim).zip(x.chunks_exact(dim)) {
-        z_row.fill(0.0);
-        for (xk, y_row) in x_row[..nx].iter().zip(y.chunks_exact(dim)) {
-            for (zj, yj) in z_row.iter_mut().zip(y_row) {
+        z_row.fill(T::zero());
+        for (&xk, y_row) in x_row[..nx].iter().zip(y.chunks_exact(dim)) {
+            for (zj, &yj) in z_row.iter_mut().zip(y_row) {
                 *zj += xk * yj;
             }
         }
     }
 }
 
-/// The 1-norm of a matrix given by its top rows (the lower rows zero); NaN
-/// if an entry is NaN.
+/// The largest of column sums `sums` per lane (0 if none); NaN in a lane if
+/// a sum is NaN there.
 #[inline(always)]
-fn one_norm_top(dim: usize, x: &[f64]) -> f64 {
-    let mut worst: f64 = 0.0;
-    for j in 0..dim {
-        let s: f64 = x.iter().skip(j).step_by(dim).map(|v| v.abs()).sum();
-        if s.is_nan() {
-            return f64::NAN;
+fn largest<T: Lane>(sums: impl Iterator<Item = T>) -> T {
+    let mut worst = T::zero();
+    let mut nan = 0u32;
+    for s in sums {
+        for l in 0..T::WIDTH {
+            if s.lane(l).is_nan() {
+                nan |= 1 << l;
+            }
         }
         worst = worst.max(s);
     }
+    if nan != 0 {
+        for l in 0..T::WIDTH {
+            if nan >> l & 1 == 1 {
+                worst.set_lane(l, f64::NAN);
+            }
+        }
+    }
     worst
+}
+
+/// The 1-norm of a matrix given by its top rows (the lower rows zero); NaN
+/// if an entry is NaN.
+#[inline(always)]
+fn one_norm_top<T: Lane>(dim: usize, x: &[T]) -> T {
+    largest((0..dim).map(|j| {
+        let mut s = T::zero();
+        for v in x.iter().skip(j).step_by(dim) {
+            s += v.abs();
+        }
+        s
+    }))
 }
 
 /// `|| |M|^p ||_1` (p ≥ 1) for M given by its top rows: the largest entry
@@ -159,19 +218,19 @@ fn one_norm_top(dim: usize, x: &[f64]) -> f64 {
 /// |M|'s lower rows are zero, `1ᵀ |M|^p = w |M_top|` with
 /// `w = 1ᵀ |A|^(p-1)` (length nx), which is what is iterated.
 #[inline(always)]
-fn abs_power_norm(
+fn abs_power_norm<T: Lane>(
     nx: usize,
     dim: usize,
-    x: &[f64],
+    x: &[T],
     p: usize,
-    w: &mut [f64],
-    next: &mut [f64],
-) -> f64 {
+    w: &mut [T],
+    next: &mut [T],
+) -> T {
     let (w, next) = (&mut w[..nx], &mut next[..nx]);
-    w.fill(1.0);
+    w.fill(T::cst(1.0));
     for _ in 1..p {
-        next.fill(0.0);
-        for (wi, x_row) in w.iter().zip(x.chunks_exact(dim)) {
+        next.fill(T::zero());
+        for (&wi, x_row) in w.iter().zip(x.chunks_exact(dim)) {
             for (nj, xj) in next.iter_mut().zip(&x_row[..nx]) {
                 *nj += wi * xj.abs();
             }
@@ -180,92 +239,135 @@ fn abs_power_norm(
     }
     (0..dim)
         .map(|j| {
-            w.iter()
-                .zip(x.chunks_exact(dim))
-                .map(|(wi, x_row)| wi * x_row[j].abs())
-                .sum::<f64>()
+            let mut s = T::zero();
+            for (&wi, x_row) in w.iter().zip(x.chunks_exact(dim)) {
+                s += wi * x_row[j].abs();
+            }
+            s
         })
-        .fold(0.0, f64::max)
+        .fold(T::zero(), |a, s| a.max(s))
 }
 
 /// `dst = Σ c_k X_k + c_I [I 0]` over top-row blocks, the sums in the
 /// terms' order.
 #[inline(always)]
-fn lin_comb(nx: usize, dim: usize, dst: &mut [f64], terms: &[(f64, &[f64])], identity: f64) {
+fn lin_comb<T: Lane>(nx: usize, dim: usize, dst: &mut [T], terms: &[(f64, &[T])], identity: f64) {
     for (idx, o) in dst.iter_mut().enumerate() {
         let (i, j) = (idx / dim, idx % dim);
-        let mut s = if i == j && i < nx { identity } else { 0.0 };
+        let mut s = T::cst(if i == j && i < nx { identity } else { 0.0 });
         for (c, x) in terms {
-            s += c * x[idx];
+            s += x[idx].scale(*c);
         }
         *o = s;
     }
 }
 
-/// Squarings for the top rows `a` (nx×dim) of M: Al-Mohy and Higham's
-/// choice from `d6, d8, d10` and `ℓ`, capped by Higham 2005's from `||M||_1`.
-/// `a2, a4, a6` hold the unscaled powers; `spare` is scratch of nx×dim.
+/// Squarings for each lane of the top rows `a` (nx×dim) of M: Al-Mohy and
+/// Higham's choice from `d6, d8, d10` and `ℓ`, capped by Higham 2005's from
+/// `||M||_1`. `a4, a6` hold the unscaled powers; `spare` is scratch of
+/// nx×dim. Products are formed only when some lane needs them; each lane's
+/// decision reads only its own values.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn squarings(
+fn squarings<T: Lane>(
     nx: usize,
     dim: usize,
-    a: &[f64],
-    a4: &[f64],
-    a6: &[f64],
-    spare: &mut [f64],
-    row: &mut [f64],
-    next: &mut [f64],
-) -> i32 {
+    a: &[T],
+    a4: &[T],
+    a6: &[T],
+    spare: &mut [T],
+    row: &mut [T],
+    next: &mut [T],
+    s_out: &mut [i32; LANES],
+) {
+    let w = T::WIDTH;
     let norm = one_norm_top(dim, a);
-    if !(norm > THETA13_2005) {
-        // Higham 2005 needs no squaring, which caps the count at 0.
-        return 0;
+    // Lanes still deciding, and each lane's cap.
+    let mut open = 0u32;
+    let mut cap = [0i32; LANES];
+    for l in 0..w {
+        s_out[l] = 0;
+        let nl = norm.lane(l);
+        // Higham 2005 needs no squaring when ||M||_1 ≤ θ13: the cap is 0.
+        if nl > THETA13_2005 {
+            cap[l] = (nl / THETA13_2005).log2().ceil() as i32;
+            open |= 1 << l;
+        }
     }
-    let cap = (norm / THETA13_2005).log2().ceil() as i32;
+    if open == 0 {
+        return;
+    }
     let n6 = one_norm_top(dim, a6);
     mul_top(nx, dim, a4, a4, spare);
     let n8 = one_norm_top(dim, spare);
     // η3 = max(d6, d8) ≤ θ13, compared without the roots.
-    let mut s = if n6 <= THETA13_2009.powi(6) && n8 <= THETA13_2009.powi(8) {
-        0
-    } else {
-        let (d6, d8) = (n6.powf(1.0 / 6.0), n8.powf(1.0 / 8.0));
-        mul_top(nx, dim, a4, a6, spare);
-        let d10 = one_norm_top(dim, spare).powf(1.0 / 10.0);
-        let eta = d6.max(d8).min(d8.max(d10));
-        if eta > THETA13_2009 {
-            (eta / THETA13_2009).log2().ceil() as i32
-        } else {
-            0
+    let mut rooted = 0u32;
+    for l in 0..w {
+        if open >> l & 1 == 1
+            && !(n6.lane(l) <= THETA13_2009.powi(6) && n8.lane(l) <= THETA13_2009.powi(8))
+        {
+            rooted |= 1 << l;
         }
-    };
-    if s >= cap {
-        return cap;
+    }
+    if rooted != 0 {
+        mul_top(nx, dim, a4, a6, spare);
+        let n10 = one_norm_top(dim, spare);
+        for l in 0..w {
+            if rooted >> l & 1 == 1 {
+                let (d6, d8) = (n6.lane(l).powf(1.0 / 6.0), n8.lane(l).powf(1.0 / 8.0));
+                let d10 = n10.lane(l).powf(1.0 / 10.0);
+                let eta = d6.max(d8).min(d8.max(d10));
+                if eta > THETA13_2009 {
+                    s_out[l] = (eta / THETA13_2009).log2().ceil() as i32;
+                }
+            }
+        }
     }
     // ℓ(2^-s M, 13): extra squarings when M is far from normal, from
     // α = || |2^-s M|^27 ||_1 / (||2^-s M||_1 / |c27|). Since
     // || |M|^27 ||_1 ≤ ||A||_1^26 ||M||_1, ℓ = 0 without computing the
     // power when (2^-s ||A||_1)^26 ≤ u / |c27|.
-    let scale = 0.5f64.powi(s);
     let u = f64::EPSILON / 2.0;
-    let a_norm = (0..nx)
-        .map(|j| (0..nx).map(|i| a[i * dim + j].abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    if (a_norm * scale).powi(26) > u * ABS_C27_RECIP {
-        let abs27 = abs_power_norm(nx, dim, a, 27, row, next) * scale.powi(27);
-        let alpha = abs27 / (norm * scale * ABS_C27_RECIP);
-        if !alpha.is_finite() {
-            return cap;
+    let a_norm = largest((0..nx).map(|j| {
+        let mut s = T::zero();
+        for i in 0..nx {
+            s += a[i * dim + j].abs();
         }
-        if alpha > 0.0 {
-            let ell = ((alpha / u).log2() / 26.0).ceil();
-            if ell > 0.0 {
-                s = s.saturating_add(ell.min(1e6) as i32);
+        s
+    }));
+    let mut bounded = 0u32;
+    for l in 0..w {
+        if open >> l & 1 == 1 {
+            if s_out[l] >= cap[l] {
+                s_out[l] = cap[l];
+                open &= !(1 << l);
+            } else if (a_norm.lane(l) * 0.5f64.powi(s_out[l])).powi(26) > u * ABS_C27_RECIP {
+                bounded |= 1 << l;
             }
         }
     }
-    s.min(cap)
+    if bounded != 0 {
+        let abs27 = abs_power_norm(nx, dim, a, 27, row, next);
+        for l in 0..w {
+            if bounded >> l & 1 == 1 {
+                let scale = 0.5f64.powi(s_out[l]);
+                let alpha = abs27.lane(l) * scale.powi(27) / (norm.lane(l) * scale * ABS_C27_RECIP);
+                if !alpha.is_finite() {
+                    s_out[l] = cap[l];
+                    continue;
+                }
+                if alpha > 0.0 {
+                    let ell = ((alpha / u).log2() / 26.0).ceil();
+                    if ell > 0.0 {
+                        s_out[l] = s_out[l].saturating_add(ell.min(1e6) as i32);
+                    }
+                }
+            }
+        }
+    }
+    for l in 0..w {
+        s_out[l] = s_out[l].min(cap[l]);
+    }
 }
 
 /// Writes the top rows `[e^A, ∫_0^1 e^{As} ds N]` (nx×dim, row-major) of
@@ -275,8 +377,27 @@ fn squarings(
 pub fn expm_augmented(
     m_top: &[f64],
     out: &mut [f64],
-    ws: &mut AugmentedExpm,
+    ws: &mut AugmentedExpm<f64>,
 ) -> Result<(), ExpmError> {
+    let failed = dispatch(m_top, out, ws);
+    match failed.of(0) {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+/// [`expm_augmented`] of one matrix per lane: lane l of every entry is
+/// matrix l. Returns which lanes failed, and why; the others hold exactly
+/// what [`expm_augmented`] gives their matrix alone.
+pub fn expm_augmented_lanes(
+    m_top: &[Lanes<LANES>],
+    out: &mut [Lanes<LANES>],
+    ws: &mut AugmentedExpm<Lanes<LANES>>,
+) -> LaneFailures {
+    dispatch(m_top, out, ws)
+}
+
+fn dispatch<T: Lane>(m_top: &[T], out: &mut [T], ws: &mut AugmentedExpm<T>) -> LaneFailures {
     // The common shapes get their own copy with the sizes as constants,
     // which LLVM unrolls and vectorises, once per instruction set. No FMA
     // is enabled and nothing is reassociated, so every copy computes the
@@ -284,9 +405,9 @@ pub fn expm_augmented(
     macro_rules! shapes {
         ($f:ident) => {
             match (ws.nx, ws.dim) {
-                (4, 7) => $f::<4, 7>(m_top, out, ws),
-                (6, 10) => $f::<6, 10>(m_top, out, ws),
-                (12, 19) => $f::<12, 19>(m_top, out, ws),
+                (4, 7) => $f::<T, 4, 7>(m_top, out, ws),
+                (6, 10) => $f::<T, 6, 10>(m_top, out, ws),
+                (12, 19) => $f::<T, 12, 19>(m_top, out, ws),
                 (nx, dim) => sized(nx, dim, m_top, out, ws),
             }
         };
@@ -303,54 +424,59 @@ pub fn expm_augmented(
 }
 
 /// [`sized`] at compile-time sizes: planar 2R and 3R arms and 6-joint arms.
-fn fixed<const NX: usize, const DIM: usize>(
-    m_top: &[f64],
-    out: &mut [f64],
-    ws: &mut AugmentedExpm,
-) -> Result<(), ExpmError> {
+fn fixed<T: Lane, const NX: usize, const DIM: usize>(
+    m_top: &[T],
+    out: &mut [T],
+    ws: &mut AugmentedExpm<T>,
+) -> LaneFailures {
     sized(NX, DIM, m_top, out, ws)
 }
 
 /// [`fixed`] compiled for AVX2 (without FMA).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn fixed_avx2<const NX: usize, const DIM: usize>(
-    m_top: &[f64],
-    out: &mut [f64],
-    ws: &mut AugmentedExpm,
-) -> Result<(), ExpmError> {
+fn fixed_avx2<T: Lane, const NX: usize, const DIM: usize>(
+    m_top: &[T],
+    out: &mut [T],
+    ws: &mut AugmentedExpm<T>,
+) -> LaneFailures {
     sized(NX, DIM, m_top, out, ws)
 }
 
 /// [`fixed`] compiled for AVX-512 (F, DQ, VL; without FMA).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn fixed_avx512<const NX: usize, const DIM: usize>(
-    m_top: &[f64],
-    out: &mut [f64],
-    ws: &mut AugmentedExpm,
-) -> Result<(), ExpmError> {
+fn fixed_avx512<T: Lane, const NX: usize, const DIM: usize>(
+    m_top: &[T],
+    out: &mut [T],
+    ws: &mut AugmentedExpm<T>,
+) -> LaneFailures {
     sized(NX, DIM, m_top, out, ws)
 }
 
-/// [`expm_augmented`] for nx×dim top rows.
+/// The exponential for nx×dim top rows, every lane of `T`.
 #[inline(always)]
-fn sized(
+fn sized<T: Lane>(
     nx: usize,
     dim: usize,
-    m_top: &[f64],
-    out: &mut [f64],
-    ws: &mut AugmentedExpm,
-) -> Result<(), ExpmError> {
+    m_top: &[T],
+    out: &mut [T],
+    ws: &mut AugmentedExpm<T>,
+) -> LaneFailures {
     debug_assert!(m_top.len() == nx * dim && out.len() == nx * dim);
-    if m_top.iter().any(|v| !v.is_finite()) {
-        return Err(ExpmError::NonFinite);
+    let mut failed = LaneFailures::default();
+    for v in m_top {
+        failed.non_finite |= v.beyond(f64::MAX);
+    }
+    if failed.non_finite == (1u32 << T::WIDTH) - 1 {
+        return failed;
     }
     ws.a.copy_from_slice(m_top);
     mul_top(nx, dim, &ws.a, &ws.a, &mut ws.a2);
     mul_top(nx, dim, &ws.a2, &ws.a2, &mut ws.a4);
     mul_top(nx, dim, &ws.a4, &ws.a2, &mut ws.a6);
-    let s = squarings(
+    let mut s = [0i32; LANES];
+    squarings(
         nx,
         dim,
         &ws.a,
@@ -359,17 +485,19 @@ fn sized(
         &mut ws.t1,
         &mut ws.row,
         &mut ws.row_next,
+        &mut s,
     );
-    if s > 0 {
-        let scale = 0.5f64.powi(s);
-        for (a, m) in ws.a.iter_mut().zip(m_top) {
+    ws.squarings = s;
+    let most = s[..T::WIDTH].iter().copied().max().unwrap_or(0);
+    if most > 0 {
+        let scale = T::gather(|l| 0.5f64.powi(s[l]));
+        for (a, &m) in ws.a.iter_mut().zip(m_top) {
             *a = m * scale;
         }
         mul_top(nx, dim, &ws.a, &ws.a, &mut ws.a2);
         mul_top(nx, dim, &ws.a2, &ws.a2, &mut ws.a4);
         mul_top(nx, dim, &ws.a4, &ws.a2, &mut ws.a6);
     }
-    ws.squarings = s;
     let b = &B13;
     // U = A [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I].
     // The bracket W has lower rows [0, b1 I], so U's top rows are
@@ -384,16 +512,16 @@ fn sized(
     mul_top(nx, dim, &ws.a6, &ws.t1, &mut ws.t2);
     for (idx, w) in ws.t2.iter_mut().enumerate() {
         let (i, j) = (idx / dim, idx % dim);
-        let mut l = if i == j { b[1] } else { 0.0 };
-        l += b[7] * ws.a6[idx];
-        l += b[5] * ws.a4[idx];
-        l += b[3] * ws.a2[idx];
+        let mut l = T::cst(if i == j { b[1] } else { 0.0 });
+        l += ws.a6[idx].scale(b[7]);
+        l += ws.a4[idx].scale(b[5]);
+        l += ws.a2[idx].scale(b[3]);
         *w += l;
     }
     mul_top(nx, dim, &ws.a, &ws.t2, &mut ws.u);
     for i in 0..nx {
         for j in nx..dim {
-            ws.u[i * dim + j] += b[1] * ws.a[i * dim + j];
+            ws.u[i * dim + j] += ws.a[i * dim + j].scale(b[1]);
         }
     }
     // V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I
@@ -408,10 +536,10 @@ fn sized(
     mul_top(nx, dim, &ws.a6, &ws.t1, &mut ws.v);
     for (idx, v) in ws.v.iter_mut().enumerate() {
         let (i, j) = (idx / dim, idx % dim);
-        let mut l = if i == j { b[0] } else { 0.0 };
-        l += b[6] * ws.a6[idx];
-        l += b[4] * ws.a4[idx];
-        l += b[2] * ws.a2[idx];
+        let mut l = T::cst(if i == j { b[0] } else { 0.0 });
+        l += ws.a6[idx].scale(b[6]);
+        l += ws.a4[idx].scale(b[4]);
+        l += ws.a2[idx].scale(b[2]);
         *v += l;
     }
     // (V - U) R = V + U. With R's lower rows [0, I]:
@@ -424,65 +552,84 @@ fn sized(
         }
         for j in nx..dim {
             let idx = i * dim + j;
-            out[idx] = 2.0 * ws.u[idx];
+            out[idx] = ws.u[idx].scale(2.0);
         }
     }
-    lu_in_place(nx, &mut ws.lu, &mut ws.pivots)?;
+    failed.singular = lu_in_place(nx, &mut ws.lu, &mut ws.pivots) & !failed.non_finite;
     lu_solve(nx, dim, &ws.lu, &ws.pivots, out);
-    // Squarings: [R11, R12] -> [R11 R11, R11 R12 + R12].
-    for _ in 0..s {
+    // Squarings: [R11, R12] -> [R11 R11, R11 R12 + R12], lane l s[l] times.
+    for round in 0..most {
         mul_top(nx, dim, out, out, &mut ws.t1);
         for i in 0..nx {
             for j in nx..dim {
                 ws.t1[i * dim + j] += out[i * dim + j];
             }
         }
-        out.copy_from_slice(&ws.t1);
-    }
-    Ok(())
-}
-
-/// LU with partial pivoting of the n×n row-major `a` in place (unit lower
-/// L below the diagonal, U on and above); `pivots[k]` is the row swapped
-/// into row k. The pivot is the first entry of largest magnitude.
-#[inline(always)]
-fn lu_in_place(n: usize, a: &mut [f64], pivots: &mut [usize]) -> Result<(), ExpmError> {
-    for k in 0..n {
-        let mut p = k;
-        for i in k + 1..n {
-            if a[i * n + k].abs() > a[p * n + k].abs() {
-                p = i;
+        if s[..T::WIDTH].iter().all(|&sl| sl > round) {
+            out.copy_from_slice(&ws.t1);
+        } else {
+            for (o, t) in out.iter_mut().zip(&ws.t1) {
+                for l in 0..T::WIDTH {
+                    if s[l] > round {
+                        o.set_lane(l, t.lane(l));
+                    }
+                }
             }
         }
-        pivots[k] = p;
-        if p != k {
-            for j in 0..n {
-                a.swap(k * n + j, p * n + j);
+    }
+    failed
+}
+
+/// LU with partial pivoting of the n×n row-major `a` in place, per lane
+/// (unit lower L below the diagonal, U on and above); lane l's pivot for
+/// row k, the row swapped into it, goes to `pivots[k * LANES + l]`. The
+/// pivot is the first entry of largest magnitude. Returns the lanes with a
+/// zero or non-finite pivot (singular; their factors are meaningless).
+#[inline(always)]
+fn lu_in_place<T: Lane>(n: usize, a: &mut [T], pivots: &mut [usize]) -> u32 {
+    let mut singular = 0u32;
+    for k in 0..n {
+        for l in 0..T::WIDTH {
+            let mut p = k;
+            for i in k + 1..n {
+                if a[i * n + k].lane(l).abs() > a[p * n + k].lane(l).abs() {
+                    p = i;
+                }
+            }
+            pivots[k * LANES + l] = p;
+            if p != k {
+                for j in 0..n {
+                    let (x, y) = (a[k * n + j].lane(l), a[p * n + j].lane(l));
+                    a[k * n + j].set_lane(l, y);
+                    a[p * n + j].set_lane(l, x);
+                }
             }
         }
         let d = a[k * n + k];
-        if d == 0.0 || !d.is_finite() {
-            return Err(ExpmError::SingularDenominator);
-        }
+        singular |= d.not_positive_finite() & (d.scale(-1.0)).not_positive_finite();
         for i in k + 1..n {
             let l = a[i * n + k] / d;
             a[i * n + k] = l;
             for j in k + 1..n {
-                a[i * n + j] -= l * a[k * n + j];
+                a[i * n + j] = a[i * n + j] - l * a[k * n + j];
             }
         }
     }
-    Ok(())
+    singular
 }
 
-/// Solves `(L U) X = P B` in place for the n×cols row-major `b`.
+/// Solves `(L U) X = P B` in place for the n×cols row-major `b`, per lane.
 #[inline(always)]
-fn lu_solve(n: usize, cols: usize, lu: &[f64], pivots: &[usize], b: &mut [f64]) {
+fn lu_solve<T: Lane>(n: usize, cols: usize, lu: &[T], pivots: &[usize], b: &mut [T]) {
     for k in 0..n {
-        let p = pivots[k];
-        if p != k {
-            for j in 0..cols {
-                b.swap(k * cols + j, p * cols + j);
+        for l in 0..T::WIDTH {
+            let p = pivots[k * LANES + l];
+            if p != k {
+                for j in 0..cols {
+                    let (x, y) = (b[k * cols + j].lane(l), b[p * cols + j].lane(l));
+                    b[k * cols + j].set_lane(l, y);
+                    b[p * cols + j].set_lane(l, x);
+                }
             }
         }
     }
@@ -490,7 +637,7 @@ fn lu_solve(n: usize, cols: usize, lu: &[f64], pivots: &[usize], b: &mut [f64]) 
         for k in 0..i {
             let l = lu[i * n + k];
             for j in 0..cols {
-                b[i * cols + j] -= l * b[k * cols + j];
+                b[i * cols + j] = b[i * cols + j] - l * b[k * cols + j];
             }
         }
     }
@@ -498,12 +645,12 @@ fn lu_solve(n: usize, cols: usize, lu: &[f64], pivots: &[usize], b: &mut [f64]) 
         for k in i + 1..n {
             let u = lu[i * n + k];
             for j in 0..cols {
-                b[i * cols + j] -= u * b[k * cols + j];
+                b[i * cols + j] = b[i * cols + j] - u * b[k * cols + j];
             }
         }
         let d = lu[i * n + i];
         for j in 0..cols {
-            b[i * cols + j] /= d;
+            b[i * cols + j] = b[i * cols + j] / d;
         }
     }
 }

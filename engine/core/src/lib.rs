@@ -57,7 +57,7 @@ pub use eigen::{
     eigenvalues_in_place, largest_eigenvalue, EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
 };
 pub use expm::{expm, ExpmError, ExpmWorkspace};
-pub use expm_augmented::{expm_augmented, AugmentedExpm};
+pub use expm_augmented::{expm_augmented, expm_augmented_lanes, AugmentedExpm, LaneFailures};
 pub use integrate::{Derivative, Rk4};
 pub use lanes::{Isa, Lane, Lanes, LANES};
 pub use linearise::{linearise, linearise_each_direction, AffineModel};
