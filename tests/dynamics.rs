@@ -227,6 +227,7 @@ fn puma560_gravity_at_zero_matches_the_published_values() {
 /// motors) at the fixed state of benches/pinocchio/puma560.cpp, as that
 /// program printed them (`bash benches/pinocchio/run.sh`).
 #[test]
+#[allow(clippy::excessive_precision)] // as Pinocchio printed them (%.17g)
 fn puma560_agrees_with_pinocchio() {
     let c = chain("puma560", Some(0.0));
     let q = [0.1, -0.4, 0.7, 0.3, -0.9, 1.2];
