@@ -7,6 +7,7 @@ use armsweep_core::{
     batchable, simulate, simulate_batch, simulate_lanes, BatchWorkspace, CaseModel, CaseOutcome,
     DesignWorkspace, Isa, Lanes, Schedule, ScheduleCache, Workspace, LANES,
 };
+use armsweep_core::{design, design_batch, DesignBatchWorkspace};
 use armsweep_study::params::{parse_assignment, resolve, Settings};
 
 fn case(sets: &[String]) -> CaseModel {
@@ -238,6 +239,98 @@ fn lanes_with_their_own_controllers_are_bit_identical_to_alone() {
             })
             .collect();
         check_cases(&[robot, extra], cases, false);
+    }
+}
+
+#[test]
+fn designs_in_lanes_are_bit_identical_to_designs_alone() {
+    // Eleven designs of one period count with their own periods (so their
+    // own squarings), gear ratios, weights, prediction methods and
+    // trajectories; one lane fails (no weights at all) and the others go on.
+    for (robot, kgs) in [
+        (
+            "planar2r",
+            [
+                10.0, 20.0, 30.0, 40.0, 60.0, 15.0, 25.0, 35.0, 45.0, 50.0, 70.0,
+            ],
+        ),
+        (
+            "planar3r",
+            [
+                10.0, 20.0, 30.0, 40.0, 60.0, 15.0, 25.0, 35.0, 45.0, 50.0, 70.0,
+            ],
+        ),
+        (
+            "puma560",
+            [
+                40.0, 60.0, 80.0, 100.0, 120.0, 50.0, 70.0, 90.0, 110.0, 65.0, 75.0,
+            ],
+        ),
+    ] {
+        let cases: Vec<CaseModel> = (0..11)
+            .map(|i| {
+                let period = [
+                    0.05, 0.02, 0.01, 0.1, 0.04, 0.025, 0.2, 0.05, 0.03, 0.08, 0.06,
+                ][i];
+                let mut sets = vec![
+                    format!("robot={robot}"),
+                    format!("motor.gear_ratio={}", kgs[i]),
+                    format!("control.period={period}"),
+                    format!("duration={}", 40.0 * period),
+                    format!("control.q1_velocity={}", 0.5 + 0.1 * i as f64),
+                ];
+                if i % 3 == 1 {
+                    sets.push("control.prediction_method=linear".into());
+                }
+                if i == 4 {
+                    sets.extend(
+                        [
+                            "control.q1_position=0",
+                            "control.q1_velocity=0",
+                            "control.q2=0",
+                        ]
+                        .map(String::from),
+                    );
+                }
+                if i == 7 && robot != "puma560" {
+                    sets.extend(
+                        ["trajectory.kind=joint", "trajectory.move_time=1"].map(String::from),
+                    );
+                }
+                case(&sets)
+            })
+            .collect();
+        let n = cases[0].dof();
+        let print = |r: &Option<String>, s: &Schedule| format!("{r:?} {s:?}");
+        let alone: Vec<String> = cases
+            .iter()
+            .map(|c| {
+                let mut s = Schedule::for_case(c);
+                let r = design(c, &mut DesignWorkspace::new(n), &mut s).err();
+                print(&r.map(|e| e.to_string()), &s)
+            })
+            .collect();
+        assert!(
+            alone[4].starts_with("Some(\"Γ'Q1Γ"),
+            "{robot}: lane 4 fails alone"
+        );
+        let mut ws = DesignBatchWorkspace::new(n);
+        for width in [LANES, 3] {
+            for (b, chunk) in cases.chunks(width).enumerate() {
+                let refs: Vec<&CaseModel> = chunk.iter().collect();
+                let mut out: Vec<Schedule> = refs.iter().map(|c| Schedule::for_case(c)).collect();
+                let mut errors = vec![None; refs.len()];
+                design_batch(&refs, &mut ws, &mut out, &mut errors);
+                for (l, (s, e)) in out.iter().zip(&errors).enumerate() {
+                    let r = e.as_ref().map(|e| e.to_string());
+                    assert!(
+                        print(&r, s) == alone[b * width + l],
+                        "{robot}, width {width}: case {} differs in a batch",
+                        b * width + l
+                    );
+                }
+            }
+        }
     }
 }
 

@@ -1,30 +1,43 @@
 //! The per-period and per-step loops allocate nothing: a counting global
-//! allocator shows that designing a schedule allocates nothing (after faer's
-//! one-time per-thread set-up) and that
-//! a simulation's allocations (its result vectors) do not grow with the
-//! number of control periods.
+//! allocator shows that designing a schedule, alone or eight in lanes,
+//! allocates nothing and that a simulation's allocations (its result
+//! vectors) do not grow with the number of control periods.
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
-use armsweep_core::{design, DesignWorkspace, Schedule};
+use armsweep_core::{design, design_batch, DesignBatchWorkspace, DesignWorkspace, Schedule};
 use armsweep_core::{simulate, Workspace};
 use armsweep_study::params::{parse_assignment, resolve, Settings};
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    /// Allocations by this thread (tests run on threads of their own, and
+    /// the harness allocates on its own while they run).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+fn counted() {
+    // `try_with`: nothing to count while the thread is being torn down.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        counted();
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         System.dealloc(ptr, layout)
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        counted();
         System.realloc(ptr, layout, size)
     }
 }
@@ -44,13 +57,11 @@ fn count(sets: &[&str]) -> (usize, usize) {
     let mut schedule = Schedule::for_case(&case);
     let mut dws = DesignWorkspace::new(n);
     let mut ws = Workspace::new(n);
-    // Warm-up: faer's matrix kernels set up a per-thread buffer once, on first use.
+    let before = allocations();
     design(&case, &mut dws, &mut schedule).unwrap();
-    let before = ALLOCATIONS.load(Ordering::Relaxed);
-    design(&case, &mut dws, &mut schedule).unwrap();
-    let designed = ALLOCATIONS.load(Ordering::Relaxed);
+    let designed = allocations();
     let outcome = simulate(&case, &schedule, &mut ws, None);
-    let simulated = ALLOCATIONS.load(Ordering::Relaxed);
+    let simulated = allocations();
     assert_eq!(
         outcome.status,
         armsweep_core::Status::Ok,
@@ -62,6 +73,10 @@ fn count(sets: &[&str]) -> (usize, usize) {
 
 #[test]
 fn loops_do_not_allocate() {
+    // The counter sees this thread's allocations.
+    let before = allocations();
+    let probe = std::hint::black_box(vec![1u8; 10]);
+    assert_eq!(allocations(), before + 1, "{probe:?}");
     for extra in [
         &[][..],
         &["actuator=ideal"],
@@ -95,5 +110,35 @@ fn loops_do_not_allocate() {
             s_long <= 8,
             "{extra:?}: {s_long} allocations for the result vectors"
         );
+    }
+}
+
+#[test]
+fn designs_in_lanes_do_not_allocate() {
+    for robot in ["planar2r", "planar3r", "puma560"] {
+        let cases: Vec<_> = (0..8)
+            .map(|i| {
+                let mut settings = Settings::new();
+                for s in [
+                    format!("robot={robot}"),
+                    format!("motor.gear_ratio={}", 20 + 10 * i),
+                    format!("control.period={}", [0.05, 0.02][i % 2]),
+                    format!("duration={}", 30.0 * [0.05, 0.02][i % 2]),
+                ] {
+                    let (spec, v) = parse_assignment(&s).unwrap();
+                    settings.insert(spec.name, v);
+                }
+                resolve(&settings).unwrap().case
+            })
+            .collect();
+        let refs: Vec<_> = cases.iter().collect();
+        let mut out: Vec<Schedule> = cases.iter().map(Schedule::for_case).collect();
+        let mut errors = vec![None; 8];
+        let mut ws = DesignBatchWorkspace::new(cases[0].dof());
+        let before = allocations();
+        design_batch(&refs, &mut ws, &mut out, &mut errors);
+        let after = allocations();
+        assert!(errors.iter().all(Option::is_none), "{robot}: {errors:?}");
+        assert_eq!(after - before, 0, "{robot}: designing in lanes allocated");
     }
 }

@@ -46,6 +46,11 @@ impl Discretiser {
         self.exponential[i * self.dim + self.nx + j]
     }
 
+    /// The exponential's top rows `[Φ, Γ, d]` (nx×(nx+nu+1), row-major).
+    pub fn top_rows(&self) -> &[f64] {
+        &self.exponential
+    }
+
     /// d(i).
     #[inline]
     pub fn d(&self, i: usize) -> f64 {
@@ -61,18 +66,32 @@ impl Discretiser {
         w: &[f64],
         period: f64,
     ) -> Result<(), ExpmError> {
-        let (nx, nu, dim) = (self.nx, self.nu, self.dim);
-        for i in 0..nx {
-            let row = &mut self.augmented[i * dim..(i + 1) * dim];
-            for j in 0..nx {
-                row[j] = a[i * nx + j] * period;
-            }
-            for j in 0..nu {
-                row[nx + j] = b[i * nu + j] * period;
-            }
-            row[nx + nu] = w[i] * period;
-        }
+        augmented_top(self.nx, self.nu, a, b, w, period, &mut self.augmented);
         expm_augmented(&self.augmented, &mut self.exponential, &mut self.expm)
+    }
+}
+
+/// The augmented matrix's top rows `[A, B, w] T` (nx×(nx+nu+1),
+/// row-major) from row-major `a` (nx×nx), `b` (nx×nu), `w` (nx).
+pub fn augmented_top(
+    nx: usize,
+    nu: usize,
+    a: &[f64],
+    b: &[f64],
+    w: &[f64],
+    period: f64,
+    top: &mut [f64],
+) {
+    let dim = nx + nu + 1;
+    for i in 0..nx {
+        let row = &mut top[i * dim..(i + 1) * dim];
+        for j in 0..nx {
+            row[j] = a[i * nx + j] * period;
+        }
+        for j in 0..nu {
+            row[nx + j] = b[i * nu + j] * period;
+        }
+        row[nx + nu] = w[i] * period;
     }
 }
 

@@ -64,7 +64,8 @@ pub use linearise::{linearise, linearise_each_direction, AffineModel};
 pub use metrics::{CaseOutcome, ErrorAccumulator, Status};
 pub use model::{Actuation, DynModel, SingularMass};
 pub use schedule::{
-    design, desired_state, rk4_growth, weights, DesignError, DesignWorkspace, Schedule,
+    design, design_batch, desired_state, rk4_growth, weights, DesignBatchWorkspace, DesignError,
+    DesignWorkspace, Schedule,
 };
 pub use schedule_cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
 pub use simulate::{

@@ -15,10 +15,12 @@
 //! share one schedule.
 
 use crate::case::{CaseModel, ControlSettings};
-use crate::discretise::Discretiser;
+use crate::discretise::{augmented_top, Discretiser};
 use crate::dynamics::MAX_DOF;
 use crate::eigen::{largest_eigenvalue, EigenWorkspace};
+use crate::expm_augmented::{expm_augmented_lanes, AugmentedExpm};
 use crate::lanes::Lane;
+use crate::lanes::{Lanes, LANES};
 use crate::linearise::{linearise, AffineModel};
 use crate::model::DynModel;
 use crate::small_linalg::{cholesky_in_place, cholesky_solve};
@@ -272,89 +274,230 @@ pub fn design(
     ws: &mut DesignWorkspace,
     out: &mut Schedule,
 ) -> Result<(), DesignError> {
-    let model = &case.controller;
-    let n = model.dof();
-    debug_assert_eq!(ws.n, n);
-    let nx = 2 * n;
-    let control = &case.control;
-    let t_period = control.period;
-    let (q1_pos, q1_vel) = weights(model, control);
-    let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
-    let (mut x_next, mut acc_next) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
+    debug_assert_eq!(ws.n, case.dof());
     for i in 0..out.periods {
         // k: the case's period index; i: where the window stores it.
         let k = out.first + i;
-        let t = k as f64 * t_period;
-        desired_state(model, &case.trajectory, t, &mut x0[..nx], &mut acc0[..n]);
-        linearise(model, &x0[..nx], &acc0[..n], &mut ws.affine)
-            .map_err(|_| DesignError::SingularMass { t })?;
-        if k == 0 {
-            out.u0_at_start.copy_from_slice(&ws.affine.u0);
-        }
+        let t = k as f64 * case.control.period;
+        linearise_period(case, t, &mut ws.affine, &mut ws.eigen, out, i)?;
         let aff = &ws.affine;
-        out.fastest_mode[i] =
-            largest_eigenvalue(nx, &aff.a, &mut ws.eigen).unwrap_or((f64::NAN, f64::NAN));
         ws.discretiser
-            .discretise(&aff.a, &aff.b, &aff.w, t_period)
+            .discretise(&aff.a, &aff.b, &aff.w, case.control.period)
             .map_err(|_| DesignError::Expm { t })?;
-        let z = &ws.discretiser;
-        // G = Γᵀ Q1 Γ + Q2 (n×n), H = Γᵀ Q1 (n×2n)
-        let mut g = [0.0; MAX_DOF * MAX_DOF];
-        let mut h = [0.0; MAX_DOF * 2 * MAX_DOF];
-        for i in 0..n {
-            for r in 0..nx {
-                let q = if r < n { q1_pos[r] } else { q1_vel[r - n] };
-                h[i * nx + r] = z.gamma(r, i) * q;
+        store_law(case, t, ws.discretiser.top_rows(), out, i)?;
+    }
+    Ok(())
+}
+
+/// Buffers for [`design_batch`]: one design per lane.
+pub struct DesignBatchWorkspace {
+    n: usize,
+    affine: AffineModel,
+    eigen: EigenWorkspace,
+    /// One lane's top rows `[A, B, w] T` or `[Φ, Γ, d]` (nx×dim).
+    top: Vec<f64>,
+    input: Vec<Lanes<LANES>>,
+    output: Vec<Lanes<LANES>>,
+    expm: AugmentedExpm<Lanes<LANES>>,
+}
+
+impl DesignBatchWorkspace {
+    pub fn new(n: usize) -> Self {
+        let nx = 2 * n;
+        let dim = nx + n + 1;
+        DesignBatchWorkspace {
+            n,
+            affine: AffineModel::zeros(n),
+            eigen: EigenWorkspace::new(nx),
+            top: vec![0.0; nx * dim],
+            input: vec![Lanes::default(); nx * dim],
+            output: vec![Lanes::default(); nx * dim],
+            expm: AugmentedExpm::new(nx, n + 1),
+        }
+    }
+}
+
+/// Designs up to [`LANES`] schedules at once, the matrix exponentials of a
+/// period side by side in lanes ([`expm_augmented_lanes`]); linearisation and
+/// the gain stay per case. `cases` must share their joint count, and
+/// `out[l]` (sized for `cases[l]`) their first period and period count;
+/// periods, weights, models and trajectories may differ. Each schedule, and
+/// each failure, is bit for bit what [`design`] gives the case alone; a
+/// failing lane stops there and the others go on. Allocates nothing.
+pub fn design_batch(
+    cases: &[&CaseModel],
+    ws: &mut DesignBatchWorkspace,
+    out: &mut [Schedule],
+    errors: &mut [Option<DesignError>],
+) {
+    let lanes = cases.len();
+    assert!(lanes <= LANES && out.len() == lanes && errors.len() == lanes);
+    let n = ws.n;
+    let (nx, nu) = (2 * n, n);
+    let (first, periods) = (out[0].first, out[0].periods);
+    for (c, s) in cases.iter().zip(out.iter()) {
+        assert!(c.dof() == n && s.first == first && s.periods == periods);
+    }
+    errors.iter_mut().for_each(|e| *e = None);
+    let mut active: u32 = (1 << lanes) - 1;
+    for i in 0..periods {
+        let k = first + i;
+        for l in 0..LANES {
+            let case = cases.get(l);
+            let mut live = false;
+            if let (Some(case), true) = (case, active >> l & 1 == 1) {
+                let t = k as f64 * case.control.period;
+                match linearise_period(case, t, &mut ws.affine, &mut ws.eigen, &mut out[l], i) {
+                    Ok(()) => {
+                        let aff = &ws.affine;
+                        augmented_top(
+                            nx,
+                            nu,
+                            &aff.a,
+                            &aff.b,
+                            &aff.w,
+                            case.control.period,
+                            &mut ws.top,
+                        );
+                        live = true;
+                    }
+                    Err(e) => {
+                        errors[l] = Some(e);
+                        active &= !(1 << l);
+                    }
+                }
+            }
+            // Idle lanes exponentiate zero (the identity; it cannot fail).
+            for (v, &x) in ws.input.iter_mut().zip(&ws.top) {
+                v.0[l] = if live { x } else { 0.0 };
             }
         }
-        for i in 0..n {
-            for j in 0..n {
-                g[i * n + j] = (0..nx).map(|r| h[i * nx + r] * z.gamma(r, j)).sum::<f64>();
-            }
-            g[i * n + i] += control.q2[i];
+        if active == 0 {
+            return;
         }
-        cholesky_in_place(n, &mut g[..n * n]).map_err(|_| DesignError::SingularGain { t })?;
-        // K = -G^-1 H, column by column of H.
-        let mut gain = [0.0; MAX_DOF * 2 * MAX_DOF];
-        let mut col = [0.0; MAX_DOF];
+        let failed = expm_augmented_lanes(&ws.input, &mut ws.output, &mut ws.expm);
+        for l in 0..lanes {
+            if active >> l & 1 == 0 {
+                continue;
+            }
+            let case = cases[l];
+            let t = k as f64 * case.control.period;
+            if failed.of(l).is_some() {
+                errors[l] = Some(DesignError::Expm { t });
+                active &= !(1 << l);
+                continue;
+            }
+            for (x, v) in ws.top.iter_mut().zip(&ws.output) {
+                *x = v.0[l];
+            }
+            if let Err(e) = store_law(case, t, &ws.top, &mut out[l], i) {
+                errors[l] = Some(e);
+                active &= !(1 << l);
+            }
+        }
+    }
+}
+
+/// Period `i` (at time `t`) of `out`: linearises the controller at the
+/// desired state into `affine`, keeps `u0` at t = 0 and the fastest mode.
+fn linearise_period(
+    case: &CaseModel,
+    t: f64,
+    affine: &mut AffineModel,
+    eigen: &mut EigenWorkspace,
+    out: &mut Schedule,
+    i: usize,
+) -> Result<(), DesignError> {
+    let model = &case.controller;
+    let n = model.dof();
+    let nx = 2 * n;
+    let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
+    desired_state(model, &case.trajectory, t, &mut x0[..nx], &mut acc0[..n]);
+    linearise(model, &x0[..nx], &acc0[..n], affine).map_err(|_| DesignError::SingularMass { t })?;
+    if out.first + i == 0 {
+        out.u0_at_start.copy_from_slice(&affine.u0);
+    }
+    out.fastest_mode[i] = largest_eigenvalue(nx, &affine.a, eigen).unwrap_or((f64::NAN, f64::NAN));
+    Ok(())
+}
+
+/// Period `i` (at time `t`) of `out` from the exponential's top rows
+/// `top = [Φ, Γ, d]` (nx×(nx+n+1), row-major): the gain
+/// `K = -(Γᵀ Q1 Γ + Q2)^-1 Γᵀ Q1`, feedback `K Φ`, feedforward
+/// `K (d - X_d(t + T))`, and Φ, Γ, d themselves for the linear prediction.
+fn store_law(
+    case: &CaseModel,
+    t: f64,
+    top: &[f64],
+    out: &mut Schedule,
+    i: usize,
+) -> Result<(), DesignError> {
+    let model = &case.controller;
+    let n = model.dof();
+    let nx = 2 * n;
+    let dim = nx + n + 1;
+    let control = &case.control;
+    let phi = |r: usize, c: usize| top[r * dim + c];
+    let gamma = |r: usize, c: usize| top[r * dim + nx + c];
+    let d = |r: usize| top[r * dim + nx + n];
+    let (q1_pos, q1_vel) = weights(model, control);
+    // G = Γᵀ Q1 Γ + Q2 (n×n), H = Γᵀ Q1 (n×2n)
+    let mut g = [0.0; MAX_DOF * MAX_DOF];
+    let mut h = [0.0; MAX_DOF * 2 * MAX_DOF];
+    for i in 0..n {
         for r in 0..nx {
-            for i in 0..n {
-                col[i] = -h[i * nx + r];
-            }
-            cholesky_solve(n, &g[..n * n], &mut col[..n]);
-            for i in 0..n {
-                gain[i * nx + r] = col[i];
-            }
+            let q = if r < n { q1_pos[r] } else { q1_vel[r - n] };
+            h[i * nx + r] = gamma(r, i) * q;
         }
-        // Feedback K Φ and feedforward K (d - X_d(k+1)).
-        desired_state(
-            model,
-            &case.trajectory,
-            t + t_period,
-            &mut x_next[..nx],
-            &mut acc_next[..n],
-        );
-        let fb = &mut out.feedback[i * n * nx..(i + 1) * n * nx];
-        let ff = &mut out.feedforward[i * n..(i + 1) * n];
+    }
+    for i in 0..n {
+        for j in 0..n {
+            g[i * n + j] = (0..nx).map(|r| h[i * nx + r] * gamma(r, j)).sum::<f64>();
+        }
+        g[i * n + i] += control.q2[i];
+    }
+    cholesky_in_place(n, &mut g[..n * n]).map_err(|_| DesignError::SingularGain { t })?;
+    // K = -G^-1 H, column by column of H.
+    let mut gain = [0.0; MAX_DOF * 2 * MAX_DOF];
+    let mut col = [0.0; MAX_DOF];
+    for r in 0..nx {
         for i in 0..n {
-            let krow = &gain[i * nx..(i + 1) * nx];
-            for j in 0..nx {
-                fb[i * nx + j] = (0..nx).map(|r| krow[r] * z.phi(r, j)).sum::<f64>();
-            }
-            ff[i] = (0..nx).map(|r| krow[r] * (z.d(r) - x_next[r])).sum::<f64>();
+            col[i] = -h[i * nx + r];
         }
-        if out.keeps_discretisation() {
-            let per_period = nx * nx + nx * n + nx;
-            let block = &mut out.discrete[i * per_period..(i + 1) * per_period];
-            for r in 0..nx {
-                for c in 0..nx {
-                    block[r * nx + c] = z.phi(r, c);
-                }
-                for c in 0..n {
-                    block[nx * nx + r * n + c] = z.gamma(r, c);
-                }
-                block[nx * nx + nx * n + r] = z.d(r);
+        cholesky_solve(n, &g[..n * n], &mut col[..n]);
+        for i in 0..n {
+            gain[i * nx + r] = col[i];
+        }
+    }
+    // Feedback K Φ and feedforward K (d - X_d(k+1)).
+    let (mut x_next, mut acc_next) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
+    desired_state(
+        model,
+        &case.trajectory,
+        t + control.period,
+        &mut x_next[..nx],
+        &mut acc_next[..n],
+    );
+    let fb = &mut out.feedback[i * n * nx..(i + 1) * n * nx];
+    let ff = &mut out.feedforward[i * n..(i + 1) * n];
+    for i in 0..n {
+        let krow = &gain[i * nx..(i + 1) * nx];
+        for j in 0..nx {
+            fb[i * nx + j] = (0..nx).map(|r| krow[r] * phi(r, j)).sum::<f64>();
+        }
+        ff[i] = (0..nx).map(|r| krow[r] * (d(r) - x_next[r])).sum::<f64>();
+    }
+    if out.keeps_discretisation() {
+        let per_period = nx * nx + nx * n + nx;
+        let block = &mut out.discrete[i * per_period..(i + 1) * per_period];
+        for r in 0..nx {
+            for c in 0..nx {
+                block[r * nx + c] = phi(r, c);
             }
+            for c in 0..n {
+                block[nx * nx + r * n + c] = gamma(r, c);
+            }
+            block[nx * nx + nx * n + r] = d(r);
         }
     }
     Ok(())

@@ -16,8 +16,11 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use crate::case::CaseModel;
+use crate::lanes::LANES;
 use crate::model::Actuation;
-use crate::schedule::{design, DesignError, DesignWorkspace, Schedule};
+use crate::schedule::{
+    design, design_batch, DesignBatchWorkspace, DesignError, DesignWorkspace, Schedule,
+};
 
 /// The exact inputs of a design, as bits.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
@@ -116,6 +119,85 @@ impl ScheduleCache {
         }
         let mut schedule = Schedule::for_case(case);
         design(case, ws, &mut schedule)?;
+        Ok(self.remember(key, schedule))
+    }
+
+    /// The schedules of `cases`, as [`get_or_design`](Self::get_or_design)
+    /// gives each, designing the missing ones [`LANES`] at a time
+    /// ([`design_batch`]) where they share a joint count and a period count.
+    /// Cases with the same key are designed once. `scalar` and `batch` must
+    /// be sized for the cases' joint count (they all share it).
+    pub fn get_or_design_many(
+        &self,
+        cases: &[&CaseModel],
+        scalar: &mut DesignWorkspace,
+        batch: &mut DesignBatchWorkspace,
+    ) -> Vec<Result<Arc<Schedule>, DesignError>> {
+        let keys: Vec<ScheduleKey> = cases.iter().map(|c| ScheduleKey::of(c)).collect();
+        let mut found: Vec<Option<Result<Arc<Schedule>, DesignError>>> = vec![None; cases.len()];
+        // The first case of each missing key, and where its key recurs.
+        let mut missing: Vec<usize> = Vec::new();
+        let mut first_of: HashMap<&ScheduleKey, usize> = HashMap::new();
+        {
+            let mut inner = self.inner.lock().unwrap();
+            for (i, key) in keys.iter().enumerate() {
+                if let Some(s) = inner.map.get(key).cloned() {
+                    inner.hits += 1;
+                    found[i] = Some(Ok(s));
+                } else if first_of.contains_key(key) {
+                    inner.hits += 1;
+                } else {
+                    inner.misses += 1;
+                    first_of.insert(key, i);
+                    missing.push(i);
+                }
+            }
+        }
+        // Batches of one joint count and one period count.
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        for &i in &missing {
+            let same =
+                |j: usize| cases[j].dof() == cases[i].dof() && cases[j].periods == cases[i].periods;
+            match groups.iter_mut().find(|g| same(g[0]) && g.len() < LANES) {
+                Some(g) => g.push(i),
+                None => groups.push(vec![i]),
+            }
+        }
+        for g in &groups {
+            let designed: Vec<(usize, Result<Schedule, DesignError>)> = if g.len() == 1 {
+                let mut s = Schedule::for_case(cases[g[0]]);
+                let r = design(cases[g[0]], scalar, &mut s).map(|()| s);
+                vec![(g[0], r)]
+            } else {
+                let lane_cases: Vec<&CaseModel> = g.iter().map(|&i| cases[i]).collect();
+                let mut out: Vec<Schedule> =
+                    lane_cases.iter().map(|c| Schedule::for_case(c)).collect();
+                let mut errors = vec![None; g.len()];
+                design_batch(&lane_cases, batch, &mut out, &mut errors);
+                g.iter()
+                    .zip(out)
+                    .zip(errors)
+                    .map(|((&i, s), e)| (i, e.map_or(Ok(s), Err)))
+                    .collect()
+            };
+            for (i, r) in designed {
+                found[i] = Some(r.map(|s| self.remember(keys[i].clone(), s)));
+            }
+        }
+        // Recurring keys take their first case's schedule (or failure).
+        for (i, key) in keys.iter().enumerate() {
+            if found[i].is_none() {
+                found[i] = found[first_of[key]].clone();
+            }
+        }
+        found
+            .into_iter()
+            .map(|f| f.expect("every case looked up or designed"))
+            .collect()
+    }
+
+    /// Keeps `schedule` under `key` within the budget.
+    fn remember(&self, key: ScheduleKey, schedule: Schedule) -> Arc<Schedule> {
         let schedule = Arc::new(schedule);
         let size = schedule.size_bytes();
         let mut inner = self.inner.lock().unwrap();
@@ -126,7 +208,7 @@ impl ScheduleCache {
         if size <= self.budget_bytes && inner.map.insert(key, schedule.clone()).is_none() {
             inner.bytes += size;
         }
-        Ok(schedule)
+        schedule
     }
 
     /// (hits, misses) so far.

@@ -17,7 +17,7 @@ use std::sync::Arc;
 
 use armsweep_core::{
     design_failure, simulate, simulate_batch, BatchWorkspace, CaseModel, CaseOutcome,
-    DesignWorkspace, Isa, Schedule, ScheduleCache, Status, Workspace, LANES,
+    DesignBatchWorkspace, DesignWorkspace, Isa, Schedule, ScheduleCache, Status, Workspace, LANES,
 };
 
 use crate::file::Study;
@@ -191,6 +191,7 @@ pub struct RunSummary {
 pub struct Workspaces {
     by_dof: HashMap<usize, (DesignWorkspace, Workspace)>,
     batches: HashMap<usize, BatchWorkspace>,
+    design_batches: HashMap<usize, DesignBatchWorkspace>,
 }
 
 /// Cases resolved and simulated together by [`run`]: batches form among them.
@@ -207,31 +208,58 @@ pub fn execute_many(
     cache: &ScheduleCache,
 ) -> Vec<CaseOutcome> {
     let mut out: Vec<Option<CaseOutcome>> = vec![None; cases.len()];
-    // Groups by loop shape (`armsweep_core::batchable`); each case keeps its schedule.
+    // Schedules, designed LANES at a time per joint count where missing.
     let mut schedules: Vec<Option<Arc<Schedule>>> = vec![None; cases.len()];
-    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut by_dof: Vec<(usize, Vec<usize>)> = Vec::new();
     for (i, case) in cases.iter().enumerate() {
         if case.periods > armsweep_core::LONG_CASE_PERIODS {
             out[i] = Some(execute(case, ws, cache));
             continue;
         }
-        let n = case.dof();
+        match by_dof.iter_mut().find(|(n, _)| *n == case.dof()) {
+            Some((_, members)) => members.push(i),
+            None => by_dof.push((case.dof(), vec![i])),
+        }
+    }
+    for (n, members) in &by_dof {
+        let n = *n;
         let dws = &mut ws
             .by_dof
             .entry(n)
             .or_insert_with(|| (DesignWorkspace::new(n), Workspace::new(n)))
             .0;
-        let schedule = match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            cache.get_or_design(case, dws)
+        let bws = ws
+            .design_batches
+            .entry(n)
+            .or_insert_with(|| DesignBatchWorkspace::new(n));
+        let refs: Vec<&CaseModel> = members.iter().map(|&i| cases[i]).collect();
+        match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            cache.get_or_design_many(&refs, dws, bws)
         })) {
-            Ok(Ok(s)) => s,
-            // Failed designs and panics: the scalar path says what happened.
-            _ => {
-                out[i] = Some(execute(case, ws, cache));
-                continue;
+            Ok(found) => {
+                for (&i, r) in members.iter().zip(found) {
+                    if let Ok(s) = r {
+                        schedules[i] = Some(s);
+                    }
+                }
             }
-        };
-        schedules[i] = Some(schedule);
+            Err(_) => {
+                ws.by_dof.remove(&n);
+                ws.design_batches.remove(&n);
+            }
+        }
+    }
+    // Groups by loop shape (`armsweep_core::batchable`); each case keeps its schedule.
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, case) in cases.iter().enumerate() {
+        if out[i].is_some() {
+            continue;
+        }
+        if schedules[i].is_none() {
+            // Failed designs and panics: the scalar path says what happened.
+            out[i] = Some(execute(case, ws, cache));
+            continue;
+        }
         match groups
             .iter_mut()
             .find(|members| armsweep_core::batchable(cases[members[0]], case))
