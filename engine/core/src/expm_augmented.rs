@@ -77,8 +77,8 @@ pub struct AugmentedExpm<T: Lane = f64> {
     v: Vec<T>,
     /// The nx×nx LU factors of the denominator's top-left block.
     lu: Vec<T>,
-    /// Row swapped into row k, for lane l at `k * LANES + l`.
-    pivots: Vec<usize>,
+    /// The row swaps of the LU, as lane masks (see `lu_in_place`).
+    pivots: Vec<u32>,
     /// Two row vectors of length dim for `|| |M|^27 ||_1`.
     row: Vec<T>,
     row_next: Vec<T>,
@@ -114,7 +114,7 @@ impl<T: Lane> AugmentedExpm<T> {
             u: top(),
             v: top(),
             lu: vec![T::zero(); nx * nx],
-            pivots: vec![0; nx * LANES],
+            pivots: vec![0; nx * nx],
             row: vec![T::zero(); dim],
             row_next: vec![T::zero(); dim],
             squarings: [0; LANES],
@@ -568,12 +568,12 @@ fn sized<T: Lane>(
         if s[..T::WIDTH].iter().all(|&sl| sl > round) {
             out.copy_from_slice(&ws.t1);
         } else {
-            for (o, t) in out.iter_mut().zip(&ws.t1) {
-                for l in 0..T::WIDTH {
-                    if s[l] > round {
-                        o.set_lane(l, t.lane(l));
-                    }
-                }
+            let mut m = 0u32;
+            for (l, &sl) in s.iter().enumerate().take(T::WIDTH) {
+                m |= u32::from(sl > round) << l;
+            }
+            for (o, &t) in out.iter_mut().zip(&ws.t1) {
+                *o = T::select(m, t, *o);
             }
         }
     }
@@ -581,27 +581,39 @@ fn sized<T: Lane>(
 }
 
 /// LU with partial pivoting of the n×n row-major `a` in place, per lane
-/// (unit lower L below the diagonal, U on and above); lane l's pivot for
-/// row k, the row swapped into it, goes to `pivots[k * LANES + l]`. The
-/// pivot is the first entry of largest magnitude. Returns the lanes with a
-/// zero or non-finite pivot (singular; their factors are meaningless).
+/// (unit lower L below the diagonal, U on and above); `swaps[k]` holds, for
+/// each row i > k, the lanes whose pivot for column k is row i (swapped into
+/// row k) at `swaps[k * n + i]`. The pivot is the first entry of largest
+/// magnitude. Returns the lanes with a zero or non-finite pivot (singular;
+/// their factors are meaningless).
 #[inline(always)]
-fn lu_in_place<T: Lane>(n: usize, a: &mut [T], pivots: &mut [usize]) -> u32 {
+fn lu_in_place<T: Lane>(n: usize, a: &mut [T], swaps: &mut [u32]) -> u32 {
     let mut singular = 0u32;
     for k in 0..n {
-        for l in 0..T::WIDTH {
-            let mut p = k;
-            for i in k + 1..n {
-                if a[i * n + k].lane(l).abs() > a[p * n + k].lane(l).abs() {
-                    p = i;
+        // Lane by lane the first row of largest |a[i][k]|, i ≥ k.
+        let mut best = a[k * n + k].abs();
+        let mut rows = [k; LANES];
+        for i in k + 1..n {
+            let v = a[i * n + k].abs();
+            let m = v.greater(best);
+            best = T::select(m, v, best);
+            for (l, r) in rows.iter_mut().enumerate().take(T::WIDTH) {
+                if m >> l & 1 == 1 {
+                    *r = i;
                 }
             }
-            pivots[k * LANES + l] = p;
-            if p != k {
+        }
+        for i in k + 1..n {
+            let mut m = 0u32;
+            for (l, &r) in rows.iter().enumerate().take(T::WIDTH) {
+                m |= u32::from(r == i) << l;
+            }
+            swaps[k * n + i] = m;
+            if m != 0 {
                 for j in 0..n {
-                    let (x, y) = (a[k * n + j].lane(l), a[p * n + j].lane(l));
-                    a[k * n + j].set_lane(l, y);
-                    a[p * n + j].set_lane(l, x);
+                    let (x, y) = (a[k * n + j], a[i * n + j]);
+                    a[k * n + j] = T::select(m, y, x);
+                    a[i * n + j] = T::select(m, x, y);
                 }
             }
         }
@@ -620,15 +632,15 @@ fn lu_in_place<T: Lane>(n: usize, a: &mut [T], pivots: &mut [usize]) -> u32 {
 
 /// Solves `(L U) X = P B` in place for the n×cols row-major `b`, per lane.
 #[inline(always)]
-fn lu_solve<T: Lane>(n: usize, cols: usize, lu: &[T], pivots: &[usize], b: &mut [T]) {
+fn lu_solve<T: Lane>(n: usize, cols: usize, lu: &[T], swaps: &[u32], b: &mut [T]) {
     for k in 0..n {
-        for l in 0..T::WIDTH {
-            let p = pivots[k * LANES + l];
-            if p != k {
+        for i in k + 1..n {
+            let m = swaps[k * n + i];
+            if m != 0 {
                 for j in 0..cols {
-                    let (x, y) = (b[k * cols + j].lane(l), b[p * cols + j].lane(l));
-                    b[k * cols + j].set_lane(l, y);
-                    b[p * cols + j].set_lane(l, x);
+                    let (x, y) = (b[k * cols + j], b[i * cols + j]);
+                    b[k * cols + j] = T::select(m, y, x);
+                    b[i * cols + j] = T::select(m, x, y);
                 }
             }
         }

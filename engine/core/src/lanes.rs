@@ -38,6 +38,10 @@ pub trait Lane: Real + Scale<Self> + Scale<f64> + Default + Send + Sync + 'stati
     /// Clips to `[-limit, limit]` as the command clip does (`> limit` gives
     /// `limit`, `< -limit` gives `-limit`); returns the lanes clipped.
     fn clip(self, limit: Self) -> (Self, u32);
+    /// Lanes where `self > o`.
+    fn greater(self, o: Self) -> u32;
+    /// Lane by lane, `a` where `mask` has the lane, else `b`.
+    fn select(mask: u32, a: Self, b: Self) -> Self;
     /// The values as plain `f64`s, for one lane (`None` for several).
     fn as_scalars(v: &[Self]) -> Option<&[f64]>;
     fn as_scalars_mut(v: &mut [Self]) -> Option<&mut [f64]>;
@@ -45,6 +49,18 @@ pub trait Lane: Real + Scale<Self> + Scale<f64> + Default + Send + Sync + 'stati
 
 impl Lane for f64 {
     const WIDTH: usize = 1;
+    #[inline(always)]
+    fn greater(self, o: Self) -> u32 {
+        u32::from(self > o)
+    }
+    #[inline(always)]
+    fn select(mask: u32, a: Self, b: Self) -> Self {
+        if mask & 1 == 1 {
+            a
+        } else {
+            b
+        }
+    }
     #[inline(always)]
     fn as_scalars(v: &[Self]) -> Option<&[f64]> {
         Some(v)
@@ -191,6 +207,24 @@ impl<const W: usize> Real for Lanes<W> {
 
 impl<const W: usize> Lane for Lanes<W> {
     const WIDTH: usize = W;
+    #[inline(always)]
+    fn greater(self, o: Self) -> u32 {
+        let mut m = 0;
+        for l in 0..W {
+            m |= u32::from(self.0[l] > o.0[l]) << l;
+        }
+        m
+    }
+    #[inline(always)]
+    fn select(mask: u32, a: Self, b: Self) -> Self {
+        let mut r = b.0;
+        for l in 0..W {
+            if mask >> l & 1 == 1 {
+                r[l] = a.0[l];
+            }
+        }
+        Lanes(r)
+    }
     #[inline(always)]
     fn as_scalars(_v: &[Self]) -> Option<&[f64]> {
         None
