@@ -10,7 +10,9 @@ use armsweep_core::dynamics::crba;
 use armsweep_core::dynamics::{planar_path as planar, Planar};
 use armsweep_core::dynamics::{rnea, Gravity};
 use armsweep_core::Discretiser;
-use armsweep_core::{design, desired_state, DesignWorkspace, Schedule};
+use armsweep_core::{
+    design, design_batch, desired_state, DesignBatchWorkspace, DesignWorkspace, Schedule,
+};
 use armsweep_core::{expm_augmented_lanes, AugmentedExpm, Lanes, LANES};
 use armsweep_core::{largest_eigenvalue, EigenWorkspace};
 use armsweep_core::{linearise, AffineModel};
@@ -151,6 +153,25 @@ fn design_parts(c: &mut Criterion) {
     g.bench_function("planar2r/design the whole schedule (63 periods)", |b| {
         b.iter(|| design(&case, &mut dws, &mut schedule).unwrap())
     });
+    // Eight controllers (gear ratios 24..38) designed side by side.
+    let eight: Vec<_> = (0..LANES)
+        .map(|l| {
+            resolve(&settings(&[(
+                "motor.gear_ratio",
+                Value::Float(24.0 + 2.0 * l as f64),
+            )]))
+            .unwrap()
+            .case
+        })
+        .collect();
+    let refs: Vec<_> = eight.iter().collect();
+    let mut schedules: Vec<Schedule> = eight.iter().map(Schedule::for_case).collect();
+    let mut errors = vec![None; LANES];
+    let mut bws = DesignBatchWorkspace::new(2);
+    g.bench_function(
+        "planar2r/design 8 schedules in lanes (63 periods each)",
+        |b| b.iter(|| design_batch(&refs, &mut bws, &mut schedules, &mut errors)),
+    );
     g.finish();
 }
 
