@@ -6,7 +6,9 @@
 //! No allocation: the caller passes the matrix as a scratch slice it may
 //! destroy and a fixed-size output. Only eigenvalues are computed.
 
+use crate::dynamics::Real;
 use crate::dynamics::MAX_DOF;
+use crate::lanes::{Isa, Lane, Lanes, LANES};
 
 /// Largest matrix side [`eigenvalues_in_place`] accepts.
 pub const MAX_EIGEN_DIM: usize = 2 * MAX_DOF;
@@ -57,6 +59,16 @@ pub fn largest_eigenvalue(
     if let Some(l) = dominant_by_powers(n, a, ws) {
         return Ok(l);
     }
+    largest_by_qr(n, a, ws)
+}
+
+/// The eigenvalue of largest modulus by the full QR iteration (the fallback
+/// of the fast path).
+fn largest_by_qr(
+    n: usize,
+    a: &[f64],
+    ws: &mut EigenWorkspace,
+) -> Result<(f64, f64), NoConvergence> {
     let work = &mut ws.p[..n * n];
     work.copy_from_slice(a);
     let mut all = [(0.0, 0.0); MAX_EIGEN_DIM];
@@ -151,12 +163,26 @@ fn normalised_power(n: usize, squarings: usize, p: &mut [f64], q: &mut [f64]) ->
 }
 
 fn normalised_power_fixed<const N: usize>(squarings: usize, p: &mut [f64]) -> bool {
-    let mut a = [[0.0; N]; N];
+    normalised_power_lanes::<f64, N>(squarings, p) == 0
+}
+
+/// [`normalised_power_fixed`] for one matrix per lane: returns the lanes
+/// that failed (their values are then meaningless); every other lane holds
+/// exactly what the scalar function gives its matrix.
+#[inline(always)]
+fn normalised_power_lanes<T: Lane, const N: usize>(squarings: usize, p: &mut [T]) -> u32 {
+    let all = if T::WIDTH >= 32 {
+        u32::MAX
+    } else {
+        (1u32 << T::WIDTH) - 1
+    };
+    let mut failed = 0u32;
+    let mut a = [[T::zero(); N]; N];
     for (row, src) in a.iter_mut().zip(p.chunks_exact(N)) {
         row.copy_from_slice(src);
     }
     for s in 0..squarings {
-        let mut b = [[0.0; N]; N];
+        let mut b = [[T::zero(); N]; N];
         for i in 0..N {
             for k in 0..N {
                 let aik = a[i][k];
@@ -168,19 +194,18 @@ fn normalised_power_fixed<const N: usize>(squarings: usize, p: &mut [f64]) -> bo
         // Normalise after every second squaring (and the last): entries of a
         // normalised matrix squared twice stay below N^3, far from overflow.
         if s % 2 == 1 || s + 1 == squarings {
-            let mut m: f64 = 0.0;
+            let mut m = T::zero();
             for row in &b {
                 for v in row {
                     let x = v.abs();
-                    if x > m {
-                        m = x;
-                    }
+                    m = T::select(x.greater(m), x, m);
                 }
             }
-            if !(m > 0.0) || !m.is_finite() {
-                return false;
+            failed |= m.not_positive_finite();
+            if failed == all {
+                return failed;
             }
-            let inv = 1.0 / m;
+            let inv = T::cst(1.0) / m;
             for i in 0..N {
                 for j in 0..N {
                     a[i][j] = b[i][j] * inv;
@@ -193,7 +218,155 @@ fn normalised_power_fixed<const N: usize>(squarings: usize, p: &mut [f64]) -> bo
     for (row, dst) in a.iter().zip(p.chunks_exact_mut(N)) {
         dst.copy_from_slice(row);
     }
-    true
+    failed
+}
+
+/// [`normalised_power_lanes`] at the fixed size `n` (2, 4, …, 12).
+#[inline(always)]
+fn powers(n: usize, squarings: usize, p: &mut [Lanes<LANES>]) -> u32 {
+    match n {
+        2 => normalised_power_lanes::<Lanes<LANES>, 2>(squarings, p),
+        4 => normalised_power_lanes::<Lanes<LANES>, 4>(squarings, p),
+        6 => normalised_power_lanes::<Lanes<LANES>, 6>(squarings, p),
+        8 => normalised_power_lanes::<Lanes<LANES>, 8>(squarings, p),
+        10 => normalised_power_lanes::<Lanes<LANES>, 10>(squarings, p),
+        _ => normalised_power_lanes::<Lanes<LANES>, 12>(squarings, p),
+    }
+}
+
+/// [`powers`] compiled for AVX2 (without FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn powers_avx2(n: usize, squarings: usize, p: &mut [Lanes<LANES>]) -> u32 {
+    powers(n, squarings, p)
+}
+
+/// [`powers`] compiled for AVX-512 (F, DQ, VL; without FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+fn powers_avx512(n: usize, squarings: usize, p: &mut [Lanes<LANES>]) -> u32 {
+    powers(n, squarings, p)
+}
+
+/// Scratch for [`largest_eigenvalue_lanes`].
+pub struct EigenLanesWorkspace {
+    dim: usize,
+    isa: Isa,
+    scalar: EigenWorkspace,
+    /// One lane's matrix and one lane's normalised power.
+    a: Vec<f64>,
+    power: Vec<f64>,
+    p: Vec<Lanes<LANES>>,
+}
+
+impl EigenLanesWorkspace {
+    /// Scratch for matrices of up to `dim` rows, on the best instruction set
+    /// this processor has.
+    pub fn new(dim: usize) -> Self {
+        Self::with_isa(dim, Isa::detect())
+    }
+
+    /// As [`new`](Self::new) on a chosen instruction set (the same bits on
+    /// every one). Panics if the processor lacks it.
+    pub fn with_isa(dim: usize, isa: Isa) -> Self {
+        assert!(isa.available(), "this processor has no {}", isa.as_str());
+        EigenLanesWorkspace {
+            dim,
+            isa,
+            scalar: EigenWorkspace::new(dim),
+            a: vec![0.0; dim * dim],
+            power: vec![0.0; dim * dim],
+            p: vec![Lanes::default(); dim * dim],
+        }
+    }
+}
+
+/// [`largest_eigenvalue`] of the first `lanes` lanes' matrices of `a` (lane
+/// l of each entry is matrix l, row-major n×n), into `out[..lanes]`: the
+/// normalised powers run in lanes, the projector's eigenvalue and any QR
+/// fallback lane by lane, so each result is bit for bit the scalar one.
+pub fn largest_eigenvalue_lanes(
+    n: usize,
+    a: &[Lanes<LANES>],
+    lanes: usize,
+    ws: &mut EigenLanesWorkspace,
+    out: &mut [Result<(f64, f64), NoConvergence>],
+) {
+    assert!(n <= ws.dim && a.len() >= n * n && lanes <= LANES && out.len() >= lanes);
+    let a = &a[..n * n];
+    let one_lane = |ws: &mut EigenLanesWorkspace, l: usize| {
+        for (x, v) in ws.a.iter_mut().zip(a) {
+            *x = v.0[l];
+        }
+    };
+    if !matches!(n, 2 | 4 | 6 | 8 | 10 | 12) {
+        for (l, o) in out.iter_mut().enumerate().take(lanes) {
+            one_lane(ws, l);
+            *o = largest_eigenvalue(n, &ws.a[..n * n], &mut ws.scalar);
+        }
+        return;
+    }
+    // Lanes still open, and those whose powers failed (straight to QR).
+    let mut open = 0u32;
+    let mut norm = Lanes::<LANES>::default();
+    for v in a {
+        norm = norm.max(v.abs());
+    }
+    for (l, o) in out.iter_mut().enumerate().take(lanes) {
+        if a.iter().any(|v| !v.0[l].is_finite()) {
+            *o = Err(NoConvergence);
+        } else if norm.0[l] == 0.0 {
+            *o = Ok((0.0, 0.0));
+        } else {
+            open |= 1 << l;
+        }
+    }
+    let inv = Lanes::cst(1.0) / norm;
+    let p = &mut ws.p[..n * n];
+    for (d, s) in p.iter_mut().zip(a) {
+        *d = *s * inv;
+    }
+    let mut to_qr = 0u32;
+    for squarings in [6, 2] {
+        if open == 0 {
+            break;
+        }
+        let failed = match ws.isa {
+            // SAFETY: `ws.isa` is an instruction set this processor has
+            // (`Isa::detect`).
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => unsafe { powers_avx512(n, squarings, p) },
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx2 => unsafe { powers_avx2(n, squarings, p) },
+            _ => powers(n, squarings, p),
+        };
+        to_qr |= open & failed;
+        open &= !failed;
+        for (l, o) in out.iter_mut().enumerate().take(lanes) {
+            if open >> l & 1 == 0 {
+                continue;
+            }
+            for (x, v) in ws.a.iter_mut().zip(a) {
+                *x = v.0[l];
+            }
+            for (x, v) in ws.power.iter_mut().zip(p.iter()) {
+                *x = v.0[l];
+            }
+            if let Some(found) =
+                dominant_from_projector(n, &ws.a[..n * n], norm.0[l], &ws.power[..n * n])
+            {
+                *o = Ok(found);
+                open &= !(1 << l);
+            }
+        }
+    }
+    to_qr |= open;
+    for (l, o) in out.iter_mut().enumerate().take(lanes) {
+        if to_qr >> l & 1 == 1 {
+            one_lane(ws, l);
+            *o = largest_by_qr(n, &ws.a[..n * n], &mut ws.scalar);
+        }
+    }
 }
 
 /// The fast path of [`largest_eigenvalue`]; `None` when its residual test
@@ -578,6 +751,84 @@ mod tests {
                         err <= 1e-9 * scale,
                         "n={n} trial={trial}: {got:?} vs {expected:?}"
                     );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn lanes_give_each_matrix_the_scalar_bits() {
+        // Random matrices of every size (fixed sizes batch, others go lane by
+        // lane), and lanes that take each exit: the zero matrix, a nilpotent
+        // one (its powers vanish: QR), a rotation (a dominant pair), ±1 on
+        // the diagonal (moduli tied: QR), a non-finite entry, and idle lanes.
+        let mut seed = 5;
+        let mut sws = EigenWorkspace::new(MAX_EIGEN_DIM);
+        let mut each_isa: Vec<EigenLanesWorkspace> = [Isa::Baseline, Isa::Avx2, Isa::Avx512]
+            .into_iter()
+            .filter(|isa| isa.available())
+            .map(|isa| EigenLanesWorkspace::with_isa(MAX_EIGEN_DIM, isa))
+            .collect();
+        for n in 1..=MAX_EIGEN_DIM {
+            for trial in 0..6 {
+                let mut mats: Vec<Vec<f64>> = (0..LANES)
+                    .map(|l| {
+                        (0..n * n)
+                            .map(|i| lcg(&mut seed) * 10f64.powi(((i + l + trial) % 5) as i32 - 1))
+                            .collect()
+                    })
+                    .collect();
+                if trial == 1 {
+                    mats[0].iter_mut().for_each(|v| *v = 0.0);
+                    mats[1]
+                        .iter_mut()
+                        .enumerate()
+                        .for_each(|(i, v)| *v = if i % n == i / n + 1 { 1.0 } else { 0.0 });
+                    mats[2].iter_mut().enumerate().for_each(|(i, v)| {
+                        let (r, c) = (i / n, i % n);
+                        *v = if r ^ 1 == c && r / 2 < n / 2 {
+                            if r < c {
+                                2.0
+                            } else {
+                                -2.0
+                            }
+                        } else {
+                            0.0
+                        }
+                    });
+                    mats[3].iter_mut().enumerate().for_each(|(i, v)| {
+                        let (r, c) = (i / n, i % n);
+                        *v = if r == c {
+                            if r % 2 == 0 {
+                                1.0
+                            } else {
+                                -1.0
+                            }
+                        } else {
+                            0.0
+                        }
+                    });
+                    mats[4][n * n / 2] = f64::NAN;
+                }
+                let lanes = if trial == 2 { 5 } else { LANES };
+                let a: Vec<Lanes<LANES>> = (0..n * n)
+                    .map(|i| Lanes(std::array::from_fn(|l| mats[l][i])))
+                    .collect();
+                for ws in &mut each_isa {
+                    let mut out = [Ok((0.0, 0.0)); LANES];
+                    largest_eigenvalue_lanes(n, &a, lanes, ws, &mut out);
+                    for l in 0..lanes {
+                        let alone = largest_eigenvalue(n, &mats[l], &mut sws);
+                        let bits = |r: Result<(f64, f64), NoConvergence>| {
+                            r.map(|(x, y)| (x.to_bits(), y.to_bits()))
+                        };
+                        assert_eq!(
+                            bits(out[l]),
+                            bits(alone),
+                            "n={n} trial={trial} lane {l} {:?}",
+                            ws.isa
+                        );
+                    }
                 }
             }
         }

@@ -54,7 +54,8 @@ pub use actuator::Motor;
 pub use case::{CaseModel, ControlSettings, PredictionMethod, Strategy};
 pub use discretise::Discretiser;
 pub use eigen::{
-    eigenvalues_in_place, largest_eigenvalue, EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
+    eigenvalues_in_place, largest_eigenvalue, largest_eigenvalue_lanes, EigenLanesWorkspace,
+    EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
 };
 pub use expm::{expm, ExpmError, ExpmWorkspace};
 pub use expm_augmented::{expm_augmented, expm_augmented_lanes, AugmentedExpm, LaneFailures};

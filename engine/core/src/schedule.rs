@@ -17,7 +17,10 @@
 use crate::case::{CaseModel, ControlSettings};
 use crate::discretise::{augmented_top, Discretiser};
 use crate::dynamics::MAX_DOF;
-use crate::eigen::{largest_eigenvalue, EigenWorkspace};
+use crate::eigen::{
+    largest_eigenvalue, largest_eigenvalue_lanes, EigenLanesWorkspace, EigenWorkspace,
+    NoConvergence,
+};
 use crate::expm_augmented::{expm_augmented_lanes, AugmentedExpm};
 use crate::lanes::Lane;
 use crate::lanes::{Lanes, LANES};
@@ -279,7 +282,9 @@ pub fn design(
         // k: the case's period index; i: where the window stores it.
         let k = out.first + i;
         let t = k as f64 * case.control.period;
-        linearise_period(case, t, &mut ws.affine, &mut ws.eigen, out, i)?;
+        linearise_period(case, t, &mut ws.affine, out, i)?;
+        out.fastest_mode[i] = largest_eigenvalue(2 * ws.n, &ws.affine.a, &mut ws.eigen)
+            .unwrap_or((f64::NAN, f64::NAN));
         let aff = &ws.affine;
         ws.discretiser
             .discretise(&aff.a, &aff.b, &aff.w, case.control.period)
@@ -293,7 +298,10 @@ pub fn design(
 pub struct DesignBatchWorkspace {
     n: usize,
     affine: AffineModel,
-    eigen: EigenWorkspace,
+    /// Each lane's A (nx×nx) for the fastest modes.
+    a: Vec<Lanes<LANES>>,
+    modes: [Result<(f64, f64), NoConvergence>; LANES],
+    eigen: EigenLanesWorkspace,
     /// One lane's top rows `[A, B, w] T` or `[Φ, Γ, d]` (nx×dim).
     top: Vec<f64>,
     input: Vec<Lanes<LANES>>,
@@ -308,7 +316,9 @@ impl DesignBatchWorkspace {
         DesignBatchWorkspace {
             n,
             affine: AffineModel::zeros(n),
-            eigen: EigenWorkspace::new(nx),
+            a: vec![Lanes::default(); nx * nx],
+            modes: [Ok((0.0, 0.0)); LANES],
+            eigen: EigenLanesWorkspace::new(nx),
             top: vec![0.0; nx * dim],
             input: vec![Lanes::default(); nx * dim],
             output: vec![Lanes::default(); nx * dim],
@@ -347,9 +357,12 @@ pub fn design_batch(
             let mut live = false;
             if let (Some(case), true) = (case, active >> l & 1 == 1) {
                 let t = k as f64 * case.control.period;
-                match linearise_period(case, t, &mut ws.affine, &mut ws.eigen, &mut out[l], i) {
+                match linearise_period(case, t, &mut ws.affine, &mut out[l], i) {
                     Ok(()) => {
                         let aff = &ws.affine;
+                        for (v, &x) in ws.a.iter_mut().zip(&aff.a) {
+                            v.0[l] = x;
+                        }
                         augmented_top(
                             nx,
                             nu,
@@ -375,6 +388,12 @@ pub fn design_batch(
         if active == 0 {
             return;
         }
+        largest_eigenvalue_lanes(nx, &ws.a, lanes, &mut ws.eigen, &mut ws.modes);
+        for l in 0..lanes {
+            if active >> l & 1 == 1 {
+                out[l].fastest_mode[i] = ws.modes[l].unwrap_or((f64::NAN, f64::NAN));
+            }
+        }
         let failed = expm_augmented_lanes(&ws.input, &mut ws.output, &mut ws.expm);
         for l in 0..lanes {
             if active >> l & 1 == 0 {
@@ -399,12 +418,11 @@ pub fn design_batch(
 }
 
 /// Period `i` (at time `t`) of `out`: linearises the controller at the
-/// desired state into `affine`, keeps `u0` at t = 0 and the fastest mode.
+/// desired state into `affine` and keeps `u0` at t = 0.
 fn linearise_period(
     case: &CaseModel,
     t: f64,
     affine: &mut AffineModel,
-    eigen: &mut EigenWorkspace,
     out: &mut Schedule,
     i: usize,
 ) -> Result<(), DesignError> {
@@ -417,7 +435,6 @@ fn linearise_period(
     if out.first + i == 0 {
         out.u0_at_start.copy_from_slice(&affine.u0);
     }
-    out.fastest_mode[i] = largest_eigenvalue(nx, &affine.a, eigen).unwrap_or((f64::NAN, f64::NAN));
     Ok(())
 }
 
