@@ -241,6 +241,7 @@ pub struct DesignWorkspace {
     affine: AffineModel,
     discretiser: Discretiser,
     eigen: EigenWorkspace,
+    law: LawScratch,
 }
 
 impl DesignWorkspace {
@@ -250,6 +251,7 @@ impl DesignWorkspace {
             affine: AffineModel::zeros(n),
             discretiser: Discretiser::new(2 * n, n),
             eigen: EigenWorkspace::new(2 * n),
+            law: LawScratch::new(n),
         }
     }
 }
@@ -289,7 +291,7 @@ pub fn design(
         ws.discretiser
             .discretise(&aff.a, &aff.b, &aff.w, case.control.period)
             .map_err(|_| DesignError::Expm { t })?;
-        store_law(case, t, ws.discretiser.top_rows(), out, i)?;
+        store_law(case, t, ws.discretiser.top_rows(), &mut ws.law, out, i)?;
     }
     Ok(())
 }
@@ -307,6 +309,7 @@ pub struct DesignBatchWorkspace {
     input: Vec<Lanes<LANES>>,
     output: Vec<Lanes<LANES>>,
     expm: AugmentedExpm<Lanes<LANES>>,
+    law: LawScratch,
 }
 
 impl DesignBatchWorkspace {
@@ -323,6 +326,7 @@ impl DesignBatchWorkspace {
             input: vec![Lanes::default(); nx * dim],
             output: vec![Lanes::default(); nx * dim],
             expm: AugmentedExpm::new(nx, n + 1),
+            law: LawScratch::new(n),
         }
     }
 }
@@ -409,7 +413,7 @@ pub fn design_batch(
             for (x, v) in ws.top.iter_mut().zip(&ws.output) {
                 *x = v.0[l];
             }
-            if let Err(e) = store_law(case, t, &ws.top, &mut out[l], i) {
+            if let Err(e) = store_law(case, t, &ws.top, &mut ws.law, &mut out[l], i) {
                 errors[l] = Some(e);
                 active &= !(1 << l);
             }
@@ -438,6 +442,24 @@ fn linearise_period(
     Ok(())
 }
 
+/// Scratch of the gain computation: `G` (n×n, then its Cholesky factor),
+/// `H = Γᵀ Q1` and `K` (n×2n), every entry written before it is read.
+struct LawScratch {
+    g: Vec<f64>,
+    h: Vec<f64>,
+    gain: Vec<f64>,
+}
+
+impl LawScratch {
+    fn new(n: usize) -> Self {
+        LawScratch {
+            g: vec![0.0; n * n],
+            h: vec![0.0; 2 * n * n],
+            gain: vec![0.0; 2 * n * n],
+        }
+    }
+}
+
 /// Period `i` (at time `t`) of `out` from the exponential's top rows
 /// `top = [Φ, Γ, d]` (nx×(nx+n+1), row-major): the gain
 /// `K = -(Γᵀ Q1 Γ + Q2)^-1 Γᵀ Q1`, feedback `K Φ`, feedforward
@@ -446,6 +468,7 @@ fn store_law(
     case: &CaseModel,
     t: f64,
     top: &[f64],
+    scratch: &mut LawScratch,
     out: &mut Schedule,
     i: usize,
 ) -> Result<(), DesignError> {
@@ -459,8 +482,7 @@ fn store_law(
     let d = |r: usize| top[r * dim + nx + n];
     let (q1_pos, q1_vel) = weights(model, control);
     // G = Γᵀ Q1 Γ + Q2 (n×n), H = Γᵀ Q1 (n×2n)
-    let mut g = [0.0; MAX_DOF * MAX_DOF];
-    let mut h = [0.0; MAX_DOF * 2 * MAX_DOF];
+    let LawScratch { g, h, gain } = scratch;
     for i in 0..n {
         for r in 0..nx {
             let q = if r < n { q1_pos[r] } else { q1_vel[r - n] };
@@ -475,7 +497,6 @@ fn store_law(
     }
     cholesky_in_place(n, &mut g[..n * n]).map_err(|_| DesignError::SingularGain { t })?;
     // K = -G^-1 H, column by column of H.
-    let mut gain = [0.0; MAX_DOF * 2 * MAX_DOF];
     let mut col = [0.0; MAX_DOF];
     for r in 0..nx {
         for i in 0..n {

@@ -18,6 +18,7 @@ pub struct NotPositiveDefinite {
 
 /// In-place Cholesky `A = L Lᵀ` of the n×n row-major `a` (lower triangle
 /// written with `L`). Fails with the index of the first non-positive pivot.
+#[inline]
 pub fn cholesky_in_place(n: usize, a: &mut [f64]) -> Result<(), NotPositiveDefinite> {
     for j in 0..n {
         let mut d = a[j * n + j];
@@ -41,6 +42,7 @@ pub fn cholesky_in_place(n: usize, a: &mut [f64]) -> Result<(), NotPositiveDefin
 }
 
 /// Solves `L Lᵀ x = b` in place, `l` from [`cholesky_in_place`].
+#[inline]
 pub fn cholesky_solve(n: usize, l: &[f64], b: &mut [f64]) {
     for i in 0..n {
         let mut s = b[i];
