@@ -247,25 +247,21 @@ fn designs_in_lanes_are_bit_identical_to_designs_alone() {
     // Eleven designs of one period count with their own periods (so their
     // own squarings), gear ratios, weights, prediction methods and
     // trajectories; one lane fails (no weights at all) and the others go on.
-    for (robot, kgs) in [
-        (
-            "planar2r",
-            [
-                10.0, 20.0, 30.0, 40.0, 60.0, 15.0, 25.0, 35.0, 45.0, 50.0, 70.0,
-            ],
-        ),
-        (
-            "planar3r",
-            [
-                10.0, 20.0, 30.0, 40.0, 60.0, 15.0, 25.0, 35.0, 45.0, 50.0, 70.0,
-            ],
-        ),
-        (
-            "puma560",
-            [
-                40.0, 60.0, 80.0, 100.0, 120.0, 50.0, 70.0, 90.0, 110.0, 65.0, 75.0,
-            ],
-        ),
+    // Planar batches linearise in lanes (DC motors, ideal actuators); a
+    // batch mixing the two, and puma560, lane by lane.
+    let planar = [
+        10.0, 20.0, 30.0, 40.0, 60.0, 15.0, 25.0, 35.0, 45.0, 50.0, 70.0,
+    ];
+    let puma = [
+        40.0, 60.0, 80.0, 100.0, 120.0, 50.0, 70.0, 90.0, 110.0, 65.0, 75.0,
+    ];
+    // Which cases have ideal actuators: none, all, or the even ones.
+    for (robot, kgs, ideal) in [
+        ("planar2r", planar, "none"),
+        ("planar3r", planar, "none"),
+        ("planar3r", planar, "all"),
+        ("planar2r", planar, "even"),
+        ("puma560", puma, "none"),
     ] {
         let cases: Vec<CaseModel> = (0..11)
             .map(|i| {
@@ -281,6 +277,9 @@ fn designs_in_lanes_are_bit_identical_to_designs_alone() {
                 ];
                 if i % 3 == 1 {
                     sets.push("control.prediction_method=linear".into());
+                }
+                if ideal == "all" || (ideal == "even" && i % 2 == 0) {
+                    sets.push("actuator=ideal".into());
                 }
                 if i == 4 {
                     sets.extend(

@@ -6,6 +6,7 @@
 
 use crate::expm::ExpmError;
 use crate::expm_augmented::{expm_augmented, AugmentedExpm};
+use crate::lanes::Lane;
 
 /// Buffers for one (state, input) size; after [`discretise`] the results are
 /// read with [`phi`](Self::phi), [`gamma`](Self::gamma), [`d`](Self::d).
@@ -72,15 +73,16 @@ impl Discretiser {
 }
 
 /// The augmented matrix's top rows `[A, B, w] T` (nx×(nx+nu+1),
-/// row-major) from row-major `a` (nx×nx), `b` (nx×nu), `w` (nx).
-pub fn augmented_top(
+/// row-major) from row-major `a` (nx×nx), `b` (nx×nu), `w` (nx); one matrix,
+/// or one per lane.
+pub fn augmented_top<T: Lane>(
     nx: usize,
     nu: usize,
-    a: &[f64],
-    b: &[f64],
-    w: &[f64],
-    period: f64,
-    top: &mut [f64],
+    a: &[T],
+    b: &[T],
+    w: &[T],
+    period: T,
+    top: &mut [T],
 ) {
     let dim = nx + nu + 1;
     for i in 0..nx {

@@ -42,6 +42,7 @@ mod expm_augmented;
 mod integrate;
 mod lanes;
 mod linearise;
+mod linearise_lanes;
 mod metrics;
 mod model;
 mod schedule;

@@ -66,11 +66,11 @@ pub struct DynModel {
 /// batch of plants ([`ModelSide::lanes`]).
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct ModelSide<T = f64> {
-    inv_scale: [T; MAX_DOF],
+    pub(crate) inv_scale: [T; MAX_DOF],
     /// Row-major n×n.
     mass_scale: [T; MAX_DOF * MAX_DOF],
     rotor: [T; MAX_DOF],
-    gain: [T; MAX_DOF],
+    pub(crate) gain: [T; MAX_DOF],
     damping: [T; MAX_DOF],
 }
 
@@ -114,7 +114,7 @@ impl ModelSide {
 impl<T: Lane> ModelSide<T> {
     /// Joint-space `M` (n×n, in place) → the model state's `Ms`.
     #[inline(always)]
-    fn mass(&self, n: usize, m: &mut [T]) {
+    pub(crate) fn mass(&self, n: usize, m: &mut [T]) {
         for i in 0..n {
             for j in 0..n {
                 m[i * n + j] = m[i * n + j] * self.mass_scale[i * n + j];

@@ -25,6 +25,7 @@ use crate::expm_augmented::{expm_augmented_lanes, AugmentedExpm};
 use crate::lanes::Lane;
 use crate::lanes::{Lanes, LANES};
 use crate::linearise::{linearise, AffineModel};
+use crate::linearise_lanes::{linearise_lanes, AffineLanes, ModelLanes};
 use crate::model::DynModel;
 use crate::small_linalg::{cholesky_in_place, cholesky_solve};
 use crate::trajectory::Trajectory;
@@ -300,8 +301,10 @@ pub fn design(
 pub struct DesignBatchWorkspace {
     n: usize,
     affine: AffineModel,
-    /// Each lane's A (nx×nx) for the fastest modes.
-    a: Vec<Lanes<LANES>>,
+    /// Each lane's nominal point and linearisation.
+    x0: Vec<Lanes<LANES>>,
+    acc0: Vec<Lanes<LANES>>,
+    lin: AffineLanes,
     modes: [Result<(f64, f64), NoConvergence>; LANES],
     eigen: EigenLanesWorkspace,
     /// One lane's top rows `[A, B, w] T` or `[Φ, Γ, d]` (nx×dim).
@@ -319,7 +322,9 @@ impl DesignBatchWorkspace {
         DesignBatchWorkspace {
             n,
             affine: AffineModel::zeros(n),
-            a: vec![Lanes::default(); nx * nx],
+            x0: vec![Lanes::default(); nx],
+            acc0: vec![Lanes::default(); n],
+            lin: AffineLanes::zeros(n),
             modes: [Ok((0.0, 0.0)); LANES],
             eigen: EigenLanesWorkspace::new(nx),
             top: vec![0.0; nx * dim],
@@ -354,29 +359,74 @@ pub fn design_batch(
     }
     errors.iter_mut().for_each(|e| *e = None);
     let mut active: u32 = (1 << lanes) - 1;
+    // Planar controllers of one geometry and actuation linearise in lanes;
+    // others lane by lane.
+    let mut controllers = [&cases[0].controller; LANES];
+    for (c, case) in controllers.iter_mut().zip(cases) {
+        *c = &case.controller;
+    }
+    let in_lanes = ModelLanes::of(&controllers[..lanes]);
+    let period = Lanes::<LANES>::gather(|l| cases[l.min(lanes - 1)].control.period);
     for i in 0..periods {
         let k = first + i;
-        for l in 0..LANES {
-            let case = cases.get(l);
-            let mut live = false;
-            if let (Some(case), true) = (case, active >> l & 1 == 1) {
+        if let Some(models) = &in_lanes {
+            let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
+            for l in 0..LANES {
+                // Idle and failed lanes linearise at rest (and are ignored).
+                x0.iter_mut().for_each(|v| *v = 0.0);
+                acc0.iter_mut().for_each(|v| *v = 0.0);
+                if active >> l & 1 == 1 {
+                    let case = cases[l];
+                    let t = k as f64 * case.control.period;
+                    desired_state(
+                        &case.controller,
+                        &case.trajectory,
+                        t,
+                        &mut x0[..nx],
+                        &mut acc0[..n],
+                    );
+                }
+                for (v, &x) in ws.x0.iter_mut().zip(&x0[..nx]) {
+                    v.0[l] = x;
+                }
+                for (v, &x) in ws.acc0.iter_mut().zip(&acc0[..n]) {
+                    v.0[l] = x;
+                }
+            }
+            let bad = linearise_lanes(models, &ws.x0, &ws.acc0, &mut ws.lin);
+            for l in 0..lanes {
+                if active >> l & 1 == 0 {
+                    continue;
+                }
+                if bad >> l & 1 == 1 {
+                    let t = k as f64 * cases[l].control.period;
+                    errors[l] = Some(DesignError::SingularMass { t });
+                    active &= !(1 << l);
+                } else if k == 0 {
+                    for (u, v) in out[l].u0_at_start.iter_mut().zip(&ws.lin.u0) {
+                        *u = v.0[l];
+                    }
+                }
+            }
+        } else {
+            for l in 0..lanes {
+                if active >> l & 1 == 0 {
+                    continue;
+                }
+                let case = cases[l];
                 let t = k as f64 * case.control.period;
                 match linearise_period(case, t, &mut ws.affine, &mut out[l], i) {
                     Ok(()) => {
-                        let aff = &ws.affine;
-                        for (v, &x) in ws.a.iter_mut().zip(&aff.a) {
+                        let (aff, lin) = (&ws.affine, &mut ws.lin);
+                        for (v, &x) in lin.a.iter_mut().zip(&aff.a) {
                             v.0[l] = x;
                         }
-                        augmented_top(
-                            nx,
-                            nu,
-                            &aff.a,
-                            &aff.b,
-                            &aff.w,
-                            case.control.period,
-                            &mut ws.top,
-                        );
-                        live = true;
+                        for (v, &x) in lin.b.iter_mut().zip(&aff.b) {
+                            v.0[l] = x;
+                        }
+                        for (v, &x) in lin.w.iter_mut().zip(&aff.w) {
+                            v.0[l] = x;
+                        }
                     }
                     Err(e) => {
                         errors[l] = Some(e);
@@ -384,15 +434,24 @@ pub fn design_batch(
                     }
                 }
             }
-            // Idle lanes exponentiate zero (the identity; it cannot fail).
-            for (v, &x) in ws.input.iter_mut().zip(&ws.top) {
-                v.0[l] = if live { x } else { 0.0 };
-            }
         }
+        // Idle and failed lanes exponentiate zero (the identity; it cannot
+        // fail).
+        let live = active;
+        let lin = &mut ws.lin;
+        for v in lin
+            .a
+            .iter_mut()
+            .chain(lin.b.iter_mut())
+            .chain(lin.w.iter_mut())
+        {
+            *v = Lanes::select(live, *v, Lanes::default());
+        }
+        augmented_top(nx, nu, &lin.a, &lin.b, &lin.w, period, &mut ws.input);
         if active == 0 {
             return;
         }
-        largest_eigenvalue_lanes(nx, &ws.a, lanes, &mut ws.eigen, &mut ws.modes);
+        largest_eigenvalue_lanes(nx, &ws.lin.a, lanes, &mut ws.eigen, &mut ws.modes);
         for l in 0..lanes {
             if active >> l & 1 == 1 {
                 out[l].fastest_mode[i] = ws.modes[l].unwrap_or((f64::NAN, f64::NAN));

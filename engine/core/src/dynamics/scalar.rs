@@ -170,24 +170,26 @@ impl Real for Dual {
 /// derivatives. Each direction follows exactly the arithmetic a [`Dual`]
 /// seeded with it would (the same operations in the same order), and the
 /// value exactly that of `f64`, so a Jacobian from one `Jet` pass is bit for
-/// bit the one from K `Dual` passes.
+/// bit the one from K `Dual` passes. The base `B` is `f64` for one point, or
+/// [`crate::Lanes`] for one point per lane (the linearisations of a batch of
+/// designs), each lane computing exactly what `Jet<K>` computes for it.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Jet<const K: usize> {
-    pub re: f64,
-    pub eps: [f64; K],
+pub struct Jet<const K: usize, B = f64> {
+    pub re: B,
+    pub eps: [B; K],
 }
 
-impl<const K: usize> Jet<K> {
+impl<const K: usize, B: Real> Jet<K, B> {
     /// A variable seeded with derivative 1 in direction `k`.
     #[inline(always)]
-    pub fn seeded(re: f64, k: usize) -> Self {
-        let mut eps = [0.0; K];
-        eps[k] = 1.0;
+    pub fn seeded(re: B, k: usize) -> Self {
+        let mut eps = [B::zero(); K];
+        eps[k] = B::cst(1.0);
         Jet { re, eps }
     }
 
     #[inline(always)]
-    fn map(re: f64, f: impl Fn(usize) -> f64) -> Self {
+    fn map(re: B, f: impl Fn(usize) -> B) -> Self {
         Jet {
             re,
             eps: std::array::from_fn(f),
@@ -195,14 +197,14 @@ impl<const K: usize> Jet<K> {
     }
 }
 
-impl<const K: usize> Add for Jet<K> {
+impl<const K: usize, B: Real> Add for Jet<K, B> {
     type Output = Self;
     #[inline(always)]
     fn add(self, o: Self) -> Self {
         Jet::map(self.re + o.re, |k| self.eps[k] + o.eps[k])
     }
 }
-impl<const K: usize> Sub for Jet<K> {
+impl<const K: usize, B: Real> Sub for Jet<K, B> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, o: Self) -> Self {
@@ -210,7 +212,7 @@ impl<const K: usize> Sub for Jet<K> {
     }
 }
 #[allow(clippy::suspicious_arithmetic_impl)] // the product rule
-impl<const K: usize> Mul for Jet<K> {
+impl<const K: usize, B: Real> Mul for Jet<K, B> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, o: Self) -> Self {
@@ -218,24 +220,24 @@ impl<const K: usize> Mul for Jet<K> {
     }
 }
 #[allow(clippy::suspicious_arithmetic_impl)] // the quotient rule
-impl<const K: usize> Div for Jet<K> {
+impl<const K: usize, B: Real> Div for Jet<K, B> {
     type Output = Self;
     #[inline(always)]
     fn div(self, o: Self) -> Self {
-        let inv = 1.0 / o.re;
+        let inv = B::cst(1.0) / o.re;
         Jet::map(self.re * inv, |k| {
             (self.eps[k] * o.re - self.re * o.eps[k]) * inv * inv
         })
     }
 }
-impl<const K: usize> Neg for Jet<K> {
+impl<const K: usize, B: Real> Neg for Jet<K, B> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
         Jet::map(-self.re, |k| -self.eps[k])
     }
 }
-impl<const K: usize> AddAssign for Jet<K> {
+impl<const K: usize, B: Real> AddAssign for Jet<K, B> {
     #[inline(always)]
     fn add_assign(&mut self, o: Self) {
         self.re += o.re;
@@ -245,10 +247,10 @@ impl<const K: usize> AddAssign for Jet<K> {
     }
 }
 
-impl<const K: usize> Real for Jet<K> {
+impl<const K: usize, B: Real> Real for Jet<K, B> {
     #[inline(always)]
     fn sin_cos(self) -> (Self, Self) {
-        let (s, c) = super::trig::sin_cos(self.re);
+        let (s, c) = self.re.sin_cos();
         (
             Jet::map(s, |k| c * self.eps[k]),
             Jet::map(c, |k| -s * self.eps[k]),
@@ -257,26 +259,34 @@ impl<const K: usize> Real for Jet<K> {
     #[inline(always)]
     fn cst(x: f64) -> Self {
         Jet {
-            re: x,
-            eps: [0.0; K],
+            re: B::cst(x),
+            eps: [B::zero(); K],
         }
     }
     #[inline(always)]
     fn sin(self) -> Self {
-        let (s, c) = self.re.sin_cos();
+        let (s, c) = (self.re.sin(), self.re.cos());
         Jet::map(s, |k| c * self.eps[k])
     }
     #[inline(always)]
     fn cos(self) -> Self {
-        let (s, c) = self.re.sin_cos();
+        let (s, c) = (self.re.sin(), self.re.cos());
         Jet::map(c, |k| -s * self.eps[k])
     }
     #[inline(always)]
     fn value(self) -> f64 {
-        self.re
+        self.re.value()
     }
     #[inline(always)]
     fn scale(self, k: f64) -> Self {
+        Jet::map(self.re.scale(k), |i| self.eps[i].scale(k))
+    }
+}
+
+/// Multiplication by a per-lane model parameter.
+impl<const K: usize, const W: usize> Scale<crate::Lanes<W>> for Jet<K, crate::Lanes<W>> {
+    #[inline(always)]
+    fn scale_by(self, k: crate::Lanes<W>) -> Self {
         Jet::map(self.re * k, |i| self.eps[i] * k)
     }
 }

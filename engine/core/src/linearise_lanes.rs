@@ -1,0 +1,245 @@
+//! [`linearise`](crate::linearise) for a batch of designs at once: one
+//! controller model and one nominal point per lane of [`Lanes`], planar arms
+//! of one geometry and one kind of actuation (docs/performance.md,
+//! "Designs"). Every Jacobian column comes from one inverse-dynamics pass of
+//! `Jet<2n, Lanes>` numbers, and each lane performs exactly the operations
+//! the scalar one-pass linearisation performs for its model, so each lane's
+//! A, B, w and u0 are the bits of its linearisation alone.
+
+use crate::dynamics::{Jet, Planar, PlanarKinematics, Real, Scale, MAX_DOF};
+use crate::lanes::{Lane, Lanes, LANES};
+use crate::model::{Actuation, DynModel, ModelSide};
+
+type L = Lanes<LANES>;
+
+/// The controller models of a batch, lane by lane.
+pub(crate) struct ModelLanes {
+    n: usize,
+    planar: Planar<L>,
+    side: ModelSide<L>,
+    /// Per joint `[Jm, Bm, Ra / Ki, Kb]` per lane; `None` for ideal actuators.
+    motors: Option<[[L; 4]; MAX_DOF]>,
+}
+
+impl ModelLanes {
+    /// The lanes of `models` (the last repeated into unused lanes), or `None`
+    /// unless they are planar arms of 2, 3 or 6 joints with one geometry and
+    /// one kind of actuation.
+    pub(crate) fn of(models: &[&DynModel]) -> Option<Self> {
+        let first = models.first()?;
+        let n = first.dof();
+        if !matches!(n, 2 | 3 | 6) || models.len() > LANES {
+            return None;
+        }
+        let ideal = matches!(first.actuation(), Actuation::Ideal);
+        let mut planars = [first.planar()?; LANES];
+        let mut sides = [first.side(); LANES];
+        for (l, m) in models.iter().enumerate() {
+            if m.dof() != n || matches!(m.actuation(), Actuation::Ideal) != ideal {
+                return None;
+            }
+            planars[l] = m.planar()?;
+            sides[l] = m.side();
+        }
+        let len = models.len();
+        let planar = Planar::lanes::<L>(&planars[..len])?;
+        let motors = if ideal {
+            None
+        } else {
+            let at = |l: usize| models[l.min(len - 1)];
+            let motor = |l: usize, j: usize| match at(l).actuation() {
+                Actuation::DcMotor(m) => m[j],
+                Actuation::Ideal => unreachable!("one kind of actuation"),
+            };
+            Some(std::array::from_fn(|j| {
+                if j >= n {
+                    return [L::zero(); 4];
+                }
+                [
+                    L::gather(|l| motor(l, j).jm),
+                    L::gather(|l| motor(l, j).bm),
+                    L::gather(|l| motor(l, j).ra / motor(l, j).ki),
+                    L::gather(|l| motor(l, j).kb),
+                ]
+            }))
+        };
+        Some(ModelLanes {
+            n,
+            planar,
+            side: ModelSide::lanes(&sides[..len]),
+            motors,
+        })
+    }
+}
+
+/// A, B, w and u0 per lane (row-major as in `AffineModel`).
+pub(crate) struct AffineLanes {
+    pub(crate) a: Vec<L>,
+    pub(crate) b: Vec<L>,
+    pub(crate) w: Vec<L>,
+    pub(crate) u0: Vec<L>,
+}
+
+impl AffineLanes {
+    pub(crate) fn zeros(n: usize) -> Self {
+        AffineLanes {
+            a: vec![L::zero(); 4 * n * n],
+            b: vec![L::zero(); 2 * n * n],
+            w: vec![L::zero(); 2 * n],
+            u0: vec![L::zero(); n],
+        }
+    }
+}
+
+/// Linearises every lane's model at its `x0 = [pos; vel]` with nominal
+/// model acceleration `acc0` (2n and n entries). Returns the lanes whose
+/// mass matrix is not positive definite (their output is meaningless).
+pub(crate) fn linearise_lanes(
+    models: &ModelLanes,
+    x0: &[L],
+    acc0: &[L],
+    out: &mut AffineLanes,
+) -> u32 {
+    match models.n {
+        2 => one_pass::<2, 4>(models, x0, acc0, out),
+        3 => one_pass::<3, 6>(models, x0, acc0, out),
+        _ => one_pass::<6, 12>(models, x0, acc0, out),
+    }
+}
+
+fn one_pass<const N: usize, const K: usize>(
+    models: &ModelLanes,
+    x0: &[L],
+    acc0: &[L],
+    out: &mut AffineLanes,
+) -> u32 {
+    let (pos, vel) = x0.split_at(N);
+    let (pl, side) = (&models.planar, &models.side);
+    let z = Jet::<K, L>::cst(0.0);
+    let (mut jp, mut jv, mut ja, mut ju) = ([z; N], [z; N], [z; N], [z; N]);
+    for j in 0..N {
+        jp[j] = Jet::seeded(pos[j], j);
+        jv[j] = Jet::seeded(vel[j], N + j);
+        ja[j] = Jet {
+            re: acc0[j],
+            eps: [L::zero(); K],
+        };
+    }
+    // The inverse dynamics of `DynModel::inverse`, lane by lane.
+    match &models.motors {
+        None => {
+            PlanarKinematics::<Jet<K, L>, N>::of(pl, &jp).rnea(pl, &jv, Some(&ja), true, &mut ju)
+        }
+        Some(motors) => {
+            let (mut q, mut qd, mut qdd) = ([z; N], [z; N], [z; N]);
+            for j in 0..N {
+                let inv = side.inv_scale[j];
+                q[j] = jp[j].scale_by(inv);
+                qd[j] = jv[j].scale_by(inv);
+                qdd[j] = ja[j].scale_by(inv);
+            }
+            let mut tau = [z; N];
+            PlanarKinematics::<Jet<K, L>, N>::of(pl, &q).rnea(pl, &qd, Some(&qdd), true, &mut tau);
+            for j in 0..N {
+                let [jm, bm, ra_over_ki, kb] = motors[j];
+                let load =
+                    ja[j].scale_by(jm) + tau[j].scale_by(side.inv_scale[j]) + jv[j].scale_by(bm);
+                ju[j] = load.scale_by(ra_over_ki) + jv[j].scale_by(kb);
+            }
+        }
+    }
+    for i in 0..N {
+        out.u0[i] = ju[i].re;
+    }
+    // `DynModel::mass`: M at q = pos · inv_scale, then the model side.
+    let mut mass = [L::zero(); MAX_DOF * MAX_DOF];
+    let mut q = [L::zero(); N];
+    for j in 0..N {
+        q[j] = pos[j] * side.inv_scale[j];
+    }
+    PlanarKinematics::<L, N>::of(pl, &q).mass(pl, &mut mass[..N * N]);
+    side.mass(N, &mut mass[..N * N]);
+    let bad = cholesky_lanes(N, &mut mass[..N * N]);
+    // The assembly of `linearise`: A's acceleration rows, B, then w.
+    let nx = 2 * N;
+    out.a.iter_mut().for_each(|v| *v = L::zero());
+    out.b.iter_mut().for_each(|v| *v = L::zero());
+    for i in 0..N {
+        out.a[i * nx + N + i] = L::cst(1.0);
+    }
+    let mut col = [L::zero(); N];
+    for k in 0..nx {
+        for i in 0..N {
+            col[i] = -side.gain[i] * ju[i].eps[k];
+        }
+        cholesky_solve_lanes(N, &mass[..N * N], &mut col);
+        for i in 0..N {
+            out.a[(N + i) * nx + k] = col[i];
+        }
+    }
+    for k in 0..N {
+        col.iter_mut().for_each(|v| *v = L::zero());
+        col[k] = side.gain[k];
+        cholesky_solve_lanes(N, &mass[..N * N], &mut col);
+        for i in 0..N {
+            out.b[(N + i) * N + k] = col[i];
+        }
+    }
+    for i in 0..nx {
+        let f = if i < N { vel[i] } else { acc0[i - N] };
+        // As `Iterator::sum` of f64 does: from -0.0, in order.
+        let mut ax = L::cst(-0.0);
+        for k in 0..nx {
+            ax += out.a[i * nx + k] * x0[k];
+        }
+        let mut bu = L::cst(-0.0);
+        for k in 0..N {
+            bu += out.b[i * N + k] * out.u0[k];
+        }
+        out.w[i] = f - ax - bu;
+    }
+    bad
+}
+
+/// `cholesky_in_place` on every lane, run to the end whatever a lane's
+/// pivots; returns the lanes with a non-positive or non-finite pivot.
+#[inline(always)]
+fn cholesky_lanes(n: usize, a: &mut [L]) -> u32 {
+    let mut bad = 0;
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d = d - a[j * n + k] * a[j * n + k];
+        }
+        bad |= d.not_positive_finite();
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s = s - a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    bad
+}
+
+/// `cholesky_solve` on every lane.
+#[inline(always)]
+fn cholesky_solve_lanes(n: usize, l: &[L], b: &mut [L]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s = s - l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s = s - l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
