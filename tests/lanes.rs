@@ -313,8 +313,16 @@ fn designs_in_lanes_are_bit_identical_to_designs_alone() {
             alone[4].starts_with("Some(\"Γ'Q1Γ"),
             "{robot}: lane 4 fails alone"
         );
-        let mut ws = DesignBatchWorkspace::new(n);
-        for width in [LANES, 3] {
+        for (isa, width) in [
+            (Isa::detect(), LANES),
+            (Isa::detect(), 3),
+            (Isa::Avx2, LANES),
+            (Isa::Baseline, LANES),
+        ] {
+            if !isa.available() {
+                continue;
+            }
+            let mut ws = DesignBatchWorkspace::with_isa(n, isa);
             for (b, chunk) in cases.chunks(width).enumerate() {
                 let refs: Vec<&CaseModel> = chunk.iter().collect();
                 let mut out: Vec<Schedule> = refs.iter().map(|c| Schedule::for_case(c)).collect();
@@ -324,7 +332,7 @@ fn designs_in_lanes_are_bit_identical_to_designs_alone() {
                     let r = e.as_ref().map(|e| e.to_string());
                     assert!(
                         print(&r, s) == alone[b * width + l],
-                        "{robot}, width {width}: case {} differs in a batch",
+                        "{robot}, width {width}, {isa:?}: case {} differs in a batch",
                         b * width + l
                     );
                 }

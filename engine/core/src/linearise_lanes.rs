@@ -7,7 +7,7 @@
 //! A, B, w and u0 are the bits of its linearisation alone.
 
 use crate::dynamics::{Jet, Planar, PlanarKinematics, Real, Scale, MAX_DOF};
-use crate::lanes::{Lane, Lanes, LANES};
+use crate::lanes::{Isa, Lane, Lanes, LANES};
 use crate::model::{Actuation, DynModel, ModelSide};
 
 type L = Lanes<LANES>;
@@ -19,13 +19,15 @@ pub(crate) struct ModelLanes {
     side: ModelSide<L>,
     /// Per joint `[Jm, Bm, Ra / Ki, Kb]` per lane; `None` for ideal actuators.
     motors: Option<[[L; 4]; MAX_DOF]>,
+    /// The instruction set the linearisation runs with.
+    isa: Isa,
 }
 
 impl ModelLanes {
     /// The lanes of `models` (the last repeated into unused lanes), or `None`
     /// unless they are planar arms of 2, 3 or 6 joints with one geometry and
-    /// one kind of actuation.
-    pub(crate) fn of(models: &[&DynModel]) -> Option<Self> {
+    /// one kind of actuation. `isa` must be one this processor has.
+    pub(crate) fn of(models: &[&DynModel], isa: Isa) -> Option<Self> {
         let first = models.first()?;
         let n = first.dof();
         if !matches!(n, 2 | 3 | 6) || models.len() > LANES {
@@ -68,6 +70,7 @@ impl ModelLanes {
             planar,
             side: ModelSide::lanes(&sides[..len]),
             motors,
+            isa,
         })
     }
 }
@@ -100,6 +103,19 @@ pub(crate) fn linearise_lanes(
     acc0: &[L],
     out: &mut AffineLanes,
 ) -> u32 {
+    match models.isa {
+        // SAFETY: `models.isa` is an instruction set this processor has
+        // (`Isa::detect`).
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx512 => unsafe { sizes_avx512(models, x0, acc0, out) },
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => unsafe { sizes_avx2(models, x0, acc0, out) },
+        _ => sizes(models, x0, acc0, out),
+    }
+}
+
+#[inline(always)]
+fn sizes(models: &ModelLanes, x0: &[L], acc0: &[L], out: &mut AffineLanes) -> u32 {
     match models.n {
         2 => one_pass::<2, 4>(models, x0, acc0, out),
         3 => one_pass::<3, 6>(models, x0, acc0, out),
@@ -107,6 +123,21 @@ pub(crate) fn linearise_lanes(
     }
 }
 
+/// [`sizes`] compiled for AVX2 (without FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sizes_avx2(models: &ModelLanes, x0: &[L], acc0: &[L], out: &mut AffineLanes) -> u32 {
+    sizes(models, x0, acc0, out)
+}
+
+/// [`sizes`] compiled for AVX-512 (F, DQ, VL; without FMA: the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+fn sizes_avx512(models: &ModelLanes, x0: &[L], acc0: &[L], out: &mut AffineLanes) -> u32 {
+    sizes(models, x0, acc0, out)
+}
+
+#[inline(always)]
 fn one_pass<const N: usize, const K: usize>(
     models: &ModelLanes,
     x0: &[L],

@@ -23,7 +23,7 @@ use crate::eigen::{
 };
 use crate::expm_augmented::{expm_augmented_lanes, AugmentedExpm};
 use crate::lanes::Lane;
-use crate::lanes::{Lanes, LANES};
+use crate::lanes::{Isa, Lanes, LANES};
 use crate::linearise::{linearise, AffineModel};
 use crate::linearise_lanes::{linearise_lanes, AffineLanes, ModelLanes};
 use crate::model::DynModel;
@@ -300,6 +300,8 @@ pub fn design(
 /// Buffers for [`design_batch`]: one design per lane.
 pub struct DesignBatchWorkspace {
     n: usize,
+    /// The instruction set the lanes run with.
+    isa: Isa,
     affine: AffineModel,
     /// Each lane's nominal point and linearisation.
     x0: Vec<Lanes<LANES>>,
@@ -316,21 +318,29 @@ pub struct DesignBatchWorkspace {
 }
 
 impl DesignBatchWorkspace {
+    /// Buffers for `n` joints, on the best instruction set this processor has.
     pub fn new(n: usize) -> Self {
+        Self::with_isa(n, Isa::detect())
+    }
+
+    /// As [`new`](Self::new) on a chosen instruction set (the designs are
+    /// the same bits on every one). Panics if the processor lacks it.
+    pub fn with_isa(n: usize, isa: Isa) -> Self {
         let nx = 2 * n;
         let dim = nx + n + 1;
         DesignBatchWorkspace {
             n,
+            isa,
             affine: AffineModel::zeros(n),
             x0: vec![Lanes::default(); nx],
             acc0: vec![Lanes::default(); n],
             lin: AffineLanes::zeros(n),
             modes: [Ok((0.0, 0.0)); LANES],
-            eigen: EigenLanesWorkspace::new(nx),
+            eigen: EigenLanesWorkspace::with_isa(nx, isa),
             top: vec![0.0; nx * dim],
             input: vec![Lanes::default(); nx * dim],
             output: vec![Lanes::default(); nx * dim],
-            expm: AugmentedExpm::new(nx, n + 1),
+            expm: AugmentedExpm::with_isa(nx, n + 1, isa),
             law: LawScratch::new(n),
         }
     }
@@ -365,7 +375,7 @@ pub fn design_batch(
     for (c, case) in controllers.iter_mut().zip(cases) {
         *c = &case.controller;
     }
-    let in_lanes = ModelLanes::of(&controllers[..lanes]);
+    let in_lanes = ModelLanes::of(&controllers[..lanes], ws.isa);
     let period = Lanes::<LANES>::gather(|l| cases[l.min(lanes - 1)].control.period);
     for i in 0..periods {
         let k = first + i;
