@@ -299,7 +299,10 @@ pub fn largest_eigenvalue_lanes(
             *x = v.0[l];
         }
     };
-    if !matches!(n, 2 | 4 | 6 | 8 | 10 | 12) {
+    // Lanes for the planar arms' sizes; at 12 (6-joint arms) the 12×12
+    // lane arrays spill and lane by lane was faster (puma560 distinct mix
+    // 160 against 184 cases/s).
+    if !matches!(n, 2 | 4 | 6) {
         for (l, o) in out.iter_mut().enumerate().take(lanes) {
             one_lane(ws, l);
             *o = largest_eigenvalue(n, &ws.a[..n * n], &mut ws.scalar);

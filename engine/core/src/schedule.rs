@@ -21,7 +21,8 @@ use crate::eigen::{
     largest_eigenvalue, largest_eigenvalue_lanes, EigenLanesWorkspace, EigenWorkspace,
     NoConvergence,
 };
-use crate::expm_augmented::{expm_augmented_lanes, AugmentedExpm};
+use crate::expm::ExpmError;
+use crate::expm_augmented::{expm_augmented, expm_augmented_lanes, AugmentedExpm, LaneFailures};
 use crate::lanes::Lane;
 use crate::lanes::{Isa, Lanes, LANES};
 use crate::linearise::{linearise, AffineModel};
@@ -314,8 +315,16 @@ pub struct DesignBatchWorkspace {
     input: Vec<Lanes<LANES>>,
     output: Vec<Lanes<LANES>>,
     expm: AugmentedExpm<Lanes<LANES>>,
+    /// One lane's input and its exponential, above `LANE_EXPM_STATES`.
+    top_in: Vec<f64>,
+    scalar_expm: AugmentedExpm<f64>,
     law: LawScratch,
 }
+
+/// The largest state count whose exponentials run in lanes (planar 2R and
+/// 3R); 6-joint arms (12 states) take them lane by lane, which measured
+/// faster (puma560 distinct mix 184 against 219 cases/s).
+const LANE_EXPM_STATES: usize = 6;
 
 impl DesignBatchWorkspace {
     /// Buffers for `n` joints, on the best instruction set this processor has.
@@ -341,6 +350,8 @@ impl DesignBatchWorkspace {
             input: vec![Lanes::default(); nx * dim],
             output: vec![Lanes::default(); nx * dim],
             expm: AugmentedExpm::with_isa(nx, n + 1, isa),
+            top_in: vec![0.0; nx * dim],
+            scalar_expm: AugmentedExpm::with_isa(nx, n + 1, isa),
             law: LawScratch::new(n),
         }
     }
@@ -467,7 +478,28 @@ pub fn design_batch(
                 out[l].fastest_mode[i] = ws.modes[l].unwrap_or((f64::NAN, f64::NAN));
             }
         }
-        let failed = expm_augmented_lanes(&ws.input, &mut ws.output, &mut ws.expm);
+        let failed = if nx <= LANE_EXPM_STATES {
+            expm_augmented_lanes(&ws.input, &mut ws.output, &mut ws.expm)
+        } else {
+            // Lane by lane (the same bits): at 12 states the lane buffers
+            // outgrow the caches and the lanes were slower.
+            let mut failed = LaneFailures::default();
+            for l in 0..lanes {
+                for (x, v) in ws.top_in.iter_mut().zip(&ws.input) {
+                    *x = v.0[l];
+                }
+                if let Err(e) = expm_augmented(&ws.top_in, &mut ws.top, &mut ws.scalar_expm) {
+                    match e {
+                        ExpmError::NonFinite => failed.non_finite |= 1 << l,
+                        ExpmError::SingularDenominator => failed.singular |= 1 << l,
+                    }
+                }
+                for (v, &x) in ws.output.iter_mut().zip(&ws.top) {
+                    v.0[l] = x;
+                }
+            }
+            failed
+        };
         for l in 0..lanes {
             if active >> l & 1 == 0 {
                 continue;
