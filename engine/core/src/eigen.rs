@@ -8,7 +8,7 @@
 
 use crate::dynamics::Real;
 use crate::dynamics::MAX_DOF;
-use crate::lanes::{Isa, Lane, Lanes, LANES};
+use crate::lanes::{per_isa, Isa, Lane, Lanes, LANES};
 
 /// Largest matrix side [`eigenvalues_in_place`] accepts.
 pub const MAX_EIGEN_DIM: usize = 2 * MAX_DOF;
@@ -221,31 +221,18 @@ fn normalised_power_lanes<T: Lane, const N: usize>(squarings: usize, p: &mut [T]
     failed
 }
 
-/// [`normalised_power_lanes`] at the fixed size `n` (2, 4, …, 12).
-#[inline(always)]
-fn powers(n: usize, squarings: usize, p: &mut [Lanes<LANES>]) -> u32 {
-    match n {
-        2 => normalised_power_lanes::<Lanes<LANES>, 2>(squarings, p),
-        4 => normalised_power_lanes::<Lanes<LANES>, 4>(squarings, p),
-        6 => normalised_power_lanes::<Lanes<LANES>, 6>(squarings, p),
-        8 => normalised_power_lanes::<Lanes<LANES>, 8>(squarings, p),
-        10 => normalised_power_lanes::<Lanes<LANES>, 10>(squarings, p),
-        _ => normalised_power_lanes::<Lanes<LANES>, 12>(squarings, p),
+per_isa! {
+    /// [`normalised_power_lanes`] at the fixed size `n` (2, 4, …, 12).
+    fn powers / powers_avx2 / powers_avx512 [] (n: usize, squarings: usize, p: &mut [Lanes<LANES>]) -> u32 {
+        match n {
+            2 => normalised_power_lanes::<Lanes<LANES>, 2>(squarings, p),
+            4 => normalised_power_lanes::<Lanes<LANES>, 4>(squarings, p),
+            6 => normalised_power_lanes::<Lanes<LANES>, 6>(squarings, p),
+            8 => normalised_power_lanes::<Lanes<LANES>, 8>(squarings, p),
+            10 => normalised_power_lanes::<Lanes<LANES>, 10>(squarings, p),
+            _ => normalised_power_lanes::<Lanes<LANES>, 12>(squarings, p),
+        }
     }
-}
-
-/// [`powers`] compiled for AVX2 (without FMA: the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn powers_avx2(n: usize, squarings: usize, p: &mut [Lanes<LANES>]) -> u32 {
-    powers(n, squarings, p)
-}
-
-/// [`powers`] compiled for AVX-512 (F, DQ, VL; without FMA: the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn powers_avx512(n: usize, squarings: usize, p: &mut [Lanes<LANES>]) -> u32 {
-    powers(n, squarings, p)
 }
 
 /// Scratch for [`largest_eigenvalue_lanes`].

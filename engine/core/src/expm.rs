@@ -13,7 +13,7 @@ use faer::reborrow::{Reborrow, ReborrowMut};
 use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// Padé-13 coefficients b_0 … b_13.
-const B13: [f64; 14] = [
+pub(crate) const B13: [f64; 14] = [
     64764752532480000.0,
     32382376266240000.0,
     7771770303897600.0,
@@ -30,7 +30,7 @@ const B13: [f64; 14] = [
     1.0,
 ];
 /// Largest 1-norm for which Padé-13 without scaling meets unit roundoff.
-const THETA13: f64 = 5.371920351148152;
+pub(crate) const THETA13: f64 = 5.371920351148152;
 
 /// Why a matrix exponential could not be computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]

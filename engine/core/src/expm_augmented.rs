@@ -33,30 +33,13 @@
 //! rules, and every arithmetic operation is the scalar one per lane, so a
 //! lane's result is bit for bit the matrix's exponential computed alone.
 
-use crate::expm::ExpmError;
-use crate::lanes::{Isa, Lane, Lanes, LANES};
+use crate::expm::{ExpmError, B13, THETA13};
+use crate::lanes::{per_isa, Isa, Lane, Lanes, LANES};
 
-/// Padé-13 coefficients b_0 … b_13 (Higham 2005).
-const B13: [f64; 14] = [
-    64764752532480000.0,
-    32382376266240000.0,
-    7771770303897600.0,
-    1187353796428800.0,
-    129060195264000.0,
-    10559470521600.0,
-    670442572800.0,
-    33522128640.0,
-    1323241920.0,
-    40840800.0,
-    960960.0,
-    16380.0,
-    182.0,
-    1.0,
-];
 /// θ13 of Al-Mohy and Higham (2009) for the `d_k` bound.
 const THETA13_2009: f64 = 4.25;
 /// θ13 of Higham (2005) for the 1-norm bound (the cap on the squarings).
-const THETA13_2005: f64 = 5.371920351148152;
+const THETA13_2005: f64 = THETA13;
 /// `1 / |c_27|`, the reciprocal of the leading coefficient of the Padé-13
 /// backward error series (as tabulated by Al-Mohy and Higham).
 const ABS_C27_RECIP: f64 = 1.1325077560602111e35;
@@ -423,35 +406,15 @@ fn dispatch<T: Lane>(m_top: &[T], out: &mut [T], ws: &mut AugmentedExpm<T>) -> L
     }
 }
 
-/// [`sized`] at compile-time sizes: planar 2R and 3R arms and 6-joint arms.
-fn fixed<T: Lane, const NX: usize, const DIM: usize>(
-    m_top: &[T],
-    out: &mut [T],
-    ws: &mut AugmentedExpm<T>,
-) -> LaneFailures {
-    sized(NX, DIM, m_top, out, ws)
-}
-
-/// [`fixed`] compiled for AVX2 (without FMA).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn fixed_avx2<T: Lane, const NX: usize, const DIM: usize>(
-    m_top: &[T],
-    out: &mut [T],
-    ws: &mut AugmentedExpm<T>,
-) -> LaneFailures {
-    sized(NX, DIM, m_top, out, ws)
-}
-
-/// [`fixed`] compiled for AVX-512 (F, DQ, VL; without FMA).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn fixed_avx512<T: Lane, const NX: usize, const DIM: usize>(
-    m_top: &[T],
-    out: &mut [T],
-    ws: &mut AugmentedExpm<T>,
-) -> LaneFailures {
-    sized(NX, DIM, m_top, out, ws)
+per_isa! {
+    /// [`sized`] at compile-time sizes: planar 2R and 3R arms and 6-joint arms.
+    fn fixed / fixed_avx2 / fixed_avx512 [T: Lane, const NX: usize, const DIM: usize] (
+        m_top: &[T],
+        out: &mut [T],
+        ws: &mut AugmentedExpm<T>,
+    ) -> LaneFailures {
+        sized(NX, DIM, m_top, out, ws)
+    }
 }
 
 /// The exponential for nx×dim top rows, every lane of `T`.

@@ -298,6 +298,32 @@ impl<const W: usize> Lane for Lanes<W> {
     }
 }
 
+/// Defines a function three times with one body: `$base` for the build's
+/// baseline, `$avx2` compiled with AVX2 and `$avx512` with AVX-512 (F, DQ,
+/// VL) enabled. FMA is never enabled and nothing reassociates, so the three
+/// compute the same bits. The copies are `unsafe` to call: only where
+/// [`Isa::available`] says the processor has their features.
+macro_rules! per_isa {
+    (
+        $(#[$doc:meta])*
+        fn $base:ident / $avx2:ident / $avx512:ident [$($gen:tt)*] ($($args:tt)*) -> $ret:ty $body:block
+    ) => {
+        $(#[$doc])*
+        fn $base<$($gen)*>($($args)*) -> $ret $body
+
+        #[doc = concat!("[`", stringify!($base), "`] compiled for AVX2.")]
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        fn $avx2<$($gen)*>($($args)*) -> $ret $body
+
+        #[doc = concat!("[`", stringify!($base), "`] compiled for AVX-512.")]
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+        fn $avx512<$($gen)*>($($args)*) -> $ret $body
+    };
+}
+pub(crate) use per_isa;
+
 /// The instruction set the batched loop runs with on this machine.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Isa {

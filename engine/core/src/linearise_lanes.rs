@@ -7,8 +7,9 @@
 //! A, B, w and u0 are the bits of its linearisation alone.
 
 use crate::dynamics::{Jet, Planar, PlanarKinematics, Real, Scale, MAX_DOF};
-use crate::lanes::{Isa, Lane, Lanes, LANES};
+use crate::lanes::{per_isa, Isa, Lane, Lanes, LANES};
 use crate::model::{Actuation, DynModel, ModelSide};
+use crate::small_linalg::{cholesky_lanes, cholesky_solve_lanes};
 
 type L = Lanes<LANES>;
 
@@ -114,27 +115,15 @@ pub(crate) fn linearise_lanes(
     }
 }
 
-#[inline(always)]
-fn sizes(models: &ModelLanes, x0: &[L], acc0: &[L], out: &mut AffineLanes) -> u32 {
-    match models.n {
-        2 => one_pass::<2, 4>(models, x0, acc0, out),
-        3 => one_pass::<3, 6>(models, x0, acc0, out),
-        _ => one_pass::<6, 12>(models, x0, acc0, out),
+per_isa! {
+    /// [`one_pass`] at the batch's joint count.
+    fn sizes / sizes_avx2 / sizes_avx512 [] (models: &ModelLanes, x0: &[L], acc0: &[L], out: &mut AffineLanes) -> u32 {
+        match models.n {
+            2 => one_pass::<2, 4>(models, x0, acc0, out),
+            3 => one_pass::<3, 6>(models, x0, acc0, out),
+            _ => one_pass::<6, 12>(models, x0, acc0, out),
+        }
     }
-}
-
-/// [`sizes`] compiled for AVX2 (without FMA: the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn sizes_avx2(models: &ModelLanes, x0: &[L], acc0: &[L], out: &mut AffineLanes) -> u32 {
-    sizes(models, x0, acc0, out)
-}
-
-/// [`sizes`] compiled for AVX-512 (F, DQ, VL; without FMA: the same bits).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-fn sizes_avx512(models: &ModelLanes, x0: &[L], acc0: &[L], out: &mut AffineLanes) -> u32 {
-    sizes(models, x0, acc0, out)
 }
 
 #[inline(always)]
@@ -230,47 +219,4 @@ fn one_pass<const N: usize, const K: usize>(
         out.w[i] = f - ax - bu;
     }
     bad
-}
-
-/// `cholesky_in_place` on every lane, run to the end whatever a lane's
-/// pivots; returns the lanes with a non-positive or non-finite pivot.
-#[inline(always)]
-fn cholesky_lanes(n: usize, a: &mut [L]) -> u32 {
-    let mut bad = 0;
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d = d - a[j * n + k] * a[j * n + k];
-        }
-        bad |= d.not_positive_finite();
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s = s - a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
-        }
-    }
-    bad
-}
-
-/// `cholesky_solve` on every lane.
-#[inline(always)]
-fn cholesky_solve_lanes(n: usize, l: &[L], b: &mut [L]) {
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s = s - l[i * n + k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s = s - l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
 }

@@ -105,39 +105,54 @@ pub fn solve_spd_lanes<T: Lane>(n: usize, a: &mut [T], b: &mut [T]) -> u32 {
             bad
         }
         _ => {
-            let mut bad = 0;
-            for j in 0..n {
-                let mut d = a[j * n + j];
-                for k in 0..j {
-                    d = d - a[j * n + k] * a[j * n + k];
-                }
-                bad |= d.not_positive_finite();
-                let d = d.sqrt();
-                a[j * n + j] = d;
-                for i in j + 1..n {
-                    let mut s = a[i * n + j];
-                    for k in 0..j {
-                        s = s - a[i * n + k] * a[j * n + k];
-                    }
-                    a[i * n + j] = s / d;
-                }
-            }
-            for i in 0..n {
-                let mut s = b[i];
-                for k in 0..i {
-                    s = s - a[i * n + k] * b[k];
-                }
-                b[i] = s / a[i * n + i];
-            }
-            for i in (0..n).rev() {
-                let mut s = b[i];
-                for k in i + 1..n {
-                    s = s - a[k * n + i] * b[k];
-                }
-                b[i] = s / a[i * n + i];
-            }
+            let bad = cholesky_lanes(n, a);
+            cholesky_solve_lanes(n, a, b);
             bad
         }
+    }
+}
+
+/// [`cholesky_in_place`] on every lane, run to the end whatever a lane's
+/// pivots; returns the lanes with a non-positive or non-finite pivot (their
+/// factors are meaningless).
+#[inline(always)]
+pub fn cholesky_lanes<T: Lane>(n: usize, a: &mut [T]) -> u32 {
+    let mut bad = 0;
+    for j in 0..n {
+        let mut d = a[j * n + j];
+        for k in 0..j {
+            d = d - a[j * n + k] * a[j * n + k];
+        }
+        bad |= d.not_positive_finite();
+        let d = d.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s = s - a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    bad
+}
+
+/// [`cholesky_solve`] on every lane.
+#[inline(always)]
+pub fn cholesky_solve_lanes<T: Lane>(n: usize, l: &[T], b: &mut [T]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s = s - l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s = s - l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
     }
 }
 
