@@ -1,7 +1,11 @@
 //! Matrix exponential by scaling and squaring with the degree-13 Padé
 //! approximant (Higham 2005, "The scaling and squaring method for the matrix
 //! exponential revisited", Algorithm 2.3 with m = 13 throughout), on faer
-//! matrices held in a reusable [`ExpmWorkspace`].
+//! matrices held in a reusable [`ExpmWorkspace`], for any square matrix.
+//!
+//! The designs use `expm_augmented` (expm_augmented.rs), which exploits the augmented
+//! matrix's structure and scales by Al-Mohy and Higham (2009); this dense
+//! exponential is the reference `tests/discretisation.rs` holds it to.
 //!
 //! Always using m = 13 (rather than picking 3…9 for small norms) keeps one code
 //! path; it is at least as accurate, only a few products slower.

@@ -12,7 +12,8 @@
 //!
 //! Depends only on the controller's model, the trajectory and the control
 //! settings — never on the plant — so cases that differ only plant-side can
-//! share one schedule.
+//! share one schedule. [`design`] designs one schedule; [`design_batch`]
+//! up to eight at once in lanes, each the bits [`design`] gives it.
 
 use crate::case::{CaseModel, ControlSettings};
 use crate::discretise::{augmented_top, Discretiser};
@@ -357,9 +358,11 @@ impl DesignBatchWorkspace {
     }
 }
 
-/// Designs up to [`LANES`] schedules at once, the matrix exponentials of a
-/// period side by side in lanes ([`expm_augmented_lanes`]); linearisation and
-/// the gain stay per case. `cases` must share their joint count, and
+/// Designs up to [`LANES`] schedules at once: a period's linearisations
+/// (planar controllers of one geometry and actuation; others case by case),
+/// fastest modes and matrix exponentials ([`expm_augmented_lanes`]; 6-joint
+/// arms case by case) run side by side in lanes, the gain case by case.
+/// `cases` must share their joint count, and
 /// `out[l]` (sized for `cases[l]`) their first period and period count;
 /// periods, weights, models and trajectories may differ. Each schedule, and
 /// each failure, is bit for bit what [`design`] gives the case alone; a

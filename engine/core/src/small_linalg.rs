@@ -1,9 +1,10 @@
 //! Tiny dense solvers for the n×n (n ≤ 12) symmetric positive-definite systems
 //! of the integration hot loop, on caller-provided row-major slices.
 //!
-//! faer handles the larger design-time algebra (matrix exponential); at
-//! n = 2…6 its general machinery costs more than the arithmetic, so the
-//! mass-matrix solves that run four times per RK4 step live here.
+//! At n = 2…6 a general library's machinery costs more than the
+//! arithmetic, so the mass-matrix solves that run four times per RK4 step,
+//! and those of the linearisation, live here, for one case (`f64`) or one
+//! per lane.
 
 use crate::lanes::Lane;
 
