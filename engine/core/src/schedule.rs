@@ -375,6 +375,9 @@ pub fn design_batch(
 ) {
     let lanes = cases.len();
     assert!(lanes <= LANES && out.len() == lanes && errors.len() == lanes);
+    if lanes == 0 {
+        return;
+    }
     let n = ws.n;
     let (nx, nu) = (2 * n, n);
     let (first, periods) = (out[0].first, out[0].periods);
