@@ -35,6 +35,7 @@ pub mod dynamics;
 
 mod actuator;
 mod case;
+mod design_batch;
 mod discretise;
 mod eigen;
 mod expm;
@@ -53,6 +54,7 @@ mod trajectory;
 
 pub use actuator::Motor;
 pub use case::{CaseModel, ControlSettings, PredictionMethod, Strategy};
+pub use design_batch::{design_batch, DesignBatchWorkspace};
 pub use discretise::Discretiser;
 pub use eigen::{
     eigenvalues_in_place, largest_eigenvalue, largest_eigenvalue_lanes, EigenLanesWorkspace,
@@ -66,8 +68,7 @@ pub use linearise::{linearise, linearise_each_direction, AffineModel};
 pub use metrics::{CaseOutcome, ErrorAccumulator, Status};
 pub use model::{Actuation, DynModel, SingularMass};
 pub use schedule::{
-    design, design_batch, desired_state, rk4_growth, weights, DesignBatchWorkspace, DesignError,
-    DesignWorkspace, Schedule,
+    design, desired_state, rk4_growth, weights, DesignError, DesignWorkspace, Schedule,
 };
 pub use schedule_cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
 pub use simulate::{

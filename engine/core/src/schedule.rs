@@ -12,22 +12,16 @@
 //!
 //! Depends only on the controller's model, the trajectory and the control
 //! settings — never on the plant — so cases that differ only plant-side can
-//! share one schedule. [`design`] designs one schedule; [`design_batch`]
-//! up to eight at once in lanes, each the bits [`design`] gives it.
+//! share one schedule. [`design`] designs one schedule;
+//! [`design_batch`](crate::design_batch) up to eight at once in lanes, each
+//! the bits [`design`] gives it.
 
 use crate::case::{CaseModel, ControlSettings};
-use crate::discretise::{augmented_top, Discretiser};
+use crate::discretise::Discretiser;
 use crate::dynamics::MAX_DOF;
-use crate::eigen::{
-    largest_eigenvalue, largest_eigenvalue_lanes, EigenLanesWorkspace, EigenWorkspace,
-    NoConvergence,
-};
-use crate::expm::ExpmError;
-use crate::expm_augmented::{expm_augmented, expm_augmented_lanes, AugmentedExpm, LaneFailures};
+use crate::eigen::{largest_eigenvalue, EigenWorkspace};
 use crate::lanes::Lane;
-use crate::lanes::{Isa, Lanes, LANES};
 use crate::linearise::{linearise, AffineModel};
-use crate::linearise_lanes::{linearise_lanes, AffineLanes, ModelLanes};
 use crate::model::DynModel;
 use crate::small_linalg::{cholesky_in_place, cholesky_solve};
 use crate::trajectory::Trajectory;
@@ -38,9 +32,9 @@ pub struct Schedule {
     n: usize,
     /// The case's period index of the first stored period (0 for a whole
     /// schedule; a window of a long case starts later).
-    first: usize,
+    pub(crate) first: usize,
     /// Periods stored.
-    periods: usize,
+    pub(crate) periods: usize,
     /// `K Φ` per period, n×2n row-major each.
     feedback: Vec<f64>,
     /// `K (d - X_d(k+1))` per period, n each.
@@ -49,7 +43,7 @@ pub struct Schedule {
     pub u0_at_start: Vec<f64>,
     /// Largest-modulus eigenvalue of `A_k` per period, (re, im ≥ 0) [1/s];
     /// NaN where the eigenvalue iteration failed.
-    fastest_mode: Vec<(f64, f64)>,
+    pub(crate) fastest_mode: Vec<(f64, f64)>,
     /// Per period `[Φ (2n×2n) | Γ (2n×n) | d (2n)]`, row-major blocks; empty
     /// unless the schedule was designed for the linear prediction method.
     discrete: Vec<f64>,
@@ -299,238 +293,9 @@ pub fn design(
     Ok(())
 }
 
-/// Buffers for [`design_batch`]: one design per lane.
-pub struct DesignBatchWorkspace {
-    n: usize,
-    /// The instruction set the lanes run with.
-    isa: Isa,
-    affine: AffineModel,
-    /// Each lane's nominal point and linearisation.
-    x0: Vec<Lanes<LANES>>,
-    acc0: Vec<Lanes<LANES>>,
-    lin: AffineLanes,
-    modes: [Result<(f64, f64), NoConvergence>; LANES],
-    eigen: EigenLanesWorkspace,
-    /// One lane's top rows `[A, B, w] T` or `[Φ, Γ, d]` (nx×dim).
-    top: Vec<f64>,
-    input: Vec<Lanes<LANES>>,
-    output: Vec<Lanes<LANES>>,
-    expm: AugmentedExpm<Lanes<LANES>>,
-    /// One lane's input and its exponential, above `LANE_EXPM_STATES`.
-    top_in: Vec<f64>,
-    scalar_expm: AugmentedExpm<f64>,
-    law: LawScratch,
-}
-
-/// The largest state count whose exponentials run in lanes (planar 2R and
-/// 3R); 6-joint arms (12 states) take them lane by lane, which measured
-/// faster (puma560 distinct mix 184 against 219 cases/s).
-const LANE_EXPM_STATES: usize = 6;
-
-impl DesignBatchWorkspace {
-    /// Buffers for `n` joints, on the best instruction set this processor has.
-    pub fn new(n: usize) -> Self {
-        Self::with_isa(n, Isa::detect())
-    }
-
-    /// As [`new`](Self::new) on a chosen instruction set (the designs are
-    /// the same bits on every one). Panics if the processor lacks it.
-    pub fn with_isa(n: usize, isa: Isa) -> Self {
-        let nx = 2 * n;
-        let dim = nx + n + 1;
-        DesignBatchWorkspace {
-            n,
-            isa,
-            affine: AffineModel::zeros(n),
-            x0: vec![Lanes::default(); nx],
-            acc0: vec![Lanes::default(); n],
-            lin: AffineLanes::zeros(n),
-            modes: [Ok((0.0, 0.0)); LANES],
-            eigen: EigenLanesWorkspace::with_isa(nx, isa),
-            top: vec![0.0; nx * dim],
-            input: vec![Lanes::default(); nx * dim],
-            output: vec![Lanes::default(); nx * dim],
-            expm: AugmentedExpm::with_isa(nx, n + 1, isa),
-            top_in: vec![0.0; nx * dim],
-            scalar_expm: AugmentedExpm::with_isa(nx, n + 1, isa),
-            law: LawScratch::new(n),
-        }
-    }
-}
-
-/// Designs up to [`LANES`] schedules at once: a period's linearisations
-/// (planar controllers of one geometry and actuation; others case by case),
-/// fastest modes and matrix exponentials ([`expm_augmented_lanes`]; 6-joint
-/// arms case by case) run side by side in lanes, the gain case by case.
-/// `cases` must share their joint count, and
-/// `out[l]` (sized for `cases[l]`) their first period and period count;
-/// periods, weights, models and trajectories may differ. Each schedule, and
-/// each failure, is bit for bit what [`design`] gives the case alone; a
-/// failing lane stops there and the others go on. Allocates nothing.
-pub fn design_batch(
-    cases: &[&CaseModel],
-    ws: &mut DesignBatchWorkspace,
-    out: &mut [Schedule],
-    errors: &mut [Option<DesignError>],
-) {
-    let lanes = cases.len();
-    assert!(lanes <= LANES && out.len() == lanes && errors.len() == lanes);
-    if lanes == 0 {
-        return;
-    }
-    let n = ws.n;
-    let (nx, nu) = (2 * n, n);
-    let (first, periods) = (out[0].first, out[0].periods);
-    for (c, s) in cases.iter().zip(out.iter()) {
-        assert!(c.dof() == n && s.first == first && s.periods == periods);
-    }
-    errors.iter_mut().for_each(|e| *e = None);
-    let mut active: u32 = (1 << lanes) - 1;
-    // Planar controllers of one geometry and actuation linearise in lanes;
-    // others lane by lane.
-    let mut controllers = [&cases[0].controller; LANES];
-    for (c, case) in controllers.iter_mut().zip(cases) {
-        *c = &case.controller;
-    }
-    let in_lanes = ModelLanes::of(&controllers[..lanes], ws.isa);
-    let period = Lanes::<LANES>::gather(|l| cases[l.min(lanes - 1)].control.period);
-    for i in 0..periods {
-        let k = first + i;
-        if let Some(models) = &in_lanes {
-            let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
-            for l in 0..LANES {
-                // Idle and failed lanes linearise at rest (and are ignored).
-                x0.iter_mut().for_each(|v| *v = 0.0);
-                acc0.iter_mut().for_each(|v| *v = 0.0);
-                if active >> l & 1 == 1 {
-                    let case = cases[l];
-                    let t = k as f64 * case.control.period;
-                    desired_state(
-                        &case.controller,
-                        &case.trajectory,
-                        t,
-                        &mut x0[..nx],
-                        &mut acc0[..n],
-                    );
-                }
-                for (v, &x) in ws.x0.iter_mut().zip(&x0[..nx]) {
-                    v.0[l] = x;
-                }
-                for (v, &x) in ws.acc0.iter_mut().zip(&acc0[..n]) {
-                    v.0[l] = x;
-                }
-            }
-            let bad = linearise_lanes(models, &ws.x0, &ws.acc0, &mut ws.lin);
-            for l in 0..lanes {
-                if active >> l & 1 == 0 {
-                    continue;
-                }
-                if bad >> l & 1 == 1 {
-                    let t = k as f64 * cases[l].control.period;
-                    errors[l] = Some(DesignError::SingularMass { t });
-                    active &= !(1 << l);
-                } else if k == 0 {
-                    for (u, v) in out[l].u0_at_start.iter_mut().zip(&ws.lin.u0) {
-                        *u = v.0[l];
-                    }
-                }
-            }
-        } else {
-            for l in 0..lanes {
-                if active >> l & 1 == 0 {
-                    continue;
-                }
-                let case = cases[l];
-                let t = k as f64 * case.control.period;
-                match linearise_period(case, t, &mut ws.affine, &mut out[l], i) {
-                    Ok(()) => {
-                        let (aff, lin) = (&ws.affine, &mut ws.lin);
-                        for (v, &x) in lin.a.iter_mut().zip(&aff.a) {
-                            v.0[l] = x;
-                        }
-                        for (v, &x) in lin.b.iter_mut().zip(&aff.b) {
-                            v.0[l] = x;
-                        }
-                        for (v, &x) in lin.w.iter_mut().zip(&aff.w) {
-                            v.0[l] = x;
-                        }
-                    }
-                    Err(e) => {
-                        errors[l] = Some(e);
-                        active &= !(1 << l);
-                    }
-                }
-            }
-        }
-        // Idle and failed lanes exponentiate zero (the identity; it cannot
-        // fail).
-        let live = active;
-        let lin = &mut ws.lin;
-        for v in lin
-            .a
-            .iter_mut()
-            .chain(lin.b.iter_mut())
-            .chain(lin.w.iter_mut())
-        {
-            *v = Lanes::select(live, *v, Lanes::default());
-        }
-        augmented_top(nx, nu, &lin.a, &lin.b, &lin.w, period, &mut ws.input);
-        if active == 0 {
-            return;
-        }
-        largest_eigenvalue_lanes(nx, &ws.lin.a, lanes, &mut ws.eigen, &mut ws.modes);
-        for l in 0..lanes {
-            if active >> l & 1 == 1 {
-                out[l].fastest_mode[i] = ws.modes[l].unwrap_or((f64::NAN, f64::NAN));
-            }
-        }
-        let failed = if nx <= LANE_EXPM_STATES {
-            expm_augmented_lanes(&ws.input, &mut ws.output, &mut ws.expm)
-        } else {
-            // Lane by lane (the same bits): at 12 states the lane buffers
-            // outgrow the caches and the lanes were slower.
-            let mut failed = LaneFailures::default();
-            for l in 0..lanes {
-                for (x, v) in ws.top_in.iter_mut().zip(&ws.input) {
-                    *x = v.0[l];
-                }
-                if let Err(e) = expm_augmented(&ws.top_in, &mut ws.top, &mut ws.scalar_expm) {
-                    match e {
-                        ExpmError::NonFinite => failed.non_finite |= 1 << l,
-                        ExpmError::SingularDenominator => failed.singular |= 1 << l,
-                    }
-                }
-                for (v, &x) in ws.output.iter_mut().zip(&ws.top) {
-                    v.0[l] = x;
-                }
-            }
-            failed
-        };
-        for l in 0..lanes {
-            if active >> l & 1 == 0 {
-                continue;
-            }
-            let case = cases[l];
-            let t = k as f64 * case.control.period;
-            if failed.of(l).is_some() {
-                errors[l] = Some(DesignError::Expm { t });
-                active &= !(1 << l);
-                continue;
-            }
-            for (x, v) in ws.top.iter_mut().zip(&ws.output) {
-                *x = v.0[l];
-            }
-            if let Err(e) = store_law(case, t, &ws.top, &mut ws.law, &mut out[l], i) {
-                errors[l] = Some(e);
-                active &= !(1 << l);
-            }
-        }
-    }
-}
-
 /// Period `i` (at time `t`) of `out`: linearises the controller at the
 /// desired state into `affine` and keeps `u0` at t = 0.
-fn linearise_period(
+pub(crate) fn linearise_period(
     case: &CaseModel,
     t: f64,
     affine: &mut AffineModel,
@@ -551,14 +316,14 @@ fn linearise_period(
 
 /// Scratch of the gain computation: `G` (n×n, then its Cholesky factor),
 /// `H = Γᵀ Q1` and `K` (n×2n), every entry written before it is read.
-struct LawScratch {
+pub(crate) struct LawScratch {
     g: Vec<f64>,
     h: Vec<f64>,
     gain: Vec<f64>,
 }
 
 impl LawScratch {
-    fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize) -> Self {
         LawScratch {
             g: vec![0.0; n * n],
             h: vec![0.0; 2 * n * n],
@@ -571,7 +336,7 @@ impl LawScratch {
 /// `top = [Φ, Γ, d]` (nx×(nx+n+1), row-major): the gain
 /// `K = -(Γᵀ Q1 Γ + Q2)^-1 Γᵀ Q1`, feedback `K Φ`, feedforward
 /// `K (d - X_d(t + T))`, and Φ, Γ, d themselves for the linear prediction.
-fn store_law(
+pub(crate) fn store_law(
     case: &CaseModel,
     t: f64,
     top: &[f64],

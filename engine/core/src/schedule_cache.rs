@@ -16,11 +16,10 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
 use crate::case::CaseModel;
+use crate::design_batch::{design_batch, DesignBatchWorkspace};
 use crate::lanes::LANES;
 use crate::model::Actuation;
-use crate::schedule::{
-    design, design_batch, DesignBatchWorkspace, DesignError, DesignWorkspace, Schedule,
-};
+use crate::schedule::{design, DesignError, DesignWorkspace, Schedule};
 
 /// The exact inputs of a design, as bits.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
