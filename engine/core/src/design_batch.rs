@@ -82,7 +82,7 @@ impl DesignBatchWorkspace {
 /// `cases` must share their joint count, and
 /// `out[l]` (sized for `cases[l]`) their first period and period count;
 /// periods, weights, models and trajectories may differ. Each schedule, and
-/// each failure, is bit for bit what [`design`] gives the case alone; a
+/// each failure, is bit for bit what [`design`](crate::design) gives the case alone; a
 /// failing lane stops there and the others go on. Allocates nothing.
 pub fn design_batch(
     cases: &[&CaseModel],
