@@ -231,18 +231,54 @@ fn abs_power_norm<T: Lane>(
         .fold(T::zero(), |a, s| a.max(s))
 }
 
-/// `dst = Σ c_k X_k + c_I [I 0]` over top-row blocks, the sums in the
-/// terms' order.
+/// `dst = Σ c_k X_k + c_I [I 0]` over top-row blocks (nx×dim), the sums in
+/// the terms' order; with `add`, `dst += ` that sum instead.
 #[inline(always)]
-fn lin_comb<T: Lane>(nx: usize, dim: usize, dst: &mut [T], terms: &[(f64, &[T])], identity: f64) {
+fn lin_comb<T: Lane>(dim: usize, dst: &mut [T], terms: &[(f64, &[T])], identity: f64, add: bool) {
     for (idx, o) in dst.iter_mut().enumerate() {
         let (i, j) = (idx / dim, idx % dim);
-        let mut s = T::cst(if i == j && i < nx { identity } else { 0.0 });
+        let mut s = T::cst(if i == j { identity } else { 0.0 });
         for (c, x) in terms {
             s += x[idx].scale(*c);
         }
-        *o = s;
+        if add {
+            *o += s;
+        } else {
+            *o = s;
+        }
     }
+}
+
+/// One half of the Padé-13 numerator over top-row blocks:
+/// `dst = A6 (h0 A6 + h1 A4 + h2 A2) + l0 A6 + l1 A4 + l2 A2 + c_I [I 0]`
+/// (`scratch` holds the bracket).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn pade_half<T: Lane>(
+    nx: usize,
+    dim: usize,
+    (a2, a4, a6): (&[T], &[T], &[T]),
+    high: [f64; 3],
+    low: [f64; 3],
+    identity: f64,
+    scratch: &mut [T],
+    dst: &mut [T],
+) {
+    lin_comb(
+        dim,
+        scratch,
+        &[(high[0], a6), (high[1], a4), (high[2], a2)],
+        0.0,
+        false,
+    );
+    mul_top(nx, dim, a6, scratch, dst);
+    lin_comb(
+        dim,
+        dst,
+        &[(low[0], a6), (low[1], a4), (low[2], a2)],
+        identity,
+        true,
+    );
 }
 
 /// Squarings for each lane of the top rows `a` (nx×dim) of M: Al-Mohy and
@@ -462,25 +498,20 @@ fn sized<T: Lane>(
         mul_top(nx, dim, &ws.a4, &ws.a2, &mut ws.a6);
     }
     let b = &B13;
+    let powers = (&ws.a2[..], &ws.a4[..], &ws.a6[..]);
     // U = A [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I].
     // The bracket W has lower rows [0, b1 I], so U's top rows are
     // A[:, :nx] W_top + [0, b1 N].
-    lin_comb(
+    pade_half(
         nx,
         dim,
+        powers,
+        [b[13], b[11], b[9]],
+        [b[7], b[5], b[3]],
+        b[1],
         &mut ws.t1,
-        &[(b[13], &ws.a6), (b[11], &ws.a4), (b[9], &ws.a2)],
-        0.0,
+        &mut ws.t2,
     );
-    mul_top(nx, dim, &ws.a6, &ws.t1, &mut ws.t2);
-    for (idx, w) in ws.t2.iter_mut().enumerate() {
-        let (i, j) = (idx / dim, idx % dim);
-        let mut l = T::cst(if i == j { b[1] } else { 0.0 });
-        l += ws.a6[idx].scale(b[7]);
-        l += ws.a4[idx].scale(b[5]);
-        l += ws.a2[idx].scale(b[3]);
-        *w += l;
-    }
     mul_top(nx, dim, &ws.a, &ws.t2, &mut ws.u);
     for i in 0..nx {
         for j in nx..dim {
@@ -489,22 +520,16 @@ fn sized<T: Lane>(
     }
     // V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I
     // (lower rows [0, b0 I]).
-    lin_comb(
+    pade_half(
         nx,
         dim,
+        powers,
+        [b[12], b[10], b[8]],
+        [b[6], b[4], b[2]],
+        b[0],
         &mut ws.t1,
-        &[(b[12], &ws.a6), (b[10], &ws.a4), (b[8], &ws.a2)],
-        0.0,
+        &mut ws.v,
     );
-    mul_top(nx, dim, &ws.a6, &ws.t1, &mut ws.v);
-    for (idx, v) in ws.v.iter_mut().enumerate() {
-        let (i, j) = (idx / dim, idx % dim);
-        let mut l = T::cst(if i == j { b[0] } else { 0.0 });
-        l += ws.a6[idx].scale(b[6]);
-        l += ws.a4[idx].scale(b[4]);
-        l += ws.a2[idx].scale(b[2]);
-        *v += l;
-    }
     // (V - U) R = V + U. With R's lower rows [0, I]:
     // P R_top = [V11 + U11, 2 U12], P = V11 - U11.
     for i in 0..nx {

@@ -9,8 +9,9 @@
 
 use crate::dynamics::MAX_DOF;
 use crate::dynamics::{Dual, Jet, Real};
+use crate::lanes::Lane;
 use crate::model::{DynModel, SingularMass};
-use crate::small_linalg::{cholesky_in_place, cholesky_solve};
+use crate::small_linalg::{cholesky_lanes, cholesky_solve_lanes};
 
 /// The affine model at one nominal point. Row-major: `a` is 2n×2n, `b` 2n×n.
 #[derive(Clone, Debug)]
@@ -112,9 +113,7 @@ pub fn linearise_each_direction(
     assemble(model, x0, acc0, |i, k| jac[k * MAX_DOF + i], out)
 }
 
-/// A, B and w from `u0` (already in `out`) and `du(i, k) = ∂u_i/∂X_k`:
-/// `∂acc/∂X = -Ms^-1 diag(g) ∂u/∂X`, `∂acc/∂u = Ms^-1 diag(g)`,
-/// `w = f(x0, u0) - A x0 - B u0`.
+/// A, B and w from `u0` (already in `out`) and `du(i, k) = ∂u_i/∂X_k`.
 #[inline(always)]
 fn assemble(
     model: &DynModel,
@@ -124,41 +123,83 @@ fn assemble(
     out: &mut AffineModel,
 ) -> Result<(), SingularMass> {
     let n = model.dof();
-    let nx = 2 * n;
-    let (pos, vel) = x0.split_at(n);
     let mut mass = [0.0; MAX_DOF * MAX_DOF];
-    model.mass(pos, &mut mass[..n * n]);
-    cholesky_in_place(n, &mut mass[..n * n])?;
-
-    out.a.iter_mut().for_each(|v| *v = 0.0);
-    out.b.iter_mut().for_each(|v| *v = 0.0);
-    for i in 0..n {
-        out.a[i * nx + n + i] = 1.0; // d(pos)/dt = vel
+    model.mass(&x0[..n], &mut mass[..n * n]);
+    let AffineModel { a, b, w, u0 } = out;
+    let bad = assemble_from_mass(
+        n,
+        &mut mass[..n * n],
+        |i| model.input_gain(i),
+        du,
+        x0,
+        acc0,
+        u0,
+        (a, b, w),
+    );
+    if bad == 0 {
+        Ok(())
+    } else {
+        Err(SingularMass)
     }
-    let mut col = [0.0; MAX_DOF];
+}
+
+/// The assembly of a linearisation, for one point (`f64`) or one per lane:
+/// from the model-state mass matrix `mass` (n×n, factored here in place),
+/// the input gains, `du(i, k) = ∂u_i/∂X_k` and `u0`, writes
+/// `A = [[0, I], [-Ms^-1 diag(g) ∂u/∂X]]`, `B = [[0], [Ms^-1 diag(g)]]` and
+/// `w = f(x0, u0) - A x0 - B u0` (sums in order from -0.0, as
+/// `Iterator::sum` does). Returns the lanes whose mass matrix is not
+/// positive definite (their output is meaningless).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn assemble_from_mass<T: Lane>(
+    n: usize,
+    mass: &mut [T],
+    gain: impl Fn(usize) -> T,
+    du: impl Fn(usize, usize) -> T,
+    x0: &[T],
+    acc0: &[T],
+    u0: &[T],
+    (a, b, w): (&mut [T], &mut [T], &mut [T]),
+) -> u32 {
+    let nx = 2 * n;
+    let vel = &x0[n..];
+    let bad = cholesky_lanes(n, mass);
+    a.iter_mut().for_each(|v| *v = T::zero());
+    b.iter_mut().for_each(|v| *v = T::zero());
+    for i in 0..n {
+        a[i * nx + n + i] = T::cst(1.0); // d(pos)/dt = vel
+    }
+    let mut col = [T::zero(); MAX_DOF];
     for k in 0..nx {
         for i in 0..n {
-            col[i] = -model.input_gain(i) * du(i, k);
+            col[i] = -gain(i) * du(i, k);
         }
-        cholesky_solve(n, &mass[..n * n], &mut col[..n]);
+        cholesky_solve_lanes(n, mass, &mut col[..n]);
         for i in 0..n {
-            out.a[(n + i) * nx + k] = col[i];
+            a[(n + i) * nx + k] = col[i];
         }
     }
     for k in 0..n {
-        col[..n].iter_mut().for_each(|v| *v = 0.0);
-        col[k] = model.input_gain(k);
-        cholesky_solve(n, &mass[..n * n], &mut col[..n]);
+        col[..n].iter_mut().for_each(|v| *v = T::zero());
+        col[k] = gain(k);
+        cholesky_solve_lanes(n, mass, &mut col[..n]);
         for i in 0..n {
-            out.b[(n + i) * n + k] = col[i];
+            b[(n + i) * n + k] = col[i];
         }
     }
     // w = f(x0, u0) - A x0 - B u0, with f(x0, u0) = [vel; acc0].
     for i in 0..nx {
         let f = if i < n { vel[i] } else { acc0[i - n] };
-        let ax: f64 = (0..nx).map(|k| out.a[i * nx + k] * x0[k]).sum();
-        let bu: f64 = (0..n).map(|k| out.b[i * n + k] * out.u0[k]).sum();
-        out.w[i] = f - ax - bu;
+        let mut ax = T::cst(-0.0);
+        for k in 0..nx {
+            ax += a[i * nx + k] * x0[k];
+        }
+        let mut bu = T::cst(-0.0);
+        for k in 0..n {
+            bu += b[i * n + k] * u0[k];
+        }
+        w[i] = f - ax - bu;
     }
-    Ok(())
+    bad
 }

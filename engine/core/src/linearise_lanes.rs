@@ -8,8 +8,8 @@
 
 use crate::dynamics::{Jet, Planar, PlanarKinematics, Real, Scale, MAX_DOF};
 use crate::lanes::{per_isa, Isa, Lane, Lanes, LANES};
+use crate::linearise::assemble_from_mass;
 use crate::model::{Actuation, DynModel, ModelSide};
-use crate::small_linalg::{cholesky_lanes, cholesky_solve_lanes};
 
 type L = Lanes<LANES>;
 
@@ -179,44 +179,15 @@ fn one_pass<const N: usize, const K: usize>(
     }
     PlanarKinematics::<L, N>::of(pl, &q).mass(pl, &mut mass[..N * N]);
     side.mass(N, &mut mass[..N * N]);
-    let bad = cholesky_lanes(N, &mut mass[..N * N]);
-    // The assembly of `linearise`: A's acceleration rows, B, then w.
-    let nx = 2 * N;
-    out.a.iter_mut().for_each(|v| *v = L::zero());
-    out.b.iter_mut().for_each(|v| *v = L::zero());
-    for i in 0..N {
-        out.a[i * nx + N + i] = L::cst(1.0);
-    }
-    let mut col = [L::zero(); N];
-    for k in 0..nx {
-        for i in 0..N {
-            col[i] = -side.gain[i] * ju[i].eps[k];
-        }
-        cholesky_solve_lanes(N, &mass[..N * N], &mut col);
-        for i in 0..N {
-            out.a[(N + i) * nx + k] = col[i];
-        }
-    }
-    for k in 0..N {
-        col.iter_mut().for_each(|v| *v = L::zero());
-        col[k] = side.gain[k];
-        cholesky_solve_lanes(N, &mass[..N * N], &mut col);
-        for i in 0..N {
-            out.b[(N + i) * N + k] = col[i];
-        }
-    }
-    for i in 0..nx {
-        let f = if i < N { vel[i] } else { acc0[i - N] };
-        // As `Iterator::sum` of f64 does: from -0.0, in order.
-        let mut ax = L::cst(-0.0);
-        for k in 0..nx {
-            ax += out.a[i * nx + k] * x0[k];
-        }
-        let mut bu = L::cst(-0.0);
-        for k in 0..N {
-            bu += out.b[i * N + k] * out.u0[k];
-        }
-        out.w[i] = f - ax - bu;
-    }
-    bad
+    let AffineLanes { a, b, w, u0 } = out;
+    assemble_from_mass(
+        N,
+        &mut mass[..N * N],
+        |i| side.gain[i],
+        |i, k| ju[i].eps[k],
+        x0,
+        acc0,
+        u0,
+        (a, b, w),
+    )
 }
