@@ -372,7 +372,7 @@ fn slurm_writes_an_array_script_that_runs_shards_and_a_finishing_job() {
         "{stdout}"
     );
     assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
-    // A time limit shorter than the expected time per task: a warning.
+    // A time limit within the signal's lead time leaves a task no time: refused.
     let o = armsweep(&[
         "slurm",
         f.to_str().unwrap(),
@@ -383,8 +383,9 @@ fn slurm_writes_an_array_script_that_runs_shards_and_a_finishing_job() {
         "--time",
         "00:00:00",
     ]);
+    assert_eq!(o.status.code(), Some(2));
     assert!(
-        String::from_utf8_lossy(&o.stderr).contains("warning: --time 00:00:00"),
+        String::from_utf8_lossy(&o.stderr).contains("sent SIGTERM 90 s"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );

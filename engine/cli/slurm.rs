@@ -43,23 +43,121 @@ pub struct SlurmArgs {
     pub submit: bool,
 }
 
-/// `HH:MM:SS` (or `MM:SS`, `D-HH:MM:SS`) in seconds.
+/// The longest `--time` taken: a year [s]. Slurm's own limits are far
+/// below; anything longer is a typo.
+const MAX_TIME_LIMIT: u64 = 366 * 86_400;
+/// The longest `--grace` taken [s]: a day.
+const MAX_GRACE: u64 = 86_400;
+/// At most this many CPUs per task.
+const MAX_CPUS_PER_TASK: u64 = 4096;
+
+/// `HH:MM:SS` (or `MM:SS`, `MM`, `D-HH:MM:SS`, `D-HH`) in seconds, with
+/// minutes and seconds below 60 and no overflow; `None` if malformed.
 fn parse_time(t: &str) -> Option<u64> {
-    let (days, rest) = match t.split_once('-') {
-        Some((d, r)) => (d.parse::<u64>().ok()?, r),
-        None => (0, t),
+    let digits = |p: &str| -> Option<u64> {
+        (!p.is_empty() && p.len() <= 9 && p.bytes().all(|b| b.is_ascii_digit()))
+            .then(|| p.parse().ok())
+            .flatten()
     };
-    let parts: Vec<u64> = rest
-        .split(':')
-        .map(|p| p.parse().ok())
-        .collect::<Option<_>>()?;
-    let s = match parts.as_slice() {
-        [h, m, s] => h * 3600 + m * 60 + s,
-        [m, s] => m * 60 + s,
-        [m] => m * 60,
+    let (days, rest, with_days) = match t.split_once('-') {
+        Some((d, r)) => (digits(d)?, r, true),
+        None => (0, t, false),
+    };
+    let parts: Vec<u64> = rest.split(':').map(digits).collect::<Option<_>>()?;
+    let (h, m, s) = match (parts.as_slice(), with_days) {
+        ([h, m, s], _) => (*h, *m, *s),
+        ([h, m], true) => (*h, *m, 0),
+        ([h], true) => (*h, 0, 0),
+        ([m, s], false) => (0, *m, *s),
+        ([m], false) => (0, *m, 0),
         _ => return None,
     };
-    Some(days * 86_400 + s)
+    // Slurm reads "90" as 90 minutes; with hours given, minutes and seconds are clock digits.
+    if (parts.len() > 1 || with_days) && (m >= 60 || s >= 60) {
+        return None;
+    }
+    days.checked_mul(86_400)?
+        .checked_add(h.checked_mul(3600)?)?
+        .checked_add(m.checked_mul(60)?)?
+        .checked_add(s)
+}
+
+/// A value written into a batch script must stay on its line and in its
+/// word: control characters (a newline would start a shell line and end
+/// the `#SBATCH` header), spaces, quotes, `#`, `\` and `$` are refused in
+/// names such as `--partition`, `--account` and `--mem`.
+fn script_word(flag: &str, value: &str) -> Result<(), CliError> {
+    let bad = value
+        .chars()
+        .find(|c| c.is_control() || c.is_whitespace() || "'\"`$#\\;&|<>(){}".contains(*c));
+    match bad {
+        _ if value.is_empty() => Err(CliError::Input(format!("{flag}: give a value"))),
+        Some(c) => Err(CliError::Input(format!(
+            "{flag} {value:?}: {} is not allowed in a value written into the batch script (Slurm names are letters, digits and - _ . , : + @ % =)",
+            describe(c)
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// A path written into a batch script: anything but control characters
+/// (they would break the script's lines); quoting takes care of the rest.
+fn script_path(flag: &str, path: &Path) -> Result<(), CliError> {
+    let text = path.to_str().ok_or_else(|| {
+        CliError::Input(format!(
+            "{flag} {}: the path is not valid UTF-8, which a batch script cannot carry",
+            path.display()
+        ))
+    })?;
+    match text.chars().find(|c| c.is_control()) {
+        Some(c) => Err(CliError::Input(format!(
+            "{flag} {text:?}: {} in a path would break the batch script's lines; rename the folder",
+            describe(c)
+        ))),
+        None => Ok(()),
+    }
+}
+
+fn describe(c: char) -> String {
+    match c {
+        '\n' => "a newline".into(),
+        '\r' => "a carriage return".into(),
+        '\t' => "a tab".into(),
+        ' ' => "a space".into(),
+        c if c.is_control() => format!("the control character U+{:04X}", c as u32),
+        c => format!("`{c}`"),
+    }
+}
+
+/// `dir/pattern` for an `#SBATCH --output=` line: in double quotes (sbatch
+/// reads `\"` and `\\` inside them), with `%` in `dir` doubled so that
+/// Slurm's filename patterns (`%A`, `%a`, `%j` in `pattern`) leave it alone.
+fn sbatch_quote(dir: &Path, pattern: &str) -> String {
+    let mut out = String::from("\"");
+    for c in dir.display().to_string().chars() {
+        match c {
+            '"' | '\\' => {
+                out.push('\\');
+                out.push(c);
+            }
+            '%' => out.push_str("%%"),
+            c => out.push(c),
+        }
+    }
+    out.push('/');
+    out.push_str(pattern);
+    out.push('"');
+    out
+}
+
+/// Seconds as Slurm's `D-HH:MM:SS`.
+fn slurm_time(s: u64) -> String {
+    let (d, h, m, s) = (s / 86_400, s / 3600 % 24, s / 60 % 60, s % 60);
+    if d > 0 {
+        format!("{d}-{h:02}:{m:02}:{s:02}")
+    } else {
+        format!("{h:02}:{m:02}:{s:02}")
+    }
 }
 
 fn absolute(p: &Path) -> PathBuf {
@@ -78,13 +176,53 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
     if a.tasks == 0 {
         return Err(CliError::Input("--tasks must be at least 1".into()));
     }
-    if a.cpus_per_task == 0 {
-        return Err(CliError::Input("--cpus-per-task must be at least 1".into()));
+    if a.cpus_per_task == 0 || a.cpus_per_task > MAX_CPUS_PER_TASK {
+        return Err(CliError::Input(format!(
+            "--cpus-per-task {}: give 1 to {MAX_CPUS_PER_TASK}",
+            a.cpus_per_task
+        )));
+    }
+    if a.max_running == Some(0) {
+        return Err(CliError::Input(
+            "--max-running 0 would never start a task: give at least 1, or leave it out".into(),
+        ));
+    }
+    if a.grace > MAX_GRACE {
+        return Err(CliError::Input(format!(
+            "--grace {}: at most {MAX_GRACE} s (a day)",
+            a.grace
+        )));
+    }
+    // Slurm signals a task this long before its time limit.
+    let lead = a.grace + 30;
+    for (flag, value) in [
+        ("--partition", &a.partition),
+        ("--account", &a.account),
+        ("--mem", &a.mem),
+    ] {
+        if let Some(v) = value {
+            script_word(flag, v)?;
+        }
+    }
+    script_path("the study file", &a.file)?;
+    if let Some(o) = &a.out {
+        script_path("--out", o)?;
     }
     let time_limit = match &a.time {
-        Some(t) => Some(parse_time(t).ok_or_else(|| {
-            CliError::Input(format!("--time {t}: write HH:MM:SS (or D-HH:MM:SS)"))
-        })?),
+        Some(t) => {
+            let limit = parse_time(t).filter(|s| *s <= MAX_TIME_LIMIT).ok_or_else(|| {
+                CliError::Input(format!(
+                    "--time {t:?}: write HH:MM:SS, MM:SS, MM or D-HH:MM:SS (minutes and seconds below 60, at most 366 days)"
+                ))
+            })?;
+            if limit <= lead {
+                return Err(CliError::Input(format!(
+                    "--time {t}: a task is sent SIGTERM {lead} s (--grace {} + 30) before its time limit, so a limit of {limit} s leaves it no time to run; give a longer --time or a shorter --grace",
+                    a.grace
+                )));
+            }
+            Some(limit)
+        }
         None => None,
     };
     let study = load(&a.file).map_err(|e| CliError::Input(e.to_string()))?;
@@ -94,15 +232,30 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
             .unwrap_or_else(|| PathBuf::from("results").join(&study.name)),
     );
     crate::app::usable_output_dir(&out)?;
+    let total = study.total().expect("a loaded study has a size");
+    let chunks = total.div_ceil(armsweep_study::chunk_size(total));
+    if a.tasks > chunks {
+        return Err(CliError::Input(format!(
+            "--tasks {}: study `{}` has {chunks} chunk{} (parts of {} cases; `armsweep expand {} --layout {}` shows them), so at most {chunks} tasks have work; give --tasks {chunks} or fewer",
+            a.tasks,
+            study.name,
+            if chunks == 1 { "" } else { "s" },
+            armsweep_study::chunk_size(total),
+            a.file.display(),
+            a.tasks
+        )));
+    }
     let scripts = out.join("_slurm");
     std::fs::create_dir_all(&scripts)
         .map_err(|e| CliError::Runtime(format!("{}: {e}", scripts.display())))?;
     let exe = std::env::current_exe()
         .map_err(|e| CliError::Runtime(format!("where is this armsweep binary? {e}")))?;
+    script_path("this armsweep binary's path", &exe)?;
     let file = absolute(&a.file);
+    script_path("the study file", &file)?;
+    script_path("--out", &out)?;
 
     // Expected time per task, from a few cases timed now.
-    let total = study.total().expect("a loaded study has a size");
     let probe = total.min(8);
     let cache = ScheduleCache::default();
     let mut ws = Workspaces::default();
@@ -111,7 +264,7 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
         run_one(&study, id, &mut ws, &cache);
     }
     let per_case = t0.elapsed().as_secs_f64() / probe.max(1) as f64;
-    let per_task = per_case * total as f64 / (a.tasks * a.cpus_per_task) as f64;
+    let per_task = per_case * total as f64 / (a.tasks as f64 * a.cpus_per_task as f64);
 
     let array = match a.max_running {
         Some(k) => format!("0-{}%{k}", a.tasks - 1),
@@ -125,12 +278,15 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
         "#SBATCH --requeue".to_string(),
         // B: the signal goes to the batch step's process, which is armsweep
         // itself because the task line below `exec`s it.
-        format!("#SBATCH --signal=B:TERM@{}", a.grace + 30),
+        format!("#SBATCH --signal=B:TERM@{lead}"),
         format!("#SBATCH --cpus-per-task={}", a.cpus_per_task),
-        format!("#SBATCH --output={}/task-%A_%a.out", scripts.display()),
+        format!(
+            "#SBATCH --output={}",
+            sbatch_quote(&scripts, "task-%A_%a.out")
+        ),
     ];
-    if let Some(t) = &a.time {
-        head.push(format!("#SBATCH --time={t}"));
+    if let Some(t) = time_limit {
+        head.push(format!("#SBATCH --time={}", slurm_time(t)));
     }
     if let Some(p) = &a.partition {
         head.push(format!("#SBATCH --partition={p}"));
@@ -144,7 +300,7 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
     let array_script = format!(
         "{}\n\n# `exec` makes armsweep the batch step's process, so Slurm's SIGTERM (sent {} s\n# before the time limit, and on preemption) reaches it: it stops taking chunks,\n# lets those in flight finish for {} s, keeps every whole part and exits 75.\n# A requeued task reruns this same line and continues (--resume).\nexec {} run {} --out {} --shard auto --threads \"${{SLURM_CPUS_PER_TASK:-1}}\" --resume --quiet --grace {}\n",
         head.join("\n"),
-        a.grace + 30,
+        lead,
         a.grace,
         quote(&exe),
         quote(&file),
@@ -158,7 +314,10 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
             study.name
         ),
         format!("#SBATCH --job-name=armsweep-{}-finish", study.name),
-        format!("#SBATCH --output={}/finish-%j.out", scripts.display()),
+        format!(
+            "#SBATCH --output={}",
+            sbatch_quote(&scripts, "finish-%j.out")
+        ),
     ];
     if let Some(p) = &a.partition {
         finish_head.push(format!("#SBATCH --partition={p}"));

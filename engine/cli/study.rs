@@ -198,6 +198,16 @@ pub fn run(
         );
         return Err(CliError::Exit(EXIT_INTERRUPTED));
     }
+    if summary.owned_chunks == 0 {
+        eprintln!(
+            "shard {}/{}: the study has {} chunk{}, none of them this shard's; nothing to do",
+            shard.index,
+            shard.count,
+            summary.total_chunks,
+            if summary.total_chunks == 1 { "" } else { "s" }
+        );
+        return Ok(());
+    }
     if !quiet {
         let secs = summary.wall.as_secs_f64();
         let c = summary.counts;
@@ -230,11 +240,21 @@ pub fn run(
                 summary.amplifying
             );
         }
-        eprintln!(
-            "results: {} rows in {}/part-*.parquet (_manifest.json and _study.toml beside them)",
-            summary.rows,
-            out_dir.display()
-        );
+        if shard.count > 1 {
+            eprintln!(
+                "results: this shard's {} parts hold {} rows, in {}/part-*.parquet beside the other shards' (`armsweep status {}` tells how far the whole study is)",
+                summary.owned_chunks,
+                summary.rows,
+                out_dir.display(),
+                out_dir.display()
+            );
+        } else {
+            eprintln!(
+                "results: {} rows in {}/part-*.parquet (_manifest.json and _study.toml beside them)",
+                summary.rows,
+                out_dir.display()
+            );
+        }
         eprintln!("read them: duckdb -c \"SELECT status, count(*), avg(msqerr1) FROM '{}/part-*.parquet' GROUP BY status\"", out_dir.display());
         eprintln!("       or: python -c \"import polars as pl; print(pl.read_parquet('{}/part-*.parquet'))\"", out_dir.display());
     }

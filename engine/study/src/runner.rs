@@ -169,11 +169,17 @@ impl RunError {
 
 /// What a finished run did.
 pub struct RunSummary {
-    /// Rows in the folder (every part, this run's and earlier ones).
+    /// Rows in this shard's parts (every part of the folder for a whole
+    /// run), this run's and earlier ones.
     pub rows: u64,
+    /// Chunks of the study this shard owns (all of them for a whole run);
+    /// 0 for a shard beyond the study's chunk count, which has nothing to do.
+    pub owned_chunks: u64,
+    /// Chunks in the study.
+    pub total_chunks: u64,
     /// Cases this run simulated.
     pub ran: u64,
-    /// Cases already done before this run.
+    /// Cases of this shard already done before this run.
     pub skipped_done: u64,
     pub counts: StatusCounts,
     /// Cases this run simulated whose RK4 prediction amplifies the
@@ -770,11 +776,17 @@ pub fn run(
     manifest.rows = Some(rows);
     manifest.finished = (!interrupted).then(now);
     write_manifest(&opts.out_dir, &manifest)?;
+    let owned_cases: u64 = (0..total_chunks)
+        .filter(|k| opts.shard.owns(*k))
+        .map(|k| (total - k * chunk).min(chunk))
+        .sum();
     Ok(RunSummary {
         interrupted,
         rows,
+        owned_chunks: owned as u64,
+        total_chunks,
         ran: ran.load(Ordering::Relaxed),
-        skipped_done: total - pending_cases,
+        skipped_done: owned_cases - pending_cases,
         counts: snapshot(),
         amplifying: amplifying.load(Ordering::Relaxed),
         undersampled: undersampled.load(Ordering::Relaxed),
@@ -798,9 +810,14 @@ fn count_rows(dir: &Path, parts: &[String]) -> Result<u64, RunError> {
     Ok(rows)
 }
 
-/// A duration [s] for people: `12.3 s`, `4.5 min`, `2.0 h`.
+/// A duration [s] for people: `12.3 s`, `4.5 min`, `2.0 h`, `3.1 days`
+/// (`unknown` for a figure that is not a finite, non-negative number).
 pub fn human_duration(seconds: f64) -> String {
-    if seconds < 90.0 {
+    if !seconds.is_finite() || seconds < 0.0 {
+        "unknown".into()
+    } else if seconds >= 2.0 * 86_400.0 {
+        format!("{:.1} days", seconds / 86_400.0)
+    } else if seconds < 90.0 {
         format!("{seconds:.1} s")
     } else if seconds < 5400.0 {
         format!("{:.1} min", seconds / 60.0)
