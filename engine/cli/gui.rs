@@ -31,6 +31,14 @@ pub fn serve(port: u16, open: bool) -> Result<(), CliError> {
             eprintln!("note: could not run `{opener}`; open {url} yourself");
         }
     }
-    gui.serve_until_interrupted()
+    // Ctrl-C or SIGTERM sets the flag the server watches; it then stops
+    // within a few seconds whatever its workers are doing.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        ctrlc::set_handler(move || stop.store(true, std::sync::atomic::Ordering::SeqCst))
+            .map_err(|e| CliError::Runtime(format!("cannot watch for Ctrl-C: {e}")))?;
+    }
+    gui.serve_until(stop)
         .map_err(|e| CliError::Runtime(e.to_string()))
 }

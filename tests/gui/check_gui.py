@@ -182,7 +182,24 @@ def main():
         status, body = post(url, b'{"set": {"robot": "planar3r"}, "x": ' + b"1" * 100_000 + b"}")
         check(status == 413, f"an oversized body gets 413: {status}")
         status, body = post(url, b'{"set": {"duration": 5000}}')
-        check(status == 422 and "integration steps" in body["error"], f"too much work gets 422: {body}")
+        check(status == 422 and "steps" in body["error"], f"too much work gets 422: {body}")
+        # Another web page's "simple" request (text/plain, no preflight) and a
+        # rebound host name are refused.
+        plain = urllib.request.Request(url + "api/simulate", data=b'{"set": {}}', method="POST",
+                                       headers={"Content-Type": "text/plain"})
+        try:
+            urllib.request.urlopen(plain, timeout=60)
+            check(False, "a text/plain body is refused")
+        except urllib.error.HTTPError as e:
+            check(e.code == 415, f"a text/plain body gets 415: {e.code}")
+        rebound = urllib.request.Request(url + "api/simulate", data=b'{"set": {}}', method="POST",
+                                         headers={"Content-Type": "application/json",
+                                                  "Host": "rebound.example:" + url.rsplit(":", 1)[1].strip("/")})
+        try:
+            urllib.request.urlopen(rebound, timeout=60)
+            check(False, "a foreign Host is refused")
+        except urllib.error.HTTPError as e:
+            check(e.code == 403, f"a foreign Host gets 403: {e.code}")
         status, body = post(url, b'{"set": {"robot": "planar2r", "trajectory.kind": "tip", "trajectory.tip_radius": 0.6}}')
         check(status == 200 and body["final_tip_error"] is not None, "the server is still up after the refusals")
 

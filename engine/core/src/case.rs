@@ -107,6 +107,21 @@ impl CaseModel {
         }
     }
 
+    /// The steps this case takes, the unit of `integration.max_steps`:
+    /// plant RK4 steps (t_f / T1), plus the prediction's RK4 steps
+    /// (t_f / T2, when it predicts with RK4), plus one per control period
+    /// (its design). Saturates instead of overflowing.
+    pub fn work_steps(&self) -> u64 {
+        let periods = self.periods as u64;
+        let plant = periods.saturating_mul(self.steps_per_period as u64);
+        let prediction = if self.predicts_with_rk4() {
+            periods.saturating_mul(self.prediction_steps as u64)
+        } else {
+            0
+        };
+        plant.saturating_add(prediction).saturating_add(periods)
+    }
+
     /// Length of the plant's state vector (2n, or 3n with inductance).
     pub fn plant_state_len(&self) -> usize {
         if self.plant_inductance {

@@ -73,8 +73,8 @@ pub use schedule::{
 pub use schedule_cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
 pub use simulate::{
     bandwidths, batchable, design_failure, prediction_amplification, simulate, simulate_batch,
-    simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, DIVERGENCE_LIMIT,
-    LONG_CASE_PERIODS,
+    simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, CANCELLED,
+    DIVERGENCE_LIMIT, LONG_CASE_PERIODS,
 };
 pub use small_linalg::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
 pub use trajectory::{

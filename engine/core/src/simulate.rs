@@ -82,7 +82,17 @@ pub trait TraceSink {
     /// `t` [s]; joint-space `q`, `qd` (actual) and `q_d`, `qd_d` (desired);
     /// `u` the applied (clipped) command.
     fn record(&mut self, t: f64, q: &[f64], qd: &[f64], q_d: &[f64], qd_d: &[f64], u: &[f64]);
+
+    /// Asked once per control period: `true` stops the case there with
+    /// status `error` and the message [`CANCELLED`] (a GUI whose client
+    /// has gone). The default never cancels.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
+
+/// The message of a case its trace sink cancelled ([`TraceSink::cancelled`]).
+pub const CANCELLED: &str = "cancelled: the trace's reader stopped listening";
 
 /// Per-thread mutable buffers for [`simulate`] (`T = f64`) and for the
 /// batched loop (`T` = [`crate::Lanes`], one case per lane).
@@ -884,6 +894,11 @@ fn run<T: Lane, P: Periods, I: KernelIsa>(
     sample(case, x, applied, 0.0, errors, trace, samples);
 
     for k in 0..case.periods {
+        if trace.as_ref().is_some_and(|t| t.cancelled()) {
+            let all = live;
+            fail(failures, &mut live, all, Status::Error, || CANCELLED.into());
+            return;
+        }
         let last = k + 1 == case.periods;
         // Delay 1: during period k the controller computes u(k+1) from X(t_k).
         if !last {

@@ -7,12 +7,13 @@
 //! read as the text after `KEY=` in `--set KEY=VALUE`. Errors are 4xx with
 //! `{"error": MESSAGE}`, MESSAGE being what the CLI prints after `error: `.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
+use std::time::Duration;
 
 use axum::body::Body;
 use axum::extract::State;
-use axum::http::StatusCode;
+use axum::http::{HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use serde_json::{json, Value as Json};
 
@@ -22,8 +23,13 @@ use armsweep_study::{case_json, trace_json, Trace};
 /// What one request may ask for.
 #[derive(Clone, Debug)]
 pub struct Limits {
-    /// Integration steps (t_f / T1) one case may take.
+    /// Steps one case may take ([`armsweep_core::CaseModel::work_steps`]:
+    /// plant and prediction RK4 steps plus control periods).
     pub max_steps: u64,
+    /// How long a client may take to send a request's headers.
+    pub header_timeout: Duration,
+    /// How long a client may take to send its body after its headers.
+    pub body_timeout: Duration,
     /// Largest request body [bytes].
     pub max_body: usize,
     /// Cases simulated at once.
@@ -38,6 +44,8 @@ impl Default for Limits {
     fn default() -> Self {
         Limits {
             max_steps: 1_000_000,
+            header_timeout: Duration::from_secs(10),
+            body_timeout: Duration::from_secs(10),
             max_body: 64 * 1024,
             workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
             max_waiting: 32,
@@ -90,13 +98,74 @@ fn as_setting_text(key: &str, v: &Json) -> Result<String, ApiError> {
     })
 }
 
-/// Parses a request body into settings, with `--set`'s parser.
+/// A JSON value whose objects may not repeat a key (serde_json keeps the
+/// last of duplicates silently).
+struct Unique(Json);
+
+impl<'de> serde::Deserialize<'de> for Unique {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Unique;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a JSON value")
+            }
+            fn visit_bool<E>(self, b: bool) -> Result<Unique, E> {
+                Ok(Unique(Json::Bool(b)))
+            }
+            fn visit_i64<E>(self, x: i64) -> Result<Unique, E> {
+                Ok(Unique(Json::from(x)))
+            }
+            fn visit_u64<E>(self, x: u64) -> Result<Unique, E> {
+                Ok(Unique(Json::from(x)))
+            }
+            fn visit_f64<E>(self, x: f64) -> Result<Unique, E> {
+                Ok(Unique(Json::from(x)))
+            }
+            fn visit_str<E>(self, s: &str) -> Result<Unique, E> {
+                Ok(Unique(Json::String(s.to_owned())))
+            }
+            fn visit_string<E>(self, s: String) -> Result<Unique, E> {
+                Ok(Unique(Json::String(s)))
+            }
+            fn visit_unit<E>(self) -> Result<Unique, E> {
+                Ok(Unique(Json::Null))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut a: A) -> Result<Unique, A::Error> {
+                let mut items = Vec::new();
+                while let Some(Unique(v)) = a.next_element()? {
+                    items.push(v);
+                }
+                Ok(Unique(Json::Array(items)))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut a: A) -> Result<Unique, A::Error> {
+                let mut map = serde_json::Map::new();
+                while let Some(key) = a.next_key::<String>()? {
+                    let Unique(v) = a.next_value()?;
+                    if map.contains_key(&key) {
+                        return Err(serde::de::Error::custom(format!(
+                            "`{key}` is given more than once; give each key once"
+                        )));
+                    }
+                    map.insert(key, v);
+                }
+                Ok(Unique(Json::Object(map)))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Parses a request body into settings, with `--set`'s parser. Repeated
+/// keys (`set` or a parameter, by the same or another spelling) are refused.
 pub fn settings_from_json(body: &[u8]) -> Result<Settings, ApiError> {
-    let request: Json = serde_json::from_slice(body).map_err(|e| {
-        ApiError::bad(format!(
-            "the request body is not JSON ({e}); send {{\"set\": {{\"KEY\": VALUE, ...}}}}"
-        ))
-    })?;
+    let request: Json = serde_json::from_slice::<Unique>(body)
+        .map(|u| u.0)
+        .map_err(|e| {
+            ApiError::bad(format!(
+                "the request body is not JSON ({e}); send {{\"set\": {{\"KEY\": VALUE, ...}}}}"
+            ))
+        })?;
     let set = match request.as_object() {
         Some(obj) if obj.keys().all(|k| k == "set") => match obj.get("set") {
             None => return Ok(Settings::new()),
@@ -130,22 +199,41 @@ pub fn settings_from_json(body: &[u8]) -> Result<Settings, ApiError> {
 /// Validates, bounds and simulates one request (blocking): the
 /// `simulate --json` object with `trace` added.
 pub fn simulate_body(body: &[u8], limits: &Limits) -> Result<Json, ApiError> {
+    simulate_cancellable(body, limits, Arc::new(AtomicBool::new(false)))
+}
+
+/// [`simulate_body`], stopping at the next control period once `cancel` is
+/// set (the client has gone: nobody reads the answer).
+pub fn simulate_cancellable(
+    body: &[u8],
+    limits: &Limits,
+    cancel: Arc<AtomicBool>,
+) -> Result<Json, ApiError> {
     let settings = settings_from_json(body)?;
-    let resolved = resolve(&settings).map_err(|e| ApiError::bad(e.to_string()))?;
+    let resolved = resolve(&settings).map_err(|e| {
+        // The work bound is a refusal of what was asked, as the CLI's exit 2.
+        let status = if e.too_much_work {
+            StatusCode::UNPROCESSABLE_ENTITY
+        } else {
+            StatusCode::BAD_REQUEST
+        };
+        ApiError::new(status, e.to_string())
+    })?;
     let case = &resolved.case;
-    let steps = case.periods as u64 * case.steps_per_period as u64;
+    let steps = case.work_steps();
     if steps > limits.max_steps {
         return Err(ApiError::new(
             StatusCode::UNPROCESSABLE_ENTITY,
             format!(
-                "this case takes {steps} integration steps (t_f / T1), more than the {} one request may take here; shorten duration or trajectory.move_time, lengthen integration.step, or run it with `armsweep simulate`",
+                "this case takes {steps} steps (plant and prediction RK4 steps plus control periods), more than the {} one request may take here; shorten duration or trajectory.move_time, lengthen integration.step or control.prediction_step, or run it with `armsweep simulate`",
                 limits.max_steps
             ),
         ));
     }
-    let samples = steps as usize + 1;
+    let samples = case.periods * case.steps_per_period + 1;
     let stride = samples.div_ceil(limits.trace_points.max(1));
-    let mut trace = Trace::sampled(case.dof(), resolved.planar_lengths.clone(), stride);
+    let mut trace =
+        Trace::sampled(case.dof(), resolved.planar_lengths.clone(), stride).cancelled_by(cancel);
     let outcome = armsweep_core::run_case(case, Some(&mut trace));
     trace.finish();
     let mut out = case_json(&resolved, &outcome);
@@ -171,14 +259,51 @@ impl Pool {
     }
 }
 
-pub async fn simulate(State(pool): State<Arc<Pool>>, body: Body) -> Response {
+/// One place in the waiting queue, given back when dropped: also when the
+/// client disconnects and its handler is dropped while it waits.
+struct Waiting<'a>(&'a AtomicUsize);
+
+impl Drop for Waiting<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Sets its flag when dropped: a handler dropped mid-simulation (its client
+/// has gone) cancels the case at its next period.
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+pub async fn simulate(State(pool): State<Arc<Pool>>, headers: HeaderMap, body: Body) -> Response {
+    if let Err(e) = crate::guard::json_content_type(&headers) {
+        return e.into_response();
+    }
     let limits = pool.limits.clone();
-    let bytes = match axum::body::to_bytes(body, limits.max_body).await {
-        Ok(b) => b,
-        Err(_) => {
+    let read = tokio::time::timeout(
+        limits.body_timeout,
+        axum::body::to_bytes(body, limits.max_body),
+    );
+    let bytes = match read.await {
+        Ok(Ok(b)) => b,
+        Ok(Err(_)) => {
             return ApiError::new(
                 StatusCode::PAYLOAD_TOO_LARGE,
                 format!("the request body is larger than {} bytes", limits.max_body),
+            )
+            .into_response()
+        }
+        Err(_) => {
+            return ApiError::new(
+                StatusCode::REQUEST_TIMEOUT,
+                format!(
+                    "the request body did not arrive within {} s",
+                    limits.body_timeout.as_secs_f64()
+                ),
             )
             .into_response()
         }
@@ -191,17 +316,20 @@ pub async fn simulate(State(pool): State<Arc<Pool>>, body: Body) -> Response {
         )
         .into_response();
     }
+    let waiting = Waiting(&pool.waiting);
     let permit = pool.permits.clone().acquire_owned().await;
-    pool.waiting.fetch_sub(1, Ordering::SeqCst);
+    drop(waiting);
     let Ok(permit) = permit else {
         return ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "the server is stopping")
             .into_response();
     };
+    let cancel = CancelOnDrop(Arc::new(AtomicBool::new(false)));
+    let flag = cancel.0.clone();
     let job = tokio::task::spawn_blocking(move || {
         let _permit = permit;
-        simulate_body(&bytes, &limits)
+        simulate_cancellable(&bytes, &limits, flag)
     });
-    match job.await {
+    let answer = match job.await {
         Ok(Ok(json)) => axum::Json(json).into_response(),
         Ok(Err(e)) => e.into_response(),
         Err(_) => ApiError::new(
@@ -209,6 +337,15 @@ pub async fn simulate(State(pool): State<Arc<Pool>>, body: Body) -> Response {
             "the simulation failed unexpectedly (a bug: please report the request)",
         )
         .into_response(),
+    };
+    drop(cancel);
+    answer
+}
+
+/// Requests waiting for a worker now (for tests of the queue's bookkeeping).
+impl Pool {
+    pub fn waiting(&self) -> usize {
+        self.waiting.load(Ordering::SeqCst)
     }
 }
 

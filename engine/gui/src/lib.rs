@@ -4,23 +4,33 @@
 //! - [`api`]: `POST /api/simulate`, `{"set": {KEY: VALUE, …}}` in, the
 //!   `armsweep simulate --json` object plus a trace out; the same parameter
 //!   names and validation as `--set`, bounded work and a bounded pool.
+//! - [`guard`]: what every request must carry (a loopback `Host`, and for
+//!   the API a JSON body), so that other web pages cannot drive it.
 //! - [`assets`]: the page, its script and the vendored uPlot, embedded in
 //!   the binary; nothing else is served and nothing is read from disk.
-//! - [`Gui`]: binds 127.0.0.1 only and serves until interrupted.
+//! - [`Gui`]: binds 127.0.0.1 only and serves until told to stop.
 //!
-//! Like every library crate of armsweep it never prints or exits: the
-//! binary prints the URL and maps errors to exit codes.
+//! Like every library crate of armsweep it never prints, exits or installs
+//! signal handlers: the binary prints the URL, turns Ctrl-C into the stop
+//! flag [`Gui::serve_until`] watches, and maps errors to exit codes.
 
 pub mod api;
 pub mod assets;
+pub mod guard;
 
 use std::net::{Ipv4Addr, SocketAddr};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::Duration;
 
 use axum::routing::{get, post};
 use axum::Router;
 
 pub use api::{ApiError, Limits};
+
+/// After the stop flag is set, connections get this long to finish before
+/// they are dropped; simulations still running are abandoned.
+pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(2);
 
 /// Why the server could not start or stopped.
 #[derive(Debug, thiserror::Error)]
@@ -63,23 +73,85 @@ impl Gui {
             .expect("a bound listener has an address")
     }
 
-    /// Serves until Ctrl-C (SIGINT) or SIGTERM; then returns `Ok`.
-    pub fn serve_until_interrupted(self) -> Result<(), GuiError> {
-        let app = router(self.limits);
+    /// Serves until `stop` is set (checked every 100 ms), then stops
+    /// accepting, lets open connections finish for [`SHUTDOWN_GRACE`] and
+    /// returns, whatever the workers are doing: within about 3 s.
+    pub fn serve_until(self, stop: Arc<AtomicBool>) -> Result<(), GuiError> {
+        let port = self.addr().port();
+        let header_timeout = self.limits.header_timeout;
+        let app = router(self.limits, port);
         let Gui {
             runtime, listener, ..
         } = self;
-        runtime.block_on(async move {
-            axum::serve(listener, app)
-                .with_graceful_shutdown(interrupted())
-                .await
-                .map_err(GuiError::Serve)
-        })
+        let result = runtime.block_on(serve(listener, app, header_timeout, stop));
+        // Blocking simulations still running are not waited for.
+        runtime.shutdown_timeout(Duration::from_millis(200));
+        result
     }
 }
 
+/// The accept loop: each connection is HTTP/1, and a request whose headers
+/// take longer than `header_timeout` is dropped.
+async fn serve(
+    listener: tokio::net::TcpListener,
+    app: Router,
+    header_timeout: Duration,
+    stop: Arc<AtomicBool>,
+) -> Result<(), GuiError> {
+    use hyper_util::rt::{TokioIo, TokioTimer};
+    let (close_tx, close_rx) = tokio::sync::watch::channel(false);
+    let mut connections = tokio::task::JoinSet::new();
+    let mut tick = tokio::time::interval(Duration::from_millis(100));
+    loop {
+        tokio::select! {
+            accepted = listener.accept() => {
+                let stream = match accepted {
+                    Ok((stream, _)) => stream,
+                    // Out of file descriptors and the like: wait, don't spin.
+                    Err(_) => {
+                        tokio::time::sleep(Duration::from_millis(50)).await;
+                        continue;
+                    }
+                };
+                let service = hyper_util::service::TowerToHyperService::new(app.clone());
+                let mut close = close_rx.clone();
+                connections.spawn(async move {
+                    let conn = hyper::server::conn::http1::Builder::new()
+                        .timer(TokioTimer::new())
+                        .header_read_timeout(header_timeout)
+                        .serve_connection(TokioIo::new(stream), service);
+                    tokio::pin!(conn);
+                    tokio::select! {
+                        _ = conn.as_mut() => {}
+                        _ = close.changed() => {
+                            conn.as_mut().graceful_shutdown();
+                            let _ = tokio::time::timeout(SHUTDOWN_GRACE, conn).await;
+                        }
+                    }
+                });
+            }
+            _ = tick.tick() => {
+                if stop.load(Ordering::SeqCst) {
+                    break;
+                }
+            }
+            Some(_) = connections.join_next(), if !connections.is_empty() => {}
+        }
+    }
+    drop(listener);
+    let _ = close_tx.send(true);
+    let _ = tokio::time::timeout(SHUTDOWN_GRACE + Duration::from_millis(500), async {
+        while connections.join_next().await.is_some() {}
+    })
+    .await;
+    connections.abort_all();
+    Ok(())
+}
+
 /// The routes: the embedded assets and the API; everything else is a 404.
-pub fn router(limits: Limits) -> Router {
+/// Every request must name the server by a loopback `Host` with `port`
+/// ([`guard::loopback_host`]).
+pub fn router(limits: Limits, port: u16) -> Router {
     let state = Arc::new(api::Pool::new(limits));
     Router::new()
         .route("/api/simulate", post(api::simulate))
@@ -87,25 +159,7 @@ pub fn router(limits: Limits) -> Router {
         .route("/", get(assets::index))
         .route("/{*path}", get(assets::file))
         .fallback(api::not_found)
-}
-
-async fn interrupted() {
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-    };
-    #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
-            }
-            Err(_) => std::future::pending::<()>().await,
-        }
-    };
-    #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        _ = ctrl_c => {},
-        _ = term => {},
-    }
+        .layer(axum::middleware::from_fn(move |req, next| {
+            guard::loopback_host(port, req, next)
+        }))
 }

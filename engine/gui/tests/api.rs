@@ -4,7 +4,9 @@
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
-use std::time::Duration;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use armsweep_gui::{Gui, Limits};
 use armsweep_study::params::{parse_assignment, resolve, Settings};
@@ -12,19 +14,47 @@ use serde_json::Value;
 
 /// Starts a server on a free port in a background thread.
 fn server(limits: Limits) -> SocketAddr {
+    server_with_stop(limits).0
+}
+
+/// A server, its stop flag and the thread serving it.
+fn server_with_stop(
+    limits: Limits,
+) -> (
+    SocketAddr,
+    Arc<AtomicBool>,
+    std::thread::JoinHandle<Result<(), armsweep_gui::GuiError>>,
+) {
     let gui = Gui::bind(0, limits).expect("binds 127.0.0.1:0");
     let addr = gui.addr();
     assert!(addr.ip().is_loopback(), "binds loopback only: {addr}");
-    std::thread::spawn(move || gui.serve_until_interrupted());
-    addr
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let handle = std::thread::spawn(move || gui.serve_until(flag));
+    (addr, stop, handle)
 }
 
 /// One HTTP/1.1 request; (status, body).
 fn http(addr: SocketAddr, method: &str, path: &str, body: &[u8]) -> (u16, Vec<u8>) {
+    let head = format!(
+        "Host: 127.0.0.1:{}\r\nContent-Type: application/json\r\n",
+        addr.port()
+    );
+    http_with(addr, method, path, &head, body)
+}
+
+/// One HTTP/1.1 request with these header lines (each ending in CRLF).
+fn http_with(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &str,
+    body: &[u8],
+) -> (u16, Vec<u8>) {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(120))).unwrap();
     let head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        "{method} {path} HTTP/1.1\r\n{headers}Content-Length: {}\r\nConnection: close\r\n\r\n",
         body.len()
     );
     s.write_all(head.as_bytes()).unwrap();
@@ -134,10 +164,7 @@ fn bad_requests_get_4xx_with_the_cli_message_and_the_server_stays_up() {
     let (s, b) = post(addr, r#"{"set": {"duration": 2000}}"#);
     assert_eq!(s, 422);
     assert!(
-        b["error"]
-            .as_str()
-            .unwrap()
-            .contains("2000000 integration steps"),
+        b["error"].as_str().unwrap().contains("2080000 steps"),
         "{b}"
     );
     // Still up.
@@ -187,7 +214,7 @@ fn the_pool_is_bounded() {
         ..Limits::default()
     });
     // About 0.4 s each in a release build.
-    let slow = r#"{"set": {"robot": "planar3r", "duration": 990}}"#;
+    let slow = r#"{"set": {"robot": "planar3r", "duration": 950}}"#;
     let handles: Vec<_> = (0..3)
         .map(|i| {
             std::thread::sleep(Duration::from_millis(if i == 0 { 0 } else { 40 }));
@@ -201,4 +228,187 @@ fn the_pool_is_bounded() {
         vec![200, 200, 503],
         "two run (one waits), one is refused"
     );
+}
+
+#[test]
+fn other_pages_cannot_drive_it() {
+    let addr = server(Limits::default());
+    let port = addr.port();
+    let body = br#"{"set": {}}"#;
+    let host = format!("Host: 127.0.0.1:{port}\r\n");
+    // Simple cross-origin requests (no preflight) carry these types.
+    for ct in [
+        "text/plain",
+        "application/x-www-form-urlencoded",
+        "multipart/form-data; boundary=x",
+        "",
+    ] {
+        let headers = if ct.is_empty() {
+            host.clone()
+        } else {
+            format!("{host}Content-Type: {ct}\r\n")
+        };
+        let (s, b) = http_with(addr, "POST", "/api/simulate", &headers, body);
+        assert_eq!(s, 415, "{ct}: {}", String::from_utf8_lossy(&b));
+    }
+    let (s, _) = http_with(
+        addr,
+        "POST",
+        "/api/simulate",
+        &format!("{host}Content-Type: application/json; charset=utf-8\r\n"),
+        body,
+    );
+    assert_eq!(s, 200, "JSON with a charset is JSON");
+    // DNS rebinding: the page's own host name, or another port.
+    for h in [
+        "evil.example".to_string(),
+        format!("evil.example:{port}"),
+        format!("127.0.0.1:{}", port.wrapping_add(1)),
+        "127.0.0.1".to_string(),
+    ] {
+        let headers = format!("Host: {h}\r\nContent-Type: application/json\r\n");
+        let (s, b) = http_with(addr, "POST", "/api/simulate", &headers, body);
+        assert_eq!(s, 403, "{h}: {}", String::from_utf8_lossy(&b));
+        let (s, _) = http_with(addr, "GET", "/", &format!("Host: {h}\r\n"), b"");
+        assert_eq!(s, 403, "the page too, under {h}");
+    }
+    for h in [format!("localhost:{port}"), format!("[::1]:{port}")] {
+        let headers = format!("Host: {h}\r\nContent-Type: application/json\r\n");
+        assert_eq!(
+            http_with(addr, "POST", "/api/simulate", &headers, body).0,
+            200,
+            "{h}"
+        );
+    }
+}
+
+#[test]
+fn repeated_keys_are_refused() {
+    let addr = server(Limits::default());
+    for body in [
+        r#"{"set": {"control.period": 0.05, "control.period": 0.025}}"#,
+        r#"{"set": {"payload_error": 0.1}, "set": {"payload_error": 0.2}}"#,
+    ] {
+        let (s, b) = post(addr, body);
+        assert_eq!(s, 400, "{body}: {b}");
+        assert!(
+            b["error"].as_str().unwrap().contains("more than once"),
+            "{b}"
+        );
+    }
+}
+
+#[test]
+fn work_beyond_the_bound_is_422_before_any_work() {
+    let addr = server(Limits::default());
+    let t0 = Instant::now();
+    let (s, b) = post(addr, r#"{"set": {"control.prediction_step": 1e-12}}"#);
+    assert_eq!(s, 422, "{b}");
+    let e = b["error"].as_str().unwrap();
+    assert!(
+        e.contains("control.prediction_step") && e.contains("prediction RK4 steps"),
+        "{e}"
+    );
+    assert!(
+        t0.elapsed() < Duration::from_secs(5),
+        "refused before any work"
+    );
+}
+
+/// Opens a connection, sends half a request and keeps it open.
+fn half_sent(addr: SocketAddr, headers_done: bool) -> TcpStream {
+    let mut s = TcpStream::connect(addr).unwrap();
+    let text = if headers_done {
+        format!("POST /api/simulate HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{{\"set\"", addr.port())
+    } else {
+        "POST /api/simulate HTTP/1.1\r\nHost: 127.0".to_string()
+    };
+    s.write_all(text.as_bytes()).unwrap();
+    s
+}
+
+#[test]
+fn clients_that_leave_while_waiting_give_their_place_back() {
+    let addr = server(Limits {
+        workers: 1,
+        max_waiting: 2,
+        ..Limits::default()
+    });
+    // About 0.4 s of work holds the one worker.
+    let slow = r#"{"set": {"robot": "planar3r", "duration": 950}}"#;
+    let busy = std::thread::spawn(move || post(addr, slow).0);
+    std::thread::sleep(Duration::from_millis(50));
+    // Two clients queue behind it and disconnect before their turn.
+    for _ in 0..2 {
+        let mut s = TcpStream::connect(addr).unwrap();
+        let head = format!(
+            "POST /api/simulate HTTP/1.1\r\nHost: 127.0.0.1:{}\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{slow}",
+            addr.port(),
+            slow.len()
+        );
+        s.write_all(head.as_bytes()).unwrap();
+        std::thread::sleep(Duration::from_millis(30));
+        drop(s);
+    }
+    assert_eq!(busy.join().unwrap(), 200);
+    std::thread::sleep(Duration::from_millis(300));
+    // Their places are free again: requests are served, not 503.
+    for _ in 0..3 {
+        let (s, b) = post(addr, r#"{"set": {}}"#);
+        assert_eq!(s, 200, "{b}");
+    }
+}
+
+#[test]
+fn slow_headers_and_bodies_time_out() {
+    let addr = server(Limits {
+        header_timeout: Duration::from_millis(500),
+        body_timeout: Duration::from_millis(500),
+        ..Limits::default()
+    });
+    for headers_done in [false, true] {
+        let mut s = half_sent(addr, headers_done);
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        let t0 = Instant::now();
+        let mut answer = Vec::new();
+        let _ = s.read_to_end(&mut answer);
+        assert!(
+            t0.elapsed() < Duration::from_secs(5),
+            "dropped after the timeout ({headers_done})"
+        );
+        if headers_done {
+            assert!(
+                String::from_utf8_lossy(&answer).starts_with("HTTP/1.1 408"),
+                "{}",
+                String::from_utf8_lossy(&answer)
+            );
+        }
+    }
+    assert_eq!(post(addr, r#"{"set": {}}"#).0, 200);
+}
+
+#[test]
+fn shutdown_completes_while_workers_are_busy_and_a_request_is_half_sent() {
+    let (addr, stop, handle) = server_with_stop(Limits {
+        workers: 2,
+        max_steps: 50_000_000,
+        ..Limits::default()
+    });
+    // Two long simulations (several seconds each) and a half-sent request.
+    let long = r#"{"set": {"robot": "planar3r", "duration": 9000}}"#;
+    let _busy: Vec<_> = (0..2)
+        .map(|_| std::thread::spawn(move || http(addr, "POST", "/api/simulate", long.as_bytes()).0))
+        .collect();
+    let _half = half_sent(addr, true);
+    let _half_head = half_sent(addr, false);
+    std::thread::sleep(Duration::from_millis(200));
+    let t0 = Instant::now();
+    stop.store(true, Ordering::SeqCst);
+    handle.join().unwrap().unwrap();
+    assert!(
+        t0.elapsed() < Duration::from_secs(4),
+        "stopped in {:?}",
+        t0.elapsed()
+    );
+    assert!(TcpStream::connect(addr).is_err(), "no longer listening");
 }

@@ -32,6 +32,9 @@ pub struct Trace {
     /// Whether `row` holds a sample the stride skipped (kept by
     /// [`Trace::finish`]).
     pending: bool,
+    /// Set from outside to stop the case at its next period
+    /// ([`TraceSink::cancelled`]).
+    cancel: Option<Arc<std::sync::atomic::AtomicBool>>,
 }
 
 impl Trace {
@@ -65,7 +68,14 @@ impl Trace {
             seen: 0,
             row: Vec::with_capacity(names_len),
             pending: false,
+            cancel: None,
         }
+    }
+
+    /// The case stops at its next control period once `flag` is set.
+    pub fn cancelled_by(mut self, flag: Arc<std::sync::atomic::AtomicBool>) -> Self {
+        self.cancel = Some(flag);
+        self
     }
 
     /// Keeps the last sample seen if the stride skipped it.
@@ -158,5 +168,11 @@ impl TraceSink for Trace {
             }
         }
         self.pending = !keep;
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel
+            .as_ref()
+            .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
     }
 }

@@ -262,12 +262,34 @@ pub fn resolve_with(
         Some(Value::Int(m)) => m as f64,
         _ => unreachable!("integration.max_steps has a default"),
     };
-    // Counted in floating point before anything is sized by it.
-    let steps = (duration / period).round() * steps_per_period as f64;
+    let rk4_prediction = delay > 0
+        && prediction
+        && !matches!(r.resolve("control.prediction_method")?, Some(Value::Text(ref m)) if m == "linear");
+    // Every step the case will take (CaseModel::work_steps), counted in
+    // floating point before anything is sized by it.
+    let periods_f = (duration / period).round();
+    let plant_steps = periods_f * steps_per_period as f64;
+    let prediction_total = if rk4_prediction {
+        periods_f * prediction_steps as f64
+    } else {
+        0.0
+    };
+    let steps = plant_steps + prediction_total + periods_f;
     if steps.is_nan() || steps > max_steps {
-        return Err(ParamError::new(
-            "duration",
-            format!("t_f = {duration} s is {steps:.3e} integration steps of T1 = {step} s, more than integration.max_steps = {max_steps:.0}: shorten the duration, lengthen integration.step, or raise integration.max_steps (memory grows with the number of control periods)"),
+        let (key, fix) = if prediction_total > plant_steps {
+            (
+                "control.prediction_step",
+                "lengthen control.prediction_step, use control.prediction_method = \"linear\"",
+            )
+        } else {
+            (
+                "duration",
+                "shorten the duration, lengthen integration.step",
+            )
+        };
+        return Err(ParamError::too_much_work(
+            key,
+            format!("this case takes {steps:.3e} steps ({plant_steps:.3e} plant RK4 steps of T1 = {step} s, {prediction_total:.3e} prediction RK4 steps of T2 = {prediction_step} s and {periods_f:.3e} control periods of T = {period} s over t_f = {duration} s), more than integration.max_steps = {max_steps:.0}: {fix}, or raise integration.max_steps"),
         ));
     }
     let periods = (duration / period).round() as usize;

@@ -391,7 +391,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "steps",
         D::Int(10_000_000),
         R::POSITIVE,
-        "most plant RK4 steps one case may take (t_f / T1): a bound on its run time (about 0.2 us per step for planar2r), checked before anything is allocated; memory does not grow with the case",
+        "most steps one case may take: plant RK4 steps (t_f / T1) plus prediction RK4 steps (t_f / T2, when predicting with RK4) plus control periods (t_f / T, one design each); a bound on its run time (about 0.2 us per step for planar2r), checked before any work or allocation; memory does not grow with the case",
     ),
     p(
         "plant.inductance",

@@ -39,6 +39,9 @@ impl std::fmt::Display for Value {
 pub struct ParamError {
     pub key: String,
     pub message: String,
+    /// The case is valid but takes more steps than `integration.max_steps`
+    /// allows (the GUI answers 422 rather than 400).
+    pub too_much_work: bool,
 }
 
 impl ParamError {
@@ -46,6 +49,15 @@ impl ParamError {
         ParamError {
             key: key.into(),
             message: message.into(),
+            too_much_work: false,
+        }
+    }
+
+    /// A case beyond `integration.max_steps`.
+    pub fn too_much_work(key: impl Into<String>, message: impl Into<String>) -> Self {
+        ParamError {
+            too_much_work: true,
+            ..ParamError::new(key, message)
         }
     }
 
