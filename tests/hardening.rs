@@ -158,3 +158,411 @@ fn an_idle_shard_says_it_has_nothing_to_do() {
         "{text}"
     );
 }
+
+/// 256 cases in 4 chunks of 64, quick to run.
+const SMALL: &str = "[study]\nname = \"small\"\n[base]\nduration = 0.1\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 64 }\nmotor.gear_ratio = [10, 20, 30, 40]\n";
+const SMALL_CASES: u64 = 256;
+
+fn run_ok(args: &[&str]) {
+    let o = armsweep(args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+}
+
+/// A complete small study's folder.
+fn complete(d: &Path, name: &str) -> (PathBuf, PathBuf) {
+    let f = study(d, SMALL);
+    let out = d.join(name);
+    run_ok(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    (f, out)
+}
+
+/// The case ids a dataset reader sees in `dir` (every file not starting
+/// with `_` or `.`), or why it cannot read them.
+fn reader_ids(dir: &Path) -> Result<Vec<u64>, String> {
+    use arrow::array::{Array, AsArray};
+    use arrow::datatypes::UInt64Type;
+    let mut ids = Vec::new();
+    let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter(|e| {
+            let n = e.file_name().to_string_lossy().into_owned();
+            !n.starts_with('_') && !n.starts_with('.')
+        })
+        .map(|e| e.path())
+        .collect();
+    names.sort();
+    for p in names {
+        let f = std::fs::File::open(&p).map_err(|e| e.to_string())?;
+        let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f)
+            .and_then(|b| b.build())
+            .map_err(|e| format!("{}: {e}", p.display()))?;
+        for batch in reader {
+            let batch = batch.map_err(|e| format!("{}: {e}", p.display()))?;
+            let col = batch
+                .column_by_name("case_id")
+                .ok_or(format!("{}: no case_id", p.display()))?;
+            let col = col.as_primitive::<UInt64Type>();
+            ids.extend((0..col.len()).map(|i| col.value(i)));
+        }
+    }
+    ids.sort();
+    Ok(ids)
+}
+
+fn every_case_once(dir: &Path, total: u64) -> bool {
+    reader_ids(dir).is_ok_and(|ids| ids == (0..total).collect::<Vec<_>>())
+}
+
+fn code(args: &[&str]) -> (Option<i32>, String) {
+    let o = armsweep(args);
+    (
+        o.status.code(),
+        stderr(&o) + &String::from_utf8_lossy(&o.stdout),
+    )
+}
+
+#[test]
+fn parts_prove_what_they_are_on_resume_and_in_status() {
+    let d = common::fresh_dir("hardening", "parts");
+    let (f, out) = complete(&d, "out");
+    let f = f.to_str().unwrap();
+    let o = out.to_str().unwrap();
+    let part = |k: u64| out.join(format!("part-{k:05}.parquet"));
+    assert_eq!(code(&["status", o]).0, Some(0));
+    let pristine: Vec<(PathBuf, Vec<u8>)> = (0..4)
+        .map(|k| (part(k), std::fs::read(part(k)).unwrap()))
+        .collect();
+    let restore = || {
+        for e in std::fs::read_dir(&out).unwrap().flatten() {
+            let n = e.file_name().to_string_lossy().into_owned();
+            if n.starts_with("part-") || n == "notes.txt" {
+                std::fs::remove_file(e.path()).unwrap();
+            }
+        }
+        for (p, b) in &pristine {
+            std::fs::write(p, b).unwrap();
+        }
+    };
+    // A part copied in under another chunk's name.
+    std::fs::copy(part(0), part(2)).unwrap();
+    let (c, text) = code(&["run", f, "--out", o, "--resume"]);
+    assert_eq!(c, Some(2), "{text}");
+    assert!(
+        text.contains("part-00002.parquet") && text.contains("chunk 0"),
+        "{text}"
+    );
+    assert_eq!(code(&["status", o]).0, Some(1));
+    restore();
+    // An extra part beyond the study, and two files for one chunk.
+    for extra in ["part-00099.parquet", "part-0000.parquet"] {
+        std::fs::copy(part(0), out.join(extra)).unwrap();
+        let (c, text) = code(&["run", f, "--out", o, "--resume"]);
+        assert_eq!(c, Some(2), "{extra}: {text}");
+        assert!(text.contains(extra), "{text}");
+        let (c, text) = code(&["status", o]);
+        assert_eq!(c, Some(1), "{extra}: {text}");
+        assert!(out.join(extra).exists(), "nothing is silently deleted");
+        restore();
+    }
+    // A truncated part and an empty one: refused, naming the file and what to do.
+    for len in [0usize, 100] {
+        std::fs::write(part(1), &pristine[1].1[..len]).unwrap();
+        let (c, text) = code(&["run", f, "--out", o, "--resume"]);
+        assert_eq!(c, Some(2), "{text}");
+        assert!(
+            text.contains("part-00001.parquet") && text.contains("delete it"),
+            "{text}"
+        );
+        assert_eq!(code(&["status", o]).0, Some(1));
+        restore();
+    }
+    // Bytes flipped inside a data page: the full status finds it.
+    let mut bytes = pristine[3].1.clone();
+    for b in &mut bytes[200..260] {
+        *b ^= 0x5a;
+    }
+    std::fs::write(part(3), &bytes).unwrap();
+    let (c, text) = code(&["status", o]);
+    assert_eq!(c, Some(1), "{text}");
+    assert!(
+        text.contains("part-00003.parquet") && text.contains("corrupted"),
+        "{text}"
+    );
+    restore();
+    // A file readers would take for data.
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    assert_eq!(code(&["status", o]).0, Some(1));
+    assert_eq!(code(&["run", f, "--out", o, "--resume"]).0, Some(2));
+    restore();
+    assert_eq!(code(&["status", o]).0, Some(0));
+    // A tampered manifest.
+    let m = out.join("_manifest.json");
+    let text = std::fs::read_to_string(&m).unwrap();
+    std::fs::write(&m, text.replace("\"chunk_size\": 64", "\"chunk_size\": 1")).unwrap();
+    let (c, msg) = code(&["run", f, "--out", o, "--resume"]);
+    assert_eq!(c, Some(2), "{msg}");
+    assert!(
+        msg.contains("_manifest.json") && msg.contains("edited"),
+        "{msg}"
+    );
+    assert_eq!(code(&["status", o]).0, Some(2));
+    std::fs::write(&m, text.replace("\"chunk_size\": 64", "\"chunk_size\": 0")).unwrap();
+    assert_eq!(code(&["run", f, "--out", o, "--resume"]).0, Some(2));
+    std::fs::write(
+        &m,
+        text.replace("\"total_cases\": 256", "\"total_cases\": 100000000000"),
+    )
+    .unwrap();
+    assert_eq!(code(&["status", o]).0, Some(2));
+    std::fs::write(&m, &text).unwrap();
+    assert_eq!(code(&["status", o]).0, Some(0));
+}
+
+#[test]
+fn folders_armsweep_did_not_write_are_left_alone() {
+    let d = common::fresh_dir("hardening", "foreign");
+    let f = study(&d, SMALL);
+    let f = f.to_str().unwrap();
+    let theirs = d.join("theirs");
+    std::fs::create_dir_all(&theirs).unwrap();
+    std::fs::write(theirs.join("part-0001-spark.snappy.parquet"), "spark").unwrap();
+    let o = theirs.to_str().unwrap();
+    for extra in [&["--resume"][..], &["--force"][..], &[][..]] {
+        let mut args = vec!["run", f, "--out", o];
+        args.extend_from_slice(extra);
+        let (c, text) = code(&args);
+        assert_eq!(c, Some(2), "{extra:?}: {text}");
+        assert!(text.contains("part-0001-spark.snappy.parquet"), "{text}");
+    }
+    assert!(theirs.join("part-0001-spark.snappy.parquet").exists());
+    assert!(
+        !theirs.join("_manifest.json").exists(),
+        "no manifest written"
+    );
+    // --force on armsweep's own folder with a foreign file in it: refused, nothing deleted.
+    let (_, out) = complete(&d, "ours");
+    std::fs::write(out.join("part-0001-spark.snappy.parquet"), "spark").unwrap();
+    let (c, text) = code(&["run", f, "--out", out.to_str().unwrap(), "--force"]);
+    assert_eq!(c, Some(2), "{text}");
+    assert!(
+        out.join("part-00000.parquet").exists()
+            && out.join("part-0001-spark.snappy.parquet").exists()
+    );
+}
+
+#[test]
+fn a_folder_keeps_its_layout_and_copies_do_not_count_twice() {
+    let d = common::fresh_dir("hardening", "layout");
+    let (f, whole) = complete(&d, "whole");
+    let f = f.to_str().unwrap();
+    let w = whole.to_str().unwrap();
+    let (c, text) = code(&["run", f, "--out", w, "--shard", "1/4", "--resume"]);
+    assert_eq!(c, Some(2), "{text}");
+    assert!(text.contains("split"), "{text}");
+    let split = d.join("split");
+    let s = split.to_str().unwrap();
+    run_ok(&["run", f, "--out", s, "--shard", "0/2", "--quiet"]);
+    let (c, text) = code(&["run", f, "--out", s, "--resume"]);
+    assert_eq!(c, Some(2), "{text}");
+    // Two complete copies of one study are not one complete study.
+    let copy = d.join("copy");
+    run_ok(&["run", f, "--out", copy.to_str().unwrap(), "--quiet"]);
+    let (c, text) = code(&["status", w, copy.to_str().unwrap()]);
+    assert_eq!(c, Some(1), "{text}");
+    assert!(text.contains("also in"), "{text}");
+}
+
+#[test]
+fn two_runs_of_one_folder_do_not_both_run() {
+    let d = common::fresh_dir("hardening", "lock");
+    // Long enough to overlap: 2,560 cases.
+    let f = study(&d, &SMALL.replace("num = 64", "num = 640"));
+    let out = d.join("out");
+    let mut first = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
+        .args([
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ])
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !out.join("_manifest.json").exists() && t0.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    for extra in [&[][..], &["--resume"][..], &["--force"][..]] {
+        let mut args = vec!["run", f.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let (c, text) = code(&args);
+        assert_eq!(c, Some(2), "{extra:?}: {text}");
+        assert!(
+            text.contains("in use") && text.contains(&format!("pid {}", first.id())),
+            "{text}"
+        );
+    }
+    assert!(first.wait().unwrap().success());
+    assert_eq!(code(&["status", out.to_str().unwrap()]).0, Some(0));
+    assert!(every_case_once(&out, 2560));
+}
+
+#[test]
+fn outputs_stay_out_of_the_results_folder() {
+    let d = common::fresh_dir("hardening", "outputs");
+    let (_, out) = complete(&d, "out");
+    let o = out.to_str().unwrap();
+    let inside = |name: &str| out.join(name).to_str().unwrap().to_string();
+    let m = [
+        "match",
+        o,
+        "--demand",
+        "payload_error",
+        "--supply",
+        "motor.gear_ratio",
+        "--metric",
+        "msqerr1",
+        "--threshold",
+        "1",
+    ];
+    for (extra, flag) in [
+        (vec!["--out".to_string(), inside("bands.parquet")], "--out"),
+        (vec!["--figure".to_string(), inside("x")], "--figure"),
+    ] {
+        let mut args: Vec<String> = m.iter().map(|s| s.to_string()).collect();
+        args.extend(extra);
+        let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+        refused(&args, flag);
+    }
+    refused(&["report", o, "--out", o], "inside the results folder");
+    refused(
+        &["report", o, "--out", &inside("figs")],
+        "inside the results folder",
+    );
+    // `_` names are skipped by readers: allowed. A demand holding 0 does not panic.
+    let mut args: Vec<String> = m.iter().map(|s| s.to_string()).collect();
+    args.extend([
+        "--out".to_string(),
+        inside("_bands.csv"),
+        "--figure".to_string(),
+        inside("_b"),
+    ]);
+    let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    run_ok(&args);
+    run_ok(&["report", o, "--out", &inside("_figs")]);
+    assert_eq!(code(&["status", o]).0, Some(0));
+    assert!(every_case_once(&out, SMALL_CASES));
+}
+
+mod fuzz {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// One thing done to a complete folder.
+    #[derive(Clone, Debug)]
+    enum Damage {
+        Delete(u64),
+        Truncate(u64, usize),
+        CopyOver(u64, u64),
+        Duplicate(u64),
+        Beyond(u64),
+        Foreign,
+        Temporary(u64),
+        ManifestField(&'static str, u64),
+        DeleteManifest,
+    }
+
+    fn damage() -> impl Strategy<Value = Damage> {
+        prop_oneof![
+            (0u64..4).prop_map(Damage::Delete),
+            (0u64..4, 0usize..3000).prop_map(|(k, n)| Damage::Truncate(k, n)),
+            (0u64..4, 0u64..4).prop_map(|(a, b)| Damage::CopyOver(a, b)),
+            (0u64..4).prop_map(Damage::Duplicate),
+            (4u64..100).prop_map(Damage::Beyond),
+            Just(Damage::Foreign),
+            (0u64..4).prop_map(Damage::Temporary),
+            (
+                prop_oneof![Just("chunk_size"), Just("total_cases")],
+                0u64..1000
+            )
+                .prop_map(|(f, v)| Damage::ManifestField(f, v)),
+            Just(Damage::DeleteManifest),
+        ]
+    }
+
+    fn apply(out: &Path, d: &Damage) {
+        let part = |k: u64| out.join(format!("part-{k:05}.parquet"));
+        match *d {
+            Damage::Delete(k) => {
+                let _ = std::fs::remove_file(part(k));
+            }
+            Damage::Truncate(k, n) => {
+                if let Ok(b) = std::fs::read(part(k)) {
+                    std::fs::write(part(k), &b[..n.min(b.len())]).unwrap();
+                }
+            }
+            Damage::CopyOver(a, b) => {
+                let _ = std::fs::copy(part(a), part(b));
+            }
+            Damage::Duplicate(k) => {
+                let _ = std::fs::copy(part(k), out.join(format!("part-{k:04}.parquet")));
+            }
+            Damage::Beyond(k) => {
+                let _ = std::fs::copy(part(0), part(k));
+            }
+            Damage::Foreign => std::fs::write(out.join("stray.parquet"), "x").unwrap(),
+            Damage::Temporary(k) => {
+                std::fs::write(out.join(format!(".part-{k:05}.parquet.tmp-1-2")), "x").unwrap()
+            }
+            Damage::ManifestField(field, v) => {
+                let m = out.join("_manifest.json");
+                let text = std::fs::read_to_string(&m).unwrap_or_default();
+                let mut json: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+                if let Some(o) = json.as_object_mut() {
+                    o.insert(field.to_string(), v.into());
+                }
+                std::fs::write(&m, json.to_string()).unwrap();
+            }
+            Damage::DeleteManifest => {
+                let _ = std::fs::remove_file(out.join("_manifest.json"));
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+        /// Whatever was done to the folder: `status` exits 0 only when readers
+        /// see every case exactly once, and `--resume` completes with every case
+        /// exactly once or refuses with exit 2.
+        #[test]
+        fn damaged_folders_are_refused_or_repaired(damages in proptest::collection::vec(damage(), 1..4), seed in 0u32..1_000_000) {
+            let d = common::fresh_dir("hardening", &format!("fuzz-{seed}"));
+            let (f, out) = complete(&d, "out");
+            for x in &damages {
+                apply(&out, x);
+            }
+            let o = out.to_str().unwrap();
+            let (c, text) = code(&["status", o]);
+            if c == Some(0) {
+                prop_assert!(every_case_once(&out, SMALL_CASES), "{damages:?}: status 0 but {:?}\n{text}", reader_ids(&out).map(|v| v.len()));
+            }
+            let (c, text) = code(&["run", f.to_str().unwrap(), "--out", o, "--resume", "--quiet"]);
+            prop_assert!(c == Some(0) || c == Some(2), "{damages:?}: exit {c:?}\n{text}");
+            prop_assert!(!text.contains("panicked"), "{text}");
+            if c == Some(0) {
+                prop_assert!(every_case_once(&out, SMALL_CASES), "{damages:?}: resumed but {:?}", reader_ids(&out).map(|v| v.len()));
+                prop_assert_eq!(code(&["status", o]).0, Some(0));
+            }
+            let _ = std::fs::remove_dir_all(&d);
+        }
+    }
+}

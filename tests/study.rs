@@ -530,7 +530,7 @@ fn kill_minus_nine_then_resume_loses_and_duplicates_nothing() {
         std::fs::read_dir(&killed)
             .unwrap()
             .flatten()
-            .all(|e| !e.file_name().to_string_lossy().starts_with('.')),
+            .all(|e| !e.file_name().to_string_lossy().starts_with(".part-")),
         "no temporary file left"
     );
 }

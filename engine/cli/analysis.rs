@@ -59,6 +59,7 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
     // the folder still reads as one table.
     let out = a.out.clone().unwrap_or_else(|| a.dir.join("_report"));
     crate::app::usable_output_dir(&out)?;
+    crate::app::outside_results(&a.dir, &out, "--out")?;
     let specs: Vec<(String, PlotSpec)> = match &a.x {
         Some(x) => {
             let x = t.resolve_key(x).map_err(CliError::from)?;
@@ -142,6 +143,7 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
     let out_format = match &a.out {
         Some(out) => {
             crate::app::usable_output_file(out)?;
+            crate::app::outside_results(&a.dir, out, "--out")?;
             Some(TableFormat::from_path(out).ok_or_else(|| {
                 CliError::Input(format!(
                     "--out {}: the file name must end in .csv or .parquet",
@@ -153,6 +155,7 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
     };
     let stem = a.figure.clone().unwrap_or_else(|| a.dir.join("_frontier"));
     crate::app::usable_output_file(&stem)?;
+    crate::app::outside_results(&a.dir, &stem, "--figure")?;
     let t = load(&a.dir)?;
     let spec = MatchSpec {
         demand: t.resolve_key(&a.demand).map_err(CliError::from)?,
@@ -243,31 +246,45 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
         .unwrap_or_default();
     let mut maps = Vec::new();
     for (label, rows) in &groups {
-        let safe: String = label
-            .chars()
-            .map(|c| {
-                if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
-                    c
-                } else {
-                    '_'
-                }
-            })
-            .collect();
-        let map = stem.with_file_name(format!("{stem_name}_map_{safe}"));
+        let map = stem.with_file_name(format!("{stem_name}_map_{}", file_safe(label)));
         feasibility_map(
             rows,
             &labels(format!("{}: outcome per cell ({label})", t.study_name)),
             &map,
         )
         .map_err(CliError::from)?;
-        maps.push(format!("{} ({label})", map.display()));
+        maps.push(format!(
+            "  {} ({label})",
+            armsweep_report::plot::with_suffix(&map, "svg").display()
+        ));
     }
-    println!("band plot written to {}.svg and .png", stem.display());
     println!(
-        "feasibility maps written to {}.svg and .png",
-        maps.join(", ")
+        "band plot written to {} and .png",
+        armsweep_report::plot::with_suffix(&stem, "svg").display()
     );
+    println!("feasibility maps (each also as .png):\n{}", maps.join("\n"));
     Ok(())
+}
+
+/// `label` as a file name, whole and one-to-one: letters, digits, `-` and
+/// `.` kept, `_` doubled, every other byte `_XX` (hex), so two groups never
+/// share a file.
+pub fn file_safe(label: &str) -> String {
+    let mut out = String::new();
+    for c in label.chars() {
+        match c {
+            c if c.is_ascii_alphanumeric() || c == '-' || c == '.' => out.push(c),
+            '_' => out.push_str("__"),
+            ' ' => out.push_str("_20"),
+            c => {
+                let mut buf = [0u8; 4];
+                for b in c.encode_utf8(&mut buf).bytes() {
+                    out.push_str(&format!("_{b:02X}"));
+                }
+            }
+        }
+    }
+    out
 }
 
 fn unit_label(t: &ResultsTable, c: &str) -> String {

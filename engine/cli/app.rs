@@ -214,15 +214,6 @@ pub enum Command {
         after_help = "Example:\n  armsweep slurm studies/bandwidth/matching.toml --tasks 8 --cpus-per-task 4 --time 01:00:00 --submit"
     )]
     Slurm(crate::slurm::SlurmArgs),
-    /// How far a results folder is: cases done per shard, status counts, missing chunks.
-    ///
-    /// Reads the folder's manifests (a whole run's, or every shard's) and validates each
-    /// part (its footer reads; its row count fits its chunk). Exit code 0 when every
-    /// chunk of the study is present and valid, 1 while it is incomplete (or a part is
-    /// invalid), 2 for a folder that is not a study's results.
-    #[command(
-        after_help = "Examples:\n  armsweep status results/matching\n  armsweep status results/big --json"
-    )]
     /// Serve the RRR case study's web app on 127.0.0.1 until Ctrl-C.
     ///
     /// One case at a time, from the browser: a planar 3R (or 2R) arm, its target as joint
@@ -246,6 +237,20 @@ pub enum Command {
         #[arg(long)]
         open: bool,
     },
+    /// How far a results folder is: cases done per shard, status counts, missing chunks.
+    ///
+    /// Reads the folder's manifests (a whole run's, or every shard's) and checks every
+    /// file in it: each part must carry this study's identity for its chunk (study hash,
+    /// chunk, case-id range, row count), match the checksum written with it and decode
+    /// page by page, so status reads every byte of the folder (about as long as reading it
+    /// into a dataframe; --quick checks footers and the status column only). A chunk
+    /// present twice, or a file that dataset readers would take for data, is reported.
+    /// Exit code 0 only when readers would see every case exactly once, 1 while the
+    /// folder is incomplete or holds an invalid file, 2 for a folder that is not a
+    /// study's results (or an edited manifest).
+    #[command(
+        after_help = "Examples:\n  armsweep status results/matching\n  armsweep status results/big --json\n  armsweep status results/big --quick"
+    )]
     Status {
         /// The results folder; several folders (shards run each with its own --out)
         /// are taken together as one study.
@@ -254,6 +259,9 @@ pub enum Command {
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
+        /// Check footers and the status column only (no checksum, no full decode).
+        #[arg(long)]
+        quick: bool,
     },
     /// Print the JSON Schema of study files (or, with --results, the results columns).
     ///
@@ -452,7 +460,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Expand {
             file, count, out, ..
         } => study::expand(&file, count, out.as_deref()),
-        Command::Status { dirs, json } => study::status(&dirs, json),
+        Command::Status { dirs, json, quick } => study::status(&dirs, json, quick),
         Command::Gui { port, open } => crate::gui::serve(port, open),
         Command::Slurm(args) => crate::slurm::slurm(args),
         Command::Run {
@@ -575,6 +583,64 @@ pub fn usable_output_file(file: &std::path::Path) -> Result<(), CliError> {
             "{} is a folder: give a file name",
             file.display()
         )));
+    }
+    Ok(())
+}
+
+/// `path` made absolute with symbolic links resolved as far as it exists
+/// (the rest, not yet created, appended as given).
+fn resolved(path: &std::path::Path) -> PathBuf {
+    let absolute = std::env::current_dir()
+        .map(|d| d.join(path))
+        .unwrap_or_else(|_| path.to_path_buf());
+    let mut existing = absolute.as_path();
+    let mut rest = Vec::new();
+    loop {
+        if let Ok(c) = existing.canonicalize() {
+            let mut out = c;
+            for part in rest.iter().rev() {
+                out.push(part);
+            }
+            return out;
+        }
+        match (existing.parent(), existing.file_name()) {
+            (Some(parent), Some(name)) => {
+                rest.push(name.to_os_string());
+                existing = parent;
+            }
+            _ => return absolute,
+        }
+    }
+}
+
+/// An output written by `report` or `match` must not land inside the
+/// results folder `dir` where dataset readers would take it for data
+/// (`pd.read_parquet(DIR)` fails on a PNG; `DIR/*.parquet` counts a bands
+/// table as results): inside it, only names starting with `_` (or `.`),
+/// which readers skip, are accepted.
+pub fn outside_results(
+    dir: &std::path::Path,
+    output: &std::path::Path,
+    flag: &str,
+) -> Result<(), CliError> {
+    let (dir_r, out_r) = (resolved(dir), resolved(output));
+    if let Ok(inside) = out_r.strip_prefix(&dir_r) {
+        let first = inside
+            .components()
+            .next()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned());
+        match first {
+            Some(name) if name.starts_with('_') || name.starts_with('.') => {}
+            _ => {
+                return Err(CliError::Input(format!(
+                    "{flag} {}: inside the results folder {}, where dataset readers would take it for results; write it elsewhere, or under a name starting with `_` (e.g. {}/_{}), which readers skip",
+                    output.display(),
+                    dir.display(),
+                    dir.display(),
+                    first.unwrap_or_else(|| "report".into())
+                )))
+            }
+        }
     }
     Ok(())
 }

@@ -262,8 +262,9 @@ pub fn run(
 }
 
 /// `armsweep status DIR [--json]`.
-pub fn status(dirs: &[PathBuf], json: bool) -> Result<(), CliError> {
-    let st = armsweep_study::folders_status(dirs).map_err(|e| CliError::Input(e.to_string()))?;
+pub fn status(dirs: &[PathBuf], json: bool, quick: bool) -> Result<(), CliError> {
+    let st =
+        armsweep_study::folders_status(dirs, quick).map_err(|e| CliError::Input(e.to_string()))?;
     let ranges = |r: &[(u64, u64)]| -> Vec<String> {
         r.iter()
             .map(|(a, b)| {

@@ -68,6 +68,21 @@ pub(crate) fn register_font() {
 /// Drawing inside one backend; the message becomes a [`ReportError::Draw`].
 pub(crate) type DrawResult = Result<(), String>;
 
+/// `stem.ext`: the extension appended to the whole stem (a stem holding a
+/// dot, `map_bandwidth=0.5`, keeps it), or put in place of a given `.svg`
+/// or `.png`.
+pub fn with_suffix(stem: &Path, ext: &str) -> std::path::PathBuf {
+    match stem.extension().and_then(|e| e.to_str()) {
+        Some("svg" | "png") => stem.with_extension(ext),
+        _ => {
+            let mut s = stem.as_os_str().to_os_string();
+            s.push(".");
+            s.push(ext);
+            s.into()
+        }
+    }
+}
+
 /// Draws one figure into `stem.svg` and `stem.png` (1000×600), each under a
 /// temporary name that is persisted only once complete: never half a figure.
 /// The two closures draw the same figure on the two backends.
@@ -77,7 +92,7 @@ pub(crate) fn write_figure(
     png_draw: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> DrawResult,
 ) -> Result<(), ReportError> {
     register_font();
-    let (svg, png) = (stem.with_extension("svg"), stem.with_extension("png"));
+    let (svg, png) = (with_suffix(stem, "svg"), with_suffix(stem, "png"));
     let (svg_tmp, png_tmp) = (
         temporary_sibling_keeping_extension(&svg),
         temporary_sibling_keeping_extension(&png),

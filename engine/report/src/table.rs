@@ -33,6 +33,9 @@ pub fn format_number(x: f64) -> String {
     if x.is_nan() {
         return "NaN".into();
     }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf" } else { "-inf" }.into();
+    }
     if x == 0.0 || (1e-3..1e5).contains(&x.abs()) {
         let s = format!("{x:.4}");
         let s = s.trim_end_matches('0').trim_end_matches('.');
@@ -40,7 +43,7 @@ pub fn format_number(x: f64) -> String {
     } else {
         // 3 significant digits, trailing zeros dropped: 1e-4, 3.16e-5.
         let s = format!("{x:.2e}");
-        let (m, e) = s.split_once('e').unwrap();
+        let (m, e) = s.split_once('e').unwrap_or((s.as_str(), "0"));
         let m = if m.contains('.') {
             m.trim_end_matches('0').trim_end_matches('.')
         } else {
@@ -254,5 +257,22 @@ impl ResultsTable {
     /// Whether row `i` finished ok.
     pub fn ok(&self, i: usize) -> bool {
         matches!(self.columns.get("status"), Some(Column::Text(s)) if s[i] == "ok")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::format_number;
+
+    #[test]
+    fn every_float_formats_without_panicking() {
+        assert_eq!(format_number(f64::INFINITY), "inf");
+        assert_eq!(format_number(f64::NEG_INFINITY), "-inf");
+        assert_eq!(format_number(f64::NAN), "NaN");
+        assert_eq!(format_number(3.5e-5), "3.5e-5");
+        assert_eq!(format_number(0.0013), "0.0013");
+        for x in [f64::MIN_POSITIVE, f64::MAX, -f64::MAX, 5e-324, -0.0] {
+            assert!(!format_number(x).is_empty());
+        }
     }
 }

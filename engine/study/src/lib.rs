@@ -20,6 +20,7 @@
 pub mod bench;
 mod case_json;
 mod file;
+pub mod folder;
 mod output;
 pub mod params;
 mod results;

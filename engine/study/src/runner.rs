@@ -21,7 +21,9 @@ use armsweep_core::{
 };
 
 use crate::file::Study;
+use crate::folder::{self, part_name, Entry, FolderLock, LockError};
 use crate::output::{write_atomically, WriteError};
+use crate::results::part::{check_identity, read_footer, PartIdentity, PartProblem};
 use crate::results::{
     is_manifest_file, now, Manifest, ResultRow, Results, Shard, SCHEMA_VERSION, STUDY_COPY_FILE,
 };
@@ -130,8 +132,20 @@ pub enum RunError {
         theirs: u32,
         ours: u32,
     },
-    #[error("{} is not empty and holds no armsweep manifest: choose another --out, or --force", dir.display())]
-    NotEmpty { dir: PathBuf },
+    #[error("{} holds files armsweep did not write and no armsweep manifest ({}): armsweep writes only into empty folders or its own results; choose another folder", dir.display(), list_names(names))]
+    NotEmpty { dir: PathBuf, names: Vec<String> },
+    #[error("{} holds {} that {} not part of this study's results: {}; delete {} or move {} aside (nothing was changed)", dir.display(), if names.len() == 1 { "a file" } else { "files" }, if names.len() == 1 { "is" } else { "are" }, list_names(names), if names.len() == 1 { "it" } else { "them" }, if names.len() == 1 { "it" } else { "them" })]
+    ForeignFiles { dir: PathBuf, names: Vec<String> },
+    #[error("{} {why}; delete it (its cases run again when resumed) or move it aside (nothing was changed)", path.display())]
+    BadPart { path: PathBuf, why: String },
+    #[error("{}: {why}; restore it, or start the folder afresh", path.display())]
+    BadManifest { path: PathBuf, why: String },
+    #[error("{} is in use by {what}{}: wait for it to finish, or stop it first", dir.display(), holder.map(|p| format!(" (pid {p})")).unwrap_or_default())]
+    Locked {
+        dir: PathBuf,
+        what: String,
+        holder: Option<u32>,
+    },
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -139,7 +153,7 @@ pub enum RunError {
     },
     #[error(transparent)]
     Write(#[from] WriteError),
-    #[error("{}: cannot read the part back: {source}", path.display())]
+    #[error("{}: cannot read the part back: {source}; delete it (its cases run again when resumed)", path.display())]
     PartUnreadable {
         path: PathBuf,
         source: parquet::errors::ParquetError,
@@ -163,7 +177,21 @@ impl RunError {
                 | RunError::OtherSchema { .. }
                 | RunError::OtherShardCount { .. }
                 | RunError::ForceWithShard { .. }
+                | RunError::ForeignFiles { .. }
+                | RunError::BadPart { .. }
+                | RunError::BadManifest { .. }
+                | RunError::Locked { .. }
         )
+    }
+}
+
+/// Up to 8 names, then how many more.
+fn list_names(names: &[String]) -> String {
+    let shown: Vec<&str> = names.iter().take(8).map(|s| s.as_str()).collect();
+    if names.len() > 8 {
+        format!("{} and {} more", shown.join(", "), names.len() - 8)
+    } else {
+        shown.join(", ")
     }
 }
 
@@ -469,10 +497,6 @@ fn row_undersampled(row: &ResultRow) -> bool {
     )
 }
 
-fn part_name(chunk: u64) -> String {
-    format!("part-{chunk:05}.parquet")
-}
-
 /// Prepares the output folder: refuses another study's results, cleans
 /// temporary files, and returns the chunks already done.
 /// The manifests in `dir` (a whole run's and every shard's).
@@ -497,103 +521,173 @@ pub fn read_manifests(dir: &Path) -> Vec<Manifest> {
     out
 }
 
-/// The chunk number of a part file or of a part's temporary file.
-fn part_chunk(name: &str) -> Option<(u64, bool)> {
-    if let Some(rest) = name.strip_prefix(".part-") {
-        return rest.split('.').next()?.parse().ok().map(|k| (k, true));
-    }
-    name.strip_prefix("part-")
-        .and_then(|s| s.strip_suffix(".parquet"))
-        .and_then(|s| s.parse().ok())
-        .map(|k| (k, false))
-}
-
-/// Prepares the output folder: refuses another study's results or another
-/// shard layout, cleans this shard's temporary files, and returns the chunk
-/// size and this shard's chunks already done.
-fn prepare(study: &Study, opts: &RunOptions, total: u64) -> Result<(u64, BTreeSet<u64>), RunError> {
+/// Prepares the output folder, before any work: locks it for this shard,
+/// checks every manifest and every name in it, refuses another study's
+/// results, another layout and anything that is not a valid part of this
+/// study (naming it), cleans this shard's temporaries, and returns the chunk
+/// size, this shard's chunks already done and the lock.
+fn prepare(
+    study: &Study,
+    opts: &RunOptions,
+    total: u64,
+) -> Result<(u64, BTreeSet<u64>, FolderLock), RunError> {
     let dir = &opts.out_dir;
     let io = |e: std::io::Error| RunError::Io {
         path: dir.clone(),
         source: e,
     };
-    let mut chunk = chunk_size(total);
-    if dir.exists() {
-        let existing = read_manifests(dir);
-        // Files that are not armsweep's own (parts, side files, temporaries of
-        // a run that may be starting beside this one).
-        let foreign_files = std::fs::read_dir(dir).map_err(io)?.flatten().any(|e| {
-            let n = e.file_name().to_string_lossy().into_owned();
-            !(n.starts_with("part-") || n.starts_with('.') || n.starts_with('_'))
-        });
-        if opts.force {
-            if opts.shard.count > 1 {
-                return Err(RunError::ForceWithShard { dir: dir.clone() });
-            }
-            for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
-                let name = e.file_name().to_string_lossy().into_owned();
-                if name.starts_with("part-")
-                    || name.starts_with(".part-")
-                    || is_manifest_file(&name)
-                    || name == STUDY_COPY_FILE
-                {
-                    std::fs::remove_file(e.path()).map_err(io)?;
+    std::fs::create_dir_all(dir).map_err(io)?;
+    let lock = folder::lock(dir, opts.shard).map_err(|e| match e {
+        LockError::Held { holder, what } => RunError::Locked {
+            dir: dir.clone(),
+            what,
+            holder,
+        },
+        LockError::Io(e) => io(e),
+    })?;
+    let chunk = chunk_size(total);
+    let total_chunks = total.div_ceil(chunk);
+    let entries = folder::list(dir).map_err(io)?;
+    let manifests = folder::read_checked_manifests(dir)
+        .map_err(|(path, why)| RunError::BadManifest { path, why })?;
+    let foreign: Vec<String> = entries
+        .iter()
+        .filter(|(_, e)| matches!(e, Entry::Foreign | Entry::PartLike))
+        .map(|(n, _)| n.clone())
+        .collect();
+    if opts.force {
+        if opts.shard.count > 1 {
+            return Err(RunError::ForceWithShard { dir: dir.clone() });
+        }
+        // Only what armsweep wrote is removed, and only once all of it is known to be.
+        if !foreign.is_empty() {
+            return Err(RunError::ForeignFiles {
+                dir: dir.clone(),
+                names: foreign,
+            });
+        }
+        for (name, kind) in &entries {
+            if let Entry::Part(_) = kind {
+                let theirs = matches!(read_footer(&dir.join(name)), Err(PartProblem::NoIdentity));
+                if theirs && manifests.is_empty() {
+                    return Err(RunError::ForeignFiles {
+                        dir: dir.clone(),
+                        names: vec![name.clone()],
+                    });
                 }
             }
-        } else if let Some(m) = existing.first() {
-            if let Some(m) = existing.iter().find(|m| m.study_hash != study.hash) {
-                return Err(RunError::ForeignResults {
-                    dir: dir.clone(),
-                    same_name: m.study_name == study.name,
-                    their_name: m.study_name.clone(),
-                    their_hash: m.study_hash.clone(),
-                    our_hash: study.hash.clone(),
-                    resume: opts.resume,
-                });
+        }
+        for (name, kind) in &entries {
+            if matches!(
+                kind,
+                Entry::Part(_) | Entry::Temporary(_) | Entry::Manifest | Entry::StudyCopy
+            ) {
+                std::fs::remove_file(dir.join(name)).map_err(io)?;
             }
-            if let Some(m) = existing.iter().find(|m| m.schema_version != SCHEMA_VERSION) {
-                return Err(RunError::OtherSchema {
-                    dir: dir.clone(),
-                    theirs: m.schema_version,
-                    ours: SCHEMA_VERSION,
-                });
-            }
-            if let Some(m) = existing
-                .iter()
-                .find(|m| m.shard.count > 1 && m.shard.count != opts.shard.count)
-            {
-                return Err(RunError::OtherShardCount {
-                    dir: dir.clone(),
-                    theirs: m.shard.count,
-                    ours: opts.shard.count,
-                });
-            }
-            // This shard's own earlier run (or, for a whole run, any run).
-            let ours = existing.iter().any(|e| e.shard == opts.shard);
-            if !opts.resume && (ours || opts.shard.count == 1) {
-                return Err(RunError::AlreadyThere { dir: dir.clone() });
-            }
-            // Keep the layout the folder was written with.
-            chunk = m.chunk_size;
-        } else if foreign_files && !opts.resume {
-            return Err(RunError::NotEmpty { dir: dir.clone() });
+        }
+        return Ok((chunk, BTreeSet::new(), lock));
+    }
+    if manifests.is_empty() {
+        // A folder armsweep has not written results into: it may hold side
+        // files only (`_slurm/` from `armsweep slurm`, locks), whatever `--resume` says.
+        let data: Vec<String> = entries
+            .iter()
+            .filter(|(_, e)| {
+                matches!(
+                    e,
+                    Entry::Foreign | Entry::PartLike | Entry::Part(_) | Entry::StudyCopy
+                )
+            })
+            .map(|(n, _)| n.clone())
+            .collect();
+        if !data.is_empty() {
+            return Err(RunError::NotEmpty {
+                dir: dir.clone(),
+                names: data,
+            });
+        }
+    } else {
+        if let Some(m) = manifests.iter().find(|m| m.study_hash != study.hash) {
+            return Err(RunError::ForeignResults {
+                dir: dir.clone(),
+                same_name: m.study_name == study.name,
+                their_name: m.study_name.clone(),
+                their_hash: m.study_hash.clone(),
+                our_hash: study.hash.clone(),
+                resume: opts.resume,
+            });
+        }
+        if let Some(m) = manifests
+            .iter()
+            .find(|m| m.schema_version != SCHEMA_VERSION)
+        {
+            return Err(RunError::OtherSchema {
+                dir: dir.clone(),
+                theirs: m.schema_version,
+                ours: SCHEMA_VERSION,
+            });
+        }
+        if let Some(m) = manifests.iter().find(|m| m.shard.count != opts.shard.count) {
+            return Err(RunError::OtherShardCount {
+                dir: dir.clone(),
+                theirs: m.shard.count,
+                ours: opts.shard.count,
+            });
+        }
+        if let Some(m) = manifests.iter().find(|m| m.total_cases != total) {
+            return Err(RunError::BadManifest {
+                path: dir.join(m.shard.manifest_file()),
+                why: format!(
+                    "it counts {} cases, but this study has {total}: the manifest was edited",
+                    m.total_cases
+                ),
+            });
+        }
+        // This shard's own earlier run (or, for a whole run, any run).
+        let ours = manifests.iter().any(|e| e.shard == opts.shard);
+        if !opts.resume && (ours || opts.shard.count == 1) {
+            return Err(RunError::AlreadyThere { dir: dir.clone() });
+        }
+        if !foreign.is_empty() {
+            return Err(RunError::ForeignFiles {
+                dir: dir.clone(),
+                names: foreign,
+            });
         }
     }
-    std::fs::create_dir_all(dir).map_err(io)?;
-    let total_chunks = total.div_ceil(chunk);
+    let filtered = !study.filters.is_empty();
     let mut done = BTreeSet::new();
-    for e in std::fs::read_dir(dir).map_err(io)?.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        match part_chunk(&name) {
+    for (name, kind) in &entries {
+        let path = dir.join(name);
+        match *kind {
             // Only this shard's temporaries: another shard may be writing its own.
-            Some((k, true)) if opts.shard.owns(k) => std::fs::remove_file(e.path()).map_err(io)?,
-            Some((k, false)) if k < total_chunks && opts.shard.owns(k) => {
+            // (This shard's lock is held: a temporary of its own is a dead run's.)
+            Entry::Temporary(Some(k)) if opts.shard.owns(k) => {
+                std::fs::remove_file(&path).map_err(io)?
+            }
+            Entry::Part(k) if k >= total_chunks => {
+                return Err(RunError::BadPart {
+                    path,
+                    why: format!("is chunk {k}, beyond this study's {total_chunks} chunks"),
+                })
+            }
+            Entry::Part(k) if opts.shard.owns(k) => {
+                let footer = read_footer(&path).map_err(|p| RunError::BadPart {
+                    path: path.clone(),
+                    why: p.to_string(),
+                })?;
+                check_identity(&footer, &study.hash, k, chunk, total, filtered).map_err(|p| {
+                    RunError::BadPart {
+                        path: path.clone(),
+                        why: p.to_string(),
+                    }
+                })?;
                 done.insert(k);
             }
             _ => {}
         }
     }
-    Ok((chunk, done))
+    Ok((chunk, done, lock))
 }
 
 /// Removes this process's temporary part files from `dir` (chunks abandoned
@@ -627,7 +721,7 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<RunSummary, RunError> {
     let total = study.total().expect("a loaded study has a size");
-    let (chunk, done) = prepare(study, opts, total)?;
+    let (chunk, done, _lock) = prepare(study, opts, total)?;
     let total_chunks = total.div_ceil(chunk);
     let pending: Vec<u64> = (0..total_chunks)
         .filter(|k| opts.shard.owns(*k) && !done.contains(k))
@@ -697,11 +791,21 @@ pub fn run(
     let (tx, rx) = sync_channel::<(u64, Vec<ResultRow>)>(opts.threads * 2);
     let writer = {
         let dir = opts.out_dir.clone();
+        let study_hash = study.hash.clone();
         let results = &results;
         move || -> Result<u64, WriteError> {
             let mut rows = 0;
             for (k, part) in rx {
-                results.write_part(&dir.join(part_name(k)), &part)?;
+                let first = k * chunk;
+                let identity = PartIdentity {
+                    study_hash: study_hash.clone(),
+                    chunk: k,
+                    chunk_size: chunk,
+                    first_case: first,
+                    end_case: (first + chunk).min(total),
+                    rows: part.len() as u64,
+                };
+                results.write_part(&dir.join(part_name(k)), &part, &identity)?;
                 rows += part.len() as u64;
             }
             Ok(rows)
@@ -766,7 +870,7 @@ pub fn run(
         .map_err(io)?
         .flatten()
         .map(|e| e.file_name().to_string_lossy().into_owned())
-        .filter(|n| matches!(part_chunk(n), Some((k, false)) if opts.shard.owns(k)))
+        .filter(|n| matches!(folder::classify(n), Entry::Part(k) if k < total_chunks && opts.shard.owns(k)))
         .collect();
     parts.sort();
     let rows = count_rows(&opts.out_dir, &parts)?;

@@ -1,15 +1,19 @@
 //! `armsweep status`: how far a results folder is, checked part by part.
 //!
-//! Reads the folder's manifests (a whole run's or every shard's), lists the
-//! parts, and validates each: its footer must read, and its row count must fit
-//! its chunk (equal the chunk's length when the study has no `where`
-//! filter). Status counts come from each part's `status` column alone.
+//! Reads and checks the folder's manifests (a whole run's or every
+//! shard's), then every name in the folder: each part must prove it is its
+//! chunk of this study (identity in its metadata, row count fitting its
+//! chunk, equal to the chunk's length when the study has no `where`
+//! filter), match its checksum and decode page by page (`quick` skips the
+//! last two); a chunk present twice, or a file readers would take for
+//! data, makes the folder incomplete.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::results::{is_manifest_file, Manifest, Shard, STUDY_COPY_FILE};
-use crate::runner::read_manifests;
+use crate::folder::{self, read_checked_manifests, Entry};
+use crate::results::part::{check_identity, read_footer, verify_data};
+use crate::results::{Manifest, Shard, STUDY_COPY_FILE};
 
 /// One shard's progress (the whole study for a single-machine run).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -56,6 +60,10 @@ pub enum StatusError {
     NotResults { dir: PathBuf },
     #[error("these folders hold results of different studies (or versions of one): `{first}` and `{other}`")]
     Mixed { first: String, other: String },
+    #[error("{}: {why}", path.display())]
+    BadManifest { path: PathBuf, why: String },
+    #[error("these folders were run with different shard counts ({first} and {other}): they are not one study's shards")]
+    MixedLayouts { first: u64, other: u64 },
     #[error("{}: {source}", dir.display())]
     Io {
         dir: PathBuf,
@@ -74,15 +82,14 @@ fn ranges(ids: &[u64]) -> Vec<(u64, u64)> {
     out
 }
 
-/// Counts of `ok`, `diverged`, `error` in a part, and its row count.
-fn read_part(path: &Path) -> Result<(u64, [u64; 3]), String> {
+/// Counts of `ok`, `diverged`, `error` from a part's `status` column alone.
+fn status_counts(path: &Path) -> Result<[u64; 3], String> {
     use arrow::array::{Array, AsArray};
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     use parquet::arrow::ProjectionMask;
     let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(f)
         .map_err(|e| format!("unreadable footer: {e}"))?;
-    let rows = builder.metadata().file_metadata().num_rows() as u64;
     let schema = builder.parquet_schema();
     let index = (0..schema.num_columns())
         .find(|i| schema.column(*i).name() == "status")
@@ -106,20 +113,52 @@ fn read_part(path: &Path) -> Result<(u64, [u64; 3]), String> {
             }
         }
     }
-    Ok((rows, counts))
+    Ok(counts)
 }
 
-/// The state of the results folder `dir`.
+/// Checks part `path` as chunk `k`: its identity against the study, then
+/// (unless `quick`) its checksum and every page; its rows and status counts.
+fn check_part(
+    path: &Path,
+    k: u64,
+    manifest: &Manifest,
+    filtered: bool,
+    quick: bool,
+) -> Result<(u64, [u64; 3]), String> {
+    let footer = read_footer(path).map_err(|p| p.to_string())?;
+    check_identity(
+        &footer,
+        &manifest.study_hash,
+        k,
+        manifest.chunk_size,
+        manifest.total_cases,
+        filtered,
+    )
+    .map_err(|p| p.to_string())?;
+    let counts = if quick {
+        status_counts(path)?
+    } else {
+        verify_data(path, &footer).map_err(|p| p.to_string())?
+    };
+    Ok((footer.rows, counts))
+}
+
+/// The state of the results folder `dir`, every part read in full.
 pub fn folder_status(dir: &Path) -> Result<FolderStatus, StatusError> {
-    folders_status(&[dir.to_path_buf()])
+    folders_status(&[dir.to_path_buf()], false)
 }
 
 /// The state of one study's results spread over several folders (shards run
 /// without a shared filesystem, each with its own `--out`), taken together.
-pub fn folders_status(dirs: &[PathBuf]) -> Result<FolderStatus, StatusError> {
+/// Every name in the folders is checked: a part must prove it is its chunk
+/// of this study (identity, row count) and, unless `quick`, match its
+/// checksum and decode page by page; a chunk found twice, or a file readers
+/// would take for data that is not a part, makes the folder incomplete.
+pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, StatusError> {
     let mut manifests: Vec<Manifest> = Vec::new();
     for d in dirs {
-        let found = read_manifests(d);
+        let found = read_checked_manifests(d)
+            .map_err(|(path, why)| StatusError::BadManifest { path, why })?;
         if found.is_empty() {
             return Err(StatusError::NotResults { dir: d.clone() });
         }
@@ -141,50 +180,64 @@ pub fn folders_status(dirs: &[PathBuf]) -> Result<FolderStatus, StatusError> {
         .ok()
         .and_then(|t| crate::parse(&dir.join(STUDY_COPY_FILE), &t).ok())
         .is_none_or(|s| !s.filters.is_empty());
-    let count = manifests.iter().map(|m| m.shard.count).max().unwrap_or(1);
+    let count = first.shard.count;
+    if let Some(m) = manifests.iter().find(|m| m.shard.count != count) {
+        return Err(StatusError::MixedLayouts {
+            first: count,
+            other: m.shard.count,
+        });
+    }
     let mut newest = 0u64;
     let mut parts: BTreeMap<u64, (u64, [u64; 3])> = BTreeMap::new();
+    // Where each chunk was found, to catch a chunk present twice.
+    let mut seen: BTreeMap<u64, PathBuf> = BTreeMap::new();
     let mut invalid = Vec::new();
-    let mut entries = Vec::new();
     for d in dirs {
         let io = |source| StatusError::Io {
             dir: d.clone(),
             source,
         };
-        entries.extend(std::fs::read_dir(d).map_err(io)?.flatten());
-    }
-    for e in entries {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let modified = e
-            .metadata()
-            .and_then(|m| m.modified())
-            .ok()
-            .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
-            .map_or(0, |d| d.as_secs());
-        let Some(k) = name
-            .strip_prefix("part-")
-            .and_then(|s| s.strip_suffix(".parquet"))
-            .and_then(|s| s.parse::<u64>().ok())
-        else {
-            if is_manifest_file(&name) {
-                newest = newest.max(modified);
-            }
-            continue;
-        };
-        newest = newest.max(modified);
-        let expected = (total.saturating_sub(k * chunk)).min(chunk);
-        match read_part(&e.path()) {
-            Err(why) => invalid.push((name, why)),
-            Ok(_) if k >= chunks => invalid.push((
-                name,
-                format!("chunk {k} is beyond the study's {chunks} chunks"),
-            )),
-            Ok((rows, _)) if rows > expected || (!filtered && rows != expected) => invalid.push((
-                name,
-                format!("{rows} rows, but chunk {k} has {expected} cases"),
-            )),
-            Ok(v) => {
-                parts.insert(k, v);
+        for (name, kind) in folder::list(d).map_err(io)? {
+            let path = d.join(&name);
+            let shown = if dirs.len() > 1 {
+                path.display().to_string()
+            } else {
+                name.clone()
+            };
+            let modified = std::fs::metadata(&path)
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
+                .map_or(0, |d| d.as_secs());
+            match kind {
+                Entry::Part(k) => {
+                    newest = newest.max(modified);
+                    if k >= chunks {
+                        invalid.push((shown, format!("chunk {k} is beyond the study's {chunks} chunks")));
+                        continue;
+                    }
+                    if let Some(other) = seen.get(&k) {
+                        invalid.push((
+                            shown,
+                            format!("chunk {k} is also in {}: readers would see its cases twice", other.display()),
+                        ));
+                        parts.remove(&k);
+                        continue;
+                    }
+                    seen.insert(k, path.clone());
+                    match check_part(&path, k, first, filtered, quick) {
+                        Ok(v) => {
+                            parts.insert(k, v);
+                        }
+                        Err(why) => invalid.push((shown, why)),
+                    }
+                }
+                Entry::PartLike | Entry::Foreign => invalid.push((
+                    shown,
+                    "is not a part armsweep wrote, and dataset readers would take it for data: delete it or move it aside".into(),
+                )),
+                Entry::Manifest | Entry::Temporary(_) => newest = newest.max(modified),
+                Entry::StudyCopy | Entry::Lock | Entry::Hidden => {}
             }
         }
     }

@@ -13,7 +13,7 @@ use arrow::record_batch::RecordBatch;
 
 use armsweep_core::CaseOutcome;
 
-use crate::output::{write_table, TableFormat, WriteError};
+use crate::output::WriteError;
 use crate::params::{Kind, Value, PARAMS};
 
 /// Bumped whenever a column is added, removed or changes meaning.
@@ -270,9 +270,15 @@ impl Results {
     }
 
     /// Writes `rows` to `path` as one zstd Parquet part with statistics,
-    /// atomically. Units and versions travel in the schema's metadata.
-    pub fn write_part(&self, path: &Path, rows: &[ResultRow]) -> Result<(), WriteError> {
-        write_table(path, &self.batch(rows), TableFormat::Parquet)
+    /// its identity and checksum ([`super::part`]), atomically. Units and
+    /// versions travel in the schema's metadata.
+    pub fn write_part(
+        &self,
+        path: &Path,
+        rows: &[ResultRow],
+        identity: &super::part::PartIdentity,
+    ) -> Result<(), WriteError> {
+        super::part::write_part(path, &self.batch(rows), identity)
     }
 }
 

@@ -3,6 +3,7 @@
 
 mod columns;
 mod manifest;
+pub mod part;
 
 pub use columns::{ResultRow, Results, SCHEMA_VERSION};
 pub use manifest::{is_manifest_file, now, Manifest, Shard, MANIFEST_FILE, STUDY_COPY_FILE};
