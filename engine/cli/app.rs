@@ -500,7 +500,7 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
         Mix::Shared
     };
     let cores = cores();
-    let threads = threads_or_all(threads);
+    let threads = threads_or_all(threads)?;
     println!(
         "armsweep bench: {robot}, {} mix, {cases} cases per measurement, {cores} cores",
         if mix == Mix::Distinct {
@@ -645,10 +645,21 @@ pub fn outside_results(
     Ok(())
 }
 
-/// `--threads N`: N threads; none given, or 0, means every core.
-pub fn threads_or_all(threads: Option<usize>) -> usize {
+/// The most worker threads taken per core: more only adds overhead (and
+/// 100,000 threads exhaust the process's memory for stacks).
+pub const MAX_THREADS_PER_CORE: usize = 16;
+
+/// `--threads N`: N threads; none given, or 0, means every core. More than
+/// [`MAX_THREADS_PER_CORE`] per core is refused.
+pub fn threads_or_all(threads: Option<usize>) -> Result<usize, CliError> {
+    let cores = cores();
     match threads {
-        None | Some(0) => cores(),
-        Some(n) => n,
+        None | Some(0) => Ok(cores),
+        Some(n) if n > MAX_THREADS_PER_CORE * cores => Err(CliError::Input(format!(
+            "--threads {n}: this machine has {cores} core{}; give at most {} ({MAX_THREADS_PER_CORE} per core), or 0 for one per core",
+            if cores == 1 { "" } else { "s" },
+            MAX_THREADS_PER_CORE * cores
+        ))),
+        Some(n) => Ok(n),
     }
 }

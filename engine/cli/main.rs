@@ -28,10 +28,38 @@ fn main() {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     let parsed = app::Cli::parse();
-    if let Err(e) = app::run(parsed) {
+    // `println!` panics when stdout cannot be written (`> /dev/full`): that
+    // is an I/O failure of the command, reported as one (exit 1), not a crash.
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if stdout_failure(info.payload()).is_none() {
+            default_hook(info);
+        }
+    }));
+    let outcome = std::panic::catch_unwind(|| app::run(parsed));
+    let result = match outcome {
+        Ok(r) => r,
+        Err(payload) => match stdout_failure(payload.as_ref()) {
+            Some(why) => Err(CliError::Runtime(format!(
+                "cannot write to standard output: {why}"
+            ))),
+            None => std::panic::resume_unwind(payload),
+        },
+    };
+    if let Err(e) = result {
         if !e.message().is_empty() {
             eprintln!("error: {}", e.message());
         }
         std::process::exit(e.exit_code());
     }
+}
+
+/// The reason, if a panic is the standard library's "failed printing to stdout".
+fn stdout_failure(payload: &(dyn std::any::Any + Send)) -> Option<String> {
+    let text = payload
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| payload.downcast_ref::<&str>().map(|s| s.to_string()))?;
+    text.strip_prefix("failed printing to stdout: ")
+        .map(|s| s.to_string())
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 use super::CliError;
 use armsweep_core::{Actuation, CaseOutcome, Strategy, TraceSink};
 use armsweep_study::params::{resolve, Resolved, Settings};
-use armsweep_study::{TableFormat, Trace};
+use armsweep_study::{TableFormat, TraceFile};
 
 pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Result<(), CliError> {
     if let Some(p) = trace_path {
@@ -18,16 +18,30 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
         }
     }
     let resolved = resolve(settings)?;
-    let mut trace =
-        trace_path.map(|_| Trace::new(resolved.case.dof(), resolved.planar_lengths.clone()));
+    // Streamed to the file as the case runs: memory does not grow with its length.
+    let mut trace = match trace_path {
+        Some(p) => Some(
+            TraceFile::create(
+                p,
+                resolved.case.dof(),
+                resolved.planar_lengths.clone(),
+                control_unit(&resolved),
+            )
+            .map_err(|e| CliError::Input(format!("--trace: {e}")))?,
+        ),
+        None => None,
+    };
     let outcome = armsweep_core::run_case(
         &resolved.case,
         trace.as_mut().map(|t| t as &mut dyn TraceSink),
     );
-    if let (Some(t), Some(p)) = (&trace, trace_path) {
-        t.write(p, control_unit(&resolved))
-            .map_err(|e| CliError::Runtime(format!("writing the trace: {e}")))?;
-    }
+    let trace_rows = match trace {
+        Some(t) => Some(
+            t.finish()
+                .map_err(|e| CliError::Runtime(format!("writing the trace: {e}")))?,
+        ),
+        None => None,
+    };
     if as_json {
         println!(
             "{}",
@@ -36,8 +50,8 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
         );
     } else {
         print_summary(&resolved, &outcome);
-        if let (Some(t), Some(p)) = (&trace, trace_path) {
-            println!("trace: {} rows written to {}", t.rows(), p.display());
+        if let (Some(rows), Some(p)) = (trace_rows, trace_path) {
+            println!("trace: {rows} rows written to {}", p.display());
         }
     }
     if outcome.saturated_periods as usize * 2 > resolved.case.periods {

@@ -73,6 +73,75 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
 /// Exit code of a run stopped by a signal: "interrupted, resume me".
 pub const EXIT_INTERRUPTED: i32 = 75;
 
+/// Signals closer together than this count as one: `timeout -s INT` and a
+/// terminal deliver SIGINT to both the process and its group.
+const SIGNAL_WINDOW: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// SIGTERM or Ctrl-C: stop taking chunks and let those in flight finish for
+/// `grace` seconds; a second signal (more than [`SIGNAL_WINDOW`] after the
+/// first), or the end of the grace period, abandons them (their temporary
+/// files are removed). Finished parts are whole files, so the run resumes
+/// exactly where it stopped.
+fn install_stop_handler(
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    resume_line: std::sync::Arc<std::sync::Mutex<String>>,
+    out_dir: std::sync::Arc<std::sync::Mutex<Option<PathBuf>>>,
+    grace: u64,
+) {
+    let first: std::sync::Arc<std::sync::Mutex<Option<std::time::Instant>>> = Default::default();
+    let _ = ctrlc::set_handler(move || {
+        use std::sync::atomic::Ordering;
+        let abandon = {
+            let resume_line = resume_line.clone();
+            let out_dir = out_dir.clone();
+            move |why: &str| {
+                if let Some(dir) = out_dir.lock().unwrap_or_else(|e| e.into_inner()).as_ref() {
+                    armsweep_study::remove_own_temporaries(dir);
+                }
+                let line = resume_line
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .clone();
+                if line.is_empty() {
+                    eprintln!("\ninterrupted ({why}) before any case ran");
+                } else {
+                    eprintln!("\ninterrupted ({why}): every finished part is kept; continue with\n  {line}");
+                }
+                std::process::exit(EXIT_INTERRUPTED);
+            }
+        };
+        let mut at = first.lock().unwrap_or_else(|e| e.into_inner());
+        match *at {
+            Some(t) if t.elapsed() < SIGNAL_WINDOW => return,
+            Some(_) => abandon("second signal"),
+            None => *at = Some(std::time::Instant::now()),
+        }
+        drop(at);
+        stop.store(true, Ordering::SeqCst);
+        eprintln!("\nstopping: no new chunks; the chunks in flight get {grace} s to finish (a second signal stops at once)");
+        std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_secs(grace));
+            abandon("grace period over");
+        });
+    });
+}
+
+/// A results folder must be creatable and writable: a read-only place is an
+/// unusable path (exit 2), found before any work.
+fn writable_folder(dir: &Path) -> Result<(), CliError> {
+    let unusable = |e: std::io::Error| {
+        CliError::Input(format!(
+            "{}: cannot write results there ({e}); choose a folder you can write",
+            dir.display()
+        ))
+    };
+    std::fs::create_dir_all(dir).map_err(unusable)?;
+    let probe = dir.join(format!(".armsweep-write-test-{}", std::process::id()));
+    std::fs::write(&probe, b"").map_err(unusable)?;
+    let _ = std::fs::remove_file(&probe);
+    Ok(())
+}
+
 /// `--shard I/N` or `auto` (from Slurm's array variables).
 pub fn parse_shard(arg: Option<&str>) -> Result<Shard, CliError> {
     let Some(arg) = arg else {
@@ -130,12 +199,24 @@ pub fn run(
     shard: Option<&str>,
     grace: u64,
 ) -> Result<(), CliError> {
+    // The signal handler first, so that a SIGTERM in the first milliseconds
+    // (while the study loads) still ends in exit 75, not 143.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let resume_line = std::sync::Arc::new(std::sync::Mutex::new(String::new()));
+    let out_for_signal = std::sync::Arc::new(std::sync::Mutex::new(None::<PathBuf>));
+    install_stop_handler(
+        stop.clone(),
+        resume_line.clone(),
+        out_for_signal.clone(),
+        grace,
+    );
     let shard = parse_shard(shard)?;
+    let threads = crate::threads_or_all(threads)?;
     let s = load(file)?;
     let out_dir = out.unwrap_or_else(|| PathBuf::from("results").join(&s.name));
     crate::app::usable_output_dir(&out_dir)?;
-    let threads = crate::threads_or_all(threads);
-    let resume_line = format!(
+    writable_folder(&out_dir)?;
+    let resume_text = format!(
         "armsweep run {} --out {}{} --resume",
         file.display(),
         out_dir.display(),
@@ -145,36 +226,9 @@ pub fn run(
             String::new()
         }
     );
-    // SIGTERM or Ctrl-C: stop taking chunks and let those in flight finish
-    // for `grace` seconds; a second signal, or the end of the grace period,
-    // abandons them (their temporary files are removed). Finished parts are
-    // whole files, so the run resumes exactly where it stopped.
-    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let dir = out_dir.clone();
-        let line = resume_line.clone();
-        let _ = ctrlc::set_handler(move || {
-            use std::sync::atomic::Ordering;
-            let abandon = {
-                let dir = dir.clone();
-                let line = line.clone();
-                move |why: &str| {
-                    armsweep_study::remove_own_temporaries(&dir);
-                    eprintln!("\ninterrupted ({why}): every finished part is kept; continue with\n  {line}");
-                    std::process::exit(EXIT_INTERRUPTED);
-                }
-            };
-            if stop.swap(true, Ordering::SeqCst) {
-                abandon("second signal");
-            }
-            eprintln!("\nstopping: no new chunks; the chunks in flight get {grace} s to finish (a second signal stops at once)");
-            std::thread::spawn(move || {
-                std::thread::sleep(std::time::Duration::from_secs(grace));
-                abandon("grace period over");
-            });
-        });
-    }
+    *resume_line.lock().unwrap_or_else(|e| e.into_inner()) = resume_text.clone();
+    *out_for_signal.lock().unwrap_or_else(|e| e.into_inner()) = Some(out_dir.clone());
+    let resume_line = resume_text;
     let opts = RunOptions {
         out_dir: out_dir.clone(),
         threads,

@@ -50,4 +50,4 @@ pub use runner::{
     RunSummary, Silent, StatusCounts, Workspaces, BLOCK_CASES,
 };
 pub use status::{folder_status, folders_status, FolderStatus, ShardStatus, StatusError};
-pub use trace::Trace;
+pub use trace::{Trace, TraceFile, TRACE_CHUNK_ROWS};

@@ -179,7 +179,7 @@ pub fn write_table(
 /// `batch` with every Float64 column as text in plain decimal notation
 /// (`0.001`, `0`, shortest round-trip digits), which every CSV reader and
 /// spreadsheet parses alike; arrow's own writer prints `1e-3` and `0e0`.
-fn plain_decimals(batch: &RecordBatch) -> RecordBatch {
+pub(crate) fn plain_decimals(batch: &RecordBatch) -> RecordBatch {
     use arrow::array::{Array, ArrayRef, Float64Array, StringArray};
     use arrow::datatypes::{DataType, Field, Schema};
     use std::sync::Arc;

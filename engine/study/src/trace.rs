@@ -115,9 +115,8 @@ impl Trace {
         }
     }
 
-    /// The trace as one Arrow batch, each field's unit in its metadata.
-    /// `control_unit` is `V` or `N m`.
-    pub fn batch(&self, control_unit: &str) -> RecordBatch {
+    /// The trace's schema, each field's unit in its metadata.
+    fn schema(&self, control_unit: &str) -> Arc<Schema> {
         let fields: Vec<Field> = self
             .names
             .iter()
@@ -128,13 +127,29 @@ impl Trace {
                 )]))
             })
             .collect();
+        Arc::new(Schema::new(fields))
+    }
+
+    /// The trace as one Arrow batch, each field's unit in its metadata.
+    /// `control_unit` is `V` or `N m`.
+    pub fn batch(&self, control_unit: &str) -> RecordBatch {
         let arrays: Vec<ArrayRef> = self
             .columns
             .iter()
             .map(|c| Arc::new(Float64Array::from(c.clone())) as ArrayRef)
             .collect();
-        RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
+        RecordBatch::try_new(self.schema(control_unit), arrays)
             .expect("one Float64 column per field")
+    }
+
+    /// The samples kept so far as one batch, and the trace emptied of them
+    /// (its buffers keep their capacity).
+    fn take_batch(&mut self, control_unit: &str) -> RecordBatch {
+        let batch = self.batch(control_unit);
+        for c in &mut self.columns {
+            c.clear();
+        }
+        batch
     }
 
     /// Writes the trace to `path` (CSV or Parquet by extension), atomically.
@@ -174,5 +189,161 @@ impl TraceSink for Trace {
         self.cancel
             .as_ref()
             .is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed))
+    }
+}
+
+/// Rows a [`TraceFile`] holds before writing them out.
+pub const TRACE_CHUNK_ROWS: usize = 8_192;
+
+/// Where a [`TraceFile`]'s rows go.
+enum TraceOut {
+    Parquet(parquet::arrow::ArrowWriter<std::fs::File>),
+    Csv(arrow::csv::Writer<std::fs::File>),
+}
+
+/// A trace streamed to a file as it is produced (`simulate --trace`):
+/// every [`TRACE_CHUNK_ROWS`] rows are written to a temporary sibling of
+/// the file (Parquet row groups of at most 65,536 rows), so memory does not
+/// grow with the case's length; [`TraceFile::finish`] renames it into
+/// place, and a failed or abandoned trace leaves no file.
+pub struct TraceFile {
+    trace: Trace,
+    control_unit: String,
+    path: std::path::PathBuf,
+    tmp: std::path::PathBuf,
+    out: Option<TraceOut>,
+    rows: usize,
+    /// The first write error; the case is cancelled when one happens.
+    failed: Option<WriteError>,
+}
+
+impl TraceFile {
+    /// Starts `path` (CSV or Parquet by extension) for `n` joints.
+    pub fn create(
+        path: &Path,
+        n: usize,
+        planar: Option<Vec<f64>>,
+        control_unit: &str,
+    ) -> Result<TraceFile, WriteError> {
+        let format = TableFormat::from_path(path).ok_or_else(|| WriteError::UnknownFormat {
+            path: path.to_path_buf(),
+        })?;
+        let trace = Trace::new(n, planar);
+        let tmp = crate::output::temporary_sibling_keeping_extension(path);
+        let file = std::fs::File::create(&tmp).map_err(|e| WriteError::io(path, e))?;
+        let out = match format {
+            TableFormat::Parquet => {
+                let props = parquet::file::properties::WriterProperties::builder()
+                    .set_compression(parquet::basic::Compression::ZSTD(Default::default()))
+                    .set_max_row_group_row_count(Some(65_536))
+                    .build();
+                let w = parquet::arrow::ArrowWriter::try_new(
+                    file,
+                    trace.schema(control_unit),
+                    Some(props),
+                )
+                .map_err(|source| WriteError::Parquet {
+                    path: path.to_path_buf(),
+                    source,
+                });
+                match w {
+                    Ok(w) => TraceOut::Parquet(w),
+                    Err(e) => {
+                        let _ = std::fs::remove_file(&tmp);
+                        return Err(e);
+                    }
+                }
+            }
+            TableFormat::Csv => TraceOut::Csv(
+                arrow::csv::WriterBuilder::new()
+                    .with_header(true)
+                    .build(file),
+            ),
+        };
+        Ok(TraceFile {
+            trace,
+            control_unit: control_unit.to_string(),
+            path: path.to_path_buf(),
+            tmp,
+            out: Some(out),
+            rows: 0,
+            failed: None,
+        })
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> usize {
+        self.rows + self.trace.rows()
+    }
+
+    fn flush_rows(&mut self) {
+        if self.failed.is_some() || self.trace.rows() == 0 {
+            return;
+        }
+        let batch = self.trace.take_batch(&self.control_unit);
+        let path = self.path.clone();
+        let result = match self.out.as_mut() {
+            Some(TraceOut::Parquet(w)) => w
+                .write(&batch)
+                .map_err(|source| WriteError::Parquet { path, source }),
+            Some(TraceOut::Csv(w)) => w
+                .write(&crate::output::plain_decimals(&batch))
+                .map_err(|source| WriteError::Arrow { path, source }),
+            None => Ok(()),
+        };
+        match result {
+            Ok(()) => self.rows += batch.num_rows(),
+            Err(e) => self.failed = Some(e),
+        }
+    }
+
+    /// Writes the last rows, closes the file and renames it into place.
+    pub fn finish(mut self) -> Result<usize, WriteError> {
+        self.flush_rows();
+        if let Some(e) = self.failed.take() {
+            let _ = std::fs::remove_file(&self.tmp);
+            return Err(e);
+        }
+        let closed = match self.out.take() {
+            Some(TraceOut::Parquet(w)) => {
+                w.close().map(|_| ()).map_err(|source| WriteError::Parquet {
+                    path: self.path.clone(),
+                    source,
+                })
+            }
+            Some(TraceOut::Csv(w)) => {
+                drop(w);
+                Ok(())
+            }
+            None => Ok(()),
+        };
+        if let Err(e) = closed {
+            let _ = std::fs::remove_file(&self.tmp);
+            return Err(e);
+        }
+        crate::output::persist(&self.tmp, &self.path)?;
+        Ok(self.rows)
+    }
+}
+
+impl Drop for TraceFile {
+    fn drop(&mut self) {
+        // Not finished: no half file is left behind.
+        if self.out.is_some() {
+            let _ = std::fs::remove_file(&self.tmp);
+        }
+    }
+}
+
+impl TraceSink for TraceFile {
+    fn record(&mut self, t: f64, q: &[f64], qd: &[f64], q_d: &[f64], qd_d: &[f64], u: &[f64]) {
+        self.trace.record(t, q, qd, q_d, qd_d, u);
+        if self.trace.rows() >= TRACE_CHUNK_ROWS {
+            self.flush_rows();
+        }
+    }
+
+    fn cancelled(&self) -> bool {
+        self.failed.is_some()
     }
 }

@@ -23,11 +23,13 @@ const CHECKS: usize = 2000;
 pub enum TipPathError {
     #[error("tip paths need a planar arm of 2 or 3 joints; this arm has {0}")]
     Arm(usize),
+    #[error("link {link} has length {length} m: a tip path needs every link of positive, finite length (the inverse kinematics divides by them)")]
+    DegenerateLink { link: usize, length: f64 },
     #[error("the start pose is singular: q2 = {q2} rad (sin q2 = {:.2e}) leaves the arm straight or folded, where the inverse kinematics has no unique branch; start with the elbow bent (|sin q2| >= {SINGULAR_SIN})", q2.sin())]
     StartSingular { q2: f64 },
     #[error("the start pose has its elbow {} (q2 = {q2} rad) but the elbow asked for is {}: the path would jump at t = 0; start from an elbow-{} pose or leave trajectory.elbow unset", start.as_str(), asked.as_str(), asked.as_str())]
     Elbow { start: Elbow, asked: Elbow, q2: f64 },
-    #[error("the target (radius {radius} m, angle {angle} rad{}) is outside the workspace: its wrist would be {distance:.4} m from the shoulder, and links 1-2 reach between {:.4} and {:.4} m{}", orientation.map_or(String::new(), |o| format!(", tool orientation {o} rad")), reach.0, reach.1, tip_reach.map_or(String::new(), |(a, b)| format!(" (with the tool pointing outward the tip reaches radii {a:.4} to {b:.4} m)")))]
+    #[error("the target (radius {radius} m, angle {angle} rad{}) is outside the workspace: its wrist would be {distance:.4} m from the shoulder, and links 1-2 reach strictly between {:.4} and {:.4} m{} (at either bound the arm is straight or folded, a singularity, so the bounds themselves are excluded)", orientation.map_or(String::new(), |o| format!(", tool orientation {o} rad")), reach.0, reach.1, tip_reach.map_or(String::new(), |(a, b)| format!("; with the tool pointing outward the tip reaches radii strictly between {a:.4} and {b:.4} m")))]
     TargetOutside {
         radius: f64,
         angle: f64,
@@ -89,6 +91,16 @@ impl TipMove {
         if !matches!(n, 2 | 3) {
             return Err(TipPathError::Arm(n));
         }
+        if let Some((j, &l)) = lengths
+            .iter()
+            .enumerate()
+            .find(|(_, l)| !(l.is_finite() && **l > 0.0))
+        {
+            return Err(TipPathError::DegenerateLink {
+                link: j + 1,
+                length: l,
+            });
+        }
         let arm = PlanarArm::new(lengths);
         let q2 = start[1];
         if !(q2.sin().abs() >= SINGULAR_SIN) {
@@ -124,7 +136,11 @@ impl TipMove {
             offsets: [0.0; 3],
             move_time,
         };
-        let at_start = path.pose(0.0).expect("the start pose is in reach");
+        let at_start = path.pose(0.0).map_err(|u| TipPathError::LeavesWorkspace {
+            t: 0.0,
+            distance: u.distance,
+            reach: path.arm.wrist_reach(),
+        })?;
         for j in 0..n {
             path.offsets[j] = ((start[j] - at_start[j]) / TAU).round() * TAU;
         }

@@ -207,15 +207,26 @@ pub(super) fn validate(study: &Study) -> Result<(), Invalid> {
     for a in study.grid.iter().chain(study.zips.iter().flatten()) {
         base.insert(a.spec.name, a.values[0].clone());
     }
+    // Every axis at its first value: a failure here is the key's own (a
+    // base value, or an axis's first value), named at its own line.
+    study
+        .resolve(&base)
+        .map_err(|e| invalid(find_key(&e.key), e.to_string()))?;
     for axis in study.grid.iter().chain(study.zips.iter().flatten()) {
         for v in &axis.values {
             let mut s = base.clone();
             s.insert(axis.spec.name, v.clone());
             study.resolve(&s).map_err(|e| {
-                invalid(
-                    Some(axis.spec.name),
-                    format!("on axis `{}` = {v}: {e}", axis.spec.name),
-                )
+                // The first values resolve: this value of this axis is to blame.
+                let what = if e.key == axis.spec.name {
+                    format!("on axis `{}` = {v}: {e}", axis.spec.name)
+                } else {
+                    format!(
+                        "on axis `{}` = {v} (the other axes at their first values): {e}",
+                        axis.spec.name
+                    )
+                };
+                invalid(Some(axis.spec.name), what)
             })?;
         }
     }

@@ -48,6 +48,10 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
 }
 
 /// Parses and checks study `text` (named `file` in messages).
+/// The longest study name taken (it names the output folder; file systems
+/// take 255 bytes per name).
+pub const MAX_NAME_CHARS: usize = 100;
+
 pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
     let cx = Ctx { file, text };
     if text.trim().is_empty() {
@@ -120,6 +124,9 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         None => return Err(cx.err(0, "`[study]` needs `name = \"...\"` (letters, digits, - and _; it names the output folder)")),
     };
     let name_span = study_t.get("name").unwrap().span().start;
+    if name.len() > MAX_NAME_CHARS {
+        return Err(cx.err(name_span, format!("[study] name has {} characters; it names the output folder, so at most {MAX_NAME_CHARS}", name.len())));
+    }
     if name.is_empty()
         || name.starts_with(['-', '.'])
         || !name
@@ -148,9 +155,15 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         let mut entries = Vec::new();
         flatten(&cx, table(&cx, v, "[base]")?, "", &mut entries, false)?;
         for (spec, key_off, val) in entries {
-            let value = convert(&cx, val).and_then(|x| {
-                check(spec, x).map_err(|e| cx.err(val.span().start, e.to_string()))
-            })?;
+            if let Some(prev) = origin.get(spec.name) {
+                let p = Location::of(cx.text, *prev);
+                return Err(cx.err(key_off, format!("`{}` is set twice in [base] (also at line {}, perhaps spelled another way: quoted, dotted or in a sub-table); give it once", spec.name, p.line)));
+            }
+            let value = convert(&cx, val)
+                .map_err(|e| cx.err(val.span().start, format!("`{}`: {}", spec.name, e.message)))
+                .and_then(|x| {
+                    check(spec, x).map_err(|e| cx.err(val.span().start, e.to_string()))
+                })?;
             base.insert(spec.name, value);
             origin.insert(spec.name, key_off);
         }
@@ -229,7 +242,12 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
     // [sample]
     let sample = match root.get("sample") {
         None => None,
-        Some(v) => Some(sample(&cx, table(&cx, v, "[sample]")?, seed, &mut taken)?),
+        Some(v) => Some(sample(
+            &cx,
+            table(&cx, v, "[sample]")?,
+            (seed, budget),
+            &mut taken,
+        )?),
     };
 
     // [derive]
@@ -500,16 +518,38 @@ fn axis_values(
             return Err(cx.err(v.span().start, format!("axis `{}` must be a list `[a, b, ...]` or a range `{{ start, stop, num }}` / `{{ start, stop, step }}`, got a {}", spec.name, other.type_str())));
         }
     };
-    values
+    let values: Vec<(usize, Value)> = values
         .into_iter()
         .map(|(off, x)| {
             let x = match (spec.kind, x) {
                 (Kind::Int, Value::Float(f)) if f.fract() == 0.0 => Value::Int(f as i64),
                 (_, x) => x,
             };
-            check(spec, x).map_err(|e| cx.err(off, e.to_string()))
+            check(spec, x)
+                .map(|x| (off, x))
+                .map_err(|e| cx.err(off, e.to_string()))
         })
-        .collect()
+        .collect::<Result<_, StudyError>>()?;
+    // A repeated value would run the same cases twice under two case ids.
+    for (i, (off, x)) in values.iter().enumerate() {
+        if let Some(j) = values[..i].iter().position(|(_, y)| y == x) {
+            return Err(cx.err(
+                *off,
+                format!(
+                    "axis `{}` repeats the value {x} (values {} and {}){}: give each value once",
+                    spec.name,
+                    j + 1,
+                    i + 1,
+                    if matches!(v.get_ref(), DeValue::Table(_)) {
+                        "; the range's step is below the numbers' resolution"
+                    } else {
+                        ""
+                    }
+                ),
+            ));
+        }
+    }
+    Ok(values.into_iter().map(|(_, x)| x).collect())
 }
 
 fn number_field(cx: &Ctx, t: &DeTable, key: &str, at: usize) -> Result<Option<f64>, StudyError> {
@@ -629,10 +669,12 @@ fn range(
     }
 }
 
+/// `[sample]`; `budget` is how many cases the other axes leave within
+/// `max_cases`, checked before anything is sized by `count`.
 fn sample(
     cx: &Ctx,
     t: &DeTable,
-    seed: u64,
+    (seed, budget): (u64, u64),
     taken: &mut impl FnMut(&Ctx, &'static ParamSpec, usize, &str) -> Result<(), StudyError>,
 ) -> Result<Sample, StudyError> {
     let method = match t.get("method") {
@@ -656,6 +698,12 @@ fn sample(
         return Err(cx.err(
             t.get("count").unwrap().span().start,
             "`[sample] count` must be at least 1",
+        ));
+    }
+    if count > budget {
+        return Err(cx.err(
+            t.get("count").unwrap().span().start,
+            format!("`[sample] count = {count}` with the study's other axes makes more than max_cases cases (at most {budget} samples fit): lower the count or raise `[study] max_cases`"),
         ));
     }
     let mut rest = DeTable::default();
@@ -726,17 +774,55 @@ fn sample(
     })
 }
 
+/// The longest `where` or `[derive]` expression taken [characters].
+pub const MAX_EXPRESSION_CHARS: usize = 2_000;
+/// The deepest expression tree taken (operators inside operators).
+pub const MAX_EXPRESSION_DEPTH: usize = 64;
+
 fn expression_tree(
     cx: &Ctx,
     at: usize,
     expression: &str,
 ) -> Result<evalexpr::Node<DefaultNumericTypes>, StudyError> {
+    // Bounded before parsing: evaluation recurses over the tree, and a
+    // worker thread's stack is finite.
+    let chars = expression.chars().count();
+    if chars > MAX_EXPRESSION_CHARS {
+        return Err(cx.err(
+            at,
+            format!("the expression has {chars} characters, more than the {MAX_EXPRESSION_CHARS} taken: split it into several `where` entries or `[derive]` steps"),
+        ));
+    }
+    let mut nesting = 0usize;
+    for c in expression.chars() {
+        match c {
+            '(' => nesting += 1,
+            ')' => nesting = nesting.saturating_sub(1),
+            _ => {}
+        }
+        if nesting > MAX_EXPRESSION_DEPTH {
+            return Err(cx.err(
+                at,
+                format!("the expression nests parentheses more than {MAX_EXPRESSION_DEPTH} deep"),
+            ));
+        }
+    }
     let tree = build_operator_tree::<DefaultNumericTypes>(expression).map_err(|e| {
         cx.err(
             at,
             format!("cannot read the expression `{expression}`: {}", explain(&e)),
         )
     })?;
+    let mut stack = vec![(&tree, 1usize)];
+    while let Some((node, depth)) = stack.pop() {
+        if depth > MAX_EXPRESSION_DEPTH {
+            return Err(cx.err(
+                at,
+                format!("the expression is more than {MAX_EXPRESSION_DEPTH} operators deep: split it into several `where` entries or `[derive]` steps"),
+            ));
+        }
+        stack.extend(node.children().iter().map(|c| (c, depth + 1)));
+    }
     for id in tree.iter_variable_identifiers() {
         if !PARAMS.iter().any(|p| p.name == id) {
             let close = closest(id);

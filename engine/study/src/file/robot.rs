@@ -101,6 +101,51 @@ fn vec3(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<[f64; 3], StudyErr
     }
 }
 
+/// The eigenvalues of a symmetric 3×3 matrix, ascending (the closed form
+/// of Smith 1961).
+fn symmetric_eigenvalues(m: &[[f64; 3]; 3]) -> [f64; 3] {
+    let p1 = m[0][1].powi(2) + m[0][2].powi(2) + m[1][2].powi(2);
+    let q = (m[0][0] + m[1][1] + m[2][2]) / 3.0;
+    if p1 == 0.0 {
+        let mut d = [m[0][0], m[1][1], m[2][2]];
+        d.sort_by(f64::total_cmp);
+        return d;
+    }
+    let p2 = (m[0][0] - q).powi(2) + (m[1][1] - q).powi(2) + (m[2][2] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    let b = |i: usize, j: usize| (m[i][j] - if i == j { q } else { 0.0 }) / p;
+    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1))
+        - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
+        + b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
+    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let hi = q + 2.0 * p * phi.cos();
+    let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    [lo, 3.0 * q - hi - lo, hi]
+}
+
+/// Whether an inertia tensor about the centre of mass is one a body can
+/// have: its principal moments are non-negative and each is at most the
+/// sum of the other two (the triangle inequality), within rounding.
+/// `None` if so, else why not.
+pub(crate) fn impossible_inertia(m: &[[f64; 3]; 3]) -> Option<String> {
+    let e = symmetric_eigenvalues(m);
+    let scale = e[2].abs().max(f64::MIN_POSITIVE);
+    let tol = 1e-9 * scale;
+    if e[0] < -tol {
+        return Some(format!(
+            "its principal moments are {:.4e}, {:.4e}, {:.4e} kg m^2: one is negative, so the tensor is not positive (semi)definite",
+            e[0], e[1], e[2]
+        ));
+    }
+    if e[2] > e[0] + e[1] + tol {
+        return Some(format!(
+            "its principal moments {:.4e}, {:.4e}, {:.4e} kg m^2 break the triangle inequality (the largest exceeds the sum of the other two), which no mass distribution has",
+            e[0], e[1], e[2]
+        ));
+    }
+    None
+}
+
 /// `[ixx, iyy, izz]` or a symmetric `[[...], [...], [...]]`.
 fn inertia(cx: &Ctx, v: &Spanned<DeValue>) -> Result<[[f64; 3]; 3], StudyError> {
     let at = v.span().start;
@@ -131,6 +176,9 @@ fn inertia(cx: &Ctx, v: &Spanned<DeValue>) -> Result<[[f64; 3]; 3], StudyError> 
         (0..3).all(|i| (0..3).all(|j| (m[i][j] - m[j][i]).abs() <= 1e-12 * (1.0 + m[i][j].abs())));
     if !symmetric || (0..3).any(|i| m[i][i] < 0.0) {
         return Err(bad());
+    }
+    if let Some(why) = impossible_inertia(&m) {
+        return Err(cx.err(at, format!("`inertia` is not a physical inertia: {why}")));
     }
     Ok(m)
 }
@@ -228,7 +276,7 @@ pub(super) fn parse(
         Kinematics::Planar(out)
     } else {
         let mut out = Vec::new();
-        for (lt, lat) in tables {
+        for (link, (lt, lat)) in tables.into_iter().enumerate() {
             only(
                 cx,
                 lt,
@@ -248,7 +296,12 @@ pub(super) fn parse(
                 },
                 mass: g("mass", true)?,
                 com: vec3(cx, field(cx, lt, "com", lat, "a DH link")?, "com")?,
-                inertia: inertia(cx, field(cx, lt, "inertia", lat, "a DH link")?)?,
+                inertia: inertia(cx, field(cx, lt, "inertia", lat, "a DH link")?).map_err(|e| {
+                    StudyError {
+                        message: format!("link {}: {}", link + 1, e.message),
+                        ..e
+                    }
+                })?,
             });
         }
         Kinematics::Dh(
@@ -377,4 +430,38 @@ pub fn motors_schema() -> Json {
         .map(|k| (k.to_string(), per.clone()))
         .collect();
     json!({ "type": "object", "description": "motors of the study's [robot], per joint", "required": MOTOR_KEYS, "additionalProperties": false, "properties": props })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{impossible_inertia, symmetric_eigenvalues};
+
+    #[test]
+    fn eigenvalues_of_a_rotated_diagonal_are_its_diagonal() {
+        // R diag(1, 2, 4) R^T for a rotation of 0.3 rad about z.
+        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+        let m = [
+            [c * c + 2.0 * s * s, c * s * (1.0 - 2.0), 0.0],
+            [c * s * (1.0 - 2.0), s * s + 2.0 * c * c, 0.0],
+            [0.0, 0.0, 4.0],
+        ];
+        let e = symmetric_eigenvalues(&m);
+        for (got, want) in e.iter().zip([1.0, 2.0, 4.0]) {
+            assert!((got - want).abs() < 1e-12, "{e:?}");
+        }
+    }
+
+    #[test]
+    fn impossible_inertias_are_named_and_possible_ones_pass() {
+        let not_pd = [[0.01, 0.02, 0.0], [0.02, 0.01, 0.0], [0.0, 0.0, 0.01]];
+        assert!(impossible_inertia(&not_pd).unwrap().contains("negative"));
+        let triangle = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.5]];
+        assert!(impossible_inertia(&triangle).unwrap().contains("triangle"));
+        // A thin rod (Ixx = 0, Iyy = Izz) and a point mass are possible.
+        let rod = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]];
+        assert_eq!(impossible_inertia(&rod), None);
+        assert_eq!(impossible_inertia(&[[0.0; 3]; 3]), None);
+        let puma_link2 = [[0.13, 0.0, 0.0], [0.0, 0.524, 0.0], [0.0, 0.0, 0.539]];
+        assert_eq!(impossible_inertia(&puma_link2), None);
+    }
 }

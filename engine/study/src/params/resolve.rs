@@ -470,7 +470,7 @@ fn trajectory(
     )
     .map_err(|e| {
         let key = match e {
-            TipPathError::Arm(_) => "trajectory.kind",
+            TipPathError::Arm(_) | TipPathError::DegenerateLink { .. } => "trajectory.kind",
             TipPathError::StartSingular { .. } => "trajectory.start",
             TipPathError::Elbow { .. } => "trajectory.elbow",
             _ => "trajectory.tip_radius",
