@@ -382,8 +382,13 @@ fn a_folder_keeps_its_layout_and_copies_do_not_count_twice() {
 #[test]
 fn two_runs_of_one_folder_do_not_both_run() {
     let d = common::fresh_dir("hardening", "lock");
-    // Long enough to overlap: 2,560 cases.
-    let f = study(&d, &SMALL.replace("num = 64", "num = 640"));
+    // Long enough to overlap: 1,280 cases of 1 s.
+    let f = study(
+        &d,
+        &SMALL
+            .replace("num = 64", "num = 320")
+            .replace("duration = 0.1", "duration = 1.0"),
+    );
     let out = d.join("out");
     let mut first = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
         .args([
@@ -413,7 +418,7 @@ fn two_runs_of_one_folder_do_not_both_run() {
     }
     assert!(first.wait().unwrap().success());
     assert_eq!(code(&["status", out.to_str().unwrap()]).0, Some(0));
-    assert!(every_case_once(&out, 2560));
+    assert!(every_case_once(&out, 1280));
 }
 
 #[test]
@@ -565,4 +570,288 @@ mod fuzz {
             let _ = std::fs::remove_dir_all(&d);
         }
     }
+}
+
+const MOTORS2: &str = "[motors]\nra = [1.0, 1.5]\nla = 2e-3\nki = [0.25, 0.15]\nkb = [0.25, 0.15]\njm = [2e-4, 1e-4]\nbm = [1e-4, 5e-5]\ngear_ratio = 30\nvmax = 48\n";
+
+/// Loads a study text with `expand --count`; (exit code, stderr).
+fn load_study(d: &Path, text: &str) -> (Option<i32>, String) {
+    let f = study(d, text);
+    let o = armsweep(&["expand", f.to_str().unwrap(), "--count"]);
+    (o.status.code(), stderr(&o))
+}
+
+/// The study at `text` is refused at `line` with `needle` in the message.
+fn refused_at(d: &Path, text: &str, line: usize, needle: &str) {
+    let (c, e) = load_study(d, text);
+    assert_eq!(c, Some(2), "{text}\n{e}");
+    assert!(
+        e.contains(&format!("study.toml:{line}:")),
+        "wanted line {line}: {e}"
+    );
+    assert!(e.contains(needle), "wanted `{needle}`: {e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn work_without_bound_is_refused_before_it_starts() {
+    let d = common::fresh_dir("hardening", "bound");
+    let t0 = std::time::Instant::now();
+    refused(
+        &["simulate", "--set", "control.prediction_step=1e-12"],
+        "control.prediction_step",
+    );
+    refused_at(
+        &d,
+        "[study]\nname = \"s\"\n[base]\npayload_error = 0.1\ncontrol.prediction_step = 1e-12\n",
+        5,
+        "prediction RK4 steps",
+    );
+    refused_at(&d, "[study]\nname = \"s\"\n[sample]\ncount = 100000000\npayload_error = { min = 0, max = 1 }\n", 4, "max_cases");
+    refused_at(&d, "[study]\nname = \"s\"\n[sample]\ncount = 9223372036854775807\npayload_error = { min = 0, max = 1 }\n", 4, "max_cases");
+    let long = vec!["payload_error"; 5_000].join(" + ");
+    refused_at(
+        &d,
+        &format!(
+            "[study]\nname = \"s\"\nwhere = [\"{long} < 1\"]\n[grid]\npayload_error = [0.1]\n"
+        ),
+        3,
+        "characters",
+    );
+    let deep = format!("{}1{}", "(".repeat(100), ")".repeat(100));
+    refused_at(
+        &d,
+        &format!("[study]\nname = \"s\"\n[derive]\npayload_error = \"{deep}\"\n"),
+        4,
+        "deep",
+    );
+    assert!(t0.elapsed().as_secs() < 20, "refused quickly");
+}
+
+#[test]
+fn a_long_trace_streams_to_its_file() {
+    let d = common::fresh_dir("hardening", "trace");
+    for ext in ["csv", "parquet"] {
+        let p = d.join(format!("t.{ext}"));
+        let o = armsweep(&[
+            "simulate",
+            "--set",
+            "duration=40",
+            "--trace",
+            p.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(String::from_utf8_lossy(&o.stdout).contains("40001 rows"));
+        if ext == "csv" {
+            let text = std::fs::read_to_string(&p).unwrap();
+            assert_eq!(text.lines().count(), 40_002, "one header, every step");
+            assert_eq!(text.lines().filter(|l| l.starts_with("t,")).count(), 1);
+            assert!(
+                text.lines().last().unwrap().starts_with("40,"),
+                "the last step is t = 40"
+            );
+        } else {
+            let f = std::fs::File::open(&p).unwrap();
+            let r = parquet::file::serialized_reader::SerializedFileReader::new(f).unwrap();
+            use parquet::file::reader::FileReader;
+            assert_eq!(r.metadata().file_metadata().num_rows(), 40_001);
+        }
+    }
+    let left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(left.len(), 2, "no temporary left: {left:?}");
+}
+
+#[test]
+fn what_cannot_run_is_refused_without_a_panic() {
+    let d = common::fresh_dir("hardening", "panics");
+    // match over a demand holding 0 (payload_error) and over case_id.
+    let (_, out) = complete(&d, "out");
+    for demand in ["payload_error", "case_id"] {
+        let o = armsweep(&[
+            "match",
+            out.to_str().unwrap(),
+            "--demand",
+            demand,
+            "--supply",
+            "motor.gear_ratio",
+            "--metric",
+            "msqerr1",
+            "--threshold",
+            "1",
+            "--figure",
+            out.join("_f").to_str().unwrap(),
+        ]);
+        assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    }
+    // A zero-length link on a tip move.
+    let robot = format!("[study]\nname = \"s\"\n[robot]\nname = \"z\"\nkind = \"planar\"\nlinks = [\n  {{ length = 0.5, mass = 6.0, com = 0.25, inertia = 0.125 }},\n  {{ length = 0.0, mass = 3.0, com = 0.0, inertia = 0.04 }},\n]\n{MOTORS2}[base]\ntrajectory.kind = \"tip\"\n");
+    let (c, e) = load_study(&d, &robot);
+    assert_eq!(c, Some(2), "{e}");
+    assert!(e.contains("link 2 has length 0"), "{e}");
+    // A full stdout is an I/O failure, reported.
+    for args in [
+        &["params"][..],
+        &["simulate", "--json"][..],
+        &["schema"][..],
+    ] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
+            .args(args)
+            .stdout(std::fs::File::create("/dev/full").unwrap())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert!(
+            stderr(&o).contains("cannot write to standard output"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(!stderr(&o).contains("panicked"));
+    }
+    let f = study(&d, SMALL);
+    let f = f.to_str().unwrap();
+    for threads in ["100000", "4294967296"] {
+        refused(
+            &[
+                "run",
+                f,
+                "--out",
+                d.join("t").to_str().unwrap(),
+                "--threads",
+                threads,
+            ],
+            "--threads",
+        );
+    }
+    refused(
+        &["run", f, "--out", "/proc/armsweep-cannot-be-here"],
+        "cannot write results there",
+    );
+    let long_name = format!("[study]\nname = \"{}\"\n", "a".repeat(100_000));
+    let (c, e) = load_study(&d, &long_name);
+    assert_eq!(c, Some(2), "{e}");
+}
+
+#[test]
+fn input_that_should_be_refused_is_refused_at_its_line() {
+    let d = common::fresh_dir("hardening", "input");
+    refused_at(
+        &d,
+        "[study]\nname = \"s\"\n[base]\ncontrol.period = 0.05\n\"control.period\" = 0.025\n",
+        5,
+        "set twice",
+    );
+    refused_at(
+        &d,
+        "[study]\nname = \"s\"\n[base]\nrobot.payload = { a = 1 }\n",
+        4,
+        "`robot.payload`",
+    );
+    refused_at(&d, "[study]\nname = \"s\"\n[grid]\npayload_error = { start = 1e16, stop = 1.0000000000000002e16, step = 1 }\n", 4, "repeats the value");
+    refused_at(
+        &d,
+        "[study]\nname = \"s\"\n[grid]\nmotor.gear_ratio = [20, 30, 20]\n",
+        4,
+        "repeats the value",
+    );
+    // The key at fault, at its own line.
+    refused_at(
+        &d,
+        "[study]\nname = \"s\"\n[base]\nrobot = \"planar3r\"\ntrajectory.kind = \"tip\"\n[grid]\nmotor.bandwidth = [100, 200]\ntrajectory.tip_radius = [5.0, 0.5]\n",
+        8,
+        "trajectory.tip_radius",
+    );
+    refused_at(
+        &d,
+        "[study]\nname = \"s\"\n[base]\nduration = 1e9\n[grid]\npayload_error = [0, 0.1]\n",
+        4,
+        "duration",
+    );
+    // The reach boundary is excluded, and said so.
+    let (c, e) = load_study(&d, "[study]\nname = \"s\"\n[base]\nrobot = \"planar3r\"\ntrajectory.kind = \"tip\"\ntrajectory.tip_radius = 0.9\n");
+    assert_eq!(c, Some(2));
+    assert!(
+        e.contains("strictly between") || e.contains("singular"),
+        "{e}"
+    );
+    // Physically impossible DH inertias, naming the link.
+    for (inertia, why) in [
+        (
+            "[[0.01, 0.02, 0], [0.02, 0.01, 0], [0, 0, 0.01]]",
+            "negative",
+        ),
+        ("[0.01, 0.01, 0.5]", "triangle"),
+    ] {
+        let text = format!("[study]\nname = \"s\"\n[robot]\nname = \"d\"\nkind = \"dh_standard\"\nlinks = [\n  {{ a = 0.4, alpha = 0.0, d = 0.0, mass = 3.0, com = [-0.2, 0, 0], inertia = [0.01, 0.05, 0.05] }},\n  {{ a = 0.3, alpha = 0.0, d = 0.0, mass = 2.0, com = [-0.15, 0, 0], inertia = {inertia} }},\n]\n{MOTORS2}");
+        let (c, e) = load_study(&d, &text);
+        assert_eq!(c, Some(2), "{e}");
+        assert!(e.contains("link 2") && e.contains(why), "{e}");
+    }
+}
+
+#[test]
+fn signals_early_or_doubled_still_stop_cleanly() {
+    use std::process::{Command, Stdio};
+    let d = common::fresh_dir("hardening", "signals");
+    let f = study(&d, &SMALL.replace("num = 64", "num = 640"));
+    let out = d.join("out");
+    let start = || {
+        Command::new(env!("CARGO_BIN_EXE_armsweep"))
+            .args([
+                "run",
+                f.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--threads",
+                "1",
+                "--grace",
+                "30",
+            ])
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let signal = |pid: u32, sig: &str| {
+        Command::new("kill")
+            .args([sig, &pid.to_string()])
+            .status()
+            .unwrap();
+    };
+    // SIGTERM in the first milliseconds.
+    let child = start();
+    std::thread::sleep(std::time::Duration::from_millis(30));
+    signal(child.id(), "-TERM");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(75),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    // Two SIGINTs 50 ms apart are one: the chunks in flight finish.
+    let _ = std::fs::remove_dir_all(&out);
+    let child = start();
+    let t0 = std::time::Instant::now();
+    while !out.join("part-00000.parquet").exists() && t0.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    signal(child.id(), "-INT");
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    signal(child.id(), "-INT");
+    let o = child.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(75), "{text}");
+    assert!(!text.contains("interrupted (second signal)"), "{text}");
+    run_ok(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "--quiet",
+    ]);
+    assert!(every_case_once(&out, 2560));
 }

@@ -410,11 +410,20 @@ fn flatten<'a, 'i>(
         } else {
             format!("{prefix}.{}", k.get_ref())
         };
-        if let Some(spec) = PARAMS.iter().find(|p| p.name == name) {
-            out.push((spec, k.span().start, v));
-            continue;
-        }
         let is_range = matches!(v.get_ref(), DeValue::Table(t) if t.get("start").is_some() || t.get("min").is_some());
+        // `robot` is a parameter and the prefix of others: `robot.payload = …`
+        // arrives as `robot = { payload = … }`, a table to descend into.
+        let prefix_table = matches!(v.get_ref(), DeValue::Table(_))
+            && !(axes && is_range)
+            && PARAMS
+                .iter()
+                .any(|p| p.name.starts_with(&format!("{name}.")));
+        if let Some(spec) = PARAMS.iter().find(|p| p.name == name) {
+            if !prefix_table {
+                out.push((spec, k.span().start, v));
+                continue;
+            }
+        }
         match v.get_ref() {
             DeValue::Table(inner)
                 if !(axes && is_range)
