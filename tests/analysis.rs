@@ -16,6 +16,18 @@ use armsweep_study::{ResultRow, Results};
 use arrow::array::Array;
 use common::armsweep;
 
+/// A hand-made part's identity (these tests read parts, not resume them).
+fn identity(rows: usize) -> armsweep_study::PartIdentity {
+    armsweep_study::PartIdentity {
+        study_hash: "test".into(),
+        chunk: 0,
+        chunk_size: rows as u64,
+        first_case: 0,
+        end_case: rows as u64,
+        rows: rows as u64,
+    }
+}
+
 fn tmp(name: &str) -> PathBuf {
     common::fresh_dir("analysis", name)
 }
@@ -74,7 +86,11 @@ fn synthetic(dir: &Path) {
         }
     }
     Results::new(2)
-        .write_part(&dir.join("part-00000.parquet"), &rows)
+        .write_part(
+            &dir.join("part-00000.parquet"),
+            &rows,
+            &identity(rows.len()),
+        )
         .unwrap();
     let m = Manifest {
         armsweep_version: "test".into(),
@@ -128,7 +144,7 @@ fn drawn(dir: &Path, rows: &[(f64, &str)]) {
         }
     }
     Results::new(2)
-        .write_part(&dir.join("part-00000.parquet"), &out)
+        .write_part(&dir.join("part-00000.parquet"), &out, &identity(out.len()))
         .unwrap();
     let m = Manifest {
         armsweep_version: "test".into(),

@@ -192,7 +192,7 @@ fn bad_paths_are_refused_with_what_is_wrong() {
         &[
             "trajectory.tip_radius",
             "outside the workspace",
-            "0.3000 to 0.9000 m",
+            "between 0.3000 and 0.9000 m",
         ],
     );
     refuses(
@@ -335,7 +335,9 @@ fn tip_studies_refuse_bad_targets_up_front_and_write_their_figures() {
     assert_eq!(o.status.code(), Some(2));
     let e = stderr(&o);
     assert!(
-        e.contains("tip.toml:9:1") && e.contains("= 1.5") && e.contains("0.3000 to 0.9000 m"),
+        e.contains("tip.toml:9:1")
+            && e.contains("= 1.5")
+            && e.contains("between 0.3000 and 0.9000 m"),
         "{e}"
     );
     assert!(!out.exists(), "nothing written");

@@ -37,20 +37,41 @@ fn value(param: usize, k: u32) -> f64 {
     first + step * k as f64
 }
 
+/// Distinct values of 0..8, `len` of them, in random order.
+fn distinct(len: std::ops::RangeInclusive<usize>) -> impl Strategy<Value = Vec<u32>> {
+    prop::sample::subsequence((0u32..8).collect::<Vec<_>>(), len).prop_shuffle()
+}
+
 fn shape() -> impl Strategy<Value = Shape> {
     // A permutation of the pool decides which parameter goes where.
     (
         Just((0..POOL.len()).collect::<Vec<_>>()).prop_shuffle(),
         0usize..=3,
-        prop::collection::vec(prop::collection::vec(0u32..8, 1..=4), 3),
+        // Grid axes hold distinct values, and each zip's rows differ (its
+        // first axis's values are distinct): repeats are refused (issue 19).
+        prop::collection::vec(distinct(1..=4), 3),
         0usize..=2,
         1usize..=3,
         prop::collection::vec(prop::collection::vec(0u32..8, 3), 4),
+        prop::collection::vec(distinct(3..=3), 2),
         prop::option::of((1u64..=6, any::<bool>())),
         prop::option::of(0u32..8),
     )
         .prop_map(
-            |(order, n_grid, grid_values, n_zip, zip_len, zip_values, sample, filter)| {
+            |(
+                order,
+                n_grid,
+                grid_values,
+                n_zip,
+                zip_len,
+                mut zip_values,
+                zip_firsts,
+                sample,
+                filter,
+            )| {
+                for (g, first) in zip_firsts.into_iter().enumerate() {
+                    zip_values[2 * g] = first;
+                }
                 let mut next = order.into_iter();
                 let grid: Vec<(usize, Vec<u32>)> = grid_values
                     .into_iter()

@@ -485,8 +485,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
 
 fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result<(), CliError> {
     use armsweep_study::bench::{run, Mix};
-    if cases == 0 {
-        return Err(CliError::Input("--cases must be at least 1".into()));
+    // Beyond this a measurement takes hours and its block list alone gigabytes.
+    const MAX_BENCH_CASES: usize = 100_000_000;
+    if cases == 0 || cases > MAX_BENCH_CASES {
+        return Err(CliError::Input(format!(
+            "--cases {cases}: give 1 to {MAX_BENCH_CASES} (10,000 cases measure in seconds)"
+        )));
     }
     if armsweep_study::robots::builtin(robot).is_none() {
         return Err(CliError::Input(format!(

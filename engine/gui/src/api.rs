@@ -290,12 +290,23 @@ pub async fn simulate(State(pool): State<Arc<Pool>>, headers: HeaderMap, body: B
     );
     let bytes = match read.await {
         Ok(Ok(b)) => b,
-        Ok(Err(_)) => {
-            return ApiError::new(
-                StatusCode::PAYLOAD_TOO_LARGE,
-                format!("the request body is larger than {} bytes", limits.max_body),
-            )
-            .into_response()
+        Ok(Err(e)) => {
+            let too_large =
+                std::iter::successors(Some(&e as &(dyn std::error::Error + 'static)), |e| {
+                    e.source()
+                })
+                .any(|e| e.to_string().contains("length limit exceeded"));
+            return if too_large {
+                ApiError::new(
+                    StatusCode::PAYLOAD_TOO_LARGE,
+                    format!("the request body is larger than {} bytes", limits.max_body),
+                )
+            } else {
+                ApiError::bad(format!(
+                    "the request body could not be read ({e}): it ended early or is malformed"
+                ))
+            }
+            .into_response();
         }
         Err(_) => {
             return ApiError::new(

@@ -40,6 +40,7 @@ pub use output::{
     persist, temporary_sibling, temporary_sibling_keeping_extension, write_atomically, write_table,
     write_text, TableFormat, WriteError,
 };
+pub use results::part::PartIdentity;
 pub use results::{
     is_manifest_file, now, Manifest, ResultRow, Results, Shard, MANIFEST_FILE, SCHEMA_VERSION,
     STUDY_COPY_FILE,

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::folder::{self, read_checked_manifests, Entry};
-use crate::results::part::{check_identity, read_footer, verify_data};
+use crate::results::part::{add_status_counts, check_identity, read_footer, verify_data};
 use crate::results::{Manifest, Shard, STUDY_COPY_FILE};
 
 /// One shard's progress (the whole study for a single-machine run).
@@ -84,7 +84,6 @@ fn ranges(ids: &[u64]) -> Vec<(u64, u64)> {
 
 /// Counts of `ok`, `diverged`, `error` from a part's `status` column alone.
 fn status_counts(path: &Path) -> Result<[u64; 3], String> {
-    use arrow::array::{Array, AsArray};
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     use parquet::arrow::ProjectionMask;
     let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
@@ -102,16 +101,7 @@ fn status_counts(path: &Path) -> Result<[u64; 3], String> {
     let mut counts = [0u64; 3];
     for batch in reader {
         let batch = batch.map_err(|e| format!("unreadable data: {e}"))?;
-        let col = arrow::compute::cast(batch.column(0), &arrow::datatypes::DataType::Utf8)
-            .map_err(|e| e.to_string())?;
-        let col = col.as_string::<i32>();
-        for i in 0..col.len() {
-            match col.value(i) {
-                "ok" => counts[0] += 1,
-                "diverged" => counts[1] += 1,
-                _ => counts[2] += 1,
-            }
-        }
+        add_status_counts(batch.column(0), &mut counts)?;
     }
     Ok(counts)
 }

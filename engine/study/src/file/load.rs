@@ -48,6 +48,20 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
 }
 
 /// Parses and checks study `text` (named `file` in messages).
+/// The first `(i, j)`, `i < j < n`, whose `key`s are equal (one pass with
+/// a hash map: an axis may have millions of values). Keys are the values'
+/// exact `Debug` text (`f64` prints round-trip digits).
+fn first_repeat(n: usize, key: impl Fn(usize) -> String) -> Option<(usize, usize)> {
+    let mut seen = std::collections::HashMap::with_capacity(n);
+    for j in 0..n {
+        if let Some(&i) = seen.get(&key(j)) {
+            return Some((i, j));
+        }
+        seen.insert(key(j), j);
+    }
+    None
+}
+
 /// The longest study name taken (it names the output folder; file systems
 /// take 255 bytes per name).
 pub const MAX_NAME_CHARS: usize = 100;
@@ -191,6 +205,24 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         for (spec, key_off, val) in entries {
             taken(&cx, spec, key_off, "[grid]")?;
             let values = axis_values(&cx, spec, val, (budget, max_cases))?;
+            // A repeated value would run the same cases twice under two case ids.
+            if let Some((i, j)) = first_repeat(values.len(), |i| format!("{:?}", values[i])) {
+                return Err(cx.err(
+                    key_off,
+                    format!(
+                        "axis `{}` repeats the value {} (values {} and {}){}: give each value once",
+                        spec.name,
+                        values[j],
+                        i + 1,
+                        j + 1,
+                        if matches!(val.get_ref(), DeValue::Table(_)) {
+                            "; the range's step is below the numbers' resolution"
+                        } else {
+                            ""
+                        }
+                    ),
+                ));
+            }
             budget /= values.len().max(1) as u64;
             grid.push(Axis { spec, values });
         }
@@ -227,6 +259,20 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
                 group.push(axis);
             }
             if let Some(first) = group.first() {
+                // Zipped axes may repeat values, but not whole rows.
+                let row = |i: usize| {
+                    group
+                        .iter()
+                        .map(|a| format!("{:?}", a.values[i]))
+                        .collect::<Vec<_>>()
+                        .join("\u{1f}")
+                };
+                if let Some((i, j)) = first_repeat(first.values.len(), row) {
+                    return Err(cx.err(
+                        g.span().start,
+                        format!("this `[[zip]]` repeats its row {} as row {} (every zipped axis has the same value in both): give each combination once", i + 1, j + 1),
+                    ));
+                }
                 budget /= first.values.len().max(1) as u64;
             }
             if group.is_empty() {
@@ -539,25 +585,6 @@ fn axis_values(
                 .map_err(|e| cx.err(off, e.to_string()))
         })
         .collect::<Result<_, StudyError>>()?;
-    // A repeated value would run the same cases twice under two case ids.
-    for (i, (off, x)) in values.iter().enumerate() {
-        if let Some(j) = values[..i].iter().position(|(_, y)| y == x) {
-            return Err(cx.err(
-                *off,
-                format!(
-                    "axis `{}` repeats the value {x} (values {} and {}){}: give each value once",
-                    spec.name,
-                    j + 1,
-                    i + 1,
-                    if matches!(v.get_ref(), DeValue::Table(_)) {
-                        "; the range's step is below the numbers' resolution"
-                    } else {
-                        ""
-                    }
-                ),
-            ));
-        }
-    }
     Ok(values.into_iter().map(|(_, x)| x).collect())
 }
 

@@ -139,7 +139,7 @@ pub(crate) fn impossible_inertia(m: &[[f64; 3]; 3]) -> Option<String> {
     }
     if e[2] > e[0] + e[1] + tol {
         return Some(format!(
-            "its principal moments {:.4e}, {:.4e}, {:.4e} kg m^2 break the triangle inequality (the largest exceeds the sum of the other two), which no mass distribution has",
+            "its principal moments {:.4e}, {:.4e}, {:.4e} kg m^2 break the triangle inequality (the largest exceeds the sum of the other two), which no mass distribution has; published tables sometimes round to such values (the Puma 560's links 1 and 3 do): raise the smaller moments until the largest is at most their sum",
             e[0], e[1], e[2]
         ));
     }

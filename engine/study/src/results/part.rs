@@ -271,7 +271,6 @@ pub fn verify_data(path: &Path, footer: &PartFooter) -> Result<[u64; 3], PartPro
 
 /// Decodes every column of every page: the status counts.
 fn decode_all(path: &Path) -> Result<[u64; 3], PartProblem> {
-    use arrow::array::{Array, AsArray};
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let f = File::open(path).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
     let reader = ParquetRecordBatchReaderBuilder::try_new(f)
@@ -284,16 +283,27 @@ fn decode_all(path: &Path) -> Result<[u64; 3], PartProblem> {
         let col = batch
             .column_by_name("status")
             .ok_or_else(|| PartProblem::Corrupt("no status column".into()))?;
-        let col = arrow::compute::cast(col, &arrow::datatypes::DataType::Utf8)
-            .map_err(|e| PartProblem::Corrupt(e.to_string()))?;
-        let col = col.as_string::<i32>();
-        for i in 0..col.len() {
-            match col.value(i) {
-                "ok" => counts[0] += 1,
-                "diverged" => counts[1] += 1,
-                _ => counts[2] += 1,
-            }
-        }
+        add_status_counts(col, &mut counts).map_err(PartProblem::Corrupt)?;
     }
     Ok(counts)
+}
+
+/// Adds the `ok`, `diverged` and other (`error`) rows of a `status` column
+/// to `counts`.
+pub(crate) fn add_status_counts(
+    col: &arrow::array::ArrayRef,
+    counts: &mut [u64; 3],
+) -> Result<(), String> {
+    use arrow::array::{Array, AsArray};
+    let col =
+        arrow::compute::cast(col, &arrow::datatypes::DataType::Utf8).map_err(|e| e.to_string())?;
+    let col = col.as_string::<i32>();
+    for i in 0..col.len() {
+        match col.value(i) {
+            "ok" => counts[0] += 1,
+            "diverged" => counts[1] += 1,
+            _ => counts[2] += 1,
+        }
+    }
+    Ok(())
 }
