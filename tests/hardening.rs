@@ -185,7 +185,7 @@ fn complete(d: &Path, name: &str) -> (PathBuf, PathBuf) {
 /// The case ids a dataset reader sees in `dir` (every file not starting
 /// with `_` or `.`), or why it cannot read them.
 fn reader_ids(dir: &Path) -> Result<Vec<u64>, String> {
-    use arrow::array::{Array, AsArray};
+    use arrow::array::AsArray;
     use arrow::datatypes::UInt64Type;
     let mut ids = Vec::new();
     let mut names: Vec<PathBuf> = std::fs::read_dir(dir)

@@ -70,7 +70,7 @@ impl Progress for Shown {
     fn case_done(&self, done: u64, c: StatusCounts) {
         if let Some(b) = self.bar.lock().unwrap().as_ref() {
             b.set_position(done);
-            if done % 64 == 0 {
+            if done.is_multiple_of(64) {
                 b.set_message(format!(
                     "ok {} diverged {} error {}",
                     c.ok, c.diverged, c.error

@@ -164,7 +164,7 @@ impl Trace {
 impl TraceSink for Trace {
     fn record(&mut self, t: f64, q: &[f64], qd: &[f64], q_d: &[f64], qd_d: &[f64], u: &[f64]) {
         let n = self.n;
-        let keep = self.seen % self.stride == 0;
+        let keep = self.seen.is_multiple_of(self.stride);
         self.seen += 1;
         let row = &mut self.row;
         row.clear();
