@@ -668,3 +668,55 @@ fn every_built_in_robot_follows_its_default_path_without_saturating() {
     assert_eq!(v["parameters"]["trajectory.velocity_amplitude"][0], 1.0);
     assert!(stdout(&armsweep(&["params"])).contains("1 for puma560"));
 }
+
+/// Every subcommand's own `--help` starts with the line `armsweep --help`
+/// lists for it, and every option of `slurm` has a description.
+#[test]
+fn each_subcommand_help_is_its_own() {
+    let o = common::armsweep(&["--help"]);
+    let top = String::from_utf8_lossy(&o.stdout).into_owned();
+    let listed: Vec<(String, String)> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| {
+            let l = l.trim();
+            let (name, text) = l.split_once(' ')?;
+            Some((name.to_string(), text.trim().to_string()))
+        })
+        .filter(|(n, _)| n != "help")
+        .collect();
+    assert!(listed.len() >= 12, "{top}");
+    // No two commands share a description (a doc comment on the wrong variant).
+    for (i, (a, ta)) in listed.iter().enumerate() {
+        for (b, tb) in &listed[..i] {
+            assert_ne!(ta, tb, "`{a}` and `{b}` have the same description");
+        }
+    }
+    for (name, text) in &listed {
+        assert!(!text.is_empty(), "`{name}` has no description in --help");
+        let o = common::armsweep(&[name, "--help"]);
+        let own = String::from_utf8_lossy(&o.stdout).into_owned();
+        let first = own.lines().next().unwrap_or("").trim_end_matches('.');
+        assert_eq!(
+            first,
+            text.trim_end_matches('.'),
+            "`{name} --help` starts with another command's text"
+        );
+    }
+    let o = common::armsweep(&["slurm", "--help"]);
+    let help = String::from_utf8_lossy(&o.stdout).into_owned();
+    for flag in ["--partition <P>", "--account <A>"] {
+        let line = help
+            .lines()
+            .position(|l| l.trim_start().starts_with(flag))
+            .unwrap();
+        let described = help.lines().nth(line).unwrap().trim().len() > flag.len()
+            || help
+                .lines()
+                .nth(line + 1)
+                .is_some_and(|l| !l.trim().is_empty() && !l.trim_start().starts_with('-'));
+        assert!(described, "`{flag}` has no description:\n{help}");
+    }
+}

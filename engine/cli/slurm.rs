@@ -22,8 +22,10 @@ pub struct SlurmArgs {
     /// Time limit per task (HH:MM:SS or D-HH:MM:SS).
     #[arg(long, value_name = "HH:MM:SS")]
     pub time: Option<String>,
+    /// Slurm partition for both jobs (`#SBATCH --partition`).
     #[arg(long, value_name = "P")]
     pub partition: Option<String>,
+    /// Slurm account charged for both jobs (`#SBATCH --account`).
     #[arg(long, value_name = "A")]
     pub account: Option<String>,
     /// CPUs (threads) per task.
