@@ -96,6 +96,73 @@ fn designs_exponentiate_as_the_dense_exponential_does() {
     }
 }
 
+#[test]
+fn arms_of_seven_to_twelve_joints_exponentiate_as_the_dense_exponential_does() {
+    // nx = 14 to 24 (7 to 12 joints, the runtime-sized copies): a
+    // discretisation-like M = [[0, I, 0, 0], [-K, -D, B, w]] T with
+    // deterministic pseudo-random stiffness, damping and inputs, against the
+    // dense exponential of the whole (nx + m)×(nx + m) matrix.
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut draw = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for joints in [7, 9, 12] {
+        let nx = 2 * joints;
+        let m = joints + 1;
+        let dim = nx + m;
+        for period in [0.002, 0.02, 0.1] {
+            let mut a = vec![0.0; nx * nx];
+            let mut b = vec![0.0; nx * joints];
+            let mut w = vec![0.0; nx];
+            for i in 0..joints {
+                a[i * nx + joints + i] = 1.0;
+                for j in 0..joints {
+                    let r = i + joints;
+                    a[r * nx + j] = -20.0 * draw() - if i == j { 60.0 } else { 0.0 };
+                    a[r * nx + joints + j] = -3.0 * draw() - if i == j { 15.0 } else { 0.0 };
+                    b[r * joints + j] = 40.0 * draw();
+                }
+                w[i + joints] = 9.81 * draw();
+            }
+            let e = dense(&a, &b, &w, nx, joints, period);
+            let mut top = vec![0.0; nx * dim];
+            for i in 0..nx {
+                for j in 0..nx {
+                    top[i * dim + j] = a[i * nx + j] * period;
+                }
+                for j in 0..joints {
+                    top[i * dim + nx + j] = b[i * joints + j] * period;
+                }
+                top[i * dim + nx + joints] = w[i] * period;
+            }
+            for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
+                if !isa.available() {
+                    continue;
+                }
+                let mut ws = AugmentedExpm::with_isa(nx, m, isa);
+                assert!(!ws.kernel().fixed_size);
+                let mut out = vec![0.0; nx * dim];
+                expm_augmented(&top, &mut out, &mut ws).unwrap();
+                for j in 0..dim {
+                    let scale = (0..nx).map(|i| e[(i, j)].abs()).fold(0.0, f64::max);
+                    for i in 0..nx {
+                        let diff = (out[i * dim + j] - e[(i, j)]).abs();
+                        assert!(
+                            diff <= 1e-13 * scale,
+                            "{joints} joints, T={period}, {isa:?}, ({i}, {j}): {} vs {}",
+                            out[i * dim + j],
+                            e[(i, j)]
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
+
 /// `exp([[a, b], [0, 0]])` top row `[e^a, b (e^a - 1) / a]` for one state.
 fn scalar_closed_form(a: f64, b: f64) -> (f64, f64) {
     (a.exp(), b * a.exp_m1() / a)
@@ -229,11 +296,41 @@ fn every_instruction_set_computes_the_same_bits() {
             let base = run(Isa::Baseline, &top, nx, n + 1);
             let base5 = run(Isa::Baseline, &five, 5, 1);
             for isa in [Isa::Avx2, Isa::Avx512] {
-                if isa.available() {
-                    assert_eq!(run(isa, &top, nx, n + 1), base, "{sets:?} t={t} {isa:?}");
-                    assert_eq!(run(isa, &five, 5, 1), base5, "{sets:?} t={t} {isa:?}");
+                if !isa.available() {
+                    if k == 0 {
+                        eprintln!("skipping {}: this processor lacks it", isa.as_str());
+                    }
+                    continue;
                 }
+                assert_eq!(run(isa, &top, nx, n + 1), base, "{sets:?} t={t} {isa:?}");
+                assert_eq!(run(isa, &five, 5, 1), base5, "{sets:?} t={t} {isa:?}");
             }
+        }
+    }
+}
+
+#[test]
+fn every_shape_runs_a_copy_compiled_for_the_chosen_instruction_set() {
+    // The copies compute the same bits, so the comparison above cannot see
+    // which one ran; this checks the routing: a shape without a fixed-size
+    // copy (1, 4, 5 and 7–12 joints) runs the runtime-sized copy of the
+    // workspace's instruction set, not the baseline's.
+    for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
+        if !isa.available() {
+            eprintln!("skipping {}: this processor lacks it", isa.as_str());
+            continue;
+        }
+        for (joints, fixed) in [(1, false), (2, true), (3, true), (4, false), (5, false)] {
+            let nx = 2 * joints;
+            let ws = AugmentedExpm::<f64>::with_isa(nx, joints + 1, isa);
+            let kernel = ws.kernel();
+            assert_eq!(kernel.isa, isa, "{joints} joints");
+            assert_eq!(kernel.fixed_size, fixed, "{joints} joints");
+        }
+        for joints in [6, 7, 12] {
+            let ws = AugmentedExpm::<Lanes<LANES>>::with_isa(2 * joints, joints + 1, isa);
+            assert_eq!(ws.kernel().isa, isa, "{joints} joints");
+            assert_eq!(ws.kernel().fixed_size, joints == 6, "{joints} joints");
         }
     }
 }

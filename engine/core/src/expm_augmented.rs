@@ -416,29 +416,53 @@ pub fn expm_augmented_lanes(
     dispatch(m_top, out, ws)
 }
 
+/// Which compiled copy of the exponential a workspace runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ExpmKernel {
+    /// The instruction set the copy is compiled for.
+    pub isa: Isa,
+    /// Whether the shape has its own copy with the sizes as constants
+    /// (nx = 4, 6, 12 with m = nx/2 + 1: planar 2R, 3R and 6-joint arms);
+    /// otherwise the runtime-sized copy for the same instruction set runs.
+    pub fixed_size: bool,
+}
+
+impl<T: Lane> AugmentedExpm<T> {
+    /// The copy [`expm_augmented`] and [`expm_augmented_lanes`] run for this
+    /// workspace's shape and instruction set.
+    pub fn kernel(&self) -> ExpmKernel {
+        ExpmKernel {
+            isa: self.isa,
+            fixed_size: matches!((self.nx, self.dim), (4, 7) | (6, 10) | (12, 19)),
+        }
+    }
+}
+
 fn dispatch<T: Lane>(m_top: &[T], out: &mut [T], ws: &mut AugmentedExpm<T>) -> LaneFailures {
     // The common shapes get their own copy with the sizes as constants,
-    // which LLVM unrolls and vectorises, once per instruction set. No FMA
-    // is enabled and nothing is reassociated, so every copy computes the
-    // same bits.
+    // which LLVM unrolls and vectorises; every other shape gets the
+    // runtime-sized copy; both once per instruction set. `avx512f` implies
+    // FMA, but rustc never contracts `a * b + c` into a fused operation
+    // (no fast-math), and nothing is reassociated, so every copy computes
+    // the same bits.
     macro_rules! shapes {
-        ($f:ident) => {
+        ($fixed:ident, $sized:ident) => {
             match (ws.nx, ws.dim) {
-                (4, 7) => $f::<T, 4, 7>(m_top, out, ws),
-                (6, 10) => $f::<T, 6, 10>(m_top, out, ws),
-                (12, 19) => $f::<T, 12, 19>(m_top, out, ws),
-                (nx, dim) => sized(nx, dim, m_top, out, ws),
+                (4, 7) => $fixed::<T, 4, 7>(m_top, out, ws),
+                (6, 10) => $fixed::<T, 6, 10>(m_top, out, ws),
+                (12, 19) => $fixed::<T, 12, 19>(m_top, out, ws),
+                (nx, dim) => $sized::<T>(nx, dim, m_top, out, ws),
             }
         };
     }
     match ws.isa {
         // SAFETY: `ws.isa` is only ever an instruction set this processor
-        // has (`AugmentedExpm::with_isa` checks).
+        // has (`AugmentedExpm::with_isa` asserts it).
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx512 => unsafe { shapes!(fixed_avx512) },
+        Isa::Avx512 => unsafe { shapes!(fixed_avx512, sized_avx512) },
         #[cfg(target_arch = "x86_64")]
-        Isa::Avx2 => unsafe { shapes!(fixed_avx2) },
-        _ => shapes!(fixed),
+        Isa::Avx2 => unsafe { shapes!(fixed_avx2, sized_avx2) },
+        _ => shapes!(fixed, sized_baseline),
     }
 }
 
@@ -450,6 +474,21 @@ per_isa! {
         ws: &mut AugmentedExpm<T>,
     ) -> LaneFailures {
         sized(NX, DIM, m_top, out, ws)
+    }
+}
+
+per_isa! {
+    /// [`sized`] at runtime sizes (arms of 1, 4, 5 and 7–12 joints, and any
+    /// shape without a fixed copy), compiled once per instruction set so
+    /// that the inlined body is vectorised for it.
+    fn sized_baseline / sized_avx2 / sized_avx512 [T: Lane] (
+        nx: usize,
+        dim: usize,
+        m_top: &[T],
+        out: &mut [T],
+        ws: &mut AugmentedExpm<T>,
+    ) -> LaneFailures {
+        sized(nx, dim, m_top, out, ws)
     }
 }
 

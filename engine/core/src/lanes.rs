@@ -300,9 +300,11 @@ impl<const W: usize> Lane for Lanes<W> {
 
 /// Defines a function three times with one body: `$base` for the build's
 /// baseline, `$avx2` compiled with AVX2 and `$avx512` with AVX-512 (F, DQ,
-/// VL) enabled. FMA is never enabled and nothing reassociates, so the three
-/// compute the same bits. The copies are `unsafe` to call: only where
-/// [`Isa::available`] says the processor has their features.
+/// VL) enabled. `avx512f` implies the `fma` feature, but rustc never
+/// contracts `a * b + c` into a fused multiply-add (there is no fast-math)
+/// and nothing reassociates, so the three compute the same bits. The copies
+/// are `unsafe` to call: only where [`Isa::available`] says the processor
+/// has their features.
 macro_rules! per_isa {
     (
         $(#[$doc:meta])*

@@ -61,7 +61,9 @@ pub use eigen::{
     EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
 };
 pub use expm::{expm, ExpmError, ExpmWorkspace};
-pub use expm_augmented::{expm_augmented, expm_augmented_lanes, AugmentedExpm, LaneFailures};
+pub use expm_augmented::{
+    expm_augmented, expm_augmented_lanes, AugmentedExpm, ExpmKernel, LaneFailures,
+};
 pub use integrate::{Derivative, Rk4};
 pub use lanes::{Isa, Lane, Lanes, LANES};
 pub use linearise::{linearise, linearise_each_direction, AffineModel};

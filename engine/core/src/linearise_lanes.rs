@@ -27,8 +27,10 @@ pub(crate) struct ModelLanes {
 impl ModelLanes {
     /// The lanes of `models` (the last repeated into unused lanes), or `None`
     /// unless they are planar arms of 2, 3 or 6 joints with one geometry and
-    /// one kind of actuation. `isa` must be one this processor has.
+    /// one kind of actuation. Panics unless this processor has `isa`: the
+    /// linearisation runs code compiled for it.
     pub(crate) fn of(models: &[&DynModel], isa: Isa) -> Option<Self> {
+        assert!(isa.available(), "this processor has no {}", isa.as_str());
         let first = models.first()?;
         let n = first.dof();
         if !matches!(n, 2 | 3 | 6) || models.len() > LANES {
@@ -106,7 +108,7 @@ pub(crate) fn linearise_lanes(
 ) -> u32 {
     match models.isa {
         // SAFETY: `models.isa` is an instruction set this processor has
-        // (`Isa::detect`).
+        // (`ModelLanes::of` asserts it, and is the only constructor).
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 => unsafe { sizes_avx512(models, x0, acc0, out) },
         #[cfg(target_arch = "x86_64")]

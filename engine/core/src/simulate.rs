@@ -304,6 +304,12 @@ macro_rules! instruction_set {
             }
         }
 
+        #[doc = concat!("The plant's forward dynamics compiled for ", $what, ".")]
+        ///
+        /// # Safety
+        ///
+        /// The processor must have the instruction set the function is
+        /// compiled for (check with [`Isa::available`]).
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         unsafe fn $kernel<T: Lane, K: JointTerms<T, N>, const N: usize>(
@@ -316,6 +322,12 @@ macro_rules! instruction_set {
             forward_lanes::<T, K, N>(side, kernel, x, u, xdot)
         }
 
+        #[doc = concat!("[`simulate_lanes`] compiled for ", $what, ".")]
+        ///
+        /// # Safety
+        ///
+        /// The processor must have the instruction set the function is
+        /// compiled for (check with [`Isa::available`]).
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         unsafe fn $batch(

@@ -7,7 +7,7 @@
 use std::collections::{BTreeSet, HashMap};
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::sync_channel;
 use std::time::{Duration, Instant};
 
@@ -789,10 +789,14 @@ pub fn run(
     let undersampled = AtomicU64::new(0);
     let t0 = Instant::now();
     let (tx, rx) = sync_channel::<(u64, Vec<ResultRow>)>(opts.threads * 2);
+    // Set when a part could not be written (a full disk, say): no new chunk
+    // or block starts after it, so the run stops at the first write error.
+    let write_failed = AtomicBool::new(false);
     let writer = {
         let dir = opts.out_dir.clone();
         let study_hash = study.hash.clone();
         let results = &results;
+        let write_failed = &write_failed;
         move || -> Result<u64, WriteError> {
             let mut rows = 0;
             for (k, part) in rx {
@@ -805,7 +809,10 @@ pub fn run(
                     end_case: (first + chunk).min(total),
                     rows: part.len() as u64,
                 };
-                results.write_part(&dir.join(part_name(k)), &part, &identity)?;
+                if let Err(e) = results.write_part(&dir.join(part_name(k)), &part, &identity) {
+                    write_failed.store(true, Ordering::SeqCst);
+                    return Err(e);
+                }
                 rows += part.len() as u64;
             }
             Ok(rows)
@@ -817,14 +824,19 @@ pub fn run(
             pending
                 .par_iter()
                 .for_each_init(Workspaces::default, |ws, &k| {
-                    // After a stop request no new chunk starts.
-                    if opts.stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst)) {
+                    // After a stop request or a write error no new chunk starts.
+                    if write_failed.load(Ordering::SeqCst)
+                        || opts.stop.as_ref().is_some_and(|s| s.load(Ordering::SeqCst))
+                    {
                         return;
                     }
                     let mut part = Vec::new();
                     let (first, end) = (k * chunk, ((k + 1) * chunk).min(total));
                     let mut block = first;
                     while block < end {
+                        if write_failed.load(Ordering::SeqCst) {
+                            return;
+                        }
                         let block_end = (block + BLOCK_CASES as u64).min(end);
                         for row in run_block(study, block..block_end, ws, &cache) {
                             let idx = match row.outcome.status {
@@ -850,8 +862,11 @@ pub fn run(
                         progress.case_done(r, snapshot());
                         block = block_end;
                     }
-                    // A send fails only if the writer stopped on an I/O error, reported below.
-                    let _ = tx.send((k, part));
+                    // A send fails only once the writer has stopped on a
+                    // write error (which it flagged, and which is returned below).
+                    if tx.send((k, part)).is_err() {
+                        write_failed.store(true, Ordering::SeqCst);
+                    }
                 });
         });
         drop(tx);
