@@ -17,7 +17,12 @@ use armsweep_core::{expm_augmented_lanes, AugmentedExpm, Lanes, LANES};
 use armsweep_core::{largest_eigenvalue, EigenWorkspace};
 use armsweep_core::{linearise, AffineModel};
 use armsweep_core::{simulate, Workspace};
-use armsweep_study::bench::{self as sweep, Mix};
+// The throughput harness `armsweep bench` runs, shared as source (the
+// binary is not a library).
+#[path = "../engine/cli/bench.rs"]
+#[allow(dead_code)]
+mod sweep;
+use sweep::Mix;
 use armsweep_study::params::{resolve, Settings, Value};
 use armsweep_study::robots::builtin;
 

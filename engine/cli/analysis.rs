@@ -22,7 +22,10 @@ impl From<ReportError> for CliError {
 fn load(dir: &Path) -> Result<ResultsTable, CliError> {
     let t = ResultsTable::load(dir)?;
     if let Some(note) = &t.incomplete {
-        eprintln!("warning: {note}");
+        eprintln!(
+            "warning: {note}; finish the run with `armsweep run STUDY --out {} --resume`",
+            dir.display()
+        );
     }
     if t.rows == 0 {
         return Err(ReportError::Empty {

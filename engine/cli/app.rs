@@ -484,7 +484,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
 }
 
 fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result<(), CliError> {
-    use armsweep_study::bench::{run, Mix};
+    use crate::bench::{run, Mix};
     // Beyond this a measurement takes hours and its block list alone gigabytes.
     const MAX_BENCH_CASES: usize = 100_000_000;
     if cases == 0 || cases > MAX_BENCH_CASES {
@@ -518,7 +518,7 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
         "lanes: {lanes} x f64 on {} (cases sharing a schedule run {lanes} at a time; docs/performance.md)",
         isa.as_str()
     );
-    let report = |r: &armsweep_study::bench::BenchResult| {
+    let report = |r: &crate::bench::BenchResult| {
         println!(
             "{} thread{}: {:.0} cases/s ({:.2} s; schedules designed {}, reused {}; cases not ok {})",
             r.threads,

@@ -5,6 +5,7 @@
 
 mod analysis;
 mod app;
+mod bench;
 mod dynamics;
 mod gui;
 mod params;

@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
-use armsweep_study::{human_duration, Progress, RunPlan, StatusCounts};
+use armsweep_study::{Progress, RunPlan, StatusCounts};
 
 pub struct Shown {
     quiet: bool,
@@ -98,5 +98,36 @@ impl Progress for Shown {
         if let Some(b) = self.bar.lock().unwrap().as_ref() {
             b.finish_and_clear();
         }
+    }
+}
+
+/// A duration [s] for people: `12.3 s`, `4.5 min`, `2.0 h`, `3.1 days`
+/// (`unknown` for a figure that is not a finite, non-negative number).
+pub(crate) fn human_duration(seconds: f64) -> String {
+    if !seconds.is_finite() || seconds < 0.0 {
+        "unknown".into()
+    } else if seconds >= 2.0 * 86_400.0 {
+        format!("{:.1} days", seconds / 86_400.0)
+    } else if seconds < 90.0 {
+        format!("{seconds:.1} s")
+    } else if seconds < 5400.0 {
+        format!("{:.1} min", seconds / 60.0)
+    } else {
+        format!("{:.1} h", seconds / 3600.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::human_duration;
+
+    #[test]
+    fn durations_read_as_people_say_them() {
+        assert_eq!(human_duration(12.34), "12.3 s");
+        assert_eq!(human_duration(270.0), "4.5 min");
+        assert_eq!(human_duration(7200.0), "2.0 h");
+        assert_eq!(human_duration(3.1 * 86_400.0), "3.1 days");
+        assert_eq!(human_duration(f64::NAN), "unknown");
+        assert_eq!(human_duration(-1.0), "unknown");
     }
 }

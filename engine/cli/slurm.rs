@@ -344,7 +344,7 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
         a.tasks,
         a.cpus_per_task,
         if a.cpus_per_task == 1 { "" } else { "s" },
-        armsweep_study::human_duration(per_task),
+        crate::progress::human_duration(per_task),
         per_case
     );
     if let Some(limit) = time_limit {
@@ -352,7 +352,7 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
             eprintln!(
                 "warning: --time {} is less than 1.5 x the expected {} per task: tasks may time out (they resume when requeued, but raise --time or --tasks)",
                 a.time.as_deref().unwrap_or_default(),
-                armsweep_study::human_duration(per_task)
+                crate::progress::human_duration(per_task)
             );
         }
     }

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use crate::progress::Shown;
 use crate::CliError;
-use armsweep_study::{human_duration, CaseError, RunOptions, Shard, Study, TableFormat};
+use crate::progress::human_duration;
+use armsweep_study::{CaseError, RunError, RunOptions, Shard, Study, TableFormat};
 
 fn load(file: &Path) -> Result<Study, CliError> {
     armsweep_study::load(file).map_err(|e| CliError::Input(e.to_string()))
@@ -239,10 +240,14 @@ pub fn run(
         stop: Some(stop),
     };
     let summary = armsweep_study::run(&s, &opts, &Shown::new(quiet)).map_err(|e| {
+        let text = match run_hint(&e) {
+            Some(hint) => format!("{e}: {hint}"),
+            None => e.to_string(),
+        };
         if e.is_input() {
-            CliError::Input(e.to_string())
+            CliError::Input(text)
         } else {
-            CliError::Runtime(e.to_string())
+            CliError::Runtime(text)
         }
     })?;
     if summary.interrupted {
@@ -460,4 +465,30 @@ pub fn layout(file: &Path, shards: u64) -> Result<(), CliError> {
         }
     );
     Ok(())
+}
+
+/// Which flags of `armsweep run` get past a refusal (the library says what
+/// is wrong; the command line says what to type).
+fn run_hint(e: &RunError) -> Option<String> {
+    Some(match e {
+        RunError::ForeignResults { resume: true, .. } => {
+            "restore the study file, or start afresh with --force or another --out".into()
+        }
+        RunError::ForeignResults { .. } => {
+            "use --force to overwrite them or --out for another folder".into()
+        }
+        RunError::AlreadyThere { .. } => {
+            "add --resume to continue them, or --force to start again".into()
+        }
+        RunError::OtherShardCount { theirs, .. } => {
+            format!("use --shard I/{theirs}, or another --out")
+        }
+        RunError::ForceWithShard { .. } => {
+            "--force with --shard cannot be used there: empty the folder first, or choose another --out".into()
+        }
+        RunError::OtherSchema { .. } => {
+            "rerun with --force (recomputes every case) or choose another --out".into()
+        }
+        _ => return None,
+    })
 }

@@ -108,11 +108,10 @@ impl ResultsTable {
         let incomplete = (unfinished || (parts.len() as u64) < parts_expected).then(|| {
             let missing = parts_expected.saturating_sub(parts.len() as u64);
             format!(
-                "incomplete results: {} of {} parts are present (up to {} cases missing); finish the run with `armsweep run STUDY --out {} --resume`",
+                "incomplete results: {} of {} parts are present (up to {} cases missing)",
                 parts.len(),
                 parts_expected,
                 (missing * m.chunk_size).min(m.total_cases),
-                dir.display()
             )
         });
         let mut t = ResultsTable {

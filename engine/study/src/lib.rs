@@ -15,9 +15,7 @@
 //! - [`schema`]: the JSON Schema of study files and the results columns.
 //! - [`case_json`], [`Trace`]: one case's figures and time series, as the
 //!   CLI's `simulate` and the GUI's API give them.
-//! - [`bench`]: end-to-end throughput through the runner's per-case path.
 
-pub mod bench;
 mod case_json;
 mod file;
 pub mod folder;
@@ -46,7 +44,7 @@ pub use results::{
     STUDY_COPY_FILE,
 };
 pub use runner::{
-    batch_isa, chunk_size, execute, execute_many, human_duration, read_manifests,
+    batch_isa, chunk_size, execute, execute_many, read_manifests,
     remove_own_temporaries, run, run_block, run_one, Progress, RunError, RunOptions, RunPlan,
     RunSummary, Silent, StatusCounts, Workspaces, BLOCK_CASES,
 };

@@ -103,11 +103,10 @@ impl Progress for Silent {}
 /// Why a run could not start (the input is to blame) or failed while working.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {
-    #[error("{} holds results of {} study `{their_name}` (hash {their_hash}, this file {our_hash}); {}",
+    #[error("{} holds results of {} study `{their_name}` (hash {their_hash}, this file {our_hash}){}",
         dir.display(),
         if *same_name { "a different version of" } else { "another" },
-        if *resume { "cannot resume with a changed study file: restore it, or start afresh with --force or another --out" }
-        else { "use --force to overwrite it or --out for another folder" })]
+        if *resume { "; they cannot be continued with a changed study file" } else { "" })]
     ForeignResults {
         dir: PathBuf,
         their_name: String,
@@ -116,17 +115,17 @@ pub enum RunError {
         same_name: bool,
         resume: bool,
     },
-    #[error("{} already holds results of this study: add --resume to continue it, or --force to start again", dir.display())]
+    #[error("{} already holds results of this study", dir.display())]
     AlreadyThere { dir: PathBuf },
-    #[error("{} holds shards of a run split {theirs} ways; this run is {}, and chunks would be owned twice: use --shard I/{theirs}, or another --out", dir.display(), if *ours == 1 { "not split".to_string() } else { format!("split {ours} ways") })]
+    #[error("{} holds shards of a run split {theirs} ways; this run is {}, and chunks would be owned twice", dir.display(), if *ours == 1 { "not split".to_string() } else { format!("split {ours} ways") })]
     OtherShardCount {
         dir: PathBuf,
         theirs: u64,
         ours: u64,
     },
-    #[error("--force with --shard would delete other shards' parts in {}: empty the folder first, or choose another --out", dir.display())]
+    #[error("starting {} afresh from one shard would delete the other shards' parts", dir.display())]
     ForceWithShard { dir: PathBuf },
-    #[error("{} holds results in column layout {theirs}; this armsweep writes layout {ours}, and one folder cannot mix them: rerun with --force (recomputes every case) or choose another --out", dir.display())]
+    #[error("{} holds results in column layout {theirs}; this armsweep writes layout {ours}, and one folder cannot mix them", dir.display())]
     OtherSchema {
         dir: PathBuf,
         theirs: u32,
@@ -927,20 +926,4 @@ fn count_rows(dir: &Path, parts: &[String]) -> Result<u64, RunError> {
         rows += reader.metadata().file_metadata().num_rows() as u64;
     }
     Ok(rows)
-}
-
-/// A duration [s] for people: `12.3 s`, `4.5 min`, `2.0 h`, `3.1 days`
-/// (`unknown` for a figure that is not a finite, non-negative number).
-pub fn human_duration(seconds: f64) -> String {
-    if !seconds.is_finite() || seconds < 0.0 {
-        "unknown".into()
-    } else if seconds >= 2.0 * 86_400.0 {
-        format!("{:.1} days", seconds / 86_400.0)
-    } else if seconds < 90.0 {
-        format!("{seconds:.1} s")
-    } else if seconds < 5400.0 {
-        format!("{:.1} min", seconds / 60.0)
-    } else {
-        format!("{:.1} h", seconds / 3600.0)
-    }
 }

@@ -1,15 +1,16 @@
 //! `armsweep bench`: end-to-end throughput of default-parameter cases, through
 //! the same per-case path as `armsweep run` (resolve, shared schedule cache,
-//! simulate; no file output).
+//! simulate; no file output). The criterion benchmarks include this file
+//! too (`benches/engine.rs`), so both measure the same path.
 
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use crate::params::{resolve, Settings, Value};
-use crate::runner::{execute, execute_many, Workspaces, BLOCK_CASES};
 use armsweep_core::Status;
 use armsweep_core::{ScheduleCache, LANES};
+use armsweep_study::params::{resolve, Settings, Value};
+use armsweep_study::{execute, execute_many, Workspaces, BLOCK_CASES};
 
 /// Which cases the benchmark runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -33,7 +34,7 @@ pub fn case_settings(robot: &str, mix: Mix, i: usize, m: usize) -> Settings {
         s.insert("plant.friction", Value::Float(0.05));
     }
     if mix == Mix::Distinct {
-        let base_ratio = crate::robots::builtin(robot)
+        let base_ratio = armsweep_study::robots::builtin(robot)
             .map(|r| r.motors[0].kg)
             .unwrap_or(30.0);
         s.insert(
