@@ -22,9 +22,9 @@ use armsweep_core::{simulate, Workspace};
 #[path = "../engine/cli/bench.rs"]
 #[allow(dead_code)]
 mod sweep;
-use sweep::Mix;
 use armsweep_study::params::{resolve, Settings, Value};
 use armsweep_study::robots::builtin;
+use sweep::Mix;
 
 fn settings(pairs: &[(&'static str, Value)]) -> Settings {
     pairs.iter().cloned().collect()

@@ -3,9 +3,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::progress::human_duration;
 use crate::progress::Shown;
 use crate::CliError;
-use crate::progress::human_duration;
 use armsweep_study::{CaseError, RunError, RunOptions, Shard, Study, TableFormat};
 
 fn load(file: &Path) -> Result<Study, CliError> {

@@ -24,61 +24,54 @@
 
 // Numerical kernels: index loops mirror the formulas (and the fixed-size
 // kernels' unrolling), `!(x > 0.0)` deliberately rejects NaN, and the fdlibm
-// constants in `dynamics/trig.rs` are kept digit for digit as published.
+// constants in `num/trig.rs` are kept digit for digit as published.
 #![allow(
     clippy::needless_range_loop,
     clippy::neg_cmp_op_on_partial_ord,
     clippy::excessive_precision
 )]
 
+// The layers, bottom to top (docs/architecture.md): each imports only the
+// ones above it in this list.
+mod design;
 pub mod dynamics;
-
-mod actuator;
-mod case;
-mod design_batch;
-mod discretise;
-mod eigen;
-mod expm;
-mod expm_augmented;
-mod integrate;
-mod lanes;
-mod linearise;
-mod linearise_lanes;
-mod metrics;
+mod linalg;
 mod model;
-mod schedule;
-mod schedule_cache;
-mod simulate;
-mod small_linalg;
+mod num;
+mod sim;
 mod trajectory;
 
-pub use actuator::Motor;
-pub use case::{CaseModel, ControlSettings, PredictionMethod, Strategy};
-pub use design_batch::{design_batch, DesignBatchWorkspace};
-pub use discretise::Discretiser;
-pub use eigen::{
+/// The largest number of joints an arm may have (the fixed-size buffers of
+/// the dynamics, the design and the simulation hold this many).
+pub const MAX_DOF: usize = 12;
+
+pub use design::batch::{design_batch, DesignBatchWorkspace};
+pub use design::cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
+pub use design::discretise::Discretiser;
+pub use design::linearise::{linearise, linearise_each_direction, AffineModel};
+pub use design::schedule::{
+    design, desired_state, rk4_growth, weights, DesignError, DesignWorkspace, Schedule,
+};
+pub use linalg::cholesky::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
+pub use linalg::eigen::{
     eigenvalues_in_place, largest_eigenvalue, largest_eigenvalue_lanes, EigenLanesWorkspace,
     EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
 };
-pub use expm::{expm, ExpmError, ExpmWorkspace};
-pub use expm_augmented::{
+pub use linalg::expm::{expm, ExpmError, ExpmWorkspace};
+pub use linalg::expm_augmented::{
     expm_augmented, expm_augmented_lanes, AugmentedExpm, ExpmKernel, LaneFailures,
 };
-pub use integrate::{Derivative, Rk4};
-pub use lanes::{Isa, Lane, Lanes, LANES};
-pub use linearise::{linearise, linearise_each_direction, AffineModel};
-pub use metrics::{CaseOutcome, ErrorAccumulator, Status};
-pub use model::{Actuation, DynModel, SingularMass};
-pub use schedule::{
-    design, desired_state, rk4_growth, weights, DesignError, DesignWorkspace, Schedule,
-};
-pub use schedule_cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
-pub use simulate::{
+pub use model::actuator::Motor;
+pub use model::case::{CaseModel, ControlSettings, PredictionMethod, Strategy};
+pub use model::dyn_model::{Actuation, DynModel, SingularMass};
+pub use num::{Isa, Lane, Lanes, LANES};
+pub use sim::integrate::{Derivative, Rk4};
+pub use sim::metrics::{CaseOutcome, ErrorAccumulator, Status};
+pub use sim::{
     bandwidths, batchable, design_failure, prediction_amplification, simulate, simulate_batch,
     simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, CANCELLED,
     DIVERGENCE_LIMIT, LONG_CASE_PERIODS,
 };
-pub use small_linalg::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
 pub use trajectory::{
     planar_tip, quintic, Elbow, JointMove, Sinusoid, TipMove, TipPathError, Trajectory,
 };

@@ -44,9 +44,9 @@ pub use results::{
     STUDY_COPY_FILE,
 };
 pub use runner::{
-    batch_isa, chunk_size, execute, execute_many, read_manifests,
-    remove_own_temporaries, run, run_block, run_one, Progress, RunError, RunOptions, RunPlan,
-    RunSummary, Silent, StatusCounts, Workspaces, BLOCK_CASES,
+    batch_isa, chunk_size, execute, execute_many, read_manifests, remove_own_temporaries, run,
+    run_block, run_one, Progress, RunError, RunOptions, RunPlan, RunSummary, Silent, StatusCounts,
+    Workspaces, BLOCK_CASES,
 };
 pub use status::{folder_status, folders_status, FolderStatus, ShardStatus, StatusError};
 pub use trace::{Trace, TraceFile, TRACE_CHUNK_ROWS};

@@ -8,8 +8,7 @@
 
 use super::spatial::{self, Mat3};
 
-/// The largest number of joints the fixed-size dynamics buffers hold.
-pub const MAX_DOF: usize = 12;
+pub use crate::MAX_DOF;
 
 /// The fixed part of joint `i`: the pose of the (not yet rotated) joint frame
 /// in the parent body's frame.

@@ -1,18 +1,18 @@
 //! Rigid-linkage dynamics (docs/model.md, section 1): the chain description
 //! (planar, standard and modified DH), recursive Newton–Euler inverse
 //! dynamics, the composite-rigid-body mass matrix, the planar fast path,
-//! kinematics and energies, and the dual numbers that differentiate them.
+//! kinematics and energies, generic over the numbers of `num` (dual
+//! numbers differentiate them). Imports only `num`.
 
 mod chain;
 mod crba;
 mod kinematics;
 mod planar;
 mod rnea;
-mod scalar;
 mod spatial;
 mod spatial_kernel;
-pub(crate) mod trig;
 
+pub use crate::num::{Dual, Jet, Real, Scale};
 pub use chain::{
     add_point_inertia, dh_chain, planar_chain, Body, Chain, DhConvention, DhLink, JointFrame,
     PlanarLink, GRAVITY, MAX_DOF,
@@ -22,7 +22,6 @@ pub use kinematics::{body_poses, kinetic_energy, potential_energy, tool_position
 pub use planar::{bias_and_mass, Planar};
 pub(crate) use planar::{with_joints, Kinematics as PlanarKinematics};
 pub use rnea::{rnea, Gravity};
-pub use scalar::{Dual, Jet, Real, Scale};
 pub use spatial::Mat3;
 pub(crate) use spatial_kernel::bias_and_mass_lanes as spatial_bias_and_mass;
 pub use spatial_kernel::Spatial;

@@ -17,8 +17,8 @@
 //! - RNEA with accelerations `a(p) = a(p_i) + α_i ⊥(p − p_i) − ω_i² (p − p_i)`.
 
 use super::chain::{Chain, MAX_DOF};
-use super::scalar::{Real, Scale};
-use crate::lanes::Lane;
+use crate::num::Lane;
+use crate::num::{Real, Scale};
 
 /// The planar description of a chain, when it is one. Fixed-capacity
 /// arrays (entries past `dof()` are zero), so the kernel's loads need no

@@ -4,8 +4,8 @@
 //! derivatives through the same code.
 
 use super::chain::{Chain, MAX_DOF};
-use super::scalar::Real;
 use super::spatial::{add, cross, cross_c, cst3, mul_c, mul_ct, rz, rz_t, scale, zero3, Vec3};
+use crate::num::Real;
 
 /// Whether the base accelerates against gravity (`tau` includes gravity).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

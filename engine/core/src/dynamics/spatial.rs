@@ -1,7 +1,7 @@
 //! 3-vector and 3×3 helpers for the rigid-body algorithms. Matrices are
 //! row-major `[[f64; 3]; 3]`; vectors may hold any [`Real`].
 
-use super::scalar::Real;
+use crate::num::Real;
 
 pub type Mat3 = [[f64; 3]; 3];
 pub type Vec3<T> = [T; 3];

@@ -10,7 +10,7 @@
 
 use super::chain::{Chain, MAX_DOF};
 use super::spatial::Mat3;
-use crate::lanes::Lane;
+use crate::num::Lane;
 
 /// A chain's parameters in the form the kernel reads: joint frames shared,
 /// inertial parameters of lane type `T` (one value per lane of a batch).

@@ -7,7 +7,7 @@
 //! the last link. The task is `(x, y)` for two joints and `(x, y, phi)` for
 //! three, `phi = th_3` the last link's absolute orientation.
 
-use crate::dynamics::trig::sin_cos;
+use crate::num::trig::sin_cos;
 
 /// Which of the two inverse-kinematics branches: `Up` is `q_2` in `(-pi, 0)`
 /// (the elbow on the counter-clockwise side of the line from the shoulder to

@@ -24,7 +24,7 @@ impl Sinusoid {
         for j in 0..self.amplitude.len() {
             // Joints sharing a phase share one sin_cos (the paper's case: all of them).
             if j == 0 || self.phase[j] != self.phase[j - 1] {
-                (s, c) = crate::dynamics::trig::sin_cos(self.omega * t + self.phase[j]);
+                (s, c) = crate::num::trig::sin_cos(self.omega * t + self.phase[j]);
             }
             let a = self.amplitude[j];
             q[j] = self.centre[j] - a / self.omega * c;

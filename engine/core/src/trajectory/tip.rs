@@ -9,7 +9,7 @@ use std::f64::consts::TAU;
 
 use super::planar_ik::{planar_tip, wrap, Elbow, PlanarArm};
 use super::quintic::quintic;
-use crate::dynamics::trig::sin_cos;
+use crate::num::trig::sin_cos;
 
 /// Poses with `|sin q_2|` below this are treated as singular: the Jacobian's
 /// determinant is `l_1 l_2 sin q_2`, and joint rates grow as its inverse.

@@ -205,9 +205,9 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
 
 /// Splits `KEY=VALUE` and parses it.
 pub fn parse_assignment(text: &str) -> Result<(&'static ParamSpec, Value), ParamError> {
-    let (key, value) = text.split_once('=').ok_or_else(|| {
-        ParamError::new(text, "expected KEY=VALUE, e.g. control.period=0.025")
-    })?;
+    let (key, value) = text
+        .split_once('=')
+        .ok_or_else(|| ParamError::new(text, "expected KEY=VALUE, e.g. control.period=0.025"))?;
     let spec = spec(key.trim())?;
     Ok((spec, parse(spec, value)?))
 }

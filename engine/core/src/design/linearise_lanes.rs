@@ -6,10 +6,12 @@
 //! the scalar one-pass linearisation performs for its model, so each lane's
 //! A, B, w and u0 are the bits of its linearisation alone.
 
-use crate::dynamics::{Jet, Planar, PlanarKinematics, Real, Scale, MAX_DOF};
-use crate::lanes::{per_isa, Isa, Lane, Lanes, LANES};
-use crate::linearise::assemble_from_mass;
-use crate::model::{Actuation, DynModel, ModelSide};
+use crate::design::linearise::assemble_from_mass;
+use crate::dynamics::{Planar, PlanarKinematics};
+use crate::model::dyn_model::{Actuation, DynModel, ModelSide};
+use crate::num::{per_isa, Isa, Lane, Lanes, LANES};
+use crate::num::{Jet, Real, Scale};
+use crate::MAX_DOF;
 
 type L = Lanes<LANES>;
 

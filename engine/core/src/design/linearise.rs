@@ -7,11 +7,11 @@
 //! so at the nominal point `∂acc/∂X = -Ms^-1 diag(g) ∂u/∂X` (acceleration
 //! held at its nominal value) and `∂acc/∂u = Ms^-1 diag(g)`.
 
-use crate::dynamics::MAX_DOF;
-use crate::dynamics::{Dual, Jet, Real};
-use crate::lanes::Lane;
-use crate::model::{DynModel, SingularMass};
-use crate::small_linalg::{cholesky_lanes, cholesky_solve_lanes};
+use crate::linalg::cholesky::{cholesky_lanes, cholesky_solve_lanes};
+use crate::model::dyn_model::{DynModel, SingularMass};
+use crate::num::Lane;
+use crate::num::{Dual, Jet, Real};
+use crate::MAX_DOF;
 
 /// The affine model at one nominal point. Row-major: `a` is 2n×2n, `b` 2n×n.
 #[derive(Clone, Debug)]

@@ -9,21 +9,22 @@
 //! "Position" and "velocity" below mean the first and second halves of the
 //! model state, whichever coordinates those are.
 
-use crate::actuator::Motor;
 use crate::dynamics::crba;
 use crate::dynamics::planar_path as planar;
+use crate::dynamics::Chain;
 use crate::dynamics::Planar;
-use crate::dynamics::Real;
 use crate::dynamics::{rnea, Gravity};
 use crate::dynamics::{spatial_bias_and_mass, Spatial};
 use crate::dynamics::{with_joints, PlanarKinematics};
-use crate::dynamics::{Chain, MAX_DOF};
+use crate::model::actuator::Motor;
+use crate::num::Real;
+use crate::MAX_DOF;
 
 /// Joint counts the fixed-size kernels (planar lanes, fused spatial) are
 /// instantiated for.
 pub(crate) const FUSED_JOINTS: usize = 6;
-use crate::lanes::Lane;
-use crate::small_linalg::{solve_spd, solve_spd_lanes};
+use crate::linalg::cholesky::{solve_spd, solve_spd_lanes};
+use crate::num::Lane;
 
 /// How the joints are driven.
 #[derive(Clone, Debug, PartialEq)]
@@ -218,8 +219,8 @@ fn forward_spatial<const N: usize>(
 #[error("the mass matrix is not positive definite")]
 pub struct SingularMass;
 
-impl From<crate::small_linalg::NotPositiveDefinite> for SingularMass {
-    fn from(_: crate::small_linalg::NotPositiveDefinite) -> Self {
+impl From<crate::linalg::cholesky::NotPositiveDefinite> for SingularMass {
+    fn from(_: crate::linalg::cholesky::NotPositiveDefinite) -> Self {
         SingularMass
     }
 }

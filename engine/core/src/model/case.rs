@@ -2,8 +2,8 @@
 //! controller's model, the plant, the trajectory and the numerical settings.
 //! Built once, shared read-only by every thread that simulates it.
 
-use crate::actuator::Motor;
-use crate::model::{Actuation, DynModel};
+use crate::model::actuator::Motor;
+use crate::model::dyn_model::{Actuation, DynModel};
 use crate::trajectory::Trajectory;
 
 /// Which state the controller uses for the next command (docs/model.md section 6).

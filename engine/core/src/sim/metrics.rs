@@ -1,6 +1,6 @@
 //! Figures of merit of one case (docs/model.md section 9).
 
-use crate::lanes::Lane;
+use crate::num::Lane;
 
 /// How a case ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -6,9 +6,9 @@
 //! No allocation: the caller passes the matrix as a scratch slice it may
 //! destroy and a fixed-size output. Only eigenvalues are computed.
 
-use crate::dynamics::Real;
-use crate::dynamics::MAX_DOF;
-use crate::lanes::{per_isa, Isa, Lane, Lanes, LANES};
+use crate::num::Real;
+use crate::num::{per_isa, Isa, Lane, Lanes, LANES};
+use crate::MAX_DOF;
 
 /// Largest matrix side [`eigenvalues_in_place`] accepts.
 pub const MAX_EIGEN_DIM: usize = 2 * MAX_DOF;

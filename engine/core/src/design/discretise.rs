@@ -4,9 +4,9 @@
 //! `exp([[A, B, w], [0, 0, 0]] T)`, which is all
 //! [`expm_augmented`](crate::expm_augmented) computes.
 
-use crate::expm::ExpmError;
-use crate::expm_augmented::{expm_augmented, AugmentedExpm};
-use crate::lanes::Lane;
+use crate::linalg::expm::ExpmError;
+use crate::linalg::expm_augmented::{expm_augmented, AugmentedExpm};
+use crate::num::Lane;
 
 /// Buffers for one (state, input) size; after [`discretise`] the results are
 /// read with [`phi`](Self::phi), [`gamma`](Self::gamma), [`d`](Self::d).

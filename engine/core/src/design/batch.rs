@@ -3,18 +3,20 @@
 //! fastest modes and matrix exponentials side by side in [`Lanes`], each
 //! schedule bit for bit what [`design`](crate::design) gives it alone.
 
-use crate::case::CaseModel;
-use crate::discretise::augmented_top;
-use crate::dynamics::MAX_DOF;
-use crate::eigen::{largest_eigenvalue_lanes, EigenLanesWorkspace, NoConvergence};
-use crate::expm::ExpmError;
-use crate::expm_augmented::{expm_augmented, expm_augmented_lanes, AugmentedExpm, LaneFailures};
-use crate::lanes::{Isa, Lane, Lanes, LANES};
-use crate::linearise::AffineModel;
-use crate::linearise_lanes::{linearise_lanes, AffineLanes, ModelLanes};
-use crate::schedule::{
+use crate::design::discretise::augmented_top;
+use crate::design::linearise::AffineModel;
+use crate::design::linearise_lanes::{linearise_lanes, AffineLanes, ModelLanes};
+use crate::design::schedule::{
     desired_state, linearise_period, store_law, DesignError, LawScratch, Schedule,
 };
+use crate::linalg::eigen::{largest_eigenvalue_lanes, EigenLanesWorkspace, NoConvergence};
+use crate::linalg::expm::ExpmError;
+use crate::linalg::expm_augmented::{
+    expm_augmented, expm_augmented_lanes, AugmentedExpm, LaneFailures,
+};
+use crate::model::case::CaseModel;
+use crate::num::{Isa, Lane, Lanes, LANES};
+use crate::MAX_DOF;
 
 /// Buffers for [`design_batch`]: one design per lane.
 pub struct DesignBatchWorkspace {

@@ -33,8 +33,8 @@
 //! rules, and every arithmetic operation is the scalar one per lane, so a
 //! lane's result is bit for bit the matrix's exponential computed alone.
 
-use crate::expm::{ExpmError, B13, THETA13};
-use crate::lanes::{per_isa, Isa, Lane, Lanes, LANES};
+use crate::linalg::expm::{ExpmError, B13, THETA13};
+use crate::num::{per_isa, Isa, Lane, Lanes, LANES};
 
 /// θ13 of Al-Mohy and Higham (2009) for the `d_k` bound.
 const THETA13_2009: f64 = 4.25;

@@ -16,15 +16,15 @@
 //! [`design_batch`](crate::design_batch) up to eight at once in lanes, each
 //! the bits [`design`] gives it.
 
-use crate::case::{CaseModel, ControlSettings};
-use crate::discretise::Discretiser;
-use crate::dynamics::MAX_DOF;
-use crate::eigen::{largest_eigenvalue, EigenWorkspace};
-use crate::lanes::Lane;
-use crate::linearise::{linearise, AffineModel};
-use crate::model::DynModel;
-use crate::small_linalg::{cholesky_in_place, cholesky_solve};
+use crate::design::discretise::Discretiser;
+use crate::design::linearise::{linearise, AffineModel};
+use crate::linalg::cholesky::{cholesky_in_place, cholesky_solve};
+use crate::linalg::eigen::{largest_eigenvalue, EigenWorkspace};
+use crate::model::case::{CaseModel, ControlSettings};
+use crate::model::dyn_model::DynModel;
+use crate::num::Lane;
 use crate::trajectory::Trajectory;
+use crate::MAX_DOF;
 
 /// Per-period feedback and feedforward terms of the control law.
 #[derive(Clone, Debug, PartialEq)]

@@ -2,7 +2,7 @@
 //! buffers, generic over the lane type ([`crate::Lane`]): one state, or one
 //! state per lane of a batch, with the same operations either way.
 
-use crate::lanes::Lane;
+use crate::num::Lane;
 
 /// A right-hand side `xdot = f(x)` for [`Rk4::step`]; returns the lanes
 /// (bit set, [`crate::Lane`]) where it failed, 0 when none did. A trait

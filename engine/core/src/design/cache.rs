@@ -15,11 +15,11 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 
-use crate::case::CaseModel;
-use crate::design_batch::{design_batch, DesignBatchWorkspace};
-use crate::lanes::LANES;
-use crate::model::Actuation;
-use crate::schedule::{design, DesignError, DesignWorkspace, Schedule};
+use crate::design::batch::{design_batch, DesignBatchWorkspace};
+use crate::design::schedule::{design, DesignError, DesignWorkspace, Schedule};
+use crate::model::case::CaseModel;
+use crate::model::dyn_model::Actuation;
+use crate::num::LANES;
 
 /// The exact inputs of a design, as bits.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]

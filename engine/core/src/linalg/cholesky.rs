@@ -6,7 +6,7 @@
 //! and those of the linearisation, live here, for one case (`f64`) or one
 //! per lane.
 
-use crate::lanes::Lane;
+use crate::num::Lane;
 
 /// A matrix that should be symmetric positive definite is not: the first
 /// non-positive (or non-finite) pivot of its factorisation.
