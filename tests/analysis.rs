@@ -59,6 +59,7 @@ fn row(
         ]),
         outcome: o,
         wall_time_us: 1,
+        undersampled: false,
     }
 }
 

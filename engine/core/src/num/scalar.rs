@@ -284,9 +284,11 @@ impl<const K: usize, B: Real> Real for Jet<K, B> {
 }
 
 /// Multiplication by a per-lane model parameter.
-impl<const K: usize, const W: usize> Scale<crate::Lanes<W>> for Jet<K, crate::Lanes<W>> {
+impl<const K: usize, const W: usize> Scale<super::lanes::Lanes<W>>
+    for Jet<K, super::lanes::Lanes<W>>
+{
     #[inline(always)]
-    fn scale_by(self, k: crate::Lanes<W>) -> Self {
+    fn scale_by(self, k: super::lanes::Lanes<W>) -> Self {
         Jet::map(self.re * k, |i| self.eps[i] * k)
     }
 }

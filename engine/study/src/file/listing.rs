@@ -9,8 +9,8 @@ use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
 
 use super::{CaseError, Study};
-use crate::output::{write_table, TableFormat, WriteError};
 use crate::params::Value;
+use crate::results::output::{write_table, TableFormat, WriteError};
 
 /// Why a listing could not be written.
 #[derive(Debug, thiserror::Error)]

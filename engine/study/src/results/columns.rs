@@ -13,8 +13,8 @@ use arrow::record_batch::RecordBatch;
 
 use armsweep_core::CaseOutcome;
 
-use crate::output::WriteError;
 use crate::params::{Kind, Value, PARAMS};
+use crate::results::output::WriteError;
 
 /// Bumped whenever a column is added, removed or changes meaning.
 pub const SCHEMA_VERSION: u32 = 4;
@@ -35,6 +35,9 @@ pub struct ResultRow {
     pub values: Option<Vec<(&'static str, Value)>>,
     pub outcome: CaseOutcome,
     pub wall_time_us: u64,
+    /// Whether the trajectory's frequency is above pi/T (not a column: the
+    /// run counts these cases for its summary).
+    pub undersampled: bool,
 }
 
 /// Column layout for studies of up to `joints` joints.

@@ -1,8 +1,11 @@
 //! Study results: one row per case in zstd Parquet parts (see
-//! `schemas/results.md` for every column), plus `_manifest.json`.
+//! `schemas/results.md` for every column), plus `_manifest.json`, and
+//! the writers every output goes through (`output`: atomic writes, CSV and
+//! Parquet tables). Imports `params`.
 
 mod columns;
 mod manifest;
+pub(crate) mod output;
 pub mod part;
 
 pub use columns::{ResultRow, Results, SCHEMA_VERSION};

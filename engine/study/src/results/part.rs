@@ -18,7 +18,7 @@ use parquet::file::properties::{EnabledStatistics, WriterProperties};
 use parquet::file::reader::FileReader;
 use parquet::file::serialized_reader::SerializedFileReader;
 
-use crate::output::{write_atomically, WriteError};
+use crate::results::output::{write_atomically, WriteError};
 
 /// What a part says it is.
 #[derive(Clone, Debug, PartialEq, Eq)]

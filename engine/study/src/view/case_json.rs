@@ -7,7 +7,7 @@ use serde_json::{json, Map, Value as Json};
 use armsweep_core::CaseOutcome;
 
 use crate::params::Resolved;
-use crate::trace::Trace;
+use crate::view::trace::Trace;
 
 /// A finite number, or null (NaN figures of a case that is not ok).
 fn num(x: f64) -> Json {

@@ -11,9 +11,9 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::folder::{self, read_checked_manifests, Entry};
 use crate::results::part::{add_status_counts, check_identity, read_footer, verify_data};
 use crate::results::{Manifest, Shard, STUDY_COPY_FILE};
+use crate::run::folder::{self, read_checked_manifests, Entry};
 
 /// One shard's progress (the whole study for a single-machine run).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -168,7 +168,7 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
     let chunks = total.div_ceil(chunk);
     let filtered = std::fs::read_to_string(dir.join(STUDY_COPY_FILE))
         .ok()
-        .and_then(|t| crate::parse(&dir.join(STUDY_COPY_FILE), &t).ok())
+        .and_then(|t| crate::file::parse(&dir.join(STUDY_COPY_FILE), &t).ok())
         .is_none_or(|s| !s.filters.is_empty());
     let count = first.shard.count;
     if let Some(m) = manifests.iter().find(|m| m.shard.count != count) {

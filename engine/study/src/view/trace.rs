@@ -1,5 +1,5 @@
 //! The time series of one case (`armsweep simulate --trace FILE`), kept in
-//! memory and written as one table (CSV or Parquet) by [`crate::write_table`].
+//! memory and written as one table (CSV or Parquet) by [`crate::results::output::write_table`].
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -11,7 +11,7 @@ use arrow::record_batch::RecordBatch;
 
 use armsweep_core::TraceSink;
 
-use crate::output::{write_table, TableFormat, WriteError};
+use crate::results::output::{write_table, TableFormat, WriteError};
 
 /// Columns: `t` [s], then per joint `q_jN`, `qd_jN` (actual), `q_d_jN`,
 /// `qd_d_jN` (desired) [rad, rad/s], `u_jN` (applied command, V or N m);
@@ -229,7 +229,7 @@ impl TraceFile {
             path: path.to_path_buf(),
         })?;
         let trace = Trace::new(n, planar);
-        let tmp = crate::output::temporary_sibling_keeping_extension(path);
+        let tmp = crate::results::output::temporary_sibling_keeping_extension(path);
         let file = std::fs::File::create(&tmp).map_err(|e| WriteError::io(path, e))?;
         let out = match format {
             TableFormat::Parquet => {
@@ -287,7 +287,7 @@ impl TraceFile {
                 .write(&batch)
                 .map_err(|source| WriteError::Parquet { path, source }),
             Some(TraceOut::Csv(w)) => w
-                .write(&crate::output::plain_decimals(&batch))
+                .write(&crate::results::output::plain_decimals(&batch))
                 .map_err(|source| WriteError::Arrow { path, source }),
             None => Ok(()),
         };
@@ -321,7 +321,7 @@ impl TraceFile {
             let _ = std::fs::remove_file(&self.tmp);
             return Err(e);
         }
-        crate::output::persist(&self.tmp, &self.path)?;
+        crate::results::output::persist(&self.tmp, &self.path)?;
         Ok(self.rows)
     }
 }

@@ -92,7 +92,7 @@ pub fn list(dir: &Path) -> std::io::Result<Vec<(String, Entry)>> {
 pub const MAX_CHUNKS: u64 = 16_000_000;
 
 /// Reads and checks every manifest in `dir`: each must parse, describe a
-/// layout armsweep writes (`chunk_size` as [`crate::chunk_size`] gives it
+/// layout armsweep writes (`chunk_size` as [`crate::run::chunk_size`] gives it
 /// for `total_cases`, a valid shard), and agree with the others.
 pub fn read_checked_manifests(dir: &Path) -> Result<Vec<Manifest>, (PathBuf, String)> {
     let mut out: Vec<Manifest> = Vec::new();
@@ -106,7 +106,7 @@ pub fn read_checked_manifests(dir: &Path) -> Result<Vec<Manifest>, (PathBuf, Str
         let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
         let m: Manifest = serde_json::from_str(&text)
             .map_err(|e| bad(format!("not an armsweep manifest ({e})")))?;
-        let rule = crate::chunk_size(m.total_cases);
+        let rule = crate::run::chunk_size(m.total_cases);
         if m.total_cases == 0 || m.chunk_size != rule {
             return Err(bad(format!(
                 "chunk_size {} for {} cases is not the layout armsweep writes ({rule}): the manifest was edited",
