@@ -27,9 +27,43 @@ fn checked_in_schemas_are_current() {
         on_disk == bands,
         "schemas/bands.md is stale: run `cargo run --release -- schema --bands > schemas/bands.md`"
     );
+    let params = armsweep_study::schema::parameters_markdown();
+    let on_disk = std::fs::read_to_string(root().join("schemas/parameters.md")).unwrap();
+    assert!(
+        on_disk == params,
+        "schemas/parameters.md is stale: run `cargo run --release -- schema --params > schemas/parameters.md`"
+    );
     // `armsweep schema` prints the same.
     let o = armsweep(&["schema"]);
     assert_eq!(String::from_utf8_lossy(&o.stdout), json);
+    let o = armsweep(&["schema", "--params"]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout), params);
+}
+
+#[test]
+fn the_parameter_table_lists_every_parameter_with_what_it_allows() {
+    let md = armsweep_study::schema::parameters_markdown();
+    for p in armsweep_study::params::PARAMS {
+        let row = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{}` |", p.name)))
+            .unwrap_or_else(|| panic!("{} missing", p.name));
+        // A choice lists its names, not a numeric range.
+        if let armsweep_study::params::Kind::Choice(names) = p.kind {
+            assert!(!row.contains("finite number"), "{row}");
+            for n in names {
+                assert!(row.contains(n), "{row}");
+            }
+        }
+    }
+    for name in [
+        "trajectory.kind",
+        "trajectory.tip_radius",
+        "integration.max_steps",
+        "trajectory.elbow",
+    ] {
+        assert!(md.contains(&format!("| `{name}` |")), "{name}");
+    }
 }
 
 #[test]

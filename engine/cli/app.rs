@@ -268,8 +268,9 @@ pub enum Command {
     /// Point your editor at it for completion and checking of study files, e.g. a first
     /// line `#:schema ./schemas/study.schema.json` (Even Better TOML / taplo). The
     /// checked-in copies under schemas/ are regenerated with
-    /// `armsweep schema > schemas/study.schema.json` and
-    /// `armsweep schema --results > schemas/results.md`.
+    /// `armsweep schema > schemas/study.schema.json`,
+    /// `armsweep schema --results > schemas/results.md` and
+    /// `armsweep schema --params > schemas/parameters.md`.
     Schema {
         /// Print the markdown description of the results columns instead.
         #[arg(long)]
@@ -277,6 +278,9 @@ pub enum Command {
         /// Print the markdown description of `match --out`'s band columns instead.
         #[arg(long, conflicts_with = "results")]
         bands: bool,
+        /// Print the markdown table of every parameter instead (schemas/parameters.md).
+        #[arg(long, conflicts_with_all = ["results", "bands"])]
+        params: bool,
     },
     /// Figures (SVG, PNG) and markdown tables from a results folder.
     ///
@@ -394,8 +398,14 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             dynamics::run(&set.settings()?, &q, qd.as_deref(), json)
         }
         Command::Params { json } => params::run(json),
-        Command::Schema { results, bands } => {
-            if results {
+        Command::Schema {
+            results,
+            bands,
+            params,
+        } => {
+            if params {
+                print!("{}", armsweep_study::schema::parameters_markdown());
+            } else if results {
                 print!("{}", armsweep_study::schema::results_markdown());
             } else if bands {
                 print!("{}", armsweep_report::frontier::bands_markdown());

@@ -9,7 +9,7 @@ pub fn run(as_json: bool) -> Result<(), CliError> {
     if as_json {
         let rows: Vec<_> = PARAMS
             .iter()
-            .map(|p| json!({ "name": p.name, "type": p.kind_text(), "unit": p.unit, "default": p.default_text(), "allowed": p.range.describe(), "meaning": p.doc }))
+            .map(|p| json!({ "name": p.name, "type": p.kind_text(), "unit": p.unit, "default": p.default_text(), "allowed": p.allowed_text(), "meaning": p.doc }))
             .collect();
         println!("{}", serde_json::to_string_pretty(&rows).unwrap());
         return Ok(());

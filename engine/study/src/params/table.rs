@@ -135,6 +135,15 @@ impl ParamSpec {
             Kind::Choice(c) => c.join(" | "),
         }
     }
+
+    /// The values it allows: the range of a number, the names of a choice.
+    pub fn allowed_text(&self) -> String {
+        match self.kind {
+            Kind::Float | Kind::PerJoint | Kind::Int => self.range.describe(),
+            Kind::Bool => "true or false".into(),
+            Kind::Choice(c) => format!("one of {}", c.join(", ")),
+        }
+    }
 }
 
 const fn p(
