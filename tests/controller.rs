@@ -50,36 +50,50 @@ fn dual_number_jacobians_match_finite_differences() {
                 "{sets:?}: nominal acc"
             );
         }
+        // The fourth-order central difference (-f(+2h) + 8 f(+h) - 8 f(-h)
+        // + f(-2h)) / 12h at h = 1e-3 (1 + |x|): truncation ~h^4 |f^(5)| / 30,
+        // about 1e-13 here, and rounding ~eps |f| / h, about 1e-13 |f|. The
+        // dual numbers are exact to rounding, so they agree to the
+        // difference's own error: 1e-9 relative to the derivative and the
+        // function's scale leaves orders of margin (the worst seen is printed).
+        let mut worst: f64 = 0.0;
+        let mut check = |what: String, exact: f64, fd: f64, scale: f64| {
+            let err = (exact - fd).abs() / (1.0 + fd.abs() + scale);
+            worst = worst.max(err);
+            assert!(err < 1e-9, "{sets:?} {what}: {exact} vs {fd} ({err:.1e})");
+        };
+        let scale = f0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let stencil = |g: &dyn Fn(f64) -> Vec<f64>, h: f64| -> Vec<f64> {
+            let (p2, p1, m1, m2) = (g(2.0 * h), g(h), g(-h), g(-2.0 * h));
+            (0..2 * n)
+                .map(|i| (-p2[i] + 8.0 * p1[i] - 8.0 * m1[i] + m2[i]) / (12.0 * h))
+                .collect()
+        };
         for k in 0..2 * n {
-            let h = 1e-6 * (1.0 + x0[k].abs());
-            let (mut xp, mut xm) = (x0.clone(), x0.clone());
-            xp[k] += h;
-            xm[k] -= h;
-            let (fp, fm) = (f(&xp, &lin.u0), f(&xm, &lin.u0));
+            let h = 1e-3 * (1.0 + x0[k].abs());
+            let along = |d: f64| {
+                let mut x = x0.clone();
+                x[k] += d;
+                f(&x, &lin.u0)
+            };
+            let fd = stencil(&along, h);
             for i in 0..2 * n {
-                let fd = (fp[i] - fm[i]) / (2.0 * h);
-                let a = lin.a[i * 2 * n + k];
-                assert!(
-                    (a - fd).abs() < 1e-5 * (1.0 + fd.abs()),
-                    "{sets:?} A[{i},{k}] {a} vs {fd}"
-                );
+                check(format!("A[{i},{k}]"), lin.a[i * 2 * n + k], fd[i], scale);
             }
         }
         for k in 0..n {
-            let h = 1e-6 * (1.0 + lin.u0[k].abs());
-            let (mut up, mut um) = (lin.u0.clone(), lin.u0.clone());
-            up[k] += h;
-            um[k] -= h;
-            let (fp, fm) = (f(&x0, &up), f(&x0, &um));
+            let h = 1e-3 * (1.0 + lin.u0[k].abs());
+            let along = |d: f64| {
+                let mut u = lin.u0.clone();
+                u[k] += d;
+                f(&x0, &u)
+            };
+            let fd = stencil(&along, h);
             for i in 0..2 * n {
-                let fd = (fp[i] - fm[i]) / (2.0 * h);
-                let b = lin.b[i * n + k];
-                assert!(
-                    (b - fd).abs() < 1e-6 * (1.0 + fd.abs()),
-                    "{sets:?} B[{i},{k}] {b} vs {fd}"
-                );
+                check(format!("B[{i},{k}]"), lin.b[i * n + k], fd[i], scale);
             }
         }
+        eprintln!("{sets:?}: worst Jacobian difference {worst:.1e}");
     }
 }
 
@@ -400,5 +414,21 @@ fn puma560_default_case_runs() {
         "trajectory.velocity_amplitude=1",
     ]);
     assert_eq!(o.status, Status::Ok, "{}", o.message);
-    assert!(o.msqerr1.is_finite() && o.msqerr1 < 1e-2);
+    // The 6-joint arm follows its path: errors rise with the model's
+    // payload error from an exact model's, and the mean squared error stays
+    // a small fraction of the path's own mean square ((A_v / w)^2 / 2 =
+    // 0.125 rad^2 per joint at A_v = 1 rad/s, w = 2 rad/s).
+    let at = |e: &str| {
+        let o = run(&[
+            "robot=puma560",
+            &format!("payload_error={e}"),
+            "trajectory.velocity_amplitude=1",
+        ]);
+        assert_eq!(o.status, Status::Ok, "{}", o.message);
+        o.msqerr1
+    };
+    let (exact, ten, twenty) = (at("0"), o.msqerr1, at("0.2"));
+    eprintln!("puma560 msqerr1: exact {exact:e}, 10 % {ten:e}, 20 % {twenty:e}");
+    assert!(exact < ten && ten < twenty, "{exact} {ten} {twenty}");
+    assert!(ten < 1e-3 * 0.125, "{ten}");
 }

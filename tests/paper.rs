@@ -49,28 +49,70 @@ fn committed_table1_is_current() {
         fresh, committed,
         "results/paper/table1/table1.md is stale: rerun the commands in docs/paper.md"
     );
-    // The paper's trends (docs/model.md section 11), on the fresh numbers.
+    // The paper's Table 1 as printed (real actuators, T = T2), in the rows'
+    // order: payload error 5, 10, 20 %, each at T = 0.05 and 0.025 s.
+    const PAPER_MSQERR1: [f64; 6] = [1.2e-5, 1.0e-6, 3.1e-5, 4.0e-6, 8.8e-5, 1.9e-5];
+    const PAPER_MSQERR2: [f64; 6] = [4.47e-4, 1.18e-4, 8.68e-4, 1.5e-4, 1.926e-3, 3.82e-4];
+    // Columns after payload error and period: MSQERR1 paper, DC, ideal,
+    // MSQERR2 paper, DC, ideal.
     let rows: Vec<Vec<f64>> = fresh
         .lines()
         .filter(|l| l.starts_with("| 0."))
         .map(|l| {
             l.split('|')
                 .skip(3)
-                .take(3)
+                .take(6)
                 .map(|c| c.trim().parse::<f64>().unwrap())
                 .collect()
         })
         .collect();
-    // rows: (0.05, .05), (0.05, .025), (0.1, .05), (0.1, .025), (0.2, .05), (0.2, .025); cols: paper, DC, ideal.
     assert_eq!(rows.len(), 6, "{fresh}");
+    for (k, r) in rows.iter().enumerate() {
+        // The study file transcribes the paper's values exactly.
+        assert!(
+            (r[0] - PAPER_MSQERR1[k]).abs() <= 1e-9 * PAPER_MSQERR1[k],
+            "row {k}: {}",
+            r[0]
+        );
+        assert!(
+            (r[3] - PAPER_MSQERR2[k]).abs() <= 1e-9 * PAPER_MSQERR2[k],
+            "row {k}: {}",
+            r[3]
+        );
+        // Magnitudes: the paper gives neither its links' nor its motors'
+        // parameters, so planar2r's are chosen ones (docs/model.md section
+        // 10) and only the order of magnitude can be reproduced. MSQERR1 is
+        // at 0.67-0.96 of the paper's in every real-actuator cell, so it is
+        // held within a factor of 1.5; MSQERR2 (the velocity error, more
+        // sensitive to the unknown motor constants) at 0.49-1.73, so within
+        // 2.5. A change that moved a cell past that changes the model, and
+        // must be explained in docs/paper.md.
+        for (ours, paper, factor, what) in [
+            (r[1], PAPER_MSQERR1[k], 1.5, "MSQERR1"),
+            (r[4], PAPER_MSQERR2[k], 2.5, "MSQERR2"),
+        ] {
+            assert!(
+                ours / paper > 1.0 / factor && ours / paper < factor,
+                "row {k}: {what} {ours} against the paper's {paper}"
+            );
+        }
+    }
+    // The trends, which the chosen parameters must not change (docs/model.md
+    // section 11), exactly: halving T cuts MSQERR1 at least twofold (the
+    // paper's cut 4.6-12x), real actuators track better than ideal ones in
+    // both figures, and errors rise with the payload error.
     for pair in rows.chunks(2) {
         assert!(
             pair[0][1] / pair[1][1] >= 2.0,
             "halving T cuts MSQERR1 at least twofold"
         );
+        assert!(pair[0][0] / pair[1][0] >= 2.0, "and the paper's too");
     }
     for r in &rows {
-        assert!(r[1] < r[2], "real actuators track better than ideal ones");
+        assert!(
+            r[1] < r[2] && r[4] < r[5],
+            "real actuators track better than ideal ones"
+        );
     }
     for t in 0..2 {
         assert!(
@@ -78,11 +120,6 @@ fn committed_table1_is_current() {
             "errors rise with payload error"
         );
     }
-    let (ours, paper) = (rows[2][1], rows[2][0]);
-    assert!(
-        ours / paper > 0.1 && ours / paper < 10.0,
-        "10 %, T = 0.05: {ours} vs the paper's {paper}"
-    );
 }
 
 #[test]
@@ -243,10 +280,11 @@ fn committed_paper_and_rrr_reports_are_current() {
     let studies = ["table1", "fig3", "fig4", "delay", "prediction"]
         .map(|s| format!("paper/{s}"))
         .into_iter()
-        .chain(["rrr/tip".to_string(), "rrr/joint".to_string()]);
+        .chain(["rrr/tip", "rrr/joint", "examples/quickstart"].map(String::from));
     for s in studies {
         let d = tmp(&format!("report-{}", s.replace('/', "-")));
         run(&format!("studies/{s}.toml"), &d.join("res"));
+        // (The quickstart's report is the README's figure.)
         let o = armsweep(&[
             "report",
             d.join("res").to_str().unwrap(),

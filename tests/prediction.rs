@@ -82,18 +82,64 @@ fn amplification_agrees_with_an_independent_eigen_solver_to_1_percent() {
     }
 }
 
+/// The fastest mode of A_k (largest modulus) by faer's general eigenvalue
+/// solver, with A_k re-linearised here.
+fn fastest_mode_by_faer(c: &CaseModel, k: usize) -> faer::c64 {
+    let n = c.dof();
+    let (mut x, mut acc) = (vec![0.0; 2 * n], vec![0.0; n]);
+    let mut lin = AffineModel::zeros(n);
+    desired_state(
+        &c.controller,
+        &c.trajectory,
+        k as f64 * c.control.period,
+        &mut x,
+        &mut acc,
+    );
+    linearise(&c.controller, &x, &acc, &mut lin).unwrap();
+    let a = Mat::from_fn(2 * n, 2 * n, |i, j| lin.a[i * 2 * n + j]);
+    a.eigenvalues()
+        .unwrap()
+        .into_iter()
+        .max_by(|p, q| p.norm().total_cmp(&q.norm()))
+        .unwrap()
+}
+
 #[test]
 fn amplification_tells_the_predictor_apart() {
-    // The figures: about 12 at the worst period of the paper's case,
-    // about 170 for light rotors; four RK4 steps per period resolve the mode.
-    let (default, _) = amplification(&[]);
-    assert!((12.0..13.0).contains(&default), "{default}");
-    let (light, _) = amplification(&["motor.bandwidth=1000"]);
-    assert!((160.0..180.0).contains(&light), "{light}");
-    let (fine, _) = amplification(&["control.prediction_step=0.0125"]);
-    assert!(fine < 1.0, "{fine}");
-    // At t = 0.3 s (period 6) of examples/poles.rs's case the fastest mode,
-    // -63.8 1/s, grows by 1.80 in one RK4 step of T = 0.05 s.
+    // Every figure against its definition, computed here with faer's
+    // eigenvalues and R(z) written out: the paper's case amplifies (the
+    // worst period's fastest mode grows under RK4 at T2 = T), light rotors
+    // amplify far more (a faster mode), and four RK4 steps per period
+    // resolve the mode (no amplification). The core's power iteration and
+    // faer's QR agree to ~1e-12 on these 4×4 matrices; 1e-9 leaves room for
+    // the accumulated rounding of |R|^(T/T2) and nothing more.
+    let (default, default_ref) = amplification(&[]);
+    let (light, light_ref) = amplification(&["motor.bandwidth=1000"]);
+    let (fine, fine_ref) = amplification(&["control.prediction_step=0.0125"]);
+    for (what, ours, reference) in [
+        ("default", default, default_ref),
+        ("light rotors", light, light_ref),
+        ("T2 = T/4", fine, fine_ref),
+    ] {
+        assert!(
+            (ours - reference).abs() <= 1e-9 * reference,
+            "{what}: {ours} vs {reference} from faer"
+        );
+    }
+    assert!(
+        default_ref > 1.0,
+        "the paper's case amplifies: {default_ref}"
+    );
+    assert!(
+        light_ref > 10.0 * default_ref,
+        "{light_ref} vs {default_ref}"
+    );
+    assert!(
+        fine_ref < 1.0,
+        "four steps per period resolve the mode: {fine_ref}"
+    );
+    // examples/poles.rs's case at t = 0.3 s (period 6): the schedule's
+    // fastest mode is faer's, and `rk4_growth` is |R(λT)| written out.
     let c = case(&[
         "payload_error=0.1",
         "motor.gear_ratio=30",
@@ -104,9 +150,24 @@ fn amplification_tells_the_predictor_apart() {
         .get_or_design(&c, &mut dws)
         .unwrap();
     let (re, im) = schedule.fastest_mode(6);
-    assert!((re + 63.8).abs() < 0.05 && im == 0.0, "{re} {im}");
-    let first = armsweep_core::rk4_growth(re * c.control.period, im * c.control.period);
-    assert!((first - 1.80).abs() < 0.005, "{first}");
+    let reference = fastest_mode_by_faer(&c, 6);
+    assert!(
+        (re - reference.re).abs() <= 1e-9 * reference.norm()
+            && (im.abs() - reference.im.abs()).abs() <= 1e-9 * reference.norm(),
+        "({re}, {im}) vs faer's {reference:?}"
+    );
+    assert!(re < 0.0 && im == 0.0, "a real, stable mode: {re} {im}");
+    let t = c.control.period;
+    let growth = armsweep_core::rk4_growth(re * t, im * t);
+    let written_out = rk4_modulus(faer::c64::new(re * t, im * t));
+    assert!(
+        (growth - written_out).abs() <= 1e-14 * written_out,
+        "{growth} vs {written_out}"
+    );
+    assert!(
+        growth > 1.0,
+        "one RK4 step of T amplifies this mode: {growth}"
+    );
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! The README's commands, run as documented: every `$ armsweep ...` line of a
+//! The README's and the reference pages' commands, run as documented: every `$ armsweep ...` line of a
 //! ```text block must print exactly the lines under it (stdout, then
 //! stderr), and an `armsweep ...` line of a ```sh block followed by
 //! `# label: values` comments must print those values to their shown
@@ -8,14 +8,22 @@ mod common;
 
 use common::armsweep;
 
-const README: &str = include_str!("../README.md");
+/// The README and the reference pages it links to, whose examples are
+/// checked alike.
+const DOCS: &[(&str, &str)] = &[
+    ("README.md", include_str!("../README.md")),
+    ("docs/studies.md", include_str!("../docs/studies.md")),
+    ("docs/results.md", include_str!("../docs/results.md")),
+    ("docs/cluster.md", include_str!("../docs/cluster.md")),
+    ("docs/cli.md", include_str!("../docs/cli.md")),
+];
 
-/// The fenced blocks of `kind` (`text`, `sh`), as lists of lines.
+/// The fenced blocks of `kind` (`text`, `sh`) of every page, as lists of lines.
 fn blocks(kind: &str) -> Vec<Vec<&'static str>> {
     let open = format!("```{kind}");
     let mut out = Vec::new();
     let mut current: Option<Vec<&str>> = None;
-    for line in README.lines() {
+    for line in DOCS.iter().flat_map(|(_, text)| text.lines()) {
         if current.is_none() {
             if line == open {
                 current = Some(Vec::new());
@@ -114,4 +122,45 @@ fn commented_values_in_sh_blocks_are_what_the_command_prints() {
         }
     }
     assert!(checked >= 1);
+}
+
+#[test]
+fn the_readme_is_a_front_page_whose_links_all_lead_somewhere() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (_, readme) = DOCS[0];
+    let lines = readme.lines().count();
+    assert!(
+        lines <= 300,
+        "README.md has {lines} lines; the reference belongs in docs/"
+    );
+    let pages = std::fs::read_dir(root.join("docs"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().extension().is_some_and(|x| x == "md"))
+        .map(|e| (e.path(), std::fs::read_to_string(e.path()).unwrap()));
+    let mut checked = 0;
+    for (page, text) in pages.chain([(root.join("README.md"), readme.to_string())]) {
+        let dir = page.parent().unwrap();
+        // Markdown links `](target)`, relative ones only.
+        for piece in text.split("](").skip(1) {
+            let target = piece.split(')').next().unwrap().split('#').next().unwrap();
+            if target.is_empty() || target.contains("://") || target.contains(' ') {
+                continue;
+            }
+            assert!(
+                dir.join(target).exists(),
+                "{}: link to {target}, which does not exist",
+                page.display()
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 20, "links found: {checked}");
+    // Every reference page is linked from the README.
+    for (name, _) in &DOCS[1..] {
+        assert!(
+            readme.contains(&format!("]({name})")),
+            "README links no {name}"
+        );
+    }
 }

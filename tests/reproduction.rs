@@ -1,7 +1,15 @@
-//! The reference figures (from an independent implementation with exact
-//! derivatives, which agrees with armsweep to 2e-9), checked to a relative
-//! 1e-6, with the defaults of docs/model.md (planar2r, T = T2 =
-//! 0.05 s, T1 = 1 ms, t_f = pi, delay 1 with prediction).
+//! Two reference figures pinned to a relative 1e-6, with the defaults of
+//! docs/model.md (planar2r, T = T2 = 0.05 s, T1 = 1 ms, t_f = pi, delay 1
+//! with prediction) and a 10 % payload error.
+//!
+//! Provenance: the values came with the project's second issue, computed
+//! outside this repository; that computation is not here to be rerun, so
+//! these are a regression pin (a change of model or numerics shows here
+//! first), not an independent check. The independent checks of the same
+//! physics are elsewhere: tests/dynamics.rs holds the dynamics to
+//! Pinocchio's values, tests/controller.rs the control law to its one-step
+//! optimum and the Jacobians to finite differences, tests/discretisation.rs
+//! the design's exponentials to the dense one and to closed forms.
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 use armsweep_core::Status;

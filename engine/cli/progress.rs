@@ -52,7 +52,13 @@ impl Progress for Shown {
             plan.threads,
             if plan.threads == 1 { "" } else { "s" },
             plan.estimate_seconds
-                .map(|s| format!(", estimated {}", human_duration(s)))
+                .map(|s| format!(
+                    ", estimated {}{}",
+                    human_duration(s),
+                    plan.estimate_uncertainty
+                        .map(|u| format!(" ± {:.0} %", (100.0 * u).max(25.0)))
+                        .unwrap_or_default()
+                ))
                 .unwrap_or_default()
         );
         if std::io::stderr().is_terminal() {

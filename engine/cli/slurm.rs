@@ -6,8 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::CliError;
-use armsweep_core::ScheduleCache;
-use armsweep_study::{load, run_one, Workspaces};
+use armsweep_study::load;
 
 #[derive(clap::Args, Debug)]
 pub struct SlurmArgs {
@@ -257,15 +256,8 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
     script_path("the study file", &file)?;
     script_path("--out", &out)?;
 
-    // Expected time per task, from a few cases timed now.
-    let probe = total.min(8);
-    let cache = ScheduleCache::default();
-    let mut ws = Workspaces::default();
-    let t0 = std::time::Instant::now();
-    for id in 0..probe {
-        run_one(&study, id, &mut ws, &cache);
-    }
-    let per_case = t0.elapsed().as_secs_f64() / probe.max(1) as f64;
+    // Expected time per task, from cases drawn across the study timed now.
+    let (per_case, uncertainty) = armsweep_study::case_time(&study);
     let per_task = per_case * total as f64 / (a.tasks as f64 * a.cpus_per_task as f64);
 
     let array = match a.max_running {
@@ -339,12 +331,13 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
         armsweep_study::write_text(p, text).map_err(|e| CliError::Runtime(e.to_string()))?;
     }
     println!(
-        "study `{}`: {total} cases in {} tasks of {} CPU{}; expected {} per task ({:.2e} s per case, measured on this machine)",
+        "study `{}`: {total} cases in {} tasks of {} CPU{}; expected {} per task ± {:.0} % ({:.2e} s per case, measured on this machine across the study)",
         study.name,
         a.tasks,
         a.cpus_per_task,
         if a.cpus_per_task == 1 { "" } else { "s" },
         crate::progress::human_duration(per_task),
+        (100.0 * uncertainty).max(25.0),
         per_case
     );
     if let Some(limit) = time_limit {

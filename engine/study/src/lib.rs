@@ -49,8 +49,8 @@ pub use results::{
 };
 pub use run::status::{folder_status, folders_status, FolderStatus, ShardStatus, StatusError};
 pub use run::{
-    chunk_size, read_manifests, remove_own_temporaries, run, Progress, RunError, RunOptions,
-    RunPlan, RunSummary, Silent, StatusCounts,
+    case_time, chunk_size, read_manifests, remove_own_temporaries, run, Progress, RunError,
+    RunOptions, RunPlan, RunSummary, Silent, StatusCounts,
 };
 pub use view::case_json::{case_json, trace_json};
 pub use view::trace::{Trace, TraceFile, TRACE_CHUNK_ROWS};

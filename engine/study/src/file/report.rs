@@ -1,6 +1,6 @@
 //! The `[report]` table of a study file: the figures and the comparison
-//! table `armsweep report` draws for the study (see the README's
-//! "Reports a study declares").
+//! table `armsweep report` draws for the study (docs/results.md, "Reports a
+//! study declares").
 //!
 //! ```toml
 //! [[report.figure]]

@@ -15,7 +15,7 @@ mod options;
 mod prepare;
 pub(crate) mod status;
 
-use crate::exec::{run_block, run_one, Workspaces, BLOCK_CASES};
+use crate::exec::{run_block, Workspaces, BLOCK_CASES};
 pub use error::RunError;
 pub use options::{Progress, RunOptions, RunPlan, RunSummary, Silent, StatusCounts};
 use prepare::{prepare, write_manifest};
@@ -93,18 +93,11 @@ pub fn run(
             threads: opts.threads,
             source,
         })?;
-    let estimate_seconds = opts.calibrate.then(|| {
-        // A few cases timed (results discarded; they run again in order).
-        let probe = pending.first().map(|k| k * chunk).unwrap_or(0);
-        let n = pending_cases.min(8);
-        let t0 = Instant::now();
-        let mut ws = Workspaces::default();
-        for id in probe..(probe + n).min(total) {
-            run_one(study, id, &mut ws, &cache);
-        }
-        let per_case = t0.elapsed().as_secs_f64() / n.max(1) as f64;
-        per_case * pending_cases as f64 / opts.threads as f64
-    });
+    let calibration = opts
+        .calibrate
+        .then(|| calibrate(study, &pending, chunk, total, &cache));
+    let estimate_seconds =
+        calibration.map(|(per_case, _)| per_case * pending_cases as f64 / opts.threads as f64);
     progress.start(&RunPlan {
         study_name: study.name.clone(),
         total,
@@ -112,6 +105,7 @@ pub fn run(
         parts_done: done.len() as u64,
         threads: opts.threads,
         estimate_seconds,
+        estimate_uncertainty: calibration.map(|(_, relative)| relative),
     });
 
     let results = Results::new(study.joint_count());
@@ -264,4 +258,60 @@ fn count_rows(dir: &Path, parts: &[String]) -> Result<u64, RunError> {
         rows += reader.metadata().file_metadata().num_rows() as u64;
     }
     Ok(rows)
+}
+
+/// Windows of consecutive cases timed for the estimate, and their length
+/// (one batch of lanes, so that batching counts as in the run).
+const CALIBRATION_WINDOWS: u64 = 6;
+const WINDOW_CASES: u64 = 8;
+
+/// The mean time of one case [s] and its relative standard error, from up
+/// to 6 windows of 8 consecutive cases drawn evenly across the pending
+/// chunks (a study's first cases are its first grid values, often much
+/// cheaper or dearer than the rest), each run as the run runs a block
+/// (batched in lanes where the cases share a shape) and timed. The results
+/// are discarded and the cases run again in order (their designs stay in
+/// `cache`).
+fn calibrate(
+    study: &Study,
+    pending: &[u64],
+    chunk: u64,
+    total: u64,
+    cache: &ScheduleCache,
+) -> (f64, f64) {
+    let mut ws = Workspaces::default();
+    let windows = CALIBRATION_WINDOWS.min(pending.len() as u64).max(1);
+    let mut times = Vec::with_capacity(windows as usize);
+    for s in 0..windows {
+        let Some(&k) = pending.get((s * pending.len() as u64 / windows) as usize) else {
+            break;
+        };
+        let first = k * chunk;
+        let len = (total - first).min(chunk);
+        let width = WINDOW_CASES.min(len);
+        let start = first + (s * 7919 + 13) % (len - width + 1);
+        let t0 = Instant::now();
+        run_block(study, start..start + width, &mut ws, cache);
+        times.push(t0.elapsed().as_secs_f64() / width as f64);
+    }
+    let count = times.len().max(1) as f64;
+    let mean = times.iter().sum::<f64>() / count;
+    let var = times.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (count - 1.0).max(1.0);
+    let relative = if mean > 0.0 {
+        var.sqrt() / count.sqrt() / mean
+    } else {
+        0.0
+    };
+    (mean, relative)
+}
+
+/// The mean time of one of `study`'s cases on this machine [s] and its
+/// relative standard error, from cases drawn evenly across the whole study
+/// (as [`run`] estimates before it starts; `armsweep slurm` sizes its tasks
+/// with it).
+pub fn case_time(study: &Study) -> (f64, f64) {
+    let total = study.total().expect("a loaded study has a size");
+    let chunk = chunk_size(total);
+    let chunks: Vec<u64> = (0..total.div_ceil(chunk)).collect();
+    calibrate(study, &chunks, chunk, total, &ScheduleCache::default())
 }

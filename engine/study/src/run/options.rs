@@ -38,6 +38,12 @@ pub struct RunPlan {
     pub threads: usize,
     /// Expected wall time of the pending cases [s], from the calibration.
     pub estimate_seconds: Option<f64>,
+    /// The estimate's relative standard error (0.3 = ±30 %), from the spread
+    /// of the calibration's case times. It leaves out how the threads share
+    /// the processor, and the calibration designs each sampled case's
+    /// controller, which a sweep shares among many cases, so the estimate
+    /// tends to be high (the CLI shows at least ±25 %).
+    pub estimate_uncertainty: Option<f64>,
 }
 
 /// Cases finished so far, by status.
