@@ -2,21 +2,14 @@
 //! changes a whole case (issue 2).
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod common;
+use common::resolved;
+
 use armsweep_core::CaseModel;
 use armsweep_core::Discretiser;
 use armsweep_core::{design, desired_state, weights, DesignWorkspace, Schedule};
 use armsweep_core::{linearise, linearise_each_direction, AffineModel};
 use armsweep_core::{CaseOutcome, Status};
-use armsweep_study::params::{parse_assignment, resolve, Resolved, Settings};
-
-fn resolved(sets: &[&str]) -> Resolved {
-    let mut settings = Settings::new();
-    for s in sets {
-        let (spec, v) = parse_assignment(s).unwrap();
-        settings.insert(spec.name, v);
-    }
-    resolve(&settings).unwrap_or_else(|e| panic!("{sets:?}: {e}"))
-}
 
 fn run(sets: &[&str]) -> CaseOutcome {
     armsweep_core::run_case(&resolved(sets).case, None)
@@ -188,7 +181,7 @@ fn check_optimality(case: &CaseModel) {
 
 #[test]
 fn control_law_is_the_one_step_optimum() {
-    check_optimality(&resolved(&[]).case);
+    check_optimality(&resolved::<&str>(&[]).case);
     check_optimality(&resolved(&["actuator=ideal", "robot=planar3r"]).case);
     check_optimality(&resolved(&["control.q2=0.001", "control.q1_velocity=3"]).case);
 }
@@ -275,7 +268,7 @@ fn bandwidth_sets_the_rotor_inertia_and_is_reported() {
 
 #[test]
 fn loaded_bandwidth_follows_its_definition() {
-    let r = resolved(&[]);
+    let r = resolved::<&str>(&[]);
     let o = armsweep_core::run_case(&r.case, None);
     let mut mm = vec![0.0; 4];
     armsweep_core::dynamics::crba(r.case.controller.chain(), &[0.0, 0.0], &mut mm);
@@ -319,7 +312,7 @@ fn duration_sets_the_number_of_periods_and_samples() {
     let r = resolved(&["duration=1.0", "control.period=0.025"]);
     assert_eq!(r.case.periods, 40);
     assert_eq!(r.case.steps_per_period, 25);
-    let r = resolved(&[]);
+    let r = resolved::<&str>(&[]);
     assert_eq!(r.case.periods, 63, "round(pi / 0.05)");
 }
 

@@ -4,22 +4,15 @@
 //! the linearisations the designs actually exponentiate, and on matrices
 //! chosen to exercise each branch of the scaling choice.
 
+mod common;
+use common::case;
+
 use armsweep_core::{
     desired_state, expm, expm_augmented, linearise, AffineModel, AugmentedExpm, CaseModel,
     Discretiser, ExpmError, ExpmWorkspace, Isa,
 };
 use armsweep_core::{expm_augmented_lanes, Lanes, LANES};
-use armsweep_study::params::{parse_assignment, resolve, Settings};
 use faer::Mat;
-
-fn case(sets: &[&str]) -> CaseModel {
-    let mut settings = Settings::new();
-    for s in sets {
-        let (spec, v) = parse_assignment(s).unwrap();
-        settings.insert(spec.name, v);
-    }
-    resolve(&settings).unwrap().case
-}
 
 /// Top rows `[Φ, Γ, d]` by the dense exponential of `[[A, B, w], [0, 0, 0]] T`.
 fn dense(a: &[f64], b: &[f64], w: &[f64], nx: usize, nu: usize, t: f64) -> Mat<f64> {

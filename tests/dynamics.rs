@@ -1,6 +1,8 @@
 //! Physics invariants of the rigid-linkage algorithms (issue 2).
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod common;
+
 use armsweep_core::dynamics::crba;
 use armsweep_core::dynamics::{dh_chain, Chain, DhConvention, DhLink, MAX_DOF};
 use armsweep_core::dynamics::{kinetic_energy, potential_energy};
@@ -425,7 +427,6 @@ fn planar_fast_path_agrees_with_the_spatial_algorithms() {
 
 #[test]
 fn fast_forward_dynamics_match_the_general_path() {
-    use armsweep_study::params::{parse_assignment, resolve, Settings};
     // The planar kernel, and the fused spatial one (puma560: one trig pass
     // shared by RNEA and CRBA) against the general RNEA, CRBA and Cholesky.
     for sets in [
@@ -441,12 +442,7 @@ fn fast_forward_dynamics_match_the_general_path() {
             "payload_error=0.3",
         ],
     ] {
-        let mut settings = Settings::new();
-        for s in sets {
-            let (spec, v) = parse_assignment(s).unwrap();
-            settings.insert(spec.name, v);
-        }
-        let model = resolve(&settings).unwrap().case.plant;
+        let model = common::case(sets).plant;
         assert_eq!(model.is_planar(), !sets[0].contains("puma"));
         let general = model.clone().without_fast_path();
         let n = model.dof();

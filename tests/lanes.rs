@@ -3,21 +3,14 @@
 //! batch, whatever the lane width or the instruction set, in full and ragged
 //! batches, with lanes that saturate, diverge or succeed side by side.
 
+mod common;
+use common::case;
+
 use armsweep_core::{
     batchable, simulate, simulate_batch, simulate_lanes, BatchWorkspace, CaseModel, CaseOutcome,
     DesignWorkspace, Isa, Lanes, Schedule, ScheduleCache, Workspace, LANES,
 };
 use armsweep_core::{design, design_batch, DesignBatchWorkspace};
-use armsweep_study::params::{parse_assignment, resolve, Settings};
-
-fn case(sets: &[String]) -> CaseModel {
-    let mut settings = Settings::new();
-    for s in sets {
-        let (spec, v) = parse_assignment(s).unwrap();
-        settings.insert(spec.name, v);
-    }
-    resolve(&settings).unwrap().case
-}
 
 /// Every field, floats by their bits (NaN included).
 fn fingerprint(o: &CaseOutcome) -> String {
@@ -343,7 +336,7 @@ fn designs_in_lanes_are_bit_identical_to_designs_alone() {
 
 #[test]
 fn cases_that_cannot_share_a_batch_are_told_apart() {
-    let a = case(&["payload_error=0.1".into()]);
+    let a = case(&["payload_error=0.1"]);
     for other in [
         "control.period=0.025",
         "integration.step=0.0005",
@@ -357,13 +350,10 @@ fn cases_that_cannot_share_a_batch_are_told_apart() {
     }
     assert!(batchable(
         &a,
-        &case(&["payload_error=0.3".into(), "motor.vmax=20".into()])
+        &case(&["payload_error=0.3", "motor.vmax=20"])
     ));
     assert!(
-        batchable(
-            &a,
-            &case(&["motor.gear_ratio=20".into(), "control.q2=1e-4".into()])
-        ),
+        batchable(&a, &case(&["motor.gear_ratio=20", "control.q2=1e-4"])),
         "controllers may differ"
     );
 }

@@ -40,9 +40,8 @@ fn crate_paths(text: &str) -> Vec<String> {
                 .chars()
                 .take_while(|c| c.is_alphanumeric() || *c == '_')
                 .collect();
-            // `$crate::` in macros names the crate root the same way.
             out.push(name);
-            rest = &after[..];
+            rest = after;
         }
     }
     out

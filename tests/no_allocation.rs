@@ -4,12 +4,13 @@
 //! vectors) do not grow with the number of control periods.
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod common;
+
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
 use armsweep_core::{design, design_batch, DesignBatchWorkspace, DesignWorkspace, Schedule};
 use armsweep_core::{simulate, Workspace};
-use armsweep_study::params::{parse_assignment, resolve, Settings};
 
 struct Counting;
 
@@ -47,12 +48,7 @@ static GLOBAL: Counting = Counting;
 
 /// (allocations while designing, allocations while simulating).
 fn count(sets: &[&str]) -> (usize, usize) {
-    let mut settings = Settings::new();
-    for s in sets {
-        let (spec, v) = parse_assignment(s).unwrap();
-        settings.insert(spec.name, v);
-    }
-    let case = resolve(&settings).unwrap().case;
+    let case = common::case(sets);
     let n = case.dof();
     let mut schedule = Schedule::for_case(&case);
     let mut dws = DesignWorkspace::new(n);
@@ -118,17 +114,12 @@ fn designs_in_lanes_do_not_allocate() {
     for robot in ["planar2r", "planar3r", "puma560"] {
         let cases: Vec<_> = (0..8)
             .map(|i| {
-                let mut settings = Settings::new();
-                for s in [
+                common::case(&[
                     format!("robot={robot}"),
                     format!("motor.gear_ratio={}", 20 + 10 * i),
                     format!("control.period={}", [0.05, 0.02][i % 2]),
                     format!("duration={}", 30.0 * [0.05, 0.02][i % 2]),
-                ] {
-                    let (spec, v) = parse_assignment(&s).unwrap();
-                    settings.insert(spec.name, v);
-                }
-                resolve(&settings).unwrap().case
+                ])
             })
             .collect();
         let refs: Vec<_> = cases.iter().collect();

@@ -418,12 +418,8 @@ fn tip_studies_refuse_bad_targets_up_front_and_write_their_figures() {
 /// its own kind's keys and its derived duration, as a resolved row has.
 #[test]
 fn error_rows_of_moves_know_their_duration_and_keys() {
-    use armsweep_study::params::{known_values, parse_assignment, Settings, Value};
-    let mut settings = Settings::new();
-    for s in ["trajectory.kind=tip", "trajectory.move_time=0.8"] {
-        let (spec, v) = parse_assignment(s).unwrap();
-        settings.insert(spec.name, v);
-    }
+    use armsweep_study::params::{known_values, Settings, Value};
+    let settings = common::settings(&["trajectory.kind=tip", "trajectory.move_time=0.8"]);
     let known = known_values(&settings);
     let get = |k: &str| known.iter().find(|(n, _)| *n == k).map(|(_, v)| v.clone());
     assert_eq!(get("duration"), Some(Value::Float(1.3)));

@@ -3,22 +3,13 @@
 //! the linear predictor `X_p = Φ_k X + Γ_k u + d_k` (issue 8, part 3).
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod common;
+use common::case;
+
 use armsweep_core::{desired_state, linearise, weights, AffineModel, Discretiser};
 use armsweep_core::{CaseModel, ScheduleCache, Status, TraceSink};
-use armsweep_study::params::{parse_assignment, resolve, Settings};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
-
-fn case(sets: &[&str]) -> CaseModel {
-    let mut settings = Settings::new();
-    for s in sets {
-        let (spec, v) = parse_assignment(s).unwrap();
-        settings.insert(spec.name, v);
-    }
-    resolve(&settings)
-        .unwrap_or_else(|e| panic!("{sets:?}: {e}"))
-        .case
-}
 
 /// |R(z)| of the RK4 polynomial, written out term by term in complex
 /// arithmetic (independent of the Horner form in the core).

@@ -12,17 +12,12 @@
 //! the design's exponentials to the dense one and to closed forms.
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod common;
+
 use armsweep_core::Status;
-use armsweep_study::params::{parse_assignment, resolve, Settings};
 
 fn run(sets: &[&str]) -> armsweep_core::CaseOutcome {
-    let mut settings = Settings::new();
-    for s in sets {
-        let (spec, v) = parse_assignment(s).unwrap();
-        settings.insert(spec.name, v);
-    }
-    let resolved = resolve(&settings).unwrap();
-    armsweep_core::run_case(&resolved.case, None)
+    armsweep_core::run_case(&common::case(sets), None)
 }
 
 fn assert_rel(name: &str, got: f64, want: f64, tol: f64) {

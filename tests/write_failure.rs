@@ -1,8 +1,9 @@
 //! A run whose parts cannot be written stops at the first write error
 //! instead of simulating every remaining chunk. The disk is "full" through
 //! the file-size limit (RLIMIT_FSIZE, with SIGXFSZ ignored, so a write past
-//! the limit fails with EFBIG): a process-wide setting, hence a test binary
-//! of its own with a single test.
+//! the limit fails with EFBIG). The limit is set only in a child process
+//! (this test binary run again, its output a pipe, which the limit does not
+//! touch), so neither this process nor a log file it writes to is affected.
 
 use std::path::Path;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -18,8 +19,48 @@ impl Progress for MostCases {
     }
 }
 
+const CHILD: &str = "ARMSWEEP_FULL_DISK_CHILD";
+
 #[test]
 fn a_failed_part_write_stops_the_run() {
+    if std::env::var_os(CHILD).is_some() {
+        return full_disk_run();
+    }
+    use std::os::unix::process::CommandExt;
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap());
+    child
+        .args([
+            "--exact",
+            "a_failed_part_write_stops_the_run",
+            "--nocapture",
+        ])
+        .env(CHILD, "1");
+    // SAFETY: async-signal-safe libc calls between fork and exec.
+    unsafe {
+        child.pre_exec(|| {
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            let limit = libc::rlimit {
+                rlim_cur: 6 * 1024,
+                rlim_max: libc::RLIM_INFINITY,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let out = child.output().unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("simulated after the disk filled"), "{text}");
+}
+
+/// The run under the file-size limit (in the child).
+fn full_disk_run() {
     // 64 chunks of 64 short cases.
     let text = r#"
 [study]
@@ -35,15 +76,6 @@ payload_error = { start = 0.0, stop = 0.2, num = 64 }
     assert_eq!(total, 4096);
     let dir = std::env::temp_dir().join(format!("armsweep-full-disk-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    // SAFETY: plain libc calls on this single-threaded test's own process.
-    unsafe {
-        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
-        let limit = libc::rlimit {
-            rlim_cur: 6 * 1024,
-            rlim_max: libc::RLIM_INFINITY,
-        };
-        assert_eq!(libc::setrlimit(libc::RLIMIT_FSIZE, &limit), 0);
-    }
     let opts = RunOptions {
         out_dir: dir.clone(),
         threads: 1,
@@ -68,4 +100,5 @@ payload_error = { start = 0.0, stop = 0.2, num = 64 }
         ran <= 4 * 64,
         "{ran} of {total} cases simulated after the disk filled"
     );
+    println!("{ran} of {total} cases simulated after the disk filled");
 }

@@ -3,6 +3,7 @@
 use std::process::{Command, Output};
 
 /// Runs the `armsweep` binary built for these tests.
+#[allow(dead_code)] // not every test binary that includes this module runs the binary
 pub fn armsweep(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_armsweep"))
         .args(args)
@@ -18,4 +19,32 @@ pub fn fresh_dir(group: &str, name: &str) -> std::path::PathBuf {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
+}
+
+/// The settings of `KEY=VALUE` assignments, as `--set` takes them.
+#[allow(dead_code)]
+pub fn settings<S: AsRef<str>>(sets: &[S]) -> armsweep_study::params::Settings {
+    let mut settings = armsweep_study::params::Settings::new();
+    for s in sets {
+        let (spec, v) = armsweep_study::params::parse_assignment(s.as_ref())
+            .unwrap_or_else(|e| panic!("`{}`: {e}", s.as_ref()));
+        settings.insert(spec.name, v);
+    }
+    settings
+}
+
+/// The case of `KEY=VALUE` assignments, resolved (panics naming them if
+/// they do not resolve).
+#[allow(dead_code)]
+pub fn resolved<S: AsRef<str>>(sets: &[S]) -> armsweep_study::params::Resolved {
+    armsweep_study::params::resolve(&settings(sets)).unwrap_or_else(|e| {
+        let sets: Vec<&str> = sets.iter().map(|s| s.as_ref()).collect();
+        panic!("{sets:?}: {e}")
+    })
+}
+
+/// [`resolved`]'s case model.
+#[allow(dead_code)]
+pub fn case<S: AsRef<str>>(sets: &[S]) -> armsweep_core::CaseModel {
+    resolved(sets).case
 }

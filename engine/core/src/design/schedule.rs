@@ -40,7 +40,7 @@ pub struct Schedule {
     /// `K (d - X_d(k+1))` per period, n each.
     feedforward: Vec<f64>,
     /// The nominal control `u0` at t = 0 (inverse dynamics of the trajectory).
-    pub u0_at_start: Vec<f64>,
+    pub(crate) u0_at_start: Vec<f64>,
     /// Largest-modulus eigenvalue of `A_k` per period, (re, im ≥ 0) [1/s];
     /// NaN where the eigenvalue iteration failed.
     pub(crate) fastest_mode: Vec<(f64, f64)>,

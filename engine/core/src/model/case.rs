@@ -30,6 +30,16 @@ pub enum PredictionMethod {
 }
 
 impl PredictionMethod {
+    /// Every method's name, in the order of [`PredictionMethod::as_str`].
+    pub const NAMES: [&'static str; 2] = ["rk4", "linear"];
+
+    /// The method of a name (`rk4`, `linear`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        [PredictionMethod::Rk4, PredictionMethod::Linear]
+            .into_iter()
+            .find(|m| m.as_str() == name)
+    }
+
     pub fn as_str(self) -> &'static str {
         match self {
             PredictionMethod::Rk4 => "rk4",

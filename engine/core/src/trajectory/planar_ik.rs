@@ -26,6 +26,16 @@ impl Elbow {
         (s != 0.0).then_some(if s < 0.0 { Elbow::Up } else { Elbow::Down })
     }
 
+    /// Every branch's name, in the order of [`Elbow::as_str`].
+    pub const NAMES: [&'static str; 2] = ["up", "down"];
+
+    /// The branch of a name (`up`, `down`).
+    pub fn from_name(name: &str) -> Option<Self> {
+        [Elbow::Up, Elbow::Down]
+            .into_iter()
+            .find(|e| e.as_str() == name)
+    }
+
     pub fn as_str(self) -> &'static str {
         match self {
             Elbow::Up => "up",

@@ -262,9 +262,13 @@ pub fn resolve_with(
         Some(Value::Int(m)) => m as f64,
         _ => unreachable!("integration.max_steps has a default"),
     };
-    let rk4_prediction = delay > 0
-        && prediction
-        && !matches!(r.resolve("control.prediction_method")?, Some(Value::Text(ref m)) if m == "linear");
+    let prediction_method = named(
+        "control.prediction_method",
+        r.resolve("control.prediction_method")?,
+        PredictionMethod::from_name,
+    )?
+    .unwrap_or(PredictionMethod::Rk4);
+    let rk4_prediction = delay > 0 && prediction && prediction_method == PredictionMethod::Rk4;
     // Every step the case will take (CaseModel::work_steps), counted in
     // floating point before anything is sized by it.
     let periods_f = (duration / period).round();
@@ -306,10 +310,7 @@ pub fn resolve_with(
             (_, true) => Strategy::Predict,
             (_, false) => Strategy::Stale,
         },
-        prediction_method: match r.resolve("control.prediction_method")? {
-            Some(Value::Text(ref m)) if m == "linear" => PredictionMethod::Linear,
-            _ => PredictionMethod::Rk4,
-        },
+        prediction_method,
         q1_position: r.float("control.q1_position")?,
         q1_velocity: r.float("control.q1_velocity")?,
         q2: r.joints("control.q2")?,
@@ -455,10 +456,11 @@ fn trajectory(
     } else {
         None
     };
-    let elbow = match r.resolve("trajectory.elbow")? {
-        Some(Value::Text(e)) => Some(if e == "up" { Elbow::Up } else { Elbow::Down }),
-        _ => None,
-    };
+    let elbow = named(
+        "trajectory.elbow",
+        r.resolve("trajectory.elbow")?,
+        Elbow::from_name,
+    )?;
     let path = TipMove::new(
         &lengths,
         &start,
@@ -549,4 +551,23 @@ pub fn undersampled(case: &CaseModel) -> bool {
     case.trajectory
         .omega()
         .is_some_and(|w| w > std::f64::consts::PI / case.control.period)
+}
+
+/// A choice parameter's value as its type: `None` when unset, an error
+/// (never a silent fallback) for a name the type does not know.
+fn named<T>(
+    name: &'static str,
+    value: Option<Value>,
+    parse: fn(&str) -> Option<T>,
+) -> Result<Option<T>, ParamError> {
+    match value {
+        None => Ok(None),
+        Some(Value::Text(t)) => parse(&t)
+            .map(Some)
+            .ok_or_else(|| ParamError::new(name, format!("`{t}` is none of its names"))),
+        Some(other) => Err(ParamError::new(
+            name,
+            format!("expected a name, not {other:?}"),
+        )),
+    }
 }

@@ -316,7 +316,7 @@ pub static PARAMS: &[ParamSpec] = &[
     ),
     p(
         "trajectory.elbow",
-        K::Choice(&["up", "down"]),
+        K::Choice(&armsweep_core::Elbow::NAMES),
         "-",
         D::Unset,
         R::ANY,
@@ -356,7 +356,7 @@ pub static PARAMS: &[ParamSpec] = &[
     ),
     p(
         "control.prediction_method",
-        K::Choice(&["rk4", "linear"]),
+        K::Choice(&armsweep_core::PredictionMethod::NAMES),
         "-",
         D::Text("rk4"),
         R::ANY,
