@@ -25,23 +25,9 @@ fn rk4_modulus(z: faer::c64) -> f64 {
 /// `max_k |R(λ_max(A_k) T2)|^(T/T2)` from faer's general eigenvalue solver on
 /// A_k re-linearised here, over every period but the last.
 fn amplification_by_faer(c: &CaseModel) -> f64 {
-    let n = c.dof();
-    let (mut x, mut acc) = (vec![0.0; 2 * n], vec![0.0; n]);
-    let mut lin = AffineModel::zeros(n);
-    let mut worst: f64 = 0.0;
-    for k in 0..c.periods - 1 {
-        let t = k as f64 * c.control.period;
-        desired_state(&c.controller, &c.trajectory, t, &mut x, &mut acc);
-        linearise(&c.controller, &x, &acc, &mut lin).unwrap();
-        let a = Mat::from_fn(2 * n, 2 * n, |i, j| lin.a[i * 2 * n + j]);
-        let ev = a.eigenvalues().unwrap();
-        let fastest = ev
-            .iter()
-            .copied()
-            .max_by(|p, q| p.norm().total_cmp(&q.norm()))
-            .unwrap();
-        worst = worst.max(rk4_modulus(fastest * c.control.prediction_step));
-    }
+    let worst = (0..c.periods - 1)
+        .map(|k| rk4_modulus(fastest_mode_by_faer(c, k) * c.control.prediction_step))
+        .fold(0.0, f64::max);
     worst.powi(c.prediction_steps as i32)
 }
 

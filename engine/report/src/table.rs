@@ -204,12 +204,8 @@ impl ResultsTable {
             return Ok(c.to_string());
         }
         let snake = key.replace('.', "_");
-        let close =
-            armsweep_study::params::closest_among(&snake, self.names.iter().map(String::as_str));
-        let hint = close
-            .first()
-            .map(|c| format!("; did you mean `{c}`?"))
-            .unwrap_or_default();
+        let hint =
+            armsweep_study::params::hint_among(&snake, self.names.iter().map(String::as_str));
         Err(ReportError::NoColumn {
             key: key.to_string(),
             hint,

@@ -12,7 +12,7 @@ use super::{
     StudyError, DEFAULT_MAX_CASES,
 };
 use crate::params::{
-    check, closest, closest_among, did_you_mean, Kind, ParamSpec, Settings, Value, PARAMS,
+    check, closest_among, did_you_mean, hint_among, Kind, ParamSpec, Settings, Value, PARAMS,
 };
 
 const TABLES: &[&str] = &[
@@ -119,10 +119,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
     };
     for (k, _) in study_t.iter() {
         if !STUDY_KEYS.contains(&k.get_ref().as_ref()) {
-            let hint = closest_among(k.get_ref(), STUDY_KEYS.iter().copied())
-                .first()
-                .map(|c| format!("; did you mean `{c}`?"))
-                .unwrap_or_default();
+            let hint = hint_among(k.get_ref(), STUDY_KEYS.iter().copied());
             return Err(cx.err(
                 k.span().start,
                 format!(
@@ -861,11 +858,7 @@ fn expression_tree(
     }
     for id in tree.iter_variable_identifiers() {
         if !PARAMS.iter().any(|p| p.name == id) {
-            let close = closest(id);
-            let hint = close
-                .first()
-                .map(|c| format!("; did you mean `{c}`?"))
-                .unwrap_or_default();
+            let hint = hint_among(id, PARAMS.iter().map(|p| p.name));
             return Err(cx.err(
                 at,
                 format!("expression `{expression}` uses unknown parameter `{id}`{hint}"),

@@ -27,7 +27,7 @@ use toml::Spanned;
 
 use super::load::{convert, table, Ctx};
 use super::StudyError;
-use crate::params::{closest_among, Value};
+use crate::params::{hint_among, Value};
 
 /// What `armsweep report` draws for a study.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -103,10 +103,7 @@ fn unknown_key(
     place: &str,
     allowed: &[&str],
 ) -> StudyError {
-    let hint = closest_among(k.get_ref(), allowed.iter().copied())
-        .first()
-        .map(|c| format!("; did you mean `{c}`?"))
-        .unwrap_or_default();
+    let hint = hint_among(k.get_ref(), allowed.iter().copied());
     cx.err(
         k.span().start,
         format!(
@@ -298,10 +295,7 @@ fn comparison(
                     .chain(&metrics)
                     .map(|k| k.name.as_str())
                     .collect();
-                let hint = closest_among(name, allowed.iter().copied())
-                    .first()
-                    .map(|c| format!("; did you mean `{c}`?"))
-                    .unwrap_or_default();
+                let hint = hint_among(name, allowed.iter().copied());
                 return Err(cx.err(*at, format!("`{name}` is neither a key nor a metric of this comparison{hint} (allowed: {})", allowed.join(", "))));
             }
         }
@@ -422,10 +416,7 @@ pub(super) fn check_names(
     for r in refs {
         if resolve_column(&r.name, columns).is_none() {
             let snake = r.name.replace('.', "_");
-            let hint = closest_among(&snake, columns.iter().map(String::as_str))
-                .first()
-                .map(|c| format!("; did you mean `{c}`?"))
-                .unwrap_or_default();
+            let hint = hint_among(&snake, columns.iter().map(String::as_str));
             return Err(cx.err(r.offset, format!("`{}` is not a column of this study's results{hint} (a parameter name such as control.period, or a column from schemas/results.md)", r.name)));
         }
     }

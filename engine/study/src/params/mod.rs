@@ -10,6 +10,7 @@ pub use resolve::{
     integer_ratio, known_values, resolve, resolve_with, undersampled, Resolved, Settings,
 };
 pub use table::{
-    closest, closest_among, did_you_mean, find, DefaultValue, Kind, ParamSpec, Range, PARAMS,
+    closest, closest_among, did_you_mean, find, hint_among, DefaultValue, Kind, ParamSpec, Range,
+    PARAMS,
 };
 pub use value::{check, parse, parse_assignment, spec, ParamError, Value};

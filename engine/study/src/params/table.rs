@@ -567,6 +567,15 @@ pub fn did_you_mean(name: &str) -> String {
     }
 }
 
+/// `; did you mean `c`?` for the one of `candidates` closest to `word`
+/// (empty if none is close): the hint every "unknown name" error ends with.
+pub fn hint_among<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> String {
+    closest_among(word, candidates)
+        .first()
+        .map(|c| format!("; did you mean `{c}`?"))
+        .unwrap_or_default()
+}
+
 /// Up to three of `candidates` closest to `word`, best first; only those
 /// within a plausible typo distance (or sharing the last dotted segment).
 pub fn closest_among<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> Vec<&'a str> {

@@ -188,11 +188,7 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
             if options.contains(&s.as_str()) {
                 Ok(Value::Text(s))
             } else {
-                let close = table::closest_among(&s, options.iter().copied());
-                let hint = close
-                    .first()
-                    .map(|c| format!("; did you mean `{c}`?"))
-                    .unwrap_or_default();
+                let hint = table::hint_among(&s, options.iter().copied());
                 Err(ParamError::new(
                     spec.name,
                     format!("got `{s}`; expected one of {}{hint}", options.join(", ")),
