@@ -34,7 +34,8 @@ pub struct DesignBatchWorkspace {
     top: Vec<f64>,
     input: Vec<Lanes<LANES>>,
     output: Vec<Lanes<LANES>>,
-    expm: AugmentedExpm<Lanes<LANES>>,
+    /// The exponentials in lanes, up to `LANE_EXPM_STATES` states only.
+    expm: Option<AugmentedExpm<Lanes<LANES>>>,
     /// One lane's input and its exponential, above `LANE_EXPM_STATES`.
     top_in: Vec<f64>,
     scalar_expm: AugmentedExpm<f64>,
@@ -69,7 +70,7 @@ impl DesignBatchWorkspace {
             top: vec![0.0; nx * dim],
             input: vec![Lanes::default(); nx * dim],
             output: vec![Lanes::default(); nx * dim],
-            expm: AugmentedExpm::with_isa(nx, n + 1, isa),
+            expm: (nx <= LANE_EXPM_STATES).then(|| AugmentedExpm::with_isa(nx, n + 1, isa)),
             top_in: vec![0.0; nx * dim],
             scalar_expm: AugmentedExpm::with_isa(nx, n + 1, isa),
             law: LawScratch::new(n),
@@ -203,8 +204,8 @@ pub fn design_batch(
                 out[l].fastest_mode[i] = ws.modes[l].unwrap_or((f64::NAN, f64::NAN));
             }
         }
-        let failed = if nx <= LANE_EXPM_STATES {
-            expm_augmented_lanes(&ws.input, &mut ws.output, &mut ws.expm)
+        let failed = if let Some(expm) = ws.expm.as_mut() {
+            expm_augmented_lanes(&ws.input, &mut ws.output, expm)
         } else {
             // Lane by lane (the same bits): at 12 states the lane buffers
             // outgrow the caches and the lanes were slower.

@@ -19,46 +19,31 @@ pub struct NotPositiveDefinite {
 
 /// In-place Cholesky `A = L Lᵀ` of the n×n row-major `a` (lower triangle
 /// written with `L`). Fails with the index of the first non-positive pivot.
+/// The one-lane instance of [`cholesky_lanes`]: the same operations.
 #[inline]
 pub fn cholesky_in_place(n: usize, a: &mut [f64]) -> Result<(), NotPositiveDefinite> {
-    for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
-        if !(d > 0.0) || !d.is_finite() {
-            return Err(NotPositiveDefinite { pivot: j });
-        }
-        let d = d.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
-        }
+    match cholesky_lanes(n, a) {
+        0 => Ok(()),
+        _ => Err(NotPositiveDefinite {
+            pivot: first_bad_pivot(n, a),
+        }),
     }
-    Ok(())
 }
 
-/// Solves `L Lᵀ x = b` in place, `l` from [`cholesky_in_place`].
+/// Solves `L Lᵀ x = b` in place, `l` from [`cholesky_in_place`] (the
+/// one-lane instance of [`cholesky_solve_lanes`]).
 #[inline]
 pub fn cholesky_solve(n: usize, l: &[f64], b: &mut [f64]) {
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
+    cholesky_solve_lanes(n, l, b)
+}
+
+/// The first diagonal entry of a factor that is not a positive finite
+/// number: the failed pivot (the factorisation runs to the end, so every
+/// later diagonal entry is NaN or meaningless, every earlier one positive).
+fn first_bad_pivot(n: usize, a: &[f64]) -> usize {
+    (0..n)
+        .find(|&j| !(a[j * n + j] > 0.0) || !a[j * n + j].is_finite())
+        .unwrap_or(n - 1)
 }
 
 /// Solves the SPD system `A x = b` in place (`a` is overwritten), failing
@@ -75,9 +60,7 @@ pub fn solve_spd(n: usize, a: &mut [f64], b: &mut [f64]) -> Result<(), NotPositi
                 1 => 0,
                 2 if !(a[0] > 0.0) || !a[0].is_finite() => 0,
                 2 => 1,
-                _ => (0..n)
-                    .find(|&j| !(a[j * n + j] > 0.0) || !a[j * n + j].is_finite())
-                    .unwrap_or(n - 1),
+                _ => first_bad_pivot(n, a),
             };
             Err(NotPositiveDefinite { pivot })
         }
