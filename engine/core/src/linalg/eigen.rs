@@ -7,7 +7,7 @@
 //! destroy and a fixed-size output. Only eigenvalues are computed.
 
 use crate::num::Real;
-use crate::num::{per_isa, Isa, Lane, Lanes, LANES};
+use crate::num::{per_isa, Isa, Lane, Lanes, LANES, MASK_LANES};
 use crate::MAX_DOF;
 
 /// Largest matrix side [`eigenvalues_in_place`] accepts.
@@ -171,7 +171,7 @@ fn normalised_power_fixed<const N: usize>(squarings: usize, p: &mut [f64]) -> bo
 /// exactly what the scalar function gives its matrix.
 #[inline(always)]
 fn normalised_power_lanes<T: Lane, const N: usize>(squarings: usize, p: &mut [T]) -> u32 {
-    let all = if T::WIDTH >= 32 {
+    let all = if T::WIDTH >= MASK_LANES {
         u32::MAX
     } else {
         (1u32 << T::WIDTH) - 1

@@ -17,6 +17,11 @@ use crate::num::{Real, Scale};
 /// Lanes per batch: 8 `f64` fill one AVX-512 register (two AVX2 ones).
 pub const LANES: usize = 8;
 
+/// The most lanes a mask can name: masks are `u32` bit sets, bit `l` for
+/// lane `l`, so per-lane tables of the loop are this long whatever the
+/// lane width in use.
+pub const MASK_LANES: usize = u32::BITS as usize;
+
 /// A number per lane, for the generic hot loop.
 pub trait Lane: Real + Scale<Self> + Scale<f64> + Default + Send + Sync + 'static {
     /// Lanes held.

@@ -11,5 +11,5 @@ pub(crate) mod trig;
 
 pub(crate) use isa::per_isa;
 pub use isa::Isa;
-pub use lanes::{Lane, Lanes, LANES};
+pub use lanes::{Lane, Lanes, LANES, MASK_LANES};
 pub use scalar::{Dual, Jet, Real, Scale};

@@ -8,7 +8,7 @@ use super::periods::Periods;
 use super::{bandwidths, TraceSink, Workspace, CANCELLED, DIVERGENCE_LIMIT};
 use crate::design::schedule::{DesignError, Schedule};
 use crate::model::case::{CaseModel, PredictionMethod, Strategy};
-use crate::num::Lane;
+use crate::num::{Lane, MASK_LANES};
 use crate::sim::metrics::{CaseOutcome, ErrorAccumulator, Status};
 use crate::MAX_DOF;
 
@@ -42,8 +42,8 @@ pub(super) fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
     assert!(ws.n >= n, "workspace for {} joints used for {}", ws.n, n);
     let mut tallies = Tallies::<T> {
         errors: ErrorAccumulator::default(),
-        saturated: [0; 32],
-        failures: [const { None }; 32],
+        saturated: [0; MASK_LANES],
+        failures: [const { None }; MASK_LANES],
     };
     ws.peak[..n].iter_mut().for_each(|p| *p = T::zero());
     run::<T, P, I>(cases, periods, per_lane, ws, &mut tallies, &mut trace);
@@ -207,7 +207,7 @@ pub(super) fn predict_linear<T: Lane>(
 
 #[inline(always)]
 pub(super) fn full_mask<T: Lane>() -> u32 {
-    if T::WIDTH >= 32 {
+    if T::WIDTH >= MASK_LANES {
         u32::MAX
     } else {
         (1u32 << T::WIDTH) - 1
@@ -227,7 +227,7 @@ pub(super) fn fail(
         return;
     }
     let message = message();
-    for (l, f) in failures.iter_mut().enumerate().take(32) {
+    for (l, f) in failures.iter_mut().enumerate().take(MASK_LANES) {
         if lanes & (1 << l) != 0 {
             *f = Some(Failure {
                 status,
@@ -262,7 +262,7 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
     let h = case.step;
     let sx = case.plant_state_len();
     let inductance = case.plant_inductance;
-    let (mut plants, mut controllers) = ([&case.plant; 32], [&case.controller; 32]);
+    let (mut plants, mut controllers) = ([&case.plant; MASK_LANES], [&case.controller; MASK_LANES]);
     for (l, c) in cases.iter().enumerate() {
         (plants[l], controllers[l]) = (&c.plant, &c.controller);
     }
@@ -450,12 +450,12 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
 /// periods and the first failure.
 pub(super) struct Tallies<T> {
     errors: ErrorAccumulator<T>,
-    saturated: [u32; 32],
-    failures: [Option<Failure>; 32],
+    saturated: [u32; MASK_LANES],
+    failures: [Option<Failure>; MASK_LANES],
 }
 
 #[inline(always)]
-pub(super) fn count(saturated: &mut [u32; 32], clipped: u32) {
+pub(super) fn count(saturated: &mut [u32; MASK_LANES], clipped: u32) {
     if clipped != 0 {
         for (l, s) in saturated.iter_mut().enumerate() {
             *s += (clipped >> l) & 1;

@@ -6,7 +6,7 @@ use super::dispatch::KernelIsa;
 use crate::dynamics::Planar;
 use crate::dynamics::Spatial;
 use crate::model::dyn_model::{DynModel, ModelSide};
-use crate::num::Lane;
+use crate::num::{Lane, MASK_LANES};
 use crate::sim::integrate::Derivative;
 use crate::MAX_DOF;
 
@@ -40,7 +40,7 @@ impl<T: Lane> Eval<T> {
         if T::WIDTH == 1 || inductance || n > LANE_KERNEL_JOINTS {
             return Eval::PerLane;
         }
-        let mut sides = [models[0].side(); 32];
+        let mut sides = [models[0].side(); MASK_LANES];
         for (l, m) in models.iter().enumerate() {
             sides[l] = m.side();
         }
@@ -48,7 +48,7 @@ impl<T: Lane> Eval<T> {
         // The fused spatial kernel is batched at 6 joints (the arms it is
         // for); other spatial joint counts take their lanes one by one.
         if models[0].spatial().is_some() && n == 6 {
-            let mut chains = [models[0].chain(); 32];
+            let mut chains = [models[0].chain(); MASK_LANES];
             for (l, m) in models.iter().enumerate() {
                 if m.spatial().is_none() {
                     return Eval::PerLane;
@@ -66,7 +66,7 @@ impl<T: Lane> Eval<T> {
         let Some(first) = models[0].planar() else {
             return Eval::PerLane;
         };
-        let mut planars = [first; 32];
+        let mut planars = [first; MASK_LANES];
         for (l, m) in models.iter().enumerate() {
             match m.planar() {
                 Some(p) => planars[l] = p,
