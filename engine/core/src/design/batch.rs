@@ -78,6 +78,40 @@ impl DesignBatchWorkspace {
     }
 }
 
+/// The lanes still being designed, and where each failed one's error goes:
+/// the one place the bitmask is kept.
+struct Live<'a> {
+    /// Bit `l` set while lane `l` is being designed.
+    mask: u32,
+    errors: &'a mut [Option<DesignError>],
+}
+
+impl<'a> Live<'a> {
+    fn all(errors: &'a mut [Option<DesignError>]) -> Self {
+        errors.iter_mut().for_each(|e| *e = None);
+        Live {
+            mask: (1 << errors.len()) - 1,
+            errors,
+        }
+    }
+
+    fn has(&self, l: usize) -> bool {
+        self.mask >> l & 1 == 1
+    }
+
+    /// The live lanes, in order.
+    fn lanes(&self) -> impl Iterator<Item = usize> + use<> {
+        let mask = self.mask;
+        (0..LANES).filter(move |&l| mask >> l & 1 == 1)
+    }
+
+    /// Lane `l` stops here with `error`.
+    fn fail(&mut self, l: usize, error: DesignError) {
+        self.errors[l] = Some(error);
+        self.mask &= !(1 << l);
+    }
+}
+
 /// Designs up to [`LANES`] schedules at once: a period's linearisations
 /// (planar controllers of one geometry and actuation; others case by case),
 /// fastest modes and matrix exponentials ([`expm_augmented_lanes`]; 6-joint
@@ -98,14 +132,11 @@ pub fn design_batch(
     if lanes == 0 {
         return;
     }
-    let n = ws.n;
-    let (nx, nu) = (2 * n, n);
     let (first, periods) = (out[0].first, out[0].periods);
     for (c, s) in cases.iter().zip(out.iter()) {
-        assert!(c.dof() == n && s.first == first && s.periods == periods);
+        assert!(c.dof() == ws.n && s.first == first && s.periods == periods);
     }
-    errors.iter_mut().for_each(|e| *e = None);
-    let mut active: u32 = (1 << lanes) - 1;
+    let mut live = Live::all(errors);
     // Planar controllers of one geometry and actuation linearise in lanes;
     // others lane by lane.
     let mut controllers = [&cases[0].controller; LANES];
@@ -116,75 +147,12 @@ pub fn design_batch(
     let period = Lanes::<LANES>::gather(|l| cases[l.min(lanes - 1)].control.period);
     for i in 0..periods {
         let k = first + i;
-        if let Some(models) = &in_lanes {
-            let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
-            for l in 0..LANES {
-                // Idle and failed lanes linearise at rest (and are ignored).
-                x0.iter_mut().for_each(|v| *v = 0.0);
-                acc0.iter_mut().for_each(|v| *v = 0.0);
-                if active >> l & 1 == 1 {
-                    let case = cases[l];
-                    let t = k as f64 * case.control.period;
-                    desired_state(
-                        &case.controller,
-                        &case.trajectory,
-                        t,
-                        &mut x0[..nx],
-                        &mut acc0[..n],
-                    );
-                }
-                for (v, &x) in ws.x0.iter_mut().zip(&x0[..nx]) {
-                    v.0[l] = x;
-                }
-                for (v, &x) in ws.acc0.iter_mut().zip(&acc0[..n]) {
-                    v.0[l] = x;
-                }
-            }
-            let bad = linearise_lanes(models, &ws.x0, &ws.acc0, &mut ws.lin);
-            for l in 0..lanes {
-                if active >> l & 1 == 0 {
-                    continue;
-                }
-                if bad >> l & 1 == 1 {
-                    let t = k as f64 * cases[l].control.period;
-                    errors[l] = Some(DesignError::SingularMass { t });
-                    active &= !(1 << l);
-                } else if k == 0 {
-                    for (u, v) in out[l].u0_at_start.iter_mut().zip(&ws.lin.u0) {
-                        *u = v.0[l];
-                    }
-                }
-            }
-        } else {
-            for l in 0..lanes {
-                if active >> l & 1 == 0 {
-                    continue;
-                }
-                let case = cases[l];
-                let t = k as f64 * case.control.period;
-                match linearise_period(case, t, &mut ws.affine, &mut out[l], i) {
-                    Ok(()) => {
-                        let (aff, lin) = (&ws.affine, &mut ws.lin);
-                        for (v, &x) in lin.a.iter_mut().zip(&aff.a) {
-                            v.0[l] = x;
-                        }
-                        for (v, &x) in lin.b.iter_mut().zip(&aff.b) {
-                            v.0[l] = x;
-                        }
-                        for (v, &x) in lin.w.iter_mut().zip(&aff.w) {
-                            v.0[l] = x;
-                        }
-                    }
-                    Err(e) => {
-                        errors[l] = Some(e);
-                        active &= !(1 << l);
-                    }
-                }
-            }
+        match &in_lanes {
+            Some(models) => linearise_in_lanes(models, cases, k, ws, out, i, &mut live),
+            None => linearise_lane_by_lane(cases, k, ws, out, i, &mut live),
         }
         // Idle and failed lanes exponentiate zero (the identity; it cannot
         // fail).
-        let live = active;
         let lin = &mut ws.lin;
         for v in lin
             .a
@@ -192,58 +160,133 @@ pub fn design_batch(
             .chain(lin.b.iter_mut())
             .chain(lin.w.iter_mut())
         {
-            *v = Lanes::select(live, *v, Lanes::default());
+            *v = Lanes::select(live.mask, *v, Lanes::default());
         }
+        let (nx, nu) = (2 * ws.n, ws.n);
         augmented_top(nx, nu, &lin.a, &lin.b, &lin.w, period, &mut ws.input);
-        if active == 0 {
+        if live.mask == 0 {
             return;
         }
         largest_eigenvalue_lanes(nx, &ws.lin.a, lanes, &mut ws.eigen, &mut ws.modes);
-        for l in 0..lanes {
-            if active >> l & 1 == 1 {
-                out[l].fastest_mode[i] = ws.modes[l].unwrap_or((f64::NAN, f64::NAN));
-            }
+        for l in live.lanes() {
+            out[l].fastest_mode[i] = ws.modes[l].unwrap_or((f64::NAN, f64::NAN));
         }
-        let failed = if let Some(expm) = ws.expm.as_mut() {
-            expm_augmented_lanes(&ws.input, &mut ws.output, expm)
-        } else {
-            // Lane by lane (the same bits): at 12 states the lane buffers
-            // outgrow the caches and the lanes were slower.
-            let mut failed = LaneFailures::default();
-            for l in 0..lanes {
-                for (x, v) in ws.top_in.iter_mut().zip(&ws.input) {
-                    *x = v.0[l];
-                }
-                if let Err(e) = expm_augmented(&ws.top_in, &mut ws.top, &mut ws.scalar_expm) {
-                    match e {
-                        ExpmError::NonFinite => failed.non_finite |= 1 << l,
-                        ExpmError::SingularDenominator => failed.singular |= 1 << l,
-                    }
-                }
-                for (v, &x) in ws.output.iter_mut().zip(&ws.top) {
-                    v.0[l] = x;
-                }
-            }
-            failed
-        };
-        for l in 0..lanes {
-            if active >> l & 1 == 0 {
-                continue;
-            }
+        let failed = exponentiate(ws, lanes);
+        for l in live.lanes() {
             let case = cases[l];
             let t = k as f64 * case.control.period;
             if failed.of(l).is_some() {
-                errors[l] = Some(DesignError::Expm { t });
-                active &= !(1 << l);
+                live.fail(l, DesignError::Expm { t });
                 continue;
             }
             for (x, v) in ws.top.iter_mut().zip(&ws.output) {
                 *x = v.0[l];
             }
             if let Err(e) = store_law(case, t, &ws.top, &mut ws.law, &mut out[l], i) {
-                errors[l] = Some(e);
-                active &= !(1 << l);
+                live.fail(l, e);
             }
         }
     }
+}
+
+/// Period `k` (stored at `i`) linearised for every lane at once into
+/// `ws.lin`; idle and failed lanes linearise at rest (and are ignored).
+fn linearise_in_lanes(
+    models: &ModelLanes,
+    cases: &[&CaseModel],
+    k: usize,
+    ws: &mut DesignBatchWorkspace,
+    out: &mut [Schedule],
+    i: usize,
+    live: &mut Live,
+) {
+    let n = ws.n;
+    let nx = 2 * n;
+    let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
+    for l in 0..LANES {
+        x0.iter_mut().for_each(|v| *v = 0.0);
+        acc0.iter_mut().for_each(|v| *v = 0.0);
+        if live.has(l) {
+            let case = cases[l];
+            let t = k as f64 * case.control.period;
+            desired_state(
+                &case.controller,
+                &case.trajectory,
+                t,
+                &mut x0[..nx],
+                &mut acc0[..n],
+            );
+        }
+        for (v, &x) in ws.x0.iter_mut().zip(&x0[..nx]) {
+            v.0[l] = x;
+        }
+        for (v, &x) in ws.acc0.iter_mut().zip(&acc0[..n]) {
+            v.0[l] = x;
+        }
+    }
+    let bad = linearise_lanes(models, &ws.x0, &ws.acc0, &mut ws.lin);
+    for l in live.lanes() {
+        if bad >> l & 1 == 1 {
+            let t = k as f64 * cases[l].control.period;
+            live.fail(l, DesignError::SingularMass { t });
+        } else {
+            out[l].keep_start_command(i, |j| ws.lin.u0[j].0[l]);
+        }
+    }
+}
+
+/// Period `k` (stored at `i`) linearised lane by lane, each through the
+/// scalar [`linearise_period`], into `ws.lin`.
+fn linearise_lane_by_lane(
+    cases: &[&CaseModel],
+    k: usize,
+    ws: &mut DesignBatchWorkspace,
+    out: &mut [Schedule],
+    i: usize,
+    live: &mut Live,
+) {
+    for l in live.lanes() {
+        let case = cases[l];
+        let t = k as f64 * case.control.period;
+        match linearise_period(case, t, &mut ws.affine, &mut out[l], i) {
+            Ok(()) => {
+                let (aff, lin) = (&ws.affine, &mut ws.lin);
+                for (v, &x) in lin.a.iter_mut().zip(&aff.a) {
+                    v.0[l] = x;
+                }
+                for (v, &x) in lin.b.iter_mut().zip(&aff.b) {
+                    v.0[l] = x;
+                }
+                for (v, &x) in lin.w.iter_mut().zip(&aff.w) {
+                    v.0[l] = x;
+                }
+            }
+            Err(e) => live.fail(l, e),
+        }
+    }
+}
+
+/// The exponentials of `ws.input` into `ws.output`: in lanes up to
+/// [`LANE_EXPM_STATES`] states, lane by lane above (the same bits: at 12
+/// states the lane buffers outgrow the caches and the lanes were slower).
+fn exponentiate(ws: &mut DesignBatchWorkspace, lanes: usize) -> LaneFailures {
+    if let Some(expm) = ws.expm.as_mut() {
+        return expm_augmented_lanes(&ws.input, &mut ws.output, expm);
+    }
+    let mut failed = LaneFailures::default();
+    for l in 0..lanes {
+        for (x, v) in ws.top_in.iter_mut().zip(&ws.input) {
+            *x = v.0[l];
+        }
+        if let Err(e) = expm_augmented(&ws.top_in, &mut ws.top, &mut ws.scalar_expm) {
+            match e {
+                ExpmError::NonFinite => failed.non_finite |= 1 << l,
+                ExpmError::SingularDenominator => failed.singular |= 1 << l,
+            }
+        }
+        for (v, &x) in ws.output.iter_mut().zip(&ws.top) {
+            v.0[l] = x;
+        }
+    }
+    failed
 }

@@ -80,7 +80,6 @@ impl Schedule {
     /// An empty schedule of `n` joints and `periods` periods; with
     /// `keep_discretisation` it also holds Φ, Γ, d (the linear prediction).
     pub fn new(n: usize, periods: usize, keep_discretisation: bool) -> Self {
-        let per_period = 4 * n * n + 2 * n * n + 2 * n;
         Schedule {
             n,
             first: 0,
@@ -90,7 +89,7 @@ impl Schedule {
             u0_at_start: vec![0.0; n],
             fastest_mode: vec![(0.0, 0.0); periods],
             discrete: if keep_discretisation {
-                vec![0.0; periods * per_period]
+                vec![0.0; periods * discrete_len(n)]
             } else {
                 Vec::new()
             },
@@ -181,11 +180,7 @@ impl Schedule {
     pub fn predict_linear<T: Lane>(&self, k: usize, x: &[T], u: &[T], out: &mut [T]) {
         let n = self.n;
         let nx = 2 * n;
-        let per_period = nx * nx + nx * n + nx;
-        let k = k - self.first;
-        let block = &self.discrete[k * per_period..(k + 1) * per_period];
-        let (phi, rest) = block.split_at(nx * nx);
-        let (gamma, d) = rest.split_at(nx * n);
+        let (phi, gamma, d) = split_discrete(n, self.discrete_block(k - self.first));
         for r in 0..nx {
             let mut s = T::cst(d[r]);
             for c in 0..nx {
@@ -200,6 +195,28 @@ impl Schedule {
 
     pub fn periods(&self) -> usize {
         self.periods
+    }
+
+    /// Keeps the nominal command `u0(j)` of stored period `i` as
+    /// [`u0_at_start`](Self::u0_at_start) when that period is the case's
+    /// first (k = 0); any other period leaves it alone.
+    pub(crate) fn keep_start_command(&mut self, i: usize, u0: impl Fn(usize) -> f64) {
+        if self.first + i == 0 {
+            for (j, u) in self.u0_at_start.iter_mut().enumerate() {
+                *u = u0(j);
+            }
+        }
+    }
+
+    /// Stored period `i`'s `[Φ | Γ | d]` block.
+    fn discrete_block(&self, i: usize) -> &[f64] {
+        let len = discrete_len(self.n);
+        &self.discrete[i * len..(i + 1) * len]
+    }
+
+    fn discrete_block_mut(&mut self, i: usize) -> &mut [f64] {
+        let len = discrete_len(self.n);
+        &mut self.discrete[i * len..(i + 1) * len]
     }
 
     /// Heap memory held [bytes].
@@ -230,6 +247,28 @@ impl Schedule {
             u[i] = s;
         }
     }
+}
+
+/// Floats in one period's `[Φ (2n×2n) | Γ (2n×n) | d (2n)]` block: the one
+/// statement of the per-period layout.
+fn discrete_len(n: usize) -> usize {
+    let nx = 2 * n;
+    nx * nx + nx * n + nx
+}
+
+/// A period's block split into Φ, Γ and d (each row-major).
+fn split_discrete(n: usize, block: &[f64]) -> (&[f64], &[f64], &[f64]) {
+    let nx = 2 * n;
+    let (phi, rest) = block.split_at(nx * nx);
+    let (gamma, d) = rest.split_at(nx * n);
+    (phi, gamma, d)
+}
+
+fn split_discrete_mut(n: usize, block: &mut [f64]) -> (&mut [f64], &mut [f64], &mut [f64]) {
+    let nx = 2 * n;
+    let (phi, rest) = block.split_at_mut(nx * nx);
+    let (gamma, d) = rest.split_at_mut(nx * n);
+    (phi, gamma, d)
 }
 
 /// Buffers for [`design`].
@@ -308,9 +347,7 @@ pub(crate) fn linearise_period(
     let (mut x0, mut acc0) = ([0.0; 2 * MAX_DOF], [0.0; MAX_DOF]);
     desired_state(model, &case.trajectory, t, &mut x0[..nx], &mut acc0[..n]);
     linearise(model, &x0[..nx], &acc0[..n], affine).map_err(|_| DesignError::SingularMass { t })?;
-    if out.first + i == 0 {
-        out.u0_at_start.copy_from_slice(&affine.u0);
-    }
+    out.keep_start_command(i, |j| affine.u0[j]);
     Ok(())
 }
 
@@ -398,16 +435,15 @@ pub(crate) fn store_law(
         ff[i] = (0..nx).map(|r| krow[r] * (d(r) - x_next[r])).sum::<f64>();
     }
     if out.keeps_discretisation() {
-        let per_period = nx * nx + nx * n + nx;
-        let block = &mut out.discrete[i * per_period..(i + 1) * per_period];
+        let (phi_out, gamma_out, d_out) = split_discrete_mut(n, out.discrete_block_mut(i));
         for r in 0..nx {
             for c in 0..nx {
-                block[r * nx + c] = phi(r, c);
+                phi_out[r * nx + c] = phi(r, c);
             }
             for c in 0..n {
-                block[nx * nx + r * n + c] = gamma(r, c);
+                gamma_out[r * n + c] = gamma(r, c);
             }
-            block[nx * nx + nx * n + r] = d(r);
+            d_out[r] = d(r);
         }
     }
     Ok(())
