@@ -6,7 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use armsweep_core::{CaseOutcome, Status};
+use armsweep_core::{CaseOutcome, FailureKind, Status};
 use armsweep_report::frontier::{bands, bands_batch, MatchSpec};
 use armsweep_report::report::{figure, PlotSpec};
 use armsweep_report::ResultsTable;
@@ -41,8 +41,9 @@ fn row(
     status: Status,
     saturated: u32,
 ) -> ResultRow {
-    let mut o = CaseOutcome::failed(String::new());
+    let mut o = CaseOutcome::failed(FailureKind::PlantDiverged, String::new());
     o.status = status;
+    o.failure = (status != Status::Ok).then_some(FailureKind::PlantDiverged);
     o.msqerr1 = if status == Status::Ok {
         metric
     } else {

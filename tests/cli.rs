@@ -21,6 +21,7 @@ fn simulate_json_has_the_documented_fields() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     for key in [
         "status",
+        "failure",
         "message",
         "msqerr1",
         "msqerr2",
@@ -42,6 +43,37 @@ fn simulate_json_has_the_documented_fields() {
     assert_eq!(p["payload_error"], 0.1);
     assert_eq!(p["control.prediction_step"], 0.05, "defaults to the period");
     assert_eq!(p["motor.gear_ratio"], serde_json::json!([30.0, 30.0]));
+}
+
+/// The kind of a failure is a value (`failure`), the same whatever the
+/// message says; `null` when the case ran.
+#[test]
+fn simulate_json_names_the_kind_of_failure() {
+    let kind = |sets: &[&str]| {
+        let mut args = vec!["simulate", "--json"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = armsweep(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        (v["status"].clone(), v["failure"].clone())
+    };
+    assert_eq!(kind(&[]), ("ok".into(), serde_json::Value::Null));
+    let no_weights = [
+        "control.q1_position=0",
+        "control.q1_velocity=0",
+        "control.q2=0",
+    ];
+    assert_eq!(
+        kind(&no_weights),
+        ("error".into(), "design_singular_gain".into())
+    );
+    // A 0.2 s RK4 prediction amplifies the fastest mode ~5000-fold.
+    assert_eq!(
+        kind(&["control.period=0.2", "trajectory.omega=3"]),
+        ("diverged".into(), "prediction_diverged".into())
+    );
 }
 
 #[test]

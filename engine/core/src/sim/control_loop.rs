@@ -9,12 +9,12 @@ use super::{bandwidths, TraceSink, Workspace, CANCELLED, DIVERGENCE_LIMIT};
 use crate::design::schedule::{DesignError, Schedule};
 use crate::model::case::{CaseModel, PredictionMethod, Strategy};
 use crate::num::{Lane, MASK_LANES};
-use crate::sim::metrics::{CaseOutcome, ErrorAccumulator, Status};
+use crate::sim::metrics::{CaseOutcome, ErrorAccumulator, FailureKind, Status};
 use crate::MAX_DOF;
 
 #[derive(Clone, Debug)]
 pub(super) struct Failure {
-    status: Status,
+    kind: FailureKind,
     message: String,
 }
 
@@ -59,15 +59,21 @@ pub(super) fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
             let amplification = amplification(periods, l);
             let (electrical, no_load, loaded) = bandwidths(c);
             let lane_errors = errors.lane(l);
-            let (status, message, m1, m2, maxe) = match &failures[l] {
+            let (failure, message, m1, m2, maxe) = match &failures[l] {
                 None => (
-                    Status::Ok,
+                    None,
                     String::new(),
                     lane_errors.msqerr1(),
                     lane_errors.msqerr2(),
                     lane_errors.max_position_error,
                 ),
-                Some(f) => (f.status, f.message.clone(), f64::NAN, f64::NAN, f64::NAN),
+                Some(f) => (
+                    Some(f.kind),
+                    f.message.clone(),
+                    f64::NAN,
+                    f64::NAN,
+                    f64::NAN,
+                ),
             };
             let (final_tip_error, final_position_error) = if failures[l].is_none() {
                 let mut q = [0.0; MAX_DOF];
@@ -80,7 +86,8 @@ pub(super) fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
             };
             CaseOutcome {
                 prediction_amplification: amplification,
-                status,
+                status: failure.map_or(Status::Ok, FailureKind::status),
+                failure,
                 message,
                 msqerr1: m1,
                 msqerr2: m2,
@@ -214,12 +221,12 @@ pub(super) fn full_mask<T: Lane>() -> u32 {
     }
 }
 
-/// Records `failure` for the live lanes in `lanes`; returns them.
+/// Records `failure` for the live lanes in `lanes` and takes them out of `live`.
 pub(super) fn fail(
     failures: &mut [Option<Failure>],
     live: &mut u32,
     lanes: u32,
-    status: Status,
+    kind: FailureKind,
     message: impl Fn() -> String,
 ) {
     let lanes = lanes & *live;
@@ -230,12 +237,29 @@ pub(super) fn fail(
     for (l, f) in failures.iter_mut().enumerate().take(MASK_LANES) {
         if lanes & (1 << l) != 0 {
             *f = Some(Failure {
-                status,
+                kind,
                 message: message.clone(),
             });
         }
     }
     *live &= !lanes;
+}
+
+/// Why the loop stopped before its last period.
+enum Halt {
+    /// The shared schedule could not be designed for a period: every live
+    /// lane fails with this error.
+    Design(DesignError),
+    /// The trace's consumer went away: every live lane is cancelled.
+    Cancelled,
+    /// Every lane has failed already.
+    NoneLive,
+}
+
+impl From<DesignError> for Halt {
+    fn from(e: DesignError) -> Self {
+        Halt::Design(e)
+    }
 }
 
 /// The one simulation loop: a single case when `T = f64`, a batch of cases
@@ -250,6 +274,32 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
     tallies: &mut Tallies<T>,
     trace: &mut Option<&mut dyn TraceSink>,
 ) {
+    let mut live: u32 = full_mask::<T>() & ((1u64 << cases.len()) - 1) as u32;
+    let halt = run_periods::<T, P, I>(cases, periods, per_lane, ws, tallies, trace, &mut live);
+    let (kind, message) = match halt {
+        Ok(()) | Err(Halt::NoneLive) => return,
+        // A design failure is the whole batch's: every lane shares the schedule.
+        Err(Halt::Design(e)) => (FailureKind::from(&e), e.to_string()),
+        Err(Halt::Cancelled) => (FailureKind::Cancelled, CANCELLED.to_string()),
+    };
+    let all = live;
+    fail(&mut tallies.failures, &mut live, all, kind, || {
+        message.clone()
+    });
+}
+
+/// [`run`]'s periods, from the initial state to the last period or the
+/// first [`Halt`]; `live` holds the lanes still running.
+#[inline(always)]
+fn run_periods<T: Lane, P: Periods, I: KernelIsa>(
+    cases: &[&CaseModel],
+    periods: &mut P,
+    per_lane: Option<&[&Schedule]>,
+    ws: &mut Workspace<T>,
+    tallies: &mut Tallies<T>,
+    trace: &mut Option<&mut dyn TraceSink>,
+    live: &mut u32,
+) -> Result<(), Halt> {
     let Tallies {
         errors,
         saturated,
@@ -275,7 +325,6 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
         *lim = T::gather(|l| lane_case(l).controller.limit(j).unwrap_or(f64::INFINITY));
     }
     let limit = has_limit.then_some(&limit[..n]);
-    let mut live: u32 = full_mask::<T>() & ((1u64 << cases.len()) - 1) as u32;
     let Workspace {
         plant_state,
         measured,
@@ -302,22 +351,8 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
         x[j] = T::gather(|l| lane_case(l).plant.scale(j) * q0[j]);
         x[n + j] = T::gather(|l| lane_case(l).plant.scale(j) * qd0[j]);
     }
-    // A design failure is the whole batch's: every lane shares the schedule.
-    macro_rules! designed {
-        ($e:expr) => {
-            match $e {
-                Ok(s) => s,
-                Err(e) => {
-                    let e: DesignError = e;
-                    let all = live;
-                    fail(failures, &mut live, all, Status::Error, || e.to_string());
-                    return;
-                }
-            }
-        };
-    }
     if inductance {
-        let shared_u0 = designed!(periods.at(0));
+        let shared_u0 = periods.at(0)?;
         for j in 0..n {
             x[nx + j] = T::gather(|l| {
                 let u0 = match per_lane {
@@ -331,7 +366,7 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
     }
     measured.copy_from_slice(&x[..nx]);
     let clipped = command_for(
-        designed!(periods.at(0)),
+        periods.at(0)?,
         per_lane,
         limit,
         0,
@@ -339,16 +374,14 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
         command,
         applied,
         peak,
-        live,
+        *live,
     );
     count(saturated, clipped);
     sample(case, x, applied, 0.0, errors, trace, samples);
 
     for k in 0..case.periods {
         if trace.as_ref().is_some_and(|t| t.cancelled()) {
-            let all = live;
-            fail(failures, &mut live, all, Status::Error, || CANCELLED.into());
-            return;
+            return Err(Halt::Cancelled);
         }
         let last = k + 1 == case.periods;
         // Delay 1: during period k the controller computes u(k+1) from X(t_k).
@@ -370,12 +403,18 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
                             for _ in 0..case.prediction_steps {
                                 bad |= predict_rk.step(predicted, h2, &mut rhs);
                             }
-                            fail(failures, &mut live, bad, Status::Error, || {
-                                format!("the controller's mass matrix is not positive definite while predicting at t = {} s", k as f64 * case.control.period)
-                            });
+                            fail(
+                                failures,
+                                live,
+                                bad,
+                                FailureKind::PredictionSingularMass,
+                                || {
+                                    format!("the controller's mass matrix is not positive definite while predicting at t = {} s", k as f64 * case.control.period)
+                                },
+                            );
                         }
                         PredictionMethod::Linear => predict_linear(
-                            designed!(periods.at(k)),
+                            periods.at(k)?,
                             per_lane,
                             k,
                             measured,
@@ -385,9 +424,9 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
                     }
                     fail(
                         failures,
-                        &mut live,
+                        live,
                         diverged(predicted),
-                        Status::Diverged,
+                        FailureKind::PredictionDiverged,
                         || {
                             format!(
                                 "the controller's prediction diverged at t = {} s",
@@ -412,14 +451,20 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
                 isa: std::marker::PhantomData::<I>,
             };
             let bad = plant_rk.step(x, h, &mut rhs);
-            fail(failures, &mut live, bad, Status::Error, || {
+            fail(failures, live, bad, FailureKind::PlantSingularMass, || {
                 format!("the plant's mass matrix is not positive definite at t = {t} s")
             });
-            fail(failures, &mut live, diverged(x), Status::Diverged, || {
-                format!("the plant's state diverged (non-finite or beyond {DIVERGENCE_LIMIT:e}) at t = {t} s")
-            });
-            if live == 0 {
-                return;
+            fail(
+                failures,
+                live,
+                diverged(x),
+                FailureKind::PlantDiverged,
+                || {
+                    format!("the plant's state diverged (non-finite or beyond {DIVERGENCE_LIMIT:e}) at t = {t} s")
+                },
+            );
+            if *live == 0 {
+                return Err(Halt::NoneLive);
             }
             sample(case, x, applied, t, errors, trace, samples);
         }
@@ -432,7 +477,7 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
             Strategy::Predict | Strategy::Stale => predicted,
         };
         let clipped = command_for(
-            designed!(periods.at(k + 1)),
+            periods.at(k + 1)?,
             per_lane,
             limit,
             k + 1,
@@ -440,10 +485,11 @@ pub(super) fn run<T: Lane, P: Periods, I: KernelIsa>(
             command,
             applied,
             peak,
-            live,
+            *live,
         );
         count(saturated, clipped);
     }
+    Ok(())
 }
 
 /// What the loop accumulates per lane: the error sums, the saturated

@@ -1,5 +1,6 @@
 //! Figures of merit of one case (docs/model.md section 9).
 
+use crate::design::schedule::DesignError;
 use crate::num::Lane;
 
 /// How a case ended.
@@ -16,6 +17,87 @@ impl Status {
             Status::Ok => "ok",
             Status::Diverged => "diverged",
             Status::Error => "error",
+        }
+    }
+}
+
+/// What stopped a case that did not finish, as a value a program can match
+/// on (the outcome's message says when, with the numbers).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum FailureKind {
+    /// The controller's mass matrix is not positive definite at a design
+    /// point of the nominal trajectory.
+    DesignSingularMass,
+    /// The matrix exponential of a period's linearisation failed.
+    DesignExpm,
+    /// `Γ'Q1Γ + Q2` is singular at a period (the gain cannot be formed).
+    DesignSingularGain,
+    /// The controller's mass matrix is not positive definite while it
+    /// predicts the next state.
+    PredictionSingularMass,
+    /// The controller's prediction left [`DIVERGENCE_LIMIT`](crate::sim::DIVERGENCE_LIMIT).
+    PredictionDiverged,
+    /// The plant's mass matrix is not positive definite.
+    PlantSingularMass,
+    /// The plant's state left [`DIVERGENCE_LIMIT`](crate::sim::DIVERGENCE_LIMIT) or became non-finite.
+    PlantDiverged,
+    /// The trace's reader stopped listening.
+    Cancelled,
+    /// The case's parameters do not describe a case that can run (set by
+    /// the study layer, which resolves them).
+    InvalidCase,
+    /// A panic inside the case (a defect; set by the study layer, which
+    /// catches it).
+    Panic,
+}
+
+impl FailureKind {
+    /// Every kind, in declaration order.
+    pub const ALL: [FailureKind; 10] = [
+        FailureKind::DesignSingularMass,
+        FailureKind::DesignExpm,
+        FailureKind::DesignSingularGain,
+        FailureKind::PredictionSingularMass,
+        FailureKind::PredictionDiverged,
+        FailureKind::PlantSingularMass,
+        FailureKind::PlantDiverged,
+        FailureKind::Cancelled,
+        FailureKind::InvalidCase,
+        FailureKind::Panic,
+    ];
+
+    /// The snake_case name (`plant_diverged`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            FailureKind::DesignSingularMass => "design_singular_mass",
+            FailureKind::DesignExpm => "design_expm",
+            FailureKind::DesignSingularGain => "design_singular_gain",
+            FailureKind::PredictionSingularMass => "prediction_singular_mass",
+            FailureKind::PredictionDiverged => "prediction_diverged",
+            FailureKind::PlantSingularMass => "plant_singular_mass",
+            FailureKind::PlantDiverged => "plant_diverged",
+            FailureKind::Cancelled => "cancelled",
+            FailureKind::InvalidCase => "invalid_case",
+            FailureKind::Panic => "panic",
+        }
+    }
+
+    /// The status a case failing this way reports: `diverged` for a state
+    /// that left the limit, `error` otherwise.
+    pub fn status(self) -> Status {
+        match self {
+            FailureKind::PredictionDiverged | FailureKind::PlantDiverged => Status::Diverged,
+            _ => Status::Error,
+        }
+    }
+}
+
+impl From<&DesignError> for FailureKind {
+    fn from(e: &DesignError) -> Self {
+        match e {
+            DesignError::SingularMass { .. } => FailureKind::DesignSingularMass,
+            DesignError::Expm { .. } => FailureKind::DesignExpm,
+            DesignError::SingularGain { .. } => FailureKind::DesignSingularGain,
         }
     }
 }
@@ -73,6 +155,9 @@ impl ErrorAccumulator {
 #[derive(Clone, Debug, PartialEq)]
 pub struct CaseOutcome {
     pub status: Status,
+    /// `None` when ok; otherwise what stopped the case (its status is
+    /// [`FailureKind::status`]).
+    pub failure: Option<FailureKind>,
     /// Empty when ok; otherwise what happened and when.
     pub message: String,
     /// Mean squared joint position error [rad^2] (NaN unless ok).
@@ -105,11 +190,12 @@ pub struct CaseOutcome {
 }
 
 impl CaseOutcome {
-    /// A case that produced no figures (status `error`): NaN errors, no
+    /// A case that produced no figures (the kind's status): NaN errors, no
     /// per-joint values, zero saturated periods.
-    pub fn failed(message: String) -> Self {
+    pub fn failed(kind: FailureKind, message: String) -> Self {
         CaseOutcome {
-            status: Status::Error,
+            status: kind.status(),
+            failure: Some(kind),
             message,
             msqerr1: f64::NAN,
             msqerr2: f64::NAN,
@@ -122,6 +208,27 @@ impl CaseOutcome {
             bandwidth_electrical: Vec::new(),
             bandwidth_no_load: Vec::new(),
             bandwidth_loaded: Vec::new(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failure_kinds_have_distinct_snake_case_names_and_their_status() {
+        let names: std::collections::BTreeSet<_> =
+            FailureKind::ALL.iter().map(|k| k.as_str()).collect();
+        assert_eq!(names.len(), FailureKind::ALL.len());
+        for k in FailureKind::ALL {
+            let name = k.as_str();
+            assert!(
+                name.bytes().all(|b| b.is_ascii_lowercase() || b == b'_'),
+                "{name}"
+            );
+            let diverged = name.ends_with("_diverged");
+            assert_eq!(k.status() == Status::Diverged, diverged, "{name}");
         }
     }
 }

@@ -19,13 +19,13 @@ pub(crate) mod integrate;
 pub(crate) mod metrics;
 mod periods;
 
-use crate::design::schedule::{DesignWorkspace, Schedule};
+use crate::design::schedule::{DesignError, DesignWorkspace, Schedule};
 use crate::dynamics::crba;
 use crate::model::actuator::Motor;
 use crate::model::case::CaseModel;
 use crate::num::{Lane, Lanes};
 use crate::sim::integrate::Rk4;
-use crate::sim::metrics::CaseOutcome;
+use crate::sim::metrics::{CaseOutcome, FailureKind};
 use crate::MAX_DOF;
 use control_loop::{simulate_with, SampleBuffers};
 use dispatch::{Baseline, KernelIsa};
@@ -214,7 +214,7 @@ pub fn bandwidths(case: &CaseModel) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 }
 
 /// The outcome of a case whose controller could not be designed.
-pub fn design_failure(case: &CaseModel, message: String) -> CaseOutcome {
+pub fn design_failure(case: &CaseModel, error: &DesignError) -> CaseOutcome {
     let (electrical, no_load, loaded) = bandwidths(case);
     CaseOutcome {
         peak_command: vec![f64::NAN; case.dof()],
@@ -224,6 +224,6 @@ pub fn design_failure(case: &CaseModel, message: String) -> CaseOutcome {
         bandwidth_electrical: electrical,
         bandwidth_no_load: no_load,
         bandwidth_loaded: loaded,
-        ..CaseOutcome::failed(message)
+        ..CaseOutcome::failed(FailureKind::from(error), error.to_string())
     }
 }

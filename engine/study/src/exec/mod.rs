@@ -12,7 +12,8 @@ use std::sync::Arc;
 
 use armsweep_core::{
     design_failure, simulate, simulate_batch, BatchWorkspace, CaseModel, CaseOutcome,
-    DesignBatchWorkspace, DesignWorkspace, Isa, Schedule, ScheduleCache, Workspace, LANES,
+    DesignBatchWorkspace, DesignWorkspace, FailureKind, Isa, Schedule, ScheduleCache, Workspace,
+    LANES,
 };
 
 use crate::file::Study;
@@ -151,7 +152,10 @@ fn simulate_alone(case: &CaseModel, schedule: &Schedule, ws: &mut Workspaces) ->
     }))
     .unwrap_or_else(|p| {
         ws.by_dof.remove(&n);
-        CaseOutcome::failed(format!("panic inside the case: {}", panic_text(p.as_ref())))
+        CaseOutcome::failed(
+            FailureKind::Panic,
+            format!("panic inside the case: {}", panic_text(p.as_ref())),
+        )
     })
 }
 
@@ -183,13 +187,16 @@ pub fn execute(case: &CaseModel, ws: &mut Workspaces, cache: &ScheduleCache) -> 
         }
         match cache.get_or_design(case, dws) {
             Ok(schedule) => simulate(case, &schedule, sws, None),
-            Err(e) => design_failure(case, e.to_string()),
+            Err(e) => design_failure(case, &e),
         }
     }))
     .unwrap_or_else(|p| {
         // The workspace may be half-updated: start afresh.
         ws.by_dof.remove(&n);
-        CaseOutcome::failed(format!("panic inside the case: {}", panic_text(p.as_ref())))
+        CaseOutcome::failed(
+            FailureKind::Panic,
+            format!("panic inside the case: {}", panic_text(p.as_ref())),
+        )
     })
 }
 
@@ -204,29 +211,31 @@ type RowValues = Option<Vec<(&'static str, Value)>>;
 fn resolve_case(study: &Study, id: u64) -> Option<(RowValues, Result<CaseModel, CaseOutcome>)> {
     match study.case(id) {
         Ok(None) => None,
-        Err(e) => Some((None, Err(CaseOutcome::failed(e.to_string())))),
+        Err(e) => Some((None, Err(invalid(e.to_string())))),
         Ok(Some(settings)) => Some(match study.resolve(&settings) {
             Err(e) => (
                 Some(crate::params::known_values(&settings)),
-                Err(CaseOutcome::failed(e.to_string())),
+                Err(invalid(e.to_string())),
             ),
             Ok(resolved) => (Some(resolved.values), Ok(resolved.case)),
         }),
     }
 }
 
+/// The outcome of a case whose parameters do not describe one that runs.
+fn invalid(message: String) -> CaseOutcome {
+    CaseOutcome::failed(FailureKind::InvalidCase, message)
+}
+
 /// The row of a case: its values, its outcome, and whether its trajectory
 /// is undersampled (`armsweep_study::params::undersampled`).
-fn row(id: u64, values: RowValues, case: &Result<CaseModel, CaseOutcome>) -> ResultRow {
+fn row(id: u64, values: RowValues, outcome: CaseOutcome, undersampled: bool) -> ResultRow {
     ResultRow {
         case_id: id,
         values,
-        outcome: match case {
-            Err(failed) => failed.clone(),
-            Ok(_) => CaseOutcome::failed(String::new()),
-        },
+        outcome,
         wall_time_us: 0,
-        undersampled: case.as_ref().is_ok_and(undersampled),
+        undersampled,
     }
 }
 
@@ -240,22 +249,27 @@ pub fn run_block(
     cache: &ScheduleCache,
 ) -> Vec<ResultRow> {
     let start = Instant::now();
-    let mut rows = Vec::with_capacity((ids.end - ids.start) as usize);
-    let mut cases = Vec::new();
-    for id in ids {
-        let Some((values, case)) = resolve_case(study, id) else {
-            continue;
-        };
-        rows.push(row(id, values, &case));
-        if let Ok(c) = case {
-            cases.push((rows.len() - 1, c));
-        }
-    }
-    let refs: Vec<&CaseModel> = cases.iter().map(|(_, c)| c).collect();
-    let outcomes = execute_many(&refs, ws, cache);
-    for ((row, _), o) in cases.iter().zip(outcomes) {
-        rows[*row].outcome = o;
-    }
+    let resolved: Vec<_> = ids
+        .filter_map(|id| resolve_case(study, id).map(|(values, case)| (id, values, case)))
+        .collect();
+    let outcomes = {
+        let refs: Vec<&CaseModel> = resolved
+            .iter()
+            .filter_map(|(_, _, case)| case.as_ref().ok())
+            .collect();
+        execute_many(&refs, ws, cache)
+    };
+    let mut outcomes = outcomes.into_iter();
+    let mut rows: Vec<ResultRow> = resolved
+        .into_iter()
+        .map(|(id, values, case)| match case {
+            Ok(c) => {
+                let outcome = outcomes.next().expect("one outcome per resolved case");
+                row(id, values, outcome, undersampled(&c))
+            }
+            Err(failed) => row(id, values, failed, false),
+        })
+        .collect();
     let each = start.elapsed().as_micros() as u64 / rows.len().max(1) as u64;
     for r in &mut rows {
         r.wall_time_us = each;
@@ -273,10 +287,10 @@ pub fn run_one(
 ) -> Option<ResultRow> {
     let start = Instant::now();
     let (values, case) = resolve_case(study, id)?;
-    let mut out = row(id, values, &case);
-    if let Ok(c) = &case {
-        out.outcome = execute(c, ws, cache);
-    }
+    let mut out = match case {
+        Ok(c) => row(id, values, execute(&c, ws, cache), undersampled(&c)),
+        Err(failed) => row(id, values, failed, false),
+    };
     out.wall_time_us = start.elapsed().as_micros() as u64;
     Some(out)
 }
