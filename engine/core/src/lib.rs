@@ -45,18 +45,18 @@ mod trajectory;
 /// the dynamics, the design and the simulation hold this many).
 pub const MAX_DOF: usize = 12;
 
+// The public surface: what the other crates, the tests and the examples use,
+// and the types those items' signatures name.
+
 pub use design::batch::{design_batch, DesignBatchWorkspace};
-pub use design::cache::{ScheduleCache, ScheduleKey, DEFAULT_BUDGET};
+pub use design::cache::{ScheduleCache, ScheduleKey};
 pub use design::discretise::Discretiser;
 pub use design::linearise::{linearise, linearise_each_direction, AffineModel};
 pub use design::schedule::{
     design, desired_state, rk4_growth, weights, DesignError, DesignWorkspace, Schedule,
 };
-pub use linalg::cholesky::{cholesky_in_place, cholesky_solve, solve_spd, NotPositiveDefinite};
-pub use linalg::eigen::{
-    eigenvalues_in_place, largest_eigenvalue, largest_eigenvalue_lanes, EigenLanesWorkspace,
-    EigenWorkspace, NoConvergence, MAX_EIGEN_DIM,
-};
+pub use linalg::cholesky::{cholesky_in_place, cholesky_solve, NotPositiveDefinite};
+pub use linalg::eigen::{largest_eigenvalue, EigenWorkspace, NoConvergence};
 pub use linalg::expm::{expm, ExpmError, ExpmWorkspace};
 pub use linalg::expm_augmented::{
     expm_augmented, expm_augmented_lanes, AugmentedExpm, ExpmKernel, LaneFailures,
@@ -66,11 +66,10 @@ pub use model::case::{CaseModel, ControlSettings, PredictionMethod, Strategy};
 pub use model::dyn_model::{Actuation, DynModel, SingularMass};
 pub use num::{Isa, Lane, Lanes, LANES};
 pub use sim::integrate::{Derivative, Rk4};
-pub use sim::metrics::{CaseOutcome, ErrorAccumulator, Status};
+pub use sim::metrics::{CaseOutcome, FailureKind, Status};
 pub use sim::{
     bandwidths, batchable, design_failure, prediction_amplification, simulate, simulate_batch,
-    simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, CANCELLED,
-    DIVERGENCE_LIMIT, LONG_CASE_PERIODS,
+    simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, LONG_CASE_PERIODS,
 };
 pub use trajectory::{
     planar_tip, quintic, Elbow, JointMove, Sinusoid, TipMove, TipPathError, Trajectory,
@@ -90,6 +89,6 @@ pub fn run_case(case: &CaseModel, trace: Option<&mut dyn TraceSink>) -> CaseOutc
     let mut schedule = Schedule::for_case(case);
     match design(case, &mut dws, &mut schedule) {
         Ok(()) => simulate(case, &schedule, &mut ws, trace),
-        Err(e) => design_failure(case, e.to_string()),
+        Err(e) => design_failure(case, &e),
     }
 }

@@ -247,14 +247,8 @@ pub struct EigenLanesWorkspace {
 }
 
 impl EigenLanesWorkspace {
-    /// Scratch for matrices of up to `dim` rows, on the best instruction set
-    /// this processor has.
-    pub fn new(dim: usize) -> Self {
-        Self::with_isa(dim, Isa::detect())
-    }
-
-    /// As [`new`](Self::new) on a chosen instruction set (the same bits on
-    /// every one). Panics if the processor lacks it.
+    /// Scratch for matrices of up to `dim` rows on the instruction set
+    /// `isa` (the same bits on every one). Panics if the processor lacks it.
     pub fn with_isa(dim: usize, isa: Isa) -> Self {
         assert!(isa.available(), "this processor has no {}", isa.as_str());
         EigenLanesWorkspace {
