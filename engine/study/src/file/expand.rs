@@ -5,7 +5,7 @@ use evalexpr::{ContextWithMutableVariables, DefaultNumericTypes, HashMapContext,
 
 use super::sampling::stream;
 use super::{CaseError, SampleMethod, Study};
-use crate::params::{check, find, DefaultValue, Settings, Value};
+use crate::params::{check, find, setting_or_plain_default, Settings, Value};
 
 /// How many first cases `validate` resolves in full.
 const VALIDATE_FIRST: u64 = 2000;
@@ -139,21 +139,7 @@ fn set(ctx: &mut HashMapContext<DefaultNumericTypes>, name: &str, v: &Value) {
 fn context(settings: &Settings) -> HashMapContext<DefaultNumericTypes> {
     let mut ctx = HashMapContext::<DefaultNumericTypes>::new();
     for spec in crate::params::PARAMS {
-        let mut name = spec.name;
-        let value = loop {
-            if let Some(v) = settings.get(name) {
-                break Some(v.clone());
-            }
-            match find(name).unwrap().default {
-                DefaultValue::Float(f) | DefaultValue::PerJoint(f) => break Some(Value::Float(f)),
-                DefaultValue::Int(i) => break Some(Value::Int(i)),
-                DefaultValue::Bool(b) => break Some(Value::Bool(b)),
-                DefaultValue::Text(t) => break Some(Value::Text(t.into())),
-                DefaultValue::SameAs(other) => name = other,
-                DefaultValue::FromRobot | DefaultValue::Unset => break None,
-            }
-        };
-        if let Some(v) = value {
+        if let Some(v) = setting_or_plain_default(settings, spec) {
             set(&mut ctx, spec.name, &v);
         }
     }

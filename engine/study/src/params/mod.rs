@@ -2,12 +2,15 @@
 //! parsing and checking, and resolution of explicit settings plus defaults
 //! into an [`armsweep_core::CaseModel`].
 
+mod key;
 mod resolve;
 mod table;
 mod value;
 
+pub use key::{FromValue, Key};
 pub use resolve::{
-    integer_ratio, known_values, resolve, resolve_with, undersampled, Resolved, Settings,
+    integer_ratio, known_values, resolve, resolve_with, setting_or_plain_default, undersampled,
+    Resolved, Settings,
 };
 pub use table::{
     closest, closest_among, did_you_mean, find, hint_among, DefaultValue, Kind, ParamSpec, Range,

@@ -3,7 +3,8 @@
 
 use std::collections::BTreeMap;
 
-use super::table::{DefaultValue, Kind, PARAMS};
+use super::key::{FromValue, Key};
+use super::table::{find, DefaultValue, Kind, ParamSpec, PARAMS};
 use super::value::{ParamError, Value};
 use crate::robots::{self, RobotDef};
 use armsweep_core::Motor;
@@ -26,6 +27,54 @@ pub struct Resolved {
     pub planar_lengths: Option<Vec<f64>>,
 }
 
+// The parameters resolution reads, checked against the table when compiled.
+const ACTUATOR: Key<String> = Key::choice("actuator");
+const CONTROL_DELAY: Key<i64> = Key::int("control.delay");
+const CONTROL_PERIOD: Key<f64> = Key::float("control.period");
+const CONTROL_PREDICTION: Key<bool> = Key::flag("control.prediction");
+const CONTROL_PREDICTION_METHOD: Key<String> = Key::choice("control.prediction_method");
+const CONTROL_PREDICTION_STEP: Key<f64> = Key::float("control.prediction_step");
+const CONTROL_Q1_POSITION: Key<f64> = Key::float("control.q1_position");
+const CONTROL_Q1_VELOCITY: Key<f64> = Key::float("control.q1_velocity");
+const CONTROL_Q2: Key<Vec<f64>> = Key::joints("control.q2");
+const DURATION: Key<f64> = Key::float("duration");
+const INTEGRATION_MAX_STEPS: Key<i64> = Key::int("integration.max_steps");
+const INTEGRATION_STEP: Key<f64> = Key::float("integration.step");
+const MOTOR_BANDWIDTH: Key<Vec<f64>> = Key::joints("motor.bandwidth");
+const MOTOR_BM: Key<Vec<f64>> = Key::joints("motor.bm");
+const MOTOR_GEAR_RATIO: Key<Vec<f64>> = Key::joints("motor.gear_ratio");
+const MOTOR_JM: Key<Vec<f64>> = Key::joints("motor.jm");
+const MOTOR_KB: Key<Vec<f64>> = Key::joints("motor.kb");
+const MOTOR_KI: Key<Vec<f64>> = Key::joints("motor.ki");
+const MOTOR_LA: Key<Vec<f64>> = Key::joints("motor.la");
+const MOTOR_RA: Key<Vec<f64>> = Key::joints("motor.ra");
+const MOTOR_VMAX: Key<Vec<f64>> = Key::joints("motor.vmax");
+const PAYLOAD_ERROR: Key<f64> = Key::float("payload_error");
+const PLANT_FRICTION: Key<Vec<f64>> = Key::joints("plant.friction");
+const PLANT_INDUCTANCE: Key<bool> = Key::flag("plant.inductance");
+const PLANT_LINK_MASS_ERROR: Key<Vec<f64>> = Key::joints("plant.link_mass_error");
+const PLANT_MOTOR_BM: Key<Vec<f64>> = Key::joints("plant.motor.bm");
+const PLANT_MOTOR_JM: Key<Vec<f64>> = Key::joints("plant.motor.jm");
+const PLANT_MOTOR_KB: Key<Vec<f64>> = Key::joints("plant.motor.kb");
+const PLANT_MOTOR_KI: Key<Vec<f64>> = Key::joints("plant.motor.ki");
+const PLANT_MOTOR_RA: Key<Vec<f64>> = Key::joints("plant.motor.ra");
+const ROBOT: Key<String> = Key::choice("robot");
+const ROBOT_FRICTION: Key<Vec<f64>> = Key::joints("robot.friction");
+const ROBOT_PAYLOAD: Key<f64> = Key::float("robot.payload");
+const TRAJECTORY_CENTRE: Key<Vec<f64>> = Key::joints("trajectory.centre");
+const TRAJECTORY_ELBOW: Key<String> = Key::choice("trajectory.elbow");
+const TRAJECTORY_KIND: Key<String> = Key::choice("trajectory.kind");
+const TRAJECTORY_MOVE_TIME: Key<f64> = Key::float("trajectory.move_time");
+const TRAJECTORY_OMEGA: Key<f64> = Key::float("trajectory.omega");
+const TRAJECTORY_PHASE: Key<Vec<f64>> = Key::joints("trajectory.phase");
+const TRAJECTORY_SETTLE_TIME: Key<f64> = Key::float("trajectory.settle_time");
+const TRAJECTORY_START: Key<Vec<f64>> = Key::joints("trajectory.start");
+const TRAJECTORY_TARGET: Key<Vec<f64>> = Key::joints("trajectory.target");
+const TRAJECTORY_TIP_ANGLE: Key<f64> = Key::float("trajectory.tip_angle");
+const TRAJECTORY_TIP_RADIUS: Key<f64> = Key::float("trajectory.tip_radius");
+const TRAJECTORY_TOOL_ORIENTATION: Key<f64> = Key::float("trajectory.tool_orientation");
+const TRAJECTORY_VELOCITY_AMPLITUDE: Key<Vec<f64>> = Key::joints("trajectory.velocity_amplitude");
+
 /// Relative tolerance for "T is a multiple of T1" and "T2 divides T".
 const RATIO_TOLERANCE: f64 = 1e-9;
 
@@ -44,43 +93,19 @@ struct Resolver<'a> {
 }
 
 impl Resolver<'_> {
-    fn robot_value(&self, name: &str) -> Value {
-        let m = &self.robot.motors;
-        let per = |f: fn(&Motor) -> f64| Value::List(m.iter().map(f).collect());
-        match name {
-            "robot.payload" => Value::Float(self.robot.payload),
-            "trajectory.velocity_amplitude" => Value::Float(self.robot.velocity_amplitude),
-            "trajectory.start" => Value::List(self.robot.default_start()),
-            "trajectory.target" => Value::List(self.robot.default_target()),
-            "motor.ra" => per(|m| m.ra),
-            "motor.la" => per(|m| m.la),
-            "motor.ki" => per(|m| m.ki),
-            "motor.kb" => per(|m| m.kb),
-            "motor.jm" => per(|m| m.jm),
-            "motor.bm" => per(|m| m.bm),
-            "motor.gear_ratio" => per(|m| m.kg),
-            "motor.vmax" => per(|m| m.vmax),
-            other => unreachable!("no robot default for {other}"),
-        }
-    }
-
-    /// Resolves one parameter (defaults may refer to earlier ones).
-    fn resolve(&mut self, name: &'static str) -> Result<Option<Value>, ParamError> {
+    /// Resolves one parameter (defaults may refer to earlier ones); `None`
+    /// when it is unset and has no default.
+    fn value(&mut self, spec: &'static ParamSpec) -> Result<Option<Value>, ParamError> {
+        let name = spec.name;
         if let Some(v) = self.values.get(name) {
             return Ok(Some(v.clone()));
         }
-        let spec = super::table::find(name).expect("resolver asks only for table names");
         let raw = match self.settings.get(name) {
             Some(v) => Some(v.clone()),
             None => match spec.default {
-                DefaultValue::Float(v) => Some(Value::Float(v)),
-                DefaultValue::Int(v) => Some(Value::Int(v)),
-                DefaultValue::Bool(v) => Some(Value::Bool(v)),
-                DefaultValue::Text(v) => Some(Value::Text(v.into())),
-                DefaultValue::PerJoint(v) => Some(Value::Float(v)),
-                DefaultValue::FromRobot => Some(self.robot_value(name)),
-                DefaultValue::SameAs(other) => self.resolve(other)?,
-                DefaultValue::Unset => None,
+                DefaultValue::FromRobot(of) => Some(of(&self.robot)),
+                DefaultValue::SameAs(other) => self.value(same_as(other))?,
+                plain => plain.plain(),
             },
         };
         let value = match (spec.kind, raw) {
@@ -101,18 +126,21 @@ impl Resolver<'_> {
         Ok(Some(value))
     }
 
-    fn float(&mut self, name: &'static str) -> Result<f64, ParamError> {
-        match self.resolve(name)? {
-            Some(Value::Float(x)) => Ok(x),
-            other => unreachable!("{name} resolved to {other:?}"),
+    /// The value of `key`; `None` when it is unset (an optional parameter).
+    fn optional<T: FromValue>(&mut self, key: Key<T>) -> Result<Option<T>, ParamError> {
+        match self.value(key.spec())? {
+            None => Ok(None),
+            Some(v) => T::from_value(v.clone()).map(Some).ok_or_else(|| {
+                let expected = key.spec().kind_text();
+                ParamError::new(key.name(), format!("expected {expected}, not {v}"))
+            }),
         }
     }
 
-    fn joints(&mut self, name: &'static str) -> Result<Vec<f64>, ParamError> {
-        match self.resolve(name)? {
-            Some(Value::List(v)) => Ok(v),
-            other => unreachable!("{name} resolved to {other:?}"),
-        }
+    /// The value of `key`, a parameter with a default.
+    fn get<T: FromValue>(&mut self, key: Key<T>) -> Result<T, ParamError> {
+        self.optional(key)?
+            .ok_or_else(|| ParamError::new(key.name(), "has no value: set it"))
     }
 
     /// The motors from `motor.*` (`plant == false`) or the plant-side
@@ -120,25 +148,25 @@ impl Resolver<'_> {
     fn motors(&mut self, plant: bool) -> Result<Vec<Motor>, ParamError> {
         let [ra, ki, kb, jm, bm] = if plant {
             [
-                "plant.motor.ra",
-                "plant.motor.ki",
-                "plant.motor.kb",
-                "plant.motor.jm",
-                "plant.motor.bm",
+                PLANT_MOTOR_RA,
+                PLANT_MOTOR_KI,
+                PLANT_MOTOR_KB,
+                PLANT_MOTOR_JM,
+                PLANT_MOTOR_BM,
             ]
         } else {
-            ["motor.ra", "motor.ki", "motor.kb", "motor.jm", "motor.bm"]
+            [MOTOR_RA, MOTOR_KI, MOTOR_KB, MOTOR_JM, MOTOR_BM]
         };
         let (ra, ki, kb, jm, bm) = (
-            self.joints(ra)?,
-            self.joints(ki)?,
-            self.joints(kb)?,
-            self.joints(jm)?,
-            self.joints(bm)?,
+            self.get(ra)?,
+            self.get(ki)?,
+            self.get(kb)?,
+            self.get(jm)?,
+            self.get(bm)?,
         );
-        let la = self.joints("motor.la")?;
-        let kg = self.joints("motor.gear_ratio")?;
-        let vmax = self.joints("motor.vmax")?;
+        let la = self.get(MOTOR_LA)?;
+        let kg = self.get(MOTOR_GEAR_RATIO)?;
+        let vmax = self.get(MOTOR_VMAX)?;
         Ok((0..self.n)
             .map(|j| Motor {
                 ra: ra[j],
@@ -164,10 +192,10 @@ pub fn resolve_with(
     settings: &Settings,
     custom: Option<&RobotDef>,
 ) -> Result<Resolved, ParamError> {
-    let robot = match (settings.get("robot"), custom) {
+    let robot = match (settings.get(ROBOT.name()), custom) {
         (Some(Value::Text(name)), _) => robots::builtin(name).ok_or_else(|| {
             ParamError::new(
-                "robot",
+                ROBOT.name(),
                 format!(
                     "unknown robot `{name}`; built in: {}",
                     robots::BUILTIN_ROBOTS.join(", ")
@@ -179,7 +207,7 @@ pub fn resolve_with(
     };
     let n = robot.dof();
     let mut values = BTreeMap::new();
-    values.insert("robot", Value::Text(robot.name.clone()));
+    values.insert(ROBOT.name(), Value::Text(robot.name.clone()));
     let mut r = Resolver {
         settings,
         robot,
@@ -189,9 +217,9 @@ pub fn resolve_with(
     let mut notes = Vec::new();
 
     // Motor inertia from the bandwidth, when given.
-    if let Some(Value::List(bw)) = r.resolve("motor.bandwidth")? {
-        if settings.contains_key("motor.jm") {
-            return Err(ParamError::new("motor.bandwidth", "set together with `motor.jm`; give one of them (the bandwidth derives Jm = (Bm + Ki Kb / Ra) / bandwidth)"));
+    if let Some(bw) = r.optional(MOTOR_BANDWIDTH)? {
+        if settings.contains_key(MOTOR_JM.name()) {
+            return Err(ParamError::new(MOTOR_BANDWIDTH.name(), "set together with `motor.jm`; give one of them (the bandwidth derives Jm = (Bm + Ki Kb / Ra) / bandwidth)"));
         }
         let nominal = r.motors(false)?;
         let jm: Vec<f64> = nominal
@@ -203,34 +231,31 @@ pub fn resolve_with(
             "motor.jm = {} derived from motor.bandwidth",
             Value::List(jm.clone())
         ));
-        r.values.insert("motor.jm", Value::List(jm));
+        r.values.insert(MOTOR_JM.name(), Value::List(jm));
     }
     let motors = r.motors(false)?;
     let plant_motors = r.motors(true)?;
 
-    let payload = r.float("robot.payload")?;
-    let payload_error = r.float("payload_error")?;
-    let friction = r.joints("robot.friction")?;
-    let plant_friction = r.joints("plant.friction")?;
-    let mass_error = r.joints("plant.link_mass_error")?;
-    let ideal = matches!(r.resolve("actuator")?, Some(Value::Text(ref s)) if s == "ideal");
-    let inductance = matches!(r.resolve("plant.inductance")?, Some(Value::Bool(true)));
+    let payload = r.get(ROBOT_PAYLOAD)?;
+    let payload_error = r.get(PAYLOAD_ERROR)?;
+    let friction = r.get(ROBOT_FRICTION)?;
+    let plant_friction = r.get(PLANT_FRICTION)?;
+    let mass_error = r.get(PLANT_LINK_MASS_ERROR)?;
+    let ideal = r.get(ACTUATOR)? == "ideal";
+    let inductance = r.get(PLANT_INDUCTANCE)?;
     if inductance && ideal {
         return Err(ParamError::new(
-            "plant.inductance",
+            PLANT_INDUCTANCE.name(),
             "is only meaningful with `actuator = dc_motor` (ideal actuators have no armature)",
         ));
     }
 
-    let kind = match r.resolve("trajectory.kind")? {
-        Some(Value::Text(k)) => k,
-        _ => unreachable!("trajectory.kind has a default"),
-    };
+    let kind = r.get(TRAJECTORY_KIND)?;
     for name in settings.keys() {
         if let Some(owner) = trajectory_owner(name) {
-            if !owner.contains(&kind.as_str()) || (*name == "trajectory.tool_orientation" && n != 3)
-            {
-                let why = if *name == "trajectory.tool_orientation" && kind == "tip" {
+            let orientation = *name == TRAJECTORY_TOOL_ORIENTATION.name();
+            if !owner.contains(&kind.as_str()) || (orientation && n != 3) {
+                let why = if orientation && kind == "tip" {
                     format!("is for 3-joint arms, whose last link's orientation is free; `{}` has {n} joints", r.robot.name)
                 } else {
                     format!("belongs to trajectory.kind = {}; this case's trajectory.kind is {kind} (its keys: {})", owner.join(" or "), trajectory_keys(&kind, n).join(", "))
@@ -239,32 +264,26 @@ pub fn resolve_with(
             }
         }
     }
-    if kind != "sinusoid" && !settings.contains_key("duration") {
-        let t = r.float("trajectory.move_time")? + r.float("trajectory.settle_time")?;
-        r.values.insert("duration", Value::Float(t));
+    if kind != "sinusoid" && !settings.contains_key(DURATION.name()) {
+        let t = r.get(TRAJECTORY_MOVE_TIME)? + r.get(TRAJECTORY_SETTLE_TIME)?;
+        r.values.insert(DURATION.name(), Value::Float(t));
     }
-    let period = r.float("control.period")?;
-    let prediction_step = r.float("control.prediction_step")?;
-    let step = r.float("integration.step")?;
-    let duration = r.float("duration")?;
-    let delay = match r.resolve("control.delay")? {
-        Some(Value::Int(d)) => d,
-        _ => unreachable!(),
-    };
-    let prediction = matches!(r.resolve("control.prediction")?, Some(Value::Bool(true)));
+    let period = r.get(CONTROL_PERIOD)?;
+    let prediction_step = r.get(CONTROL_PREDICTION_STEP)?;
+    let step = r.get(INTEGRATION_STEP)?;
+    let duration = r.get(DURATION)?;
+    let delay = r.get(CONTROL_DELAY)?;
+    let prediction = r.get(CONTROL_PREDICTION)?;
     let steps_per_period = integer_ratio(period, step).ok_or_else(|| {
-        ParamError::new("control.period", format!("T = {period} s is not a whole multiple of integration.step T1 = {step} s (T / T1 = {})", period / step))
+        ParamError::new(CONTROL_PERIOD.name(), format!("T = {period} s is not a whole multiple of integration.step T1 = {step} s (T / T1 = {})", period / step))
     })?;
     let prediction_steps = integer_ratio(period, prediction_step).ok_or_else(|| {
-        ParamError::new("control.prediction_step", format!("T2 = {prediction_step} s does not divide control.period T = {period} s (T / T2 = {})", period / prediction_step))
+        ParamError::new(CONTROL_PREDICTION_STEP.name(), format!("T2 = {prediction_step} s does not divide control.period T = {period} s (T / T2 = {})", period / prediction_step))
     })?;
-    let max_steps = match r.resolve("integration.max_steps")? {
-        Some(Value::Int(m)) => m as f64,
-        _ => unreachable!("integration.max_steps has a default"),
-    };
+    let max_steps = r.get(INTEGRATION_MAX_STEPS)? as f64;
     let prediction_method = named(
-        "control.prediction_method",
-        r.resolve("control.prediction_method")?,
+        CONTROL_PREDICTION_METHOD,
+        r.optional(CONTROL_PREDICTION_METHOD)?,
         PredictionMethod::from_name,
     )?
     .unwrap_or(PredictionMethod::Rk4);
@@ -282,12 +301,12 @@ pub fn resolve_with(
     if steps.is_nan() || steps > max_steps {
         let (key, fix) = if prediction_total > plant_steps {
             (
-                "control.prediction_step",
+                CONTROL_PREDICTION_STEP.name(),
                 "lengthen control.prediction_step, use control.prediction_method = \"linear\"",
             )
         } else {
             (
-                "duration",
+                DURATION.name(),
                 "shorten the duration, lengthen integration.step",
             )
         };
@@ -298,7 +317,7 @@ pub fn resolve_with(
     }
     let periods = (duration / period).round() as usize;
     if periods < 1 {
-        return Err(ParamError::new("duration", format!("t_f = {duration} s is shorter than half a control period (T = {period} s): no period to run")));
+        return Err(ParamError::new(DURATION.name(), format!("t_f = {duration} s is shorter than half a control period (T = {period} s): no period to run")));
     }
 
     let trajectory = trajectory(&mut r, &kind, step, duration)?;
@@ -311,9 +330,9 @@ pub fn resolve_with(
             (_, false) => Strategy::Stale,
         },
         prediction_method,
-        q1_position: r.float("control.q1_position")?,
-        q1_velocity: r.float("control.q1_velocity")?,
-        q2: r.joints("control.q2")?,
+        q1_position: r.get(CONTROL_Q1_POSITION)?,
+        q1_velocity: r.get(CONTROL_Q1_VELOCITY)?,
+        q2: r.get(CONTROL_Q2)?,
     };
     let no_error = vec![0.0; n];
     let (controller_act, plant_act) = if ideal {
@@ -353,7 +372,7 @@ pub fn resolve_with(
         if trajectory_owner(spec.name).is_some() && !own.contains(&spec.name) {
             continue;
         }
-        if let Some(v) = r.resolve(spec.name)? {
+        if let Some(v) = r.value(spec)? {
             values.push((spec.name, v));
         }
     }
@@ -365,22 +384,46 @@ pub fn resolve_with(
     })
 }
 
+/// The trajectory kinds each kind-specific `trajectory.*` key belongs to.
+const TRAJECTORY_OWNERS: &[(&str, &[&str])] = &[
+    (TRAJECTORY_VELOCITY_AMPLITUDE.name(), &["sinusoid"]),
+    (TRAJECTORY_OMEGA.name(), &["sinusoid"]),
+    (TRAJECTORY_CENTRE.name(), &["sinusoid"]),
+    (TRAJECTORY_PHASE.name(), &["sinusoid"]),
+    (TRAJECTORY_START.name(), &["joint", "tip"]),
+    (TRAJECTORY_MOVE_TIME.name(), &["joint", "tip"]),
+    (TRAJECTORY_SETTLE_TIME.name(), &["joint", "tip"]),
+    (TRAJECTORY_TARGET.name(), &["joint"]),
+    (TRAJECTORY_TIP_RADIUS.name(), &["tip"]),
+    (TRAJECTORY_TIP_ANGLE.name(), &["tip"]),
+    (TRAJECTORY_TOOL_ORIENTATION.name(), &["tip"]),
+    (TRAJECTORY_ELBOW.name(), &["tip"]),
+];
+
+// Every owner named above is one of `trajectory.kind`'s names.
+const _: () = {
+    let Kind::Choice(kinds) = TRAJECTORY_KIND.spec().kind else {
+        panic!("trajectory.kind is a choice")
+    };
+    let mut i = 0;
+    while i < TRAJECTORY_OWNERS.len() {
+        let owners = TRAJECTORY_OWNERS[i].1;
+        let mut j = 0;
+        while j < owners.len() {
+            assert!(super::key::among(owners[j], kinds), "not a trajectory.kind");
+            j += 1;
+        }
+        i += 1;
+    }
+};
+
 /// The trajectory kinds a `trajectory.*` key belongs to (`None` for
 /// `trajectory.kind` itself and every other key).
 fn trajectory_owner(name: &str) -> Option<&'static [&'static str]> {
-    Some(match name {
-        "trajectory.velocity_amplitude"
-        | "trajectory.omega"
-        | "trajectory.centre"
-        | "trajectory.phase" => &["sinusoid"],
-        "trajectory.start" | "trajectory.move_time" | "trajectory.settle_time" => &["joint", "tip"],
-        "trajectory.target" => &["joint"],
-        "trajectory.tip_radius"
-        | "trajectory.tip_angle"
-        | "trajectory.tool_orientation"
-        | "trajectory.elbow" => &["tip"],
-        _ => return None,
-    })
+    TRAJECTORY_OWNERS
+        .iter()
+        .find(|(key, _)| *key == name)
+        .map(|(_, kinds)| *kinds)
 }
 
 /// The `trajectory.*` keys a case of `kind` with `n` joints uses.
@@ -390,7 +433,7 @@ fn trajectory_keys(kind: &str, n: usize) -> Vec<&'static str> {
         .map(|p| p.name)
         .filter(|name| {
             trajectory_owner(name).is_some_and(|o| o.contains(&kind))
-                && (*name != "trajectory.tool_orientation" || n == 3)
+                && (*name != TRAJECTORY_TOOL_ORIENTATION.name() || n == 3)
         })
         .collect()
 }
@@ -404,32 +447,32 @@ fn trajectory(
 ) -> Result<Trajectory, ParamError> {
     if kind == "sinusoid" {
         let trajectory = Sinusoid {
-            amplitude: r.joints("trajectory.velocity_amplitude")?,
-            omega: r.float("trajectory.omega")?,
-            centre: r.joints("trajectory.centre")?,
-            phase: r.joints("trajectory.phase")?,
+            amplitude: r.get(TRAJECTORY_VELOCITY_AMPLITUDE)?,
+            omega: r.get(TRAJECTORY_OMEGA)?,
+            centre: r.get(TRAJECTORY_CENTRE)?,
+            phase: r.get(TRAJECTORY_PHASE)?,
         };
         // Above pi/T1 the plant's own sampling cannot represent the path: no
         // figure could mean anything. (Above pi/T the controller under-samples
         // it: allowed, and flagged by `undersampled`.)
         if trajectory.omega > std::f64::consts::PI / step {
             return Err(ParamError::new(
-                "trajectory.omega",
+                TRAJECTORY_OMEGA.name(),
                 format!("w = {} rad/s is above pi/T1 = {:.4} rad/s: the plant's integration step cannot resolve the trajectory, so no figure would mean anything; lower the frequency or integration.step", trajectory.omega, std::f64::consts::PI / step),
             ));
         }
         return Ok(Trajectory::Sinusoid(trajectory));
     }
-    let start = r.joints("trajectory.start")?;
-    let move_time = r.float("trajectory.move_time")?;
+    let start = r.get(TRAJECTORY_START)?;
+    let move_time = r.get(TRAJECTORY_MOVE_TIME)?;
     if duration < move_time {
         return Err(ParamError::new(
-            "duration",
+            DURATION.name(),
             format!("t_f = {duration} s ends before the move does (trajectory.move_time = {move_time} s): lengthen the duration or leave it unset (move time plus trajectory.settle_time)"),
         ));
     }
     if kind == "joint" {
-        let target = r.joints("trajectory.target")?;
+        let target = r.get(TRAJECTORY_TARGET)?;
         return Ok(Trajectory::Joint(JointMove {
             start,
             target,
@@ -439,26 +482,26 @@ fn trajectory(
     let robot = r.robot.name.clone();
     let lengths = r.robot.planar_lengths().ok_or_else(|| {
         ParamError::new(
-            "trajectory.kind",
+            TRAJECTORY_KIND.name(),
             format!("tip paths need a planar arm of 2 or 3 joints; `{robot}` is a spatial (DH) arm: use trajectory.kind = \"joint\""),
         )
     })?;
     if !matches!(lengths.len(), 2 | 3) {
         return Err(ParamError::new(
-            "trajectory.kind",
+            TRAJECTORY_KIND.name(),
             format!("tip paths need a planar arm of 2 or 3 joints; `{robot}` has {}: use trajectory.kind = \"joint\"", lengths.len()),
         ));
     }
-    let radius = r.float("trajectory.tip_radius")?;
-    let angle = r.float("trajectory.tip_angle")?;
+    let radius = r.get(TRAJECTORY_TIP_RADIUS)?;
+    let angle = r.get(TRAJECTORY_TIP_ANGLE)?;
     let orientation = if lengths.len() == 3 {
-        Some(r.float("trajectory.tool_orientation")?)
+        Some(r.get(TRAJECTORY_TOOL_ORIENTATION)?)
     } else {
         None
     };
     let elbow = named(
-        "trajectory.elbow",
-        r.resolve("trajectory.elbow")?,
+        TRAJECTORY_ELBOW,
+        r.optional(TRAJECTORY_ELBOW)?,
         Elbow::from_name,
     )?;
     let path = TipMove::new(
@@ -472,17 +515,17 @@ fn trajectory(
     )
     .map_err(|e| {
         let key = match e {
-            TipPathError::Arm(_) | TipPathError::DegenerateLink { .. } => "trajectory.kind",
-            TipPathError::StartSingular { .. } => "trajectory.start",
-            TipPathError::Elbow { .. } => "trajectory.elbow",
-            _ => "trajectory.tip_radius",
+            TipPathError::Arm(_) | TipPathError::DegenerateLink { .. } => TRAJECTORY_KIND.name(),
+            TipPathError::StartSingular { .. } => TRAJECTORY_START.name(),
+            TipPathError::Elbow { .. } => TRAJECTORY_ELBOW.name(),
+            _ => TRAJECTORY_TIP_RADIUS.name(),
         };
         ParamError::new(key, e.to_string())
     })?;
-    if !r.values.contains_key("trajectory.elbow") {
+    if !r.values.contains_key(TRAJECTORY_ELBOW.name()) {
         let e = Elbow::of(start[1]).expect("TipMove refuses singular starts");
         r.values
-            .insert("trajectory.elbow", Value::Text(e.as_str().into()));
+            .insert(TRAJECTORY_ELBOW.name(), Value::Text(e.as_str().into()));
     }
     Ok(Trajectory::Tip(path))
 }
@@ -493,55 +536,52 @@ fn trajectory(
 /// carry these, so that a user can filter on the values that caused the
 /// error.
 pub fn known_values(settings: &Settings) -> Vec<(&'static str, Value)> {
-    let kind = match settings.get("trajectory.kind") {
-        Some(Value::Text(k)) => k.as_str(),
-        _ => "sinusoid",
+    let kind = match setting_or_plain_default(settings, TRAJECTORY_KIND.spec()) {
+        Some(Value::Text(k)) => k,
+        _ => "sinusoid".into(),
     };
     let mut out = Vec::new();
     for spec in PARAMS {
-        let mut name = spec.name;
         // As `resolve` lists them: another kind's trajectory keys only when
         // set, and a move's duration from its move and settle times.
-        if !settings.contains_key(name) {
-            if trajectory_owner(name).is_some_and(|o| !o.contains(&kind)) {
+        if !settings.contains_key(spec.name) {
+            if trajectory_owner(spec.name).is_some_and(|o| !o.contains(&kind.as_str())) {
                 continue;
             }
-            if name == "duration" && kind != "sinusoid" {
-                let time = |k: &'static str| match settings.get(k) {
-                    Some(Value::Float(x)) => Some(*x),
-                    Some(_) => None,
-                    None => match super::find(k).map(|s| s.default) {
-                        Some(DefaultValue::Float(x)) => Some(x),
-                        _ => None,
-                    },
+            if spec.name == DURATION.name() && kind != "sinusoid" {
+                let time = |k: Key<f64>| match setting_or_plain_default(settings, k.spec()) {
+                    Some(Value::Float(x)) => Some(x),
+                    _ => None,
                 };
                 if let (Some(m), Some(t)) =
-                    (time("trajectory.move_time"), time("trajectory.settle_time"))
+                    (time(TRAJECTORY_MOVE_TIME), time(TRAJECTORY_SETTLE_TIME))
                 {
                     out.push((spec.name, Value::Float(m + t)));
                 }
                 continue;
             }
         }
-        let value = loop {
-            if let Some(v) = settings.get(name) {
-                break Some(v.clone());
-            }
-            match super::find(name).map(|s| s.default) {
-                Some(DefaultValue::Float(x)) => break Some(Value::Float(x)),
-                Some(DefaultValue::PerJoint(x)) => break Some(Value::Float(x)),
-                Some(DefaultValue::Int(x)) => break Some(Value::Int(x)),
-                Some(DefaultValue::Bool(x)) => break Some(Value::Bool(x)),
-                Some(DefaultValue::Text(x)) => break Some(Value::Text(x.into())),
-                Some(DefaultValue::SameAs(other)) => name = other,
-                _ => break None,
-            }
-        };
-        if let Some(v) = value {
+        if let Some(v) = setting_or_plain_default(settings, spec) {
             out.push((spec.name, v));
         }
     }
     out
+}
+
+/// A parameter's explicit setting, or else its plain default, following
+/// "same as" defaults to the parameter they name; `None` for a robot's own
+/// default or an unset optional parameter.
+pub fn setting_or_plain_default(settings: &Settings, spec: &'static ParamSpec) -> Option<Value> {
+    let mut spec = spec;
+    loop {
+        if let Some(v) = settings.get(spec.name) {
+            return Some(v.clone());
+        }
+        match spec.default {
+            DefaultValue::SameAs(other) => spec = same_as(other),
+            plain => return plain.plain(),
+        }
+    }
 }
 
 /// Whether the case's trajectory frequency is above what its control period
@@ -556,18 +596,19 @@ pub fn undersampled(case: &CaseModel) -> bool {
 /// A choice parameter's value as its type: `None` when unset, an error
 /// (never a silent fallback) for a name the type does not know.
 fn named<T>(
-    name: &'static str,
-    value: Option<Value>,
+    key: Key<String>,
+    value: Option<String>,
     parse: fn(&str) -> Option<T>,
 ) -> Result<Option<T>, ParamError> {
     match value {
         None => Ok(None),
-        Some(Value::Text(t)) => parse(&t)
+        Some(t) => parse(&t)
             .map(Some)
-            .ok_or_else(|| ParamError::new(name, format!("`{t}` is none of its names"))),
-        Some(other) => Err(ParamError::new(
-            name,
-            format!("expected a name, not {other:?}"),
-        )),
+            .ok_or_else(|| ParamError::new(key.name(), format!("`{t}` is none of its names"))),
     }
+}
+
+/// The row a "same as" default names (checked when compiled, params/key.rs).
+fn same_as(name: &str) -> &'static ParamSpec {
+    find(name).expect("\"same as\" defaults are checked when the crate is compiled")
 }

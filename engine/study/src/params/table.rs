@@ -2,7 +2,9 @@
 //! default, allowed range and meaning. `--set`, `armsweep params`,
 //! validation and the study-file schema are all driven from [`PARAMS`].
 
-use crate::robots::BUILTIN_ROBOTS;
+use super::value::Value;
+use crate::robots::{RobotDef, BUILTIN_ROBOTS};
+use armsweep_core::Motor;
 
 /// The type of a parameter's value.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -19,7 +21,7 @@ pub enum Kind {
 }
 
 /// Where a parameter's default comes from.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub enum DefaultValue {
     Float(f64),
     Int(i64),
@@ -27,12 +29,31 @@ pub enum DefaultValue {
     Text(&'static str),
     /// The same number for every joint.
     PerJoint(f64),
-    /// The robot definition's own value.
-    FromRobot,
+    /// The robot definition's own value, as this function reads it.
+    FromRobot(fn(&RobotDef) -> Value),
     /// The resolved value of another parameter.
     SameAs(&'static str),
     /// Unset unless given (the parameter is optional).
     Unset,
+}
+
+impl DefaultValue {
+    /// The value of a default that is a plain constant; `None` for a
+    /// robot's own value, another parameter's, or none.
+    pub fn plain(self) -> Option<Value> {
+        match self {
+            DefaultValue::Float(v) | DefaultValue::PerJoint(v) => Some(Value::Float(v)),
+            DefaultValue::Int(v) => Some(Value::Int(v)),
+            DefaultValue::Bool(v) => Some(Value::Bool(v)),
+            DefaultValue::Text(v) => Some(Value::Text(v.into())),
+            DefaultValue::FromRobot(_) | DefaultValue::SameAs(_) | DefaultValue::Unset => None,
+        }
+    }
+}
+
+/// A robot's value of one motor constant, one per joint.
+fn per_motor(robot: &RobotDef, of: fn(&Motor) -> f64) -> Value {
+    Value::List(robot.motors.iter().map(of).collect())
 }
 
 /// An allowed interval; `None` ends are open to ±infinity.
@@ -119,7 +140,7 @@ impl ParamSpec {
             DefaultValue::Bool(v) => format!("{v}"),
             DefaultValue::Text(v) => v.into(),
             DefaultValue::PerJoint(v) => format!("{v} (every joint)"),
-            DefaultValue::FromRobot => "robot's own".into(),
+            DefaultValue::FromRobot(_) => "robot's own".into(),
             DefaultValue::SameAs(k) => format!("= {k}"),
             DefaultValue::Unset => "unset".into(),
         }
@@ -182,7 +203,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "robot.payload",
         K::Float,
         "kg",
-        D::FromRobot,
+        D::FromRobot(|r| Value::Float(r.payload)),
         R::NON_NEGATIVE,
         "payload the controller's model believes, a point mass at the tool point",
     ),
@@ -230,7 +251,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "trajectory.velocity_amplitude",
         K::PerJoint,
         "rad/s",
-        D::FromRobot,
+        D::FromRobot(|r| Value::Float(r.velocity_amplitude)),
         R::ANY,
         "A_v: qd_j(t) = A_v sin(w t + phi_j); default one the robot's motors follow: 4 for planar2r, planar3r and [robot] tables, 1 for puma560",
     ),
@@ -262,7 +283,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "trajectory.start",
         K::PerJoint,
         "rad",
-        D::FromRobot,
+        D::FromRobot(|r| Value::List(r.default_start())),
         R::ANY,
         "joint and tip moves: the start pose, also q_ref of the loaded bandwidth; default [0.5, -1, 0.5] (first joints) for planar arms (elbow up, not singular), zeros for DH arms",
     ),
@@ -270,7 +291,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "trajectory.target",
         K::PerJoint,
         "rad",
-        D::FromRobot,
+        D::FromRobot(|r| Value::List(r.default_target())),
         R::ANY,
         "joint moves: the target pose; default [1.2, -0.6, -0.6] (first joints) for planar arms, 0.5 for every joint of DH arms",
     ),
@@ -470,7 +491,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "motor.ra",
         K::PerJoint,
         "ohm",
-        D::FromRobot,
+        D::FromRobot(|r| per_motor(r, |m| m.ra)),
         R::POSITIVE,
         "armature resistance Ra",
     ),
@@ -478,7 +499,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "motor.la",
         K::PerJoint,
         "H",
-        D::FromRobot,
+        D::FromRobot(|r| per_motor(r, |m| m.la)),
         R::POSITIVE,
         "armature inductance La (plant only, with plant.inductance)",
     ),
@@ -486,7 +507,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "motor.ki",
         K::PerJoint,
         "N m/A",
-        D::FromRobot,
+        D::FromRobot(|r| per_motor(r, |m| m.ki)),
         R::POSITIVE,
         "torque constant Ki",
     ),
@@ -494,7 +515,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "motor.kb",
         K::PerJoint,
         "V s/rad",
-        D::FromRobot,
+        D::FromRobot(|r| per_motor(r, |m| m.kb)),
         R::POSITIVE,
         "back-EMF constant Kb",
     ),
@@ -502,7 +523,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "motor.jm",
         K::PerJoint,
         "kg m^2",
-        D::FromRobot,
+        D::FromRobot(|r| per_motor(r, |m| m.jm)),
         R::POSITIVE,
         "rotor inertia Jm (derived instead when motor.bandwidth is set)",
     ),
@@ -510,7 +531,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "motor.bm",
         K::PerJoint,
         "N m s/rad",
-        D::FromRobot,
+        D::FromRobot(|r| per_motor(r, |m| m.bm)),
         R::NON_NEGATIVE,
         "motor-side viscous friction Bm",
     ),
@@ -518,7 +539,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "motor.gear_ratio",
         K::PerJoint,
         "-",
-        D::FromRobot,
+        D::FromRobot(|r| per_motor(r, |m| m.kg)),
         R::POSITIVE,
         "gear ratio Kg: theta_m = Kg q",
     ),
@@ -526,7 +547,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "motor.vmax",
         K::PerJoint,
         "V",
-        D::FromRobot,
+        D::FromRobot(|r| per_motor(r, |m| m.vmax)),
         R::POSITIVE,
         "supply limit: commands are clipped to +-Vmax",
     ),
