@@ -66,14 +66,64 @@ impl TableFormat {
     }
 }
 
-/// `dir/.name.tmp-PID`: a temporary name in the same directory (so the
-/// final rename is atomic).
+/// The file name of a temporary sibling, `.NAME.tmp-PID-UNIQUE`: the one
+/// place it is spelled ([`file_name`](Self::file_name)) and read back
+/// ([`parse`](Self::parse)).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TemporaryName {
+    /// The file name it will be renamed to.
+    pub target: String,
+    /// The process writing it.
+    pub pid: u32,
+    /// Distinguishes temporaries of one target (and of processes with one
+    /// id on different hosts); `None` in the names of versions before it
+    /// (`.NAME.tmp-PID`).
+    pub unique: Option<u64>,
+}
+
+impl TemporaryName {
+    const MARK: &'static str = ".tmp-";
+
+    /// A fresh temporary name for `target`, of this process.
+    pub fn new(target: &str) -> Self {
+        TemporaryName {
+            target: target.into(),
+            pid: std::process::id(),
+            unique: Some(unique()),
+        }
+    }
+
+    pub fn file_name(&self) -> String {
+        let (target, mark, pid) = (&self.target, Self::MARK, self.pid);
+        match self.unique {
+            Some(u) => format!(".{target}{mark}{pid}-{u}"),
+            None => format!(".{target}{mark}{pid}"),
+        }
+    }
+
+    /// The temporary `name` spells, if it spells one.
+    pub fn parse(name: &str) -> Option<Self> {
+        let (target, ids) = name.strip_prefix('.')?.rsplit_once(Self::MARK)?;
+        let (pid, unique) = match ids.split_once('-') {
+            Some((pid, u)) => (pid, Some(u.parse().ok()?)),
+            None => (ids, None),
+        };
+        Some(TemporaryName {
+            target: target.into(),
+            pid: pid.parse().ok()?,
+            unique,
+        })
+    }
+}
+
+/// `dir/.name.tmp-PID-UNIQUE` ([`TemporaryName`]): a temporary name in the
+/// same directory (so the final rename is atomic).
 pub fn temporary_sibling(path: &Path) -> PathBuf {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp-{}-{}", std::process::id(), unique()))
+    path.with_file_name(TemporaryName::new(&name).file_name())
 }
 
 /// A number that differs between calls and between processes started at the

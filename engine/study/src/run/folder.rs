@@ -8,6 +8,7 @@ use std::fs::File;
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
 
+use crate::results::output::TemporaryName;
 use crate::results::{is_manifest_file, Manifest, Shard, STUDY_COPY_FILE};
 
 /// What a name in a results folder is.
@@ -18,7 +19,8 @@ pub enum Entry {
     /// Named like a part but not spelled as armsweep spells one
     /// (`part-0000.parquet`, `part-0001-spark.snappy.parquet`).
     PartLike,
-    /// A part being written (`.part-…`), with its chunk when it parses.
+    /// A part being written ([`TemporaryName`] of a part's name), with its
+    /// chunk when the part's name is spelled as armsweep spells one.
     Temporary(Option<u64>),
     Manifest,
     StudyCopy,
@@ -44,8 +46,12 @@ pub fn classify(name: &str) -> Entry {
     if name.starts_with(LOCK_PREFIX) {
         return Entry::Lock;
     }
-    if let Some(rest) = name.strip_prefix(".part-") {
-        return Entry::Temporary(rest.split('.').next().and_then(|k| k.parse().ok()));
+    if let Some(tmp) = TemporaryName::parse(name) {
+        match classify(&tmp.target) {
+            Entry::Part(k) => return Entry::Temporary(Some(k)),
+            Entry::PartLike => return Entry::Temporary(None),
+            _ => {}
+        }
     }
     if is_manifest_file(name) {
         return Entry::Manifest;
@@ -255,10 +261,22 @@ mod tests {
         ] {
             assert_eq!(classify(like), Entry::PartLike, "{like}");
         }
+        let tmp = TemporaryName::new(&part_name(3)).file_name();
+        assert_eq!(classify(&tmp), Entry::Temporary(Some(3)), "{tmp}");
         assert_eq!(
             classify(".part-00003.parquet.tmp-1-2"),
             Entry::Temporary(Some(3))
         );
+        assert_eq!(
+            classify(".part-0003.parquet.tmp-1-2"),
+            Entry::Temporary(None)
+        );
+        assert_eq!(
+            classify(".part-00003.parquet.tmp-7"),
+            Entry::Temporary(Some(3)),
+            "an earlier version's name (no unique number)"
+        );
+        assert_eq!(classify(".part-00003.parquet.tmp-x"), Entry::Hidden);
         assert_eq!(classify("_manifest.json"), Entry::Manifest);
         assert_eq!(
             classify("_manifest.shard-0001-of-0004.json"),

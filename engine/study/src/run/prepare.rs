@@ -7,10 +7,10 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::file::Study;
-use crate::results::output::{write_atomically, WriteError};
+use crate::results::output::{write_atomically, TemporaryName, WriteError};
 use crate::results::part::{check_identity, read_footer, PartProblem};
 use crate::results::{is_manifest_file, Manifest, SCHEMA_VERSION};
-use crate::run::folder::{self, Entry, FolderLock, LockError};
+use crate::run::folder::{self, classify, Entry, FolderLock, LockError};
 
 /// The manifests in `dir` (a whole run's and every shard's).
 pub fn read_manifests(dir: &Path) -> Vec<Manifest> {
@@ -204,14 +204,15 @@ pub(super) fn prepare(
 }
 
 /// Removes this process's temporary part files from `dir` (chunks abandoned
-/// when a grace period ran out). Parts are written under a name that starts
-/// with `.part-` and ends with this process's id, then renamed.
+/// when a grace period ran out): parts are written under a [`TemporaryName`]
+/// carrying this process's id, then renamed.
 pub fn remove_own_temporaries(dir: &Path) {
-    let mine = format!(".tmp-{}-", std::process::id());
+    let me = std::process::id();
     if let Ok(entries) = std::fs::read_dir(dir) {
         for e in entries.flatten() {
             let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with(".part-") && name.contains(&mine) {
+            let own = TemporaryName::parse(&name).is_some_and(|t| t.pid == me);
+            if own && matches!(classify(&name), Entry::Temporary(_)) {
                 let _ = std::fs::remove_file(e.path());
             }
         }
