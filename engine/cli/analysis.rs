@@ -123,15 +123,34 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
     Ok(())
 }
 
+/// `armsweep match`'s arguments (the help is `armsweep match --help`).
+#[derive(clap::Args, Debug)]
 pub struct MatchArgs {
+    /// The results folder.
     pub dir: PathBuf,
+    /// What the path demands (x of the frontier).
+    #[arg(long, value_name = "KEY")]
     pub demand: String,
+    /// What the actuator supplies (the value to minimise).
+    #[arg(long, value_name = "KEY")]
     pub supply: String,
+    /// The figure of merit, e.g. msqerr1.
+    #[arg(long, value_name = "COLUMN")]
     pub metric: String,
+    /// Largest acceptable metric.
+    #[arg(long, value_name = "X", allow_hyphen_values = true)]
     pub threshold: f64,
+    /// Separate frontiers per value of these (comma-separated).
+    #[arg(long, value_name = "KEYS")]
     pub by: Option<String>,
+    /// Count cases with saturated periods as acceptable.
+    #[arg(long)]
     pub allow_saturation: bool,
+    /// Also write the table to FILE (.csv or .parquet).
+    #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+    /// Figure file stem (writes .svg and .png; default DIR/_frontier, which dataset readers skip).
+    #[arg(long, value_name = "STEM")]
     pub figure: Option<PathBuf>,
 }
 

@@ -330,34 +330,7 @@ pub enum Command {
     #[command(
         after_help = "Example:\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --out bands.csv --figure bands"
     )]
-    Match {
-        /// The results folder.
-        dir: PathBuf,
-        /// What the path demands (x of the frontier).
-        #[arg(long, value_name = "KEY")]
-        demand: String,
-        /// What the actuator supplies (the value to minimise).
-        #[arg(long, value_name = "KEY")]
-        supply: String,
-        /// The figure of merit, e.g. msqerr1.
-        #[arg(long, value_name = "COLUMN")]
-        metric: String,
-        /// Largest acceptable metric.
-        #[arg(long, value_name = "X", allow_hyphen_values = true)]
-        threshold: f64,
-        /// Separate frontiers per value of these (comma-separated).
-        #[arg(long, value_name = "KEYS")]
-        by: Option<String>,
-        /// Count cases with saturated periods as acceptable.
-        #[arg(long)]
-        allow_saturation: bool,
-        /// Also write the table to FILE (.csv or .parquet).
-        #[arg(long, value_name = "FILE")]
-        out: Option<PathBuf>,
-        /// Figure file stem (writes .svg and .png; default DIR/_frontier, which dataset readers skip).
-        #[arg(long, value_name = "STEM")]
-        figure: Option<PathBuf>,
-    },
+    Match(crate::analysis::MatchArgs),
     /// Measure end-to-end throughput: M default-parameter cases on N threads.
     ///
     /// The cases vary only payload_error and the plant side, as a real sweep does (so
@@ -435,27 +408,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             log_x,
             log_y,
         }),
-        Command::Match {
-            dir,
-            demand,
-            supply,
-            metric,
-            threshold,
-            by,
-            allow_saturation,
-            out,
-            figure,
-        } => analysis::matching(analysis::MatchArgs {
-            dir,
-            demand,
-            supply,
-            metric,
-            threshold,
-            by,
-            allow_saturation,
-            out,
-            figure,
-        }),
+        Command::Match(args) => analysis::matching(args),
         Command::Bench {
             threads,
             cases,

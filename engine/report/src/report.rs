@@ -11,20 +11,10 @@ use std::path::Path;
 use super::plot::{LinePlot, Series};
 use super::table::{format_number, ResultsTable};
 use crate::ReportError;
+/// What to plot ([`armsweep_study::PlotSpec`]); here its names are
+/// results columns, resolved from the study's names.
+pub use armsweep_study::PlotSpec;
 use armsweep_study::{write_text, ComparisonDecl};
-
-/// What to plot: column names (already resolved).
-#[derive(Clone, Debug, PartialEq)]
-pub struct PlotSpec {
-    pub x: String,
-    pub y: String,
-    pub by: Vec<String>,
-    /// `None`: decide from the data (log when positive and spanning ≥ 20×).
-    pub log_x: Option<bool>,
-    pub log_y: Option<bool>,
-    /// `None`: "<study>: <y> vs <x>".
-    pub title: Option<String>,
-}
 
 /// A totally ordered f64 key (for grouping by exact value).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -339,16 +329,15 @@ pub fn default_specs(t: &ResultsTable) -> Result<Vec<(String, PlotSpec)>, Report
                 Ok((
                     f.name.clone(),
                     PlotSpec {
-                        x: t.resolve_key(&f.x)?,
-                        y: t.resolve_key(&f.y)?,
+                        x: t.resolve_key(&f.plot.x)?,
+                        y: t.resolve_key(&f.plot.y)?,
                         by: f
+                            .plot
                             .by
                             .iter()
                             .map(|b| t.resolve_key(b))
                             .collect::<Result<_, _>>()?,
-                        log_x: f.log_x,
-                        log_y: f.log_y,
-                        title: f.title.clone(),
+                        ..f.plot.clone()
                     },
                 ))
             })

@@ -18,7 +18,7 @@ pub use error::{CaseError, StudyError};
 pub use listing::{listing_cell, ListingError};
 pub use load::{load, parse};
 pub(crate) use report::report_schema;
-pub use report::{resolve_column, ComparisonDecl, ComparisonRow, FigureDecl, ReportDecl};
+pub use report::{resolve_column, ComparisonDecl, ComparisonRow, FigureDecl, PlotSpec, ReportDecl};
 pub(crate) use robot::{motors_schema, robot_schema};
 
 use crate::params::{ParamSpec, Resolved, Settings, Value};

@@ -36,18 +36,26 @@ pub struct ReportDecl {
     pub comparison: Option<ComparisonDecl>,
 }
 
-/// One figure: `y` against `x`, one line per combination of `by`. Names are
-/// as written (parameter names or results columns); the report resolves them.
+/// One declared figure: its file stem and what it plots, with names as
+/// written (parameter names or results columns); the report resolves them
+/// to columns.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FigureDecl {
     /// File stem of the SVG and PNG.
     pub name: String,
+    pub plot: PlotSpec,
+}
+
+/// What a figure plots: `y` against `x`, one line per combination of `by`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotSpec {
     pub x: String,
     pub y: String,
     pub by: Vec<String>,
-    /// `None`: decided from the data.
+    /// `None`: decide from the data (log when positive and spanning ≥ 20×).
     pub log_x: Option<bool>,
     pub log_y: Option<bool>,
+    /// `None`: "<study>: <y> vs <x>".
     pub title: Option<String>,
 }
 
@@ -226,12 +234,14 @@ pub(super) fn parse(
             let opt_bool = |key: &str| ft.get(key).map(|v| boolean(cx, v, key)).transpose();
             decl.figures.push(FigureDecl {
                 name,
-                x: x.name.clone(),
-                y: y.name.clone(),
-                by: by.iter().map(|b| b.name.clone()).collect(),
-                log_x: opt_bool("log_x")?,
-                log_y: opt_bool("log_y")?,
-                title: ft.get("title").map(|v| text(cx, v, "title")).transpose()?,
+                plot: PlotSpec {
+                    x: x.name.clone(),
+                    y: y.name.clone(),
+                    by: by.iter().map(|b| b.name.clone()).collect(),
+                    log_x: opt_bool("log_x")?,
+                    log_y: opt_bool("log_y")?,
+                    title: ft.get("title").map(|v| text(cx, v, "title")).transpose()?,
+                },
             });
             refs.push(x);
             refs.push(y);
