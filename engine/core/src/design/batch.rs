@@ -179,9 +179,7 @@ pub fn design_batch(
                 live.fail(l, DesignError::Expm { t });
                 continue;
             }
-            for (x, v) in ws.top.iter_mut().zip(&ws.output) {
-                *x = v.0[l];
-            }
+            take_lane(&ws.output, l, &mut ws.top);
             if let Err(e) = store_law(case, t, &ws.top, &mut ws.law, &mut out[l], i) {
                 live.fail(l, e);
             }
@@ -217,12 +215,8 @@ fn linearise_in_lanes(
                 &mut acc0[..n],
             );
         }
-        for (v, &x) in ws.x0.iter_mut().zip(&x0[..nx]) {
-            v.0[l] = x;
-        }
-        for (v, &x) in ws.acc0.iter_mut().zip(&acc0[..n]) {
-            v.0[l] = x;
-        }
+        put_lane(&mut ws.x0, l, &x0[..nx]);
+        put_lane(&mut ws.acc0, l, &acc0[..n]);
     }
     let bad = linearise_lanes(models, &ws.x0, &ws.acc0, &mut ws.lin);
     for l in live.lanes() {
@@ -251,15 +245,9 @@ fn linearise_lane_by_lane(
         match linearise_period(case, t, &mut ws.affine, &mut out[l], i) {
             Ok(()) => {
                 let (aff, lin) = (&ws.affine, &mut ws.lin);
-                for (v, &x) in lin.a.iter_mut().zip(&aff.a) {
-                    v.0[l] = x;
-                }
-                for (v, &x) in lin.b.iter_mut().zip(&aff.b) {
-                    v.0[l] = x;
-                }
-                for (v, &x) in lin.w.iter_mut().zip(&aff.w) {
-                    v.0[l] = x;
-                }
+                put_lane(&mut lin.a, l, &aff.a);
+                put_lane(&mut lin.b, l, &aff.b);
+                put_lane(&mut lin.w, l, &aff.w);
             }
             Err(e) => live.fail(l, e),
         }
@@ -275,18 +263,28 @@ fn exponentiate(ws: &mut DesignBatchWorkspace, lanes: usize) -> LaneFailures {
     }
     let mut failed = LaneFailures::default();
     for l in 0..lanes {
-        for (x, v) in ws.top_in.iter_mut().zip(&ws.input) {
-            *x = v.0[l];
-        }
+        take_lane(&ws.input, l, &mut ws.top_in);
         if let Err(e) = expm_augmented(&ws.top_in, &mut ws.top, &mut ws.scalar_expm) {
             match e {
                 ExpmError::NonFinite => failed.non_finite |= 1 << l,
                 ExpmError::SingularDenominator => failed.singular |= 1 << l,
             }
         }
-        for (v, &x) in ws.output.iter_mut().zip(&ws.top) {
-            v.0[l] = x;
-        }
+        put_lane(&mut ws.output, l, &ws.top);
     }
     failed
+}
+
+/// Writes `values` into lane `l` of `lanes` (element by element).
+fn put_lane(lanes: &mut [Lanes<LANES>], l: usize, values: &[f64]) {
+    for (v, &x) in lanes.iter_mut().zip(values) {
+        v.0[l] = x;
+    }
+}
+
+/// Reads lane `l` of `lanes` into `values`.
+fn take_lane(lanes: &[Lanes<LANES>], l: usize, values: &mut [f64]) {
+    for (x, v) in values.iter_mut().zip(lanes) {
+        *x = v.0[l];
+    }
 }
