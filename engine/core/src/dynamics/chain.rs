@@ -48,6 +48,49 @@ pub struct Chain {
 }
 
 impl Chain {
+    /// A chain from its parts, for descriptions other than planar links and
+    /// DH tables (a URDF's joints): joint `i` is `joints[i]` (the pose of the
+    /// unrotated joint frame in body `i-1`'s frame) followed by `Rz(q_i)`;
+    /// `bodies[i]` is body `i`'s inertial parameters in that rotated frame;
+    /// `gravity` is in the world (body 0) frame [m/s^2] and `tool` in the last
+    /// body's frame [m]. Panics unless there are 1 to [`MAX_DOF`] joints, one
+    /// body and one friction coefficient per joint.
+    pub fn from_frames(
+        joints: Vec<JointFrame>,
+        bodies: Vec<Body>,
+        friction: Vec<f64>,
+        gravity: [f64; 3],
+        tool: [f64; 3],
+    ) -> Chain {
+        let n = joints.len();
+        assert!(
+            (1..=MAX_DOF).contains(&n),
+            "{n} joints: 1 to {MAX_DOF} allowed"
+        );
+        assert!(
+            bodies.len() == n && friction.len() == n,
+            "one body and friction per joint"
+        );
+        Chain {
+            joints,
+            bodies,
+            friction,
+            gravity,
+            tool,
+        }
+    }
+
+    /// The same chain with every body's mass and inertia scaled by
+    /// `scale(j)` (centres of mass unchanged).
+    pub fn with_scaled_bodies(mut self, scale: impl Fn(usize) -> f64) -> Self {
+        for (j, body) in self.bodies.iter_mut().enumerate() {
+            let s = scale(j);
+            body.mass *= s;
+            body.inertia.iter_mut().flatten().for_each(|v| *v *= s);
+        }
+        self
+    }
+
     /// Number of joints n.
     pub fn dof(&self) -> usize {
         self.joints.len()

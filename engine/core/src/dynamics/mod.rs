@@ -22,7 +22,7 @@ pub use kinematics::{body_poses, kinetic_energy, potential_energy, tool_position
 pub use planar::{bias_and_mass, Planar};
 pub(crate) use planar::{with_joints, Kinematics as PlanarKinematics};
 pub use rnea::{rnea, Gravity};
-pub use spatial::Mat3;
+pub use spatial::{mat_vec, matmul3, transpose3, Mat3, IDENTITY};
 pub(crate) use spatial_kernel::bias_and_mass_lanes as spatial_bias_and_mass;
 pub use spatial_kernel::Spatial;
 

@@ -316,6 +316,7 @@ pub(super) fn parse(
     let n = match &kinematics {
         Kinematics::Planar(l) => l.len(),
         Kinematics::Dh(_, l) => l.len(),
+        Kinematics::Urdf(arm) => arm.chain.dof(),
     };
     let Some(mv) = motors else {
         return Err(cx.err(

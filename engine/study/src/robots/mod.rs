@@ -2,6 +2,8 @@
 //! friction and motors. The built-in benchmark arms are docs/model.md section 10
 //! and `puma560.md`.
 
+pub mod urdf;
+
 use std::f64::consts::FRAC_PI_2;
 
 use armsweep_core::dynamics::{dh_chain, planar_chain, Chain, DhConvention, DhLink, PlanarLink};
@@ -12,6 +14,8 @@ use armsweep_core::Motor;
 pub enum Kinematics {
     Planar(Vec<PlanarLink>),
     Dh(DhConvention, Vec<DhLink>),
+    /// A URDF file's chain ([`urdf`]).
+    Urdf(Box<urdf::UrdfArm>),
 }
 
 /// A robot with its default payload and motors.
@@ -35,6 +39,44 @@ impl RobotDef {
         match &self.kinematics {
             Kinematics::Planar(l) => l.len(),
             Kinematics::Dh(_, l) => l.len(),
+            Kinematics::Urdf(arm) => arm.chain.dof(),
+        }
+    }
+
+    /// The joints' names, root to tip: a URDF's own, `j1`, `j2`, … otherwise.
+    pub fn joint_names(&self) -> Vec<String> {
+        match &self.kinematics {
+            Kinematics::Urdf(arm) => arm.joint_names.clone(),
+            _ => (1..=self.dof()).map(|j| format!("j{j}")).collect(),
+        }
+    }
+
+    /// A URDF arm with armsweep's default motors (docs/model.md, "URDF
+    /// arms"): one generic DC motor per joint, geared for the joint's
+    /// `<limit velocity>` and sized for its `<limit effort>`; no payload; a
+    /// velocity amplitude of 1 rad/s.
+    pub fn from_urdf(arm: urdf::UrdfArm) -> RobotDef {
+        let motors = arm.limits.iter().map(|l| urdf_motor(l.as_ref())).collect();
+        RobotDef {
+            name: arm.name.clone(),
+            kinematics: Kinematics::Urdf(Box::new(arm)),
+            payload: 0.0,
+            motors,
+            velocity_amplitude: 1.0,
+        }
+    }
+
+    /// The default centre of sinusoids [rad]: 0 for built-in and declared
+    /// arms; for a URDF arm the middle of each joint's `<limit>` (0 for a
+    /// joint without one).
+    pub fn default_centre(&self) -> Vec<f64> {
+        match &self.kinematics {
+            Kinematics::Urdf(arm) => arm
+                .limits
+                .iter()
+                .map(|l| l.map_or(0.0, |l| 0.5 * (l.lower + l.upper)))
+                .collect(),
+            _ => vec![0.0; self.dof()],
         }
     }
 
@@ -42,30 +84,41 @@ impl RobotDef {
     pub fn planar_lengths(&self) -> Option<Vec<f64>> {
         match &self.kinematics {
             Kinematics::Planar(l) => Some(l.iter().map(|l| l.length).collect()),
-            Kinematics::Dh(..) => None,
+            Kinematics::Dh(..) | Kinematics::Urdf(_) => None,
         }
     }
 
     /// Default start pose of joint and tip moves [rad]: for planar arms
     /// `[0.5, -1, 0.5, 0, …]` (elbow up, away from the straight-arm
-    /// singularity), for DH arms zeros.
+    /// singularity), for DH arms zeros, for URDF arms the middle of each
+    /// joint's limits.
     pub fn default_start(&self) -> Vec<f64> {
-        self.pose_or_zeros(&[0.5, -1.0, 0.5], 0.0)
+        self.pose_or(&[0.5, -1.0, 0.5], 0.0)
     }
 
     /// Default target pose of joint moves [rad]: `[1.2, -0.6, -0.6, 0, …]`
-    /// for planar arms, 0.5 for every joint of DH arms.
+    /// for planar arms, 0.5 for every joint of DH arms, 0.5 rad from the
+    /// middle of each URDF joint's limits (towards the upper one).
     pub fn default_target(&self) -> Vec<f64> {
-        self.pose_or_zeros(&[1.2, -0.6, -0.6], 0.5)
+        self.pose_or(&[1.2, -0.6, -0.6], 0.5)
     }
 
-    fn pose_or_zeros(&self, planar: &[f64], dh: f64) -> Vec<f64> {
+    fn pose_or(&self, planar: &[f64], dh: f64) -> Vec<f64> {
         let n = self.dof();
         match &self.kinematics {
             Kinematics::Planar(_) => (0..n)
                 .map(|j| planar.get(j).copied().unwrap_or(0.0))
                 .collect(),
             Kinematics::Dh(..) => vec![dh; n],
+            Kinematics::Urdf(arm) => self
+                .default_centre()
+                .iter()
+                .zip(&arm.limits)
+                .map(|(c, l)| match l {
+                    Some(l) => (c + dh).clamp(l.lower, l.upper),
+                    None => c + dh,
+                })
+                .collect(),
         }
     }
 
@@ -100,10 +153,40 @@ impl RobotDef {
                     .collect();
                 dh_chain(*conv, &links, friction)
             }
+            Kinematics::Urdf(arm) => {
+                let c = &arm.chain;
+                Chain::from_frames(
+                    c.joints().to_vec(),
+                    c.bodies().to_vec(),
+                    friction.to_vec(),
+                    c.gravity(),
+                    c.tool(),
+                )
+                .with_scaled_bodies(scale)
+            }
         };
         chain.add_point_mass_at_tool(payload);
         chain
     }
+}
+
+/// The generic motor of a URDF joint (docs/model.md, "URDF arms"): a 48 V
+/// supply, motor constant 0.1 N m/A, geared so that the back EMF at the
+/// joint's `<limit velocity>` takes 80 % of the supply, with an armature
+/// resistance that gives twice its `<limit effort>` at stall, and a rotor
+/// inertia for a no-load bandwidth of 100 rad/s. A joint without limits is
+/// sized for 50 N m and 2 rad/s.
+fn urdf_motor(limit: Option<&urdf::JointLimit>) -> Motor {
+    const SUPPLY: f64 = 48.0;
+    const K: f64 = 0.1;
+    const BM: f64 = 1e-5;
+    let positive = |x: f64, or: f64| if x > 0.0 && x.is_finite() { x } else { or };
+    let effort = positive(limit.map_or(0.0, |l| l.effort), 50.0);
+    let speed = positive(limit.map_or(0.0, |l| l.velocity), 2.0);
+    let kg = 0.8 * SUPPLY / (K * speed);
+    let ra = kg * K * SUPPLY / (2.0 * effort);
+    let jm = (BM + K * K / ra) / 100.0;
+    motor(ra, 2e-3, K, jm, BM, kg, SUPPLY)
 }
 
 fn motor(ra: f64, la: f64, k: f64, jm: f64, bm: f64, kg: f64, vmax: f64) -> Motor {

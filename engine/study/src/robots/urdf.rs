@@ -1,0 +1,774 @@
+//! Arms described in URDF (docs/model.md, "URDF arms"): the file parsed by
+//! `urdf-rs`, reduced to the serial chain armsweep simulates.
+//!
+//! - Revolute and continuous joints on the chain are the arm's joints.
+//!   Every other joint (fixed, prismatic, floating, planar, and any joint
+//!   off the chain) is locked at 0, and its child link's inertia is merged
+//!   rigidly into its parent's, as Pinocchio's reduced models do.
+//! - The chain runs from the root link to `tip_link` if one is given.
+//!   Otherwise it runs to the one leaf whose path holds every moving joint;
+//!   if the moving joints branch, the file is refused with the list of
+//!   leaves.
+//! - Joint `i`'s frame is turned once, when the chain is built, so that its
+//!   axis is z ([`Chain`]'s convention): `J_i = T_origin · R_align · Rz(q_i)`
+//!   with `R_align ẑ = axis`, and the child link's frame is
+//!   `J_i · R_alignᵀ`.
+//! - Gravity is −9.81 m/s² along the root link's z. The tool point is the
+//!   tip link's origin (without `tip_link`, the last moving joint's child,
+//!   or the link its fixed joints lead to when they lead to exactly one).
+//!
+//! A refusal names the element and its line. Meshes, visuals and
+//! collisions are ignored: the dynamics need none of them.
+
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use armsweep_core::dynamics::{
+    add_point_inertia, mat_vec, matmul3, transpose3, Body, Chain, JointFrame, Mat3, GRAVITY,
+    IDENTITY, MAX_DOF,
+};
+use urdf_rs::JointType;
+
+/// A URDF arm reduced to its chain.
+#[derive(Clone, Debug, PartialEq)]
+pub struct UrdfArm {
+    /// The file's `<robot name>`.
+    pub name: String,
+    /// The chain's joints, root to tip.
+    pub joint_names: Vec<String>,
+    /// The chain, without friction or payload.
+    pub chain: Chain,
+    /// Each chain joint's `<limit>` (`None` for a continuous joint without
+    /// one).
+    pub limits: Vec<Option<JointLimit>>,
+    /// The joints locked at 0 that are not `fixed` (prismatic fingers,
+    /// joints off the chain).
+    pub locked: Vec<String>,
+    /// The link whose origin is the tool point.
+    pub tip_link: String,
+}
+
+/// One joint's `<limit>`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimit {
+    /// [rad].
+    pub lower: f64,
+    /// [rad].
+    pub upper: f64,
+    /// Largest joint torque [N m]; 0 when not given.
+    pub effort: f64,
+    /// Largest joint speed [rad/s]; 0 when not given.
+    pub velocity: f64,
+}
+
+/// Why a URDF file cannot be simulated: where, and what would be right.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{file}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct UrdfError {
+    pub file: String,
+    /// 1-based line of the element at fault, when one is.
+    pub line: Option<usize>,
+    pub message: String,
+}
+
+/// Reads and reduces the URDF file at `path`.
+pub fn load(path: &Path, tip_link: Option<&str>) -> Result<UrdfArm, UrdfError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
+        file: file.clone(),
+        line: None,
+        message: format!("cannot read the URDF file: {e}"),
+    })?;
+    parse(&text, &file, tip_link)
+}
+
+/// Reduces URDF `text` (named `file` in errors).
+pub fn parse(text: &str, file: &str, tip_link: Option<&str>) -> Result<UrdfArm, UrdfError> {
+    parse_with(text, file, tip_link, true)
+}
+
+/// [`parse`], with the triangle inequality of the inertia tensors checked
+/// or not (`triangle`): some published tables break it (the Puma 560's
+/// link 3: 0.0125 + 0.066 < 0.086 kg m^2), and a test that writes such a
+/// table as URDF must read it as it is.
+pub fn parse_with(
+    text: &str,
+    file: &str,
+    tip_link: Option<&str>,
+    triangle: bool,
+) -> Result<UrdfArm, UrdfError> {
+    let source = Source::new(text, file);
+    if let Some(at) = source.text.find("<xacro:") {
+        return Err(source.err_at(at, "this is a xacro file, not URDF: expand it first (`xacro arm.urdf.xacro > arm.urdf`) and give the .urdf"));
+    }
+    // (A <transmission>'s `<joint name>` has no type: it is not a joint.)
+    for (at, attrs) in source.tags("joint") {
+        let Some(kind) = attr(attrs, "type") else {
+            continue;
+        };
+        if !KNOWN_TYPES.contains(&kind) {
+            let name = attr(attrs, "name").unwrap_or("?");
+            return Err(source.err_at(
+                at,
+                format!(
+                    "joint `{name}` has type `{kind}`, which URDF does not define: use one of {}",
+                    KNOWN_TYPES.join(", ")
+                ),
+            ));
+        }
+    }
+    if source.tags("robot").is_empty() {
+        return Err(source.err(None, "not a URDF file: it has no <robot> element"));
+    }
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| source.err(None, format!("not a URDF file armsweep can read: {e}")))?;
+    Tree::new(&robot, &source)?.reduce(tip_link, triangle)
+}
+
+const KNOWN_TYPES: &[&str] = &[
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
+/// The text with comments blanked (lines kept), for finding elements.
+struct Source<'a> {
+    file: &'a str,
+    text: String,
+}
+
+impl<'a> Source<'a> {
+    fn new(text: &str, file: &'a str) -> Self {
+        let mut out = String::with_capacity(text.len());
+        let mut rest = text;
+        while let Some(start) = rest.find("<!--") {
+            out.push_str(&rest[..start]);
+            let end = rest[start..]
+                .find("-->")
+                .map_or(rest.len(), |e| start + e + 3);
+            out.extend(
+                rest[start..end]
+                    .chars()
+                    .map(|c| if c == '\n' { '\n' } else { ' ' }),
+            );
+            rest = &rest[end..];
+        }
+        out.push_str(rest);
+        Source { file, text: out }
+    }
+
+    /// Every `<tag …>` opening: its offset and its attribute text.
+    fn tags(&self, tag: &str) -> Vec<(usize, &str)> {
+        let open = format!("<{tag}");
+        let mut out = Vec::new();
+        let mut from = 0;
+        while let Some(i) = self.text[from..].find(&open) {
+            let at = from + i;
+            let after = &self.text[at + open.len()..];
+            from = at + open.len();
+            if !after.starts_with(|c: char| c.is_whitespace() || c == '>' || c == '/') {
+                continue;
+            }
+            let end = after.find('>').unwrap_or(after.len());
+            out.push((at, &after[..end]));
+        }
+        out
+    }
+
+    /// The offset of `<tag name="NAME"` (for joints, the one with a type:
+    /// a `<transmission>` names joints too).
+    fn find(&self, tag: &str, name: &str) -> Option<usize> {
+        self.tags(tag)
+            .into_iter()
+            .find(|(_, attrs)| {
+                attr(attrs, "name") == Some(name)
+                    && (tag != "joint" || attr(attrs, "type").is_some())
+            })
+            .map(|(at, _)| at)
+    }
+
+    fn line(&self, offset: usize) -> usize {
+        self.text[..offset.min(self.text.len())]
+            .matches('\n')
+            .count()
+            + 1
+    }
+
+    fn err(&self, line: Option<usize>, message: impl Into<String>) -> UrdfError {
+        UrdfError {
+            file: self.file.into(),
+            line,
+            message: message.into(),
+        }
+    }
+
+    fn err_at(&self, offset: usize, message: impl Into<String>) -> UrdfError {
+        self.err(Some(self.line(offset)), message)
+    }
+
+    /// An error at element `<tag name="NAME">`.
+    fn err_of(&self, tag: &str, name: &str, message: impl Into<String>) -> UrdfError {
+        self.err(self.find(tag, name).map(|at| self.line(at)), message)
+    }
+}
+
+/// The value of attribute `key` in an element's attribute text.
+fn attr<'t>(attrs: &'t str, key: &str) -> Option<&'t str> {
+    let mut rest = attrs;
+    while let Some(i) = rest.find(key) {
+        let before_ok = i == 0 || rest[..i].ends_with(char::is_whitespace);
+        let after = rest[i + key.len()..].trim_start();
+        if before_ok {
+            if let Some(v) = after.strip_prefix('=') {
+                let v = v.trim_start();
+                let quote = v.chars().next()?;
+                if quote == '"' || quote == '\'' {
+                    let v = &v[1..];
+                    return v.find(quote).map(|e| &v[..e]);
+                }
+            }
+        }
+        rest = &rest[i + key.len()..];
+    }
+    None
+}
+
+/// The URDF's links and joints as a checked tree.
+struct Tree<'r> {
+    robot: &'r urdf_rs::Robot,
+    source: &'r Source<'r>,
+    /// Link name → index in `robot.links`.
+    link: HashMap<&'r str, usize>,
+    /// Link index → the joint whose child it is.
+    parent_joint: Vec<Option<usize>>,
+    /// Link index → the joints whose parent it is, in file order.
+    child_joints: Vec<Vec<usize>>,
+    root: usize,
+}
+
+fn moving(j: &urdf_rs::Joint) -> bool {
+    matches!(j.joint_type, JointType::Revolute | JointType::Continuous)
+}
+
+impl<'r> Tree<'r> {
+    fn new(robot: &'r urdf_rs::Robot, source: &'r Source<'r>) -> Result<Self, UrdfError> {
+        let mut link = HashMap::new();
+        for (i, l) in robot.links.iter().enumerate() {
+            if link.insert(l.name.as_str(), i).is_some() {
+                return Err(source.err_of(
+                    "link",
+                    &l.name,
+                    format!(
+                        "two links are named `{}`: link names must be unique",
+                        l.name
+                    ),
+                ));
+            }
+        }
+        if robot.links.is_empty() {
+            return Err(source.err(None, "the robot has no <link>"));
+        }
+        let mut parent_joint = vec![None; robot.links.len()];
+        let mut child_joints = vec![Vec::new(); robot.links.len()];
+        for (ji, j) in robot.joints.iter().enumerate() {
+            let find = |name: &str, role: &str| {
+                link.get(name).copied().ok_or_else(|| {
+                    source.err_of(
+                        "joint",
+                        &j.name,
+                        format!(
+                            "joint `{}` names {role} link `{name}`, which the file does not define",
+                            j.name
+                        ),
+                    )
+                })
+            };
+            let p = find(&j.parent.link, "parent")?;
+            let c = find(&j.child.link, "child")?;
+            if let Some(other) = parent_joint[c] {
+                let other: &urdf_rs::Joint = &robot.joints[other];
+                return Err(source.err_of("joint", &j.name, format!("link `{}` is the child of two joints (`{}` and `{}`): a URDF is a tree, each link has at most one parent", j.child.link, other.name, j.name)));
+            }
+            parent_joint[c] = Some(ji);
+            child_joints[p].push(ji);
+        }
+        let roots: Vec<usize> = (0..robot.links.len())
+            .filter(|&i| parent_joint[i].is_none())
+            .collect();
+        let names = |ix: &[usize]| {
+            ix.iter()
+                .map(|&i| format!("`{}`", robot.links[i].name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let root = match roots.as_slice() {
+            [r] => *r,
+            [] => return Err(source.err(None, "every link is some joint's child: the joints form a cycle, and a URDF is a tree with one root link")),
+            many => return Err(source.err(None, format!("{} links have no parent joint ({}): a URDF has one root link; join the others to the tree", many.len(), names(many)))),
+        };
+        let tree = Tree {
+            robot,
+            source,
+            link,
+            parent_joint,
+            child_joints,
+            root,
+        };
+        let reached = tree.below(root);
+        if reached.len() < robot.links.len() {
+            let lost: Vec<usize> = (0..robot.links.len())
+                .filter(|i| !reached.contains(i))
+                .collect();
+            return Err(source.err(
+                None,
+                format!(
+                    "the joints between links {} form a cycle: a URDF is a tree",
+                    names(&lost)
+                ),
+            ));
+        }
+        Ok(tree)
+    }
+
+    /// Links at and below `link`, depth first.
+    fn below(&self, link: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut stack = vec![link];
+        while let Some(l) = stack.pop() {
+            if out.contains(&l) {
+                continue;
+            }
+            out.push(l);
+            for &j in self.child_joints[l].iter().rev() {
+                stack.push(self.child_of(j));
+            }
+        }
+        out
+    }
+
+    fn child_of(&self, joint: usize) -> usize {
+        self.link[self.robot.joints[joint].child.link.as_str()]
+    }
+
+    /// The joints from the root down to `link`, in order.
+    fn path_to(&self, link: usize) -> Vec<usize> {
+        let mut path = Vec::new();
+        let mut at = link;
+        while let Some(j) = self.parent_joint[at] {
+            path.push(j);
+            at = self.link[self.robot.joints[j].parent.link.as_str()];
+        }
+        path.reverse();
+        path
+    }
+
+    fn leaves(&self) -> Vec<usize> {
+        (0..self.robot.links.len())
+            .filter(|&l| self.child_joints[l].is_empty())
+            .collect()
+    }
+
+    /// The chain's joints and its tip link.
+    fn select(&self, tip_link: Option<&str>) -> Result<(Vec<usize>, usize), UrdfError> {
+        let robot = self.robot;
+        if let Some(tip) = tip_link {
+            let Some(&l) = self.link.get(tip) else {
+                let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+                let near = names
+                    .iter()
+                    .min_by(|a, b| strsim::levenshtein(a, tip).cmp(&strsim::levenshtein(b, tip)))
+                    .map(|n| format!(" (did you mean `{n}`?)"))
+                    .unwrap_or_default();
+                return Err(self.source.err(
+                    None,
+                    format!(
+                        "robot.tip_link = `{tip}` is not a link of this file{near}; its links: {}",
+                        names.join(", ")
+                    ),
+                ));
+            };
+            let chain: Vec<usize> = self
+                .path_to(l)
+                .into_iter()
+                .filter(|&j| moving(&robot.joints[j]))
+                .collect();
+            return Ok((chain, l));
+        }
+        let all: Vec<usize> = (0..robot.joints.len())
+            .filter(|&j| moving(&robot.joints[j]))
+            .collect();
+        let last = |chain: &[usize]| chain.last().map(|&j| self.child_of(j));
+        for leaf in self.leaves() {
+            let path = self.path_to(leaf);
+            if all.iter().all(|j| path.contains(j)) {
+                let chain: Vec<usize> = path
+                    .into_iter()
+                    .filter(|&j| moving(&robot.joints[j]))
+                    .collect();
+                let tip = last(&chain).map_or(self.root, |end| self.fixed_end(end));
+                return Ok((chain, tip));
+            }
+        }
+        let branches: Vec<String> = self
+            .leaves()
+            .into_iter()
+            .filter(|&leaf| self.path_to(leaf).iter().any(|&j| moving(&robot.joints[j])))
+            .map(|leaf| format!("`{}`", robot.links[leaf].name))
+            .collect();
+        Err(self.source.err(None, format!("the moving (revolute and continuous) joints do not form one serial chain from the root: they branch to the leaves {}; choose one with robot.tip_link = \"LINK\" (the joints off that chain are then locked at 0)", branches.join(", "))))
+    }
+
+    /// The link that fixed joints lead to from `link`, when they lead to
+    /// exactly one; `link` otherwise.
+    fn fixed_end(&self, link: usize) -> usize {
+        let mut at = link;
+        loop {
+            let fixed: Vec<usize> = self.child_joints[at]
+                .iter()
+                .copied()
+                .filter(|&j| self.robot.joints[j].joint_type == JointType::Fixed)
+                .collect();
+            match fixed.as_slice() {
+                [j] => at = self.child_of(*j),
+                _ => return at,
+            }
+        }
+    }
+
+    fn reduce(&self, tip_link: Option<&str>, triangle: bool) -> Result<UrdfArm, UrdfError> {
+        let robot = self.robot;
+        let src = self.source;
+        let (chain, tip) = self.select(tip_link)?;
+        if chain.is_empty() {
+            return Err(src.err(None, "no revolute or continuous joint leads to the tip: armsweep simulates the revolute joints of an arm"));
+        }
+        if chain.len() > MAX_DOF {
+            return Err(src.err(None, format!("{} moving joints on the chain; armsweep simulates arms of at most {MAX_DOF}: lock some (make them fixed) or pick a shorter chain with robot.tip_link", chain.len())));
+        }
+        let n = chain.len();
+        // Per link: its body (0 = the fixed base) and pose in that body's frame.
+        let mut placed: Vec<Option<(usize, Pose)>> = vec![None; robot.links.len()];
+        placed[self.root] = Some((0, (IDENTITY, [0.0; 3])));
+        let mut joints = Vec::with_capacity(n);
+        let mut locked = Vec::new();
+        let mut stack = vec![self.root];
+        while let Some(l) = stack.pop() {
+            let (body, pose) = placed[l].expect("placed before its children");
+            for &ji in self.child_joints[l].iter().rev() {
+                let j = &robot.joints[ji];
+                let origin = (rpy(j.origin.rpy.0), j.origin.xyz.0);
+                let at_origin = compose(&pose, &origin);
+                let c = self.child_of(ji);
+                placed[c] = Some(match chain.iter().position(|&k| k == ji) {
+                    Some(i) => {
+                        debug_assert_eq!(body, i, "chain joints come in order");
+                        let axis = unit_axis(j.axis.xyz.0).ok_or_else(|| {
+                            src.err_of("joint", &j.name, format!("joint `{}` has the zero axis: give <axis xyz=\"…\"/> a non-zero direction", j.name))
+                        })?;
+                        let align = align_z(axis);
+                        joints.push(JointFrame {
+                            rotation: matmul3(&at_origin.0, &align),
+                            origin: at_origin.1,
+                        });
+                        (i + 1, (transpose3(&align), [0.0; 3]))
+                    }
+                    None => {
+                        if j.joint_type != JointType::Fixed {
+                            locked.push(ji);
+                        }
+                        (body, at_origin)
+                    }
+                });
+                stack.push(c);
+            }
+        }
+        let mut sums = vec![InertiaSum::default(); n + 1];
+        for (li, link) in robot.links.iter().enumerate() {
+            let (body, pose) = placed[li].expect("every link is reached");
+            if body == 0 {
+                continue;
+            }
+            let inertial = &link.inertial;
+            let m = inertial.mass.value;
+            // Mass 0 is a massless frame (panda_link8); a moving body must
+            // still have mass, checked below.
+            if !m.is_finite() || m < 0.0 {
+                return Err(src.err_of("link", &link.name, format!("link `{}` has mass {m}: a link's <mass value> must be positive (0 for a massless frame)", link.name)));
+            }
+            if m == 0.0 {
+                continue;
+            }
+            let i = &inertial.inertia;
+            let tensor = [
+                [i.ixx, i.ixy, i.ixz],
+                [i.ixy, i.iyy, i.iyz],
+                [i.ixz, i.iyz, i.izz],
+            ];
+            check_inertia(&tensor, triangle).map_err(|why| {
+                src.err_of(
+                    "link",
+                    &link.name,
+                    format!("link `{}`'s inertia {why}", link.name),
+                )
+            })?;
+            let frame = compose(&pose, &(rpy(inertial.origin.rpy.0), inertial.origin.xyz.0));
+            let rotated = matmul3(&matmul3(&frame.0, &tensor), &transpose3(&frame.0));
+            sums[body].add(m, frame.1, &rotated);
+        }
+        let mut bodies = Vec::with_capacity(n);
+        for (i, sum) in sums.iter().enumerate().skip(1) {
+            let body = sum.body();
+            if body.mass <= 0.0 {
+                let link = &robot.links[self.child_of(chain[i - 1])].name;
+                return Err(src.err_of("link", link, format!("link `{link}`, moved by joint `{}`, has no mass (no <inertial> on it or on the links fixed to it): add <inertial> with <origin xyz rpy/>, <mass value/> and <inertia ixx ixy ixz iyy iyz izz/>", robot.joints[chain[i - 1]].name)));
+            }
+            bodies.push(body);
+        }
+        let (tip_body, tip_pose) = placed[tip].expect("the tip is reached");
+        if tip_body != n {
+            return Err(src.err_of(
+                "link",
+                &robot.links[tip].name,
+                format!(
+                    "robot.tip_link = `{}` does not move with the last chain joint",
+                    robot.links[tip].name
+                ),
+            ));
+        }
+        let limits = chain
+            .iter()
+            .map(|&ji| {
+                let j = &robot.joints[ji];
+                let l = &j.limit;
+                let given =
+                    l.lower != 0.0 || l.upper != 0.0 || l.effort != 0.0 || l.velocity != 0.0;
+                (j.joint_type == JointType::Revolute || given).then_some(JointLimit {
+                    lower: l.lower,
+                    upper: l.upper,
+                    effort: l.effort,
+                    velocity: l.velocity,
+                })
+            })
+            .collect();
+        Ok(UrdfArm {
+            name: robot.name.clone(),
+            joint_names: chain
+                .iter()
+                .map(|&j| robot.joints[j].name.clone())
+                .collect(),
+            chain: Chain::from_frames(
+                joints,
+                bodies,
+                vec![0.0; n],
+                [0.0, 0.0, -GRAVITY],
+                tip_pose.1,
+            ),
+            limits,
+            locked: {
+                locked.sort_unstable();
+                locked
+                    .iter()
+                    .map(|&j| robot.joints[j].name.clone())
+                    .collect()
+            },
+            tip_link: robot.links[tip].name.clone(),
+        })
+    }
+}
+
+/// A rigid pose: rotation and origin in the enclosing frame.
+type Pose = (Mat3, [f64; 3]);
+
+/// `a · b`.
+fn compose(a: &Pose, b: &Pose) -> Pose {
+    let p = mat_vec(&a.0, b.1);
+    (
+        matmul3(&a.0, &b.0),
+        [a.1[0] + p[0], a.1[1] + p[1], a.1[2] + p[2]],
+    )
+}
+
+/// URDF's roll-pitch-yaw: `Rz(yaw) Ry(pitch) Rx(roll)`.
+fn rpy([r, p, y]: [f64; 3]) -> Mat3 {
+    let (sr, cr) = r.sin_cos();
+    let (sp, cp) = p.sin_cos();
+    let (sy, cy) = y.sin_cos();
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
+fn unit_axis(a: [f64; 3]) -> Option<[f64; 3]> {
+    let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    (norm > 0.0 && norm.is_finite()).then(|| [a[0] / norm, a[1] / norm, a[2] / norm])
+}
+
+/// A rotation taking ẑ to the unit vector `a` (the identity for ẑ; exact
+/// zeros and ones for the coordinate axes).
+fn align_z(a: [f64; 3]) -> Mat3 {
+    let s = (a[0] * a[0] + a[1] * a[1]).sqrt();
+    if s == 0.0 {
+        return if a[2] > 0.0 {
+            IDENTITY
+        } else {
+            [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, -1.0]]
+        };
+    }
+    // Rodrigues about k = ẑ × a / s, with cos = a_z and sin = s.
+    let (kx, ky) = (-a[1] / s, a[0] / s);
+    let (c, v) = (a[2], 1.0 - a[2]);
+    [
+        [c + kx * kx * v, kx * ky * v, ky * s],
+        [kx * ky * v, c + ky * ky * v, -kx * s],
+        [-ky * s, kx * s, c],
+    ]
+}
+
+/// Symmetric 3×3 eigenvalues, ascending (Smith's closed form).
+fn eigenvalues_sym3(a: &Mat3) -> [f64; 3] {
+    let p1 = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
+    let p = (p2 / 6.0).sqrt();
+    if p == 0.0 {
+        return [q; 3];
+    }
+    let b = |i: usize, j: usize| (a[i][j] - if i == j { q } else { 0.0 }) / p;
+    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1))
+        - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
+        + b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
+    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
+    let largest = q + 2.0 * p * phi.cos();
+    let smallest = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
+    [smallest, 3.0 * q - largest - smallest, largest]
+}
+
+/// A physical inertia tensor: finite, positive definite, and its principal
+/// moments satisfy the triangle inequality (`I1 + I2 ≥ I3`, to 1e-6 of
+/// the largest, since thin rods reach it exactly).
+fn check_inertia(t: &Mat3, triangle: bool) -> Result<(), String> {
+    if t.iter().flatten().any(|v| !v.is_finite()) {
+        return Err("has a non-finite entry".into());
+    }
+    let [a, b, c] = eigenvalues_sym3(t);
+    if a.is_nan() || a <= 0.0 {
+        return Err(format!("is not positive definite (principal moments {a:.6e}, {b:.6e}, {c:.6e} kg m^2): check ixx … izz and their signs"));
+    }
+    if triangle && a + b < c * (1.0 - 1e-6) {
+        return Err(format!("breaks the triangle inequality: principal moments {a:.6e} + {b:.6e} < {c:.6e} kg m^2, which no rigid body has"));
+    }
+    Ok(())
+}
+
+/// Mass, first moment and inertia about the body's origin, accumulated.
+#[derive(Clone, Copy, Default)]
+struct InertiaSum {
+    mass: f64,
+    moment: [f64; 3],
+    at_origin: Mat3,
+}
+
+impl InertiaSum {
+    /// Adds mass `m` with its centre at `com` and inertia `about_com`.
+    fn add(&mut self, m: f64, com: [f64; 3], about_com: &Mat3) {
+        self.mass += m;
+        for k in 0..3 {
+            self.moment[k] += m * com[k];
+            for l in 0..3 {
+                self.at_origin[k][l] += about_com[k][l];
+            }
+        }
+        add_point_inertia(&mut self.at_origin, m, com);
+    }
+
+    fn body(&self) -> Body {
+        if self.mass == 0.0 {
+            return Body {
+                mass: 0.0,
+                com: [0.0; 3],
+                inertia: [[0.0; 3]; 3],
+            };
+        }
+        let com = self.moment.map(|v| v / self.mass);
+        let mut inertia = self.at_origin;
+        add_point_inertia(&mut inertia, -self.mass, com);
+        Body {
+            mass: self.mass,
+            com,
+            inertia,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn align_z_takes_z_to_the_axis_and_is_a_rotation() {
+        for a in [
+            [0.0, 0.0, 1.0],
+            [0.0, 0.0, -1.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, -1.0, 0.0],
+            [0.6, 0.0, 0.8],
+            [0.36, 0.48, -0.8],
+        ] {
+            let r = align_z(a);
+            let z = mat_vec(&r, [0.0, 0.0, 1.0]);
+            for k in 0..3 {
+                assert!((z[k] - a[k]).abs() < 1e-15, "{a:?} -> {z:?}");
+            }
+            let rrt = matmul3(&r, &transpose3(&r));
+            for i in 0..3 {
+                for j in 0..3 {
+                    let want = if i == j { 1.0 } else { 0.0 };
+                    assert!((rrt[i][j] - want).abs() < 1e-15, "{a:?}");
+                }
+            }
+        }
+        let y = align_z([0.0, 1.0, 0.0]);
+        assert!(
+            y.iter().flatten().all(|v| [0.0, 1.0, -1.0].contains(v)),
+            "{y:?}"
+        );
+    }
+
+    #[test]
+    fn eigenvalues_of_a_rotated_diagonal_tensor() {
+        let r = rpy([0.3, -0.7, 1.1]);
+        let d = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.5]];
+        let t = matmul3(&matmul3(&r, &d), &transpose3(&r));
+        let e = eigenvalues_sym3(&t);
+        for (got, want) in e.iter().zip([1.0, 2.0, 2.5]) {
+            assert!((got - want).abs() < 1e-12, "{e:?}");
+        }
+        assert!(check_inertia(&d, true).is_ok());
+        let bad = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.5]];
+        assert!(check_inertia(&bad, true).unwrap_err().contains("triangle"));
+        assert!(check_inertia(&bad, false).is_ok());
+        let neg = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]];
+        assert!(check_inertia(&neg, true)
+            .unwrap_err()
+            .contains("positive definite"));
+    }
+
+    #[test]
+    fn attributes_and_lines_are_found_outside_comments() {
+        let text =
+            "<robot name=\"r\">\n<!-- <link name=\"a\"/> -->\n<link name=\"a\">\n</link>\n</robot>";
+        let s = Source::new(text, "t.urdf");
+        assert_eq!(s.find("link", "a").map(|at| s.line(at)), Some(3));
+        assert_eq!(attr(" name='x' type=\"fixed\"", "type"), Some("fixed"));
+        assert_eq!(attr(" xname=\"x\" name=\"y\"", "name"), Some("y"));
+    }
+}

@@ -1,0 +1,291 @@
+//! URDF arms (docs/model.md, "URDF arms"): the shipped Panda and UR5 against
+//! Pinocchio, armsweep's puma560 written as URDF against its DH table, and
+//! the refusals.
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
+use std::path::Path;
+
+use armsweep_core::dynamics::{crba, rnea, Chain, Gravity};
+use armsweep_study::robots::builtin;
+use armsweep_study::robots::urdf::{self, UrdfArm};
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn load(path: &str, tip: Option<&str>) -> UrdfArm {
+    urdf::load(&root().join(path), tip).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn mass(c: &Chain, q: &[f64]) -> Vec<f64> {
+    let n = c.dof();
+    let mut m = vec![0.0; n * n];
+    crba(c, q, &mut m);
+    m
+}
+
+fn bias(c: &Chain, q: &[f64], qd: &[f64], g: Gravity) -> Vec<f64> {
+    let n = c.dof();
+    let mut t = vec![0.0; n];
+    rnea(c, q, qd, &vec![0.0; n], g, &mut t);
+    t
+}
+
+/// `|a - b| <= tol * max |b|` entry by entry.
+fn close(what: &str, a: &[f64], b: &[f64], tol: f64) {
+    assert_eq!(a.len(), b.len(), "{what}");
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for (i, (x, y)) in a.iter().zip(b).enumerate() {
+        assert!(
+            (x - y).abs() <= tol * scale,
+            "{what}[{i}]: armsweep {x:e} vs {y:e} (scale {scale:e})"
+        );
+    }
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// M(q), C(q, qd) qd + g(q) and g(q) of the shipped arms equal Pinocchio
+/// 4.1's at four pseudo-random states each, to 1e-10 of the largest entry.
+/// The values were computed by `bash benches/pinocchio/urdf_reference.sh`
+/// (pin.buildModelFromUrdf; the Panda's fingers locked at 0 with
+/// pin.buildReducedModel) and are kept in tests/data/pinocchio_urdf.json.
+#[test]
+fn shipped_arms_agree_with_pinocchio() {
+    let reference: serde_json::Value =
+        serde_json::from_str(include_str!("data/pinocchio_urdf.json")).unwrap();
+    assert_eq!(reference["pinocchio"], "4.1.0");
+    let arms = reference["arms"].as_array().unwrap();
+    assert_eq!(arms.len(), 2);
+    for arm in arms {
+        let path = arm["urdf"].as_str().unwrap();
+        let a = load(path, None);
+        let joints: Vec<String> = arm["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j.as_str().unwrap().to_string())
+            .collect();
+        assert_eq!(
+            a.joint_names, joints,
+            "{path}: the chain's joints, in order"
+        );
+        assert_eq!(a.name, arm["name"].as_str().unwrap());
+        for (k, s) in arm["states"].as_array().unwrap().iter().enumerate() {
+            let (q, qd) = (floats(&s["q"]), floats(&s["qd"]));
+            let what = |x: &str| format!("{path} state {k} {x}");
+            close(&what("M"), &mass(&a.chain, &q), &floats(&s["mass"]), 1e-10);
+            let b = bias(&a.chain, &q, &qd, Gravity::On);
+            close(&what("C qd + g"), &b, &floats(&s["bias"]), 1e-10);
+            let g = bias(&a.chain, &q, &vec![0.0; q.len()], Gravity::On);
+            close(&what("g"), &g, &floats(&s["gravity"]), 1e-10);
+        }
+    }
+}
+
+#[test]
+fn panda_locks_its_fingers_and_ends_at_the_tool_centre_point() {
+    let a = load("robots/panda/panda.urdf", None);
+    assert_eq!(a.chain.dof(), 7);
+    assert_eq!(a.locked, ["panda_finger_joint1", "panda_finger_joint2"]);
+    assert_eq!(
+        a.tip_link, "panda_hand_tcp",
+        "the fixed joints lead to the tool centre point"
+    );
+    let ur5 = load("robots/ur5/ur5.urdf", None);
+    // wrist_3_link has two fixed children (ee_link, tool0): the tip stays there.
+    assert_eq!(
+        (ur5.chain.dof(), ur5.tip_link.as_str()),
+        (6, "wrist_3_link")
+    );
+}
+
+/// armsweep's own puma560, written as URDF (revolute joints then fixed
+/// joints to the DH frames, tests/data/puma560.urdf), gives the DH table's
+/// M, C qd + g and g: the two descriptions check each other. The published
+/// table breaks the triangle inequality at link 3, which `load` refuses;
+/// the test reads it with that check off, and checks the refusal too.
+#[test]
+fn puma560_as_urdf_equals_its_dh_table() {
+    let path = root().join("tests/data/puma560.urdf");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let e = urdf::parse(&text, "puma560.urdf", None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`dh3`'s inertia breaks the triangle inequality"),
+        "{e}"
+    );
+    let a = urdf::parse_with(&text, "puma560.urdf", None, false).unwrap();
+    let r = builtin("puma560").unwrap();
+    let dh = r.chain(0.0, &[0.0; 6], &[0.0; 6]);
+    assert_eq!(
+        a.joint_names,
+        ["joint1", "joint2", "joint3", "joint4", "joint5", "joint6"]
+    );
+    let mut state = 0x5eed_u64;
+    let mut next = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 4.0 - 2.0
+    };
+    for _ in 0..8 {
+        let q: Vec<f64> = (0..6).map(|_| next()).collect();
+        let qd: Vec<f64> = (0..6).map(|_| next()).collect();
+        close("M", &mass(&a.chain, &q), &mass(&dh, &q), 1e-12);
+        let b = |c: &Chain, qd: &[f64]| bias(c, &q, qd, Gravity::On);
+        close("C qd + g", &b(&a.chain, &qd), &b(&dh, &qd), 1e-12);
+        close("g", &b(&a.chain, &[0.0; 6]), &b(&dh, &[0.0; 6]), 1e-12);
+    }
+    for k in 0..3 {
+        assert!(
+            (a.chain.tool()[k] - dh.tool()[k]).abs() < 1e-15,
+            "tool point"
+        );
+    }
+}
+
+/// A small arm in URDF text, `extra` spliced in before `</robot>`.
+fn arm(joint1: &str, link2: &str, extra: &str) -> String {
+    format!(
+        r#"<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/>
+  {joint1}
+  <link name="l1">
+    <inertial><origin xyz="0 0 0.1" rpy="0 0 0"/><mass value="1"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <joint name="j2" type="revolute">
+    <parent link="l1"/><child link="l2"/><origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>
+  </joint>
+  {link2}
+  {extra}
+</robot>
+"#
+    )
+}
+
+const J1: &str = r#"<joint name="j1" type="revolute">
+    <parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>
+  </joint>"#;
+const L2: &str = r#"<link name="l2">
+    <inertial><mass value="0.5"/>
+      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.001"/></inertial>
+  </link>"#;
+
+fn refusal(text: &str, tip: Option<&str>) -> String {
+    match urdf::parse(text, "arm.urdf", tip) {
+        Ok(a) => panic!("accepted: {:?}", a.joint_names),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn a_small_arm_loads_and_what_cannot_be_simulated_is_refused_at_its_line() {
+    let ok = urdf::parse(&arm(J1, L2, ""), "arm.urdf", None).unwrap();
+    assert_eq!(ok.joint_names, ["j1", "j2"]);
+
+    let no_inertial = arm(J1, r#"<link name="l2"/>"#, "");
+    let e = refusal(&no_inertial, None);
+    assert!(
+        e.starts_with("arm.urdf:14:") && e.contains("add <inertial>"),
+        "{e}"
+    );
+
+    let negative_mass = arm(J1, &L2.replace("0.5", "-0.5"), "");
+    assert!(refusal(&negative_mass, None).contains("must be positive"));
+    // Mass 0 is a massless frame, but a moving body needs mass.
+    let zero_mass = arm(J1, &L2.replace("0.5", "0"), "");
+    assert!(refusal(&zero_mass, None).contains("has no mass"));
+
+    let not_pd = arm(J1, &L2.replace(r#"izz="0.001""#, r#"izz="-0.001""#), "");
+    assert!(refusal(&not_pd, None).contains("not positive definite"));
+
+    let triangle = arm(J1, &L2.replace(r#"izz="0.001""#, r#"izz="0.005""#), "");
+    assert!(refusal(&triangle, None).contains("triangle inequality"));
+
+    let zero_axis = arm(&J1.replace("0 0 1", "0 0 0"), L2, "");
+    let e = refusal(&zero_axis, None);
+    assert!(
+        e.starts_with("arm.urdf:4:") && e.contains("zero axis"),
+        "{e}"
+    );
+
+    let unknown = arm(&J1.replace("revolute", "hinge"), L2, "");
+    assert!(refusal(&unknown, None).contains("type `hinge`"));
+
+    let missing = arm(
+        &J1.replace(r#"parent link="base""#, r#"parent link="bse""#),
+        L2,
+        "",
+    );
+    assert!(refusal(&missing, None).contains("`bse`, which the file does not define"));
+
+    let xacro = arm(J1, L2, r#"<xacro:include filename="x.xacro"/>"#);
+    assert!(refusal(&xacro, None).contains("xacro"));
+
+    assert!(refusal("<html><body/></html>", None).contains("not a URDF"));
+
+    // Two revolute fingers: the chain branches; the leaves are listed and
+    // robot.tip_link picks one (the other finger is locked at 0).
+    let fingers = arm(
+        J1,
+        L2,
+        r#"<joint name="f1" type="revolute"><parent link="l2"/><child link="finger1"/><axis xyz="1 0 0"/></joint>
+  <link name="finger1"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <joint name="f2" type="revolute"><parent link="l2"/><child link="finger2"/><axis xyz="1 0 0"/></joint>
+  <link name="finger2"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>"#,
+    );
+    let e = refusal(&fingers, None);
+    assert!(
+        e.contains("`finger1`, `finger2`") && e.contains("robot.tip_link"),
+        "{e}"
+    );
+    let picked = urdf::parse(&fingers, "arm.urdf", Some("finger2")).unwrap();
+    assert_eq!(picked.joint_names, ["j1", "j2", "f2"]);
+    assert_eq!(picked.locked, ["f1"]);
+    assert!(refusal(&fingers, Some("finger3")).contains("did you mean `finger1`"));
+
+    let cycle = arm(
+        J1,
+        L2,
+        r#"<joint name="back" type="fixed"><parent link="l2"/><child link="base"/></joint>"#,
+    );
+    assert!(refusal(&cycle, None).contains("cycle"));
+}
+
+/// Locking a finger merges its inertia rigidly: the same arm with the
+/// finger's mass folded into its parent by hand has the same M and g.
+#[test]
+fn a_locked_joint_merges_its_child_into_the_parent() {
+    let with_finger = arm(
+        J1,
+        L2,
+        r#"<joint name="slide" type="prismatic"><parent link="l2"/><child link="f"/><origin xyz="0.1 0 0"/><axis xyz="1 0 0"/></joint>
+  <link name="f"><inertial><mass value="0.5"/><inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.001"/></inertial></link>"#,
+    );
+    // Two equal masses 0.1 m apart: centre at 0.05, and each one's inertia
+    // plus m (0.05)^2 about the axes across x.
+    let folded = arm(
+        J1,
+        r#"<link name="l2"><inertial><origin xyz="0.05 0 0"/><mass value="1"/>
+      <inertia ixx="0.004" ixy="0" ixz="0" iyy="0.0065" iyz="0" izz="0.0045"/></inertial></link>"#,
+        "",
+    );
+    let a = urdf::parse(&with_finger, "a.urdf", None).unwrap();
+    let b = urdf::parse(&folded, "b.urdf", None).unwrap();
+    assert_eq!(a.locked, ["slide"]);
+    for q in [[0.3, -0.8], [1.2, 0.4]] {
+        close("M", &mass(&a.chain, &q), &mass(&b.chain, &q), 1e-14);
+        let g = |c: &Chain| bias(c, &q, &[0.0; 2], Gravity::On);
+        close("g", &g(&a.chain), &g(&b.chain), 1e-14);
+    }
+}
