@@ -289,3 +289,95 @@ fn a_locked_joint_merges_its_child_into_the_parent() {
         close("g", &g(&a.chain), &g(&b.chain), 1e-14);
     }
 }
+
+mod common;
+use common::{armsweep, fresh_dir};
+
+fn stdout(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// `--set robot=FILE.urdf`: the default case of each shipped arm runs with
+/// status ok, no saturated period and no warning (its default motors and
+/// trajectory, docs/model.md "URDF arms"), and names its joints.
+#[test]
+fn the_shipped_arms_default_cases_run_clean() {
+    for (path, first, n) in [
+        ("robots/panda/panda.urdf", "panda_joint1", 7),
+        ("robots/ur5/ur5.urdf", "shoulder_pan_joint", 6),
+    ] {
+        let robot = format!("robot={}", root().join(path).display());
+        let o = armsweep(&["simulate", "--set", &robot, "--json"]);
+        assert!(o.status.success(), "{path}: {}", stderr(&o));
+        assert!(stderr(&o).is_empty(), "{path} warns: {}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        assert_eq!(v["status"], "ok", "{path}");
+        assert_eq!(v["saturated_periods"], 0, "{path}");
+        assert_eq!(v["joints"][0], first);
+        assert_eq!(v["joints"].as_array().unwrap().len(), n);
+        let o = armsweep(&[
+            "dynamics",
+            "--set",
+            &robot,
+            "--q",
+            &vec!["0.1"; n].join(","),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            stdout(&o).contains(&format!("chain: {first}, ")),
+            "{}",
+            stdout(&o)
+        );
+    }
+    let o = armsweep(&["simulate", "--set", "robot=missing.urdf"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("missing.urdf: cannot read the URDF file"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// In a study file a URDF path is relative to the study file; a file that
+/// cannot be simulated is the study's error at the value's line (exit 2).
+#[test]
+fn a_study_reads_its_urdf_relative_to_itself() {
+    let dir = fresh_dir("urdf", "relative");
+    std::fs::create_dir_all(dir.join("arms")).unwrap();
+    std::fs::copy(
+        root().join("robots/ur5/ur5.urdf"),
+        dir.join("arms/ur5.urdf"),
+    )
+    .unwrap();
+    let study = dir.join("study.toml");
+    let text = "[study]\nname = \"ur5\"\n[base]\nrobot = \"arms/ur5.urdf\"\nduration = 0.5\n[grid]\npayload_error = [0.0, 0.1]\n";
+    std::fs::write(&study, text).unwrap();
+    let out = dir.join("out");
+    let o = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = armsweep(&["status", out.to_str().unwrap()]);
+    assert!(stdout(&o).contains("ok 2"), "{}", stdout(&o));
+    std::fs::write(&study, text.replace("arms/ur5.urdf", "arms/ur6.urdf")).unwrap();
+    let o = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        dir.join("o2").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("study.toml:4:") && e.contains("ur6.urdf: cannot read"),
+        "{e}"
+    );
+}

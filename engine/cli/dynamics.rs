@@ -4,7 +4,7 @@ use serde_json::json;
 
 use super::CliError;
 use armsweep_core::dynamics::{crba, rnea, Gravity};
-use armsweep_study::params::{resolve, Settings};
+use armsweep_study::params::{resolve, Resolved, Settings};
 
 fn parse_list(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, CliError> {
     let v: Vec<f64> = text
@@ -25,6 +25,13 @@ fn parse_list(flag: &str, text: &str, n: usize) -> Result<Vec<f64>, CliError> {
         )));
     }
     Ok(v)
+}
+
+fn robot_name(r: &Resolved) -> String {
+    r.values
+        .iter()
+        .find(|(k, _)| *k == "robot")
+        .map_or_else(String::new, |(_, v)| v.to_string())
 }
 
 pub fn run(settings: &Settings, q: &str, qd: Option<&str>, as_json: bool) -> Result<(), CliError> {
@@ -50,11 +57,14 @@ pub fn run(settings: &Settings, q: &str, qd: Option<&str>, as_json: bool) -> Res
         &mut gravity,
     );
     let rows: Vec<Vec<f64>> = m.chunks(n).map(|r| r.to_vec()).collect();
+    let joints = &resolved.joint_names;
     if as_json {
-        let out =
-            json!({ "q": q, "qd": qd, "mass_matrix": rows, "bias": bias, "gravity": gravity });
+        let out = json!({ "robot": robot_name(&resolved), "joints": joints, "q": q, "qd": qd,
+            "mass_matrix": rows, "bias": bias, "gravity": gravity });
         println!("{}", serde_json::to_string_pretty(&out).unwrap());
     } else {
+        println!("robot: {} ({n} joints)", robot_name(&resolved));
+        println!("chain: {}", joints.join(", "));
         println!("mass_matrix [kg m^2]:");
         for r in &rows {
             println!(

@@ -175,6 +175,7 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
                 .and_then(|x| {
                     check(spec, x).map_err(|e| cx.err(val.span().start, e.to_string()))
                 })?;
+            let value = urdf_value(&cx, spec, val.span().start, value)?;
             base.insert(spec.name, value);
             origin.insert(spec.name, key_off);
         }
@@ -578,11 +579,32 @@ fn axis_values(
                 (_, x) => x,
             };
             check(spec, x)
-                .map(|x| (off, x))
                 .map_err(|e| cx.err(off, e.to_string()))
+                .and_then(|x| urdf_value(cx, spec, off, x))
+                .map(|x| (off, x))
         })
         .collect::<Result<_, StudyError>>()?;
     Ok(values.into_iter().map(|(_, x)| x).collect())
+}
+
+/// A `robot` value naming a URDF file, taken relative to the study file's
+/// folder and read now, so that a file armsweep cannot simulate is the
+/// study's error at the value (exit 2), not every case's.
+fn urdf_value(cx: &Ctx, spec: &ParamSpec, off: usize, v: Value) -> Result<Value, StudyError> {
+    match (spec.kind, &v) {
+        (Kind::Robot(_), Value::Text(p)) if crate::robots::is_urdf(p) => {
+            let path = Path::new(p);
+            let full = if path.is_absolute() {
+                path.to_path_buf()
+            } else {
+                cx.file.parent().unwrap_or(Path::new("")).join(path)
+            };
+            crate::robots::urdf_robot(&full)
+                .map_err(|e| cx.err(off, format!("`robot = \"{p}\"`: {e}")))?;
+            Ok(Value::Text(full.to_string_lossy().into_owned()))
+        }
+        _ => Ok(v),
+    }
 }
 
 fn number_field(cx: &Ctx, t: &DeTable, key: &str, at: usize) -> Result<Option<f64>, StudyError> {

@@ -115,7 +115,13 @@ impl Study {
     /// one. This is the width of the per-joint result columns.
     pub fn joint_count(&self) -> usize {
         use crate::robots::{builtin, BUILTIN_ROBOTS};
-        let dof = |name: &str| builtin(name).map_or(0, |r| r.dof());
+        let dof = |name: &str| {
+            if crate::robots::is_urdf(name) {
+                crate::robots::urdf_robot(std::path::Path::new(name)).map_or(0, |r| r.dof())
+            } else {
+                builtin(name).map_or(0, |r| r.dof())
+            }
+        };
         let mut named: Vec<String> = Vec::new();
         if let Some(Value::Text(r)) = self.base.get("robot") {
             named.push(r.clone());

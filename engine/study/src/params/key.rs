@@ -97,9 +97,16 @@ impl Key<bool> {
 }
 
 impl Key<String> {
-    /// A choice parameter (its value is one of the row's names).
+    /// A choice parameter (its value is one of the row's names), or the
+    /// robot (a name or a URDF path).
     pub const fn choice(name: &str) -> Self {
-        Self::checked(name, matches!(PARAMS[index_of(name)].kind, Kind::Choice(_)))
+        Self::checked(
+            name,
+            matches!(
+                PARAMS[index_of(name)].kind,
+                Kind::Choice(_) | Kind::Robot(_)
+            ),
+        )
     }
 }
 

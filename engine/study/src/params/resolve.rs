@@ -25,6 +25,8 @@ pub struct Resolved {
     pub notes: Vec<String>,
     /// Link lengths [m] when the arm is planar (its tip is traced).
     pub planar_lengths: Option<Vec<f64>>,
+    /// The joints' names, root to tip (a URDF's own; `j1`, `j2`, … else).
+    pub joint_names: Vec<String>,
 }
 
 // The parameters resolution reads, checked against the table when compiled.
@@ -193,6 +195,10 @@ pub fn resolve_with(
     custom: Option<&RobotDef>,
 ) -> Result<Resolved, ParamError> {
     let robot = match (settings.get(ROBOT.name()), custom) {
+        (Some(Value::Text(path)), _) if robots::is_urdf(path) => {
+            robots::urdf_robot(std::path::Path::new(path))
+                .map_err(|e| ParamError::new(ROBOT.name(), e.to_string()))?
+        }
         (Some(Value::Text(name)), _) => robots::builtin(name).ok_or_else(|| {
             ParamError::new(
                 ROBOT.name(),
@@ -381,6 +387,7 @@ pub fn resolve_with(
         values,
         notes,
         planar_lengths: r.robot.planar_lengths(),
+        joint_names: r.robot.joint_names(),
     })
 }
 

@@ -18,6 +18,9 @@ pub enum Kind {
     Bool,
     /// One of a fixed set of names.
     Choice(&'static [&'static str]),
+    /// A built-in robot's name (one of these) or the path of a URDF file
+    /// (any text ending in `.urdf`).
+    Robot(&'static [&'static str]),
 }
 
 /// Where a parameter's default comes from.
@@ -154,6 +157,7 @@ impl ParamSpec {
             Kind::Int => "integer".into(),
             Kind::Bool => "true | false".into(),
             Kind::Choice(c) => c.join(" | "),
+            Kind::Robot(c) => format!("{} | FILE.urdf", c.join(" | ")),
         }
     }
 
@@ -163,6 +167,10 @@ impl ParamSpec {
             Kind::Float | Kind::PerJoint | Kind::Int => self.range.describe(),
             Kind::Bool => "true or false".into(),
             Kind::Choice(c) => format!("one of {}", c.join(", ")),
+            Kind::Robot(c) => format!(
+                "one of {}, or a URDF file's path (ending in .urdf)",
+                c.join(", ")
+            ),
         }
     }
 }
@@ -193,11 +201,11 @@ use Range as R;
 pub static PARAMS: &[ParamSpec] = &[
     p(
         "robot",
-        K::Choice(BUILTIN_ROBOTS),
+        K::Robot(BUILTIN_ROBOTS),
         "-",
         D::Text("planar2r"),
         R::ANY,
-        "which arm: a built-in robot (a study may define its own in [robot] instead)",
+        "which arm: a built-in robot, or a URDF file (a path ending in .urdf; in a study file, relative to the study file); a study may define its own in [robot] instead",
     ),
     p(
         "robot.payload",
@@ -267,9 +275,9 @@ pub static PARAMS: &[ParamSpec] = &[
         "trajectory.centre",
         K::PerJoint,
         "rad",
-        D::PerJoint(0.0),
+        D::FromRobot(|r| Value::List(r.default_centre())),
         R::ANY,
-        "c_j: q_j(t) = c_j - (A_v / w) cos(w t + phi_j); also q_ref of the loaded bandwidth",
+        "c_j: q_j(t) = c_j - (A_v / w) cos(w t + phi_j); also q_ref of the loaded bandwidth; default 0, for a URDF arm the middle of each joint's limits",
     ),
     p(
         "trajectory.phase",

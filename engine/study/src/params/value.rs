@@ -145,7 +145,7 @@ pub fn parse(spec: &ParamSpec, text: &str) -> Result<Value, ParamError> {
                 format!("got `{t}`; expected true or false"),
             )),
         },
-        Kind::Choice(_) => check(spec, Value::Text(t.to_string())),
+        Kind::Choice(_) | Kind::Robot(_) => check(spec, Value::Text(t.to_string())),
     }
 }
 
@@ -192,6 +192,17 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
                 Err(ParamError::new(
                     spec.name,
                     format!("got `{s}`; expected one of {}{hint}", options.join(", ")),
+                ))
+            }
+        }
+        (Kind::Robot(names), Value::Text(s)) => {
+            if names.contains(&s.as_str()) || s.ends_with(".urdf") {
+                Ok(Value::Text(s))
+            } else {
+                let hint = table::hint_among(&s, names.iter().copied());
+                Err(ParamError::new(
+                    spec.name,
+                    format!("got `{s}`; expected a built-in robot ({}){hint}, or a URDF file's path ending in .urdf", names.join(", ")),
                 ))
             }
         }

@@ -55,7 +55,7 @@ fn param_columns(joints: usize) -> Vec<(String, DataType, &'static str, usize)> 
             Kind::Float => out.push((stem, DataType::Float64, p.unit, i)),
             Kind::Int => out.push((stem, DataType::Int64, p.unit, i)),
             Kind::Bool => out.push((stem, DataType::Boolean, p.unit, i)),
-            Kind::Choice(_) => out.push((
+            Kind::Choice(_) | Kind::Robot(_) => out.push((
                 stem,
                 DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
                 p.unit,

@@ -174,7 +174,8 @@ impl RobotDef {
 /// supply, motor constant 0.1 N m/A, geared so that the back EMF at the
 /// joint's `<limit velocity>` takes 80 % of the supply, with an armature
 /// resistance that gives twice its `<limit effort>` at stall, and a rotor
-/// inertia for a no-load bandwidth of 100 rad/s. A joint without limits is
+/// inertia for a no-load bandwidth of 40 rad/s (which keeps the default RK4
+/// prediction, T2 = T = 0.05 s, stable: |R(-40 T2)| < 1). A joint without limits is
 /// sized for 50 N m and 2 rad/s.
 fn urdf_motor(limit: Option<&urdf::JointLimit>) -> Motor {
     const SUPPLY: f64 = 48.0;
@@ -185,7 +186,7 @@ fn urdf_motor(limit: Option<&urdf::JointLimit>) -> Motor {
     let speed = positive(limit.map_or(0.0, |l| l.velocity), 2.0);
     let kg = 0.8 * SUPPLY / (K * speed);
     let ra = kg * K * SUPPLY / (2.0 * effort);
-    let jm = (BM + K * K / ra) / 100.0;
+    let jm = (BM + K * K / ra) / 40.0;
     motor(ra, 2e-3, K, jm, BM, kg, SUPPLY)
 }
 
@@ -200,6 +201,33 @@ fn motor(ra: f64, la: f64, k: f64, jm: f64, bm: f64, kg: f64, vmax: f64) -> Moto
         kg,
         vmax,
     }
+}
+
+/// Whether a `robot` value names a URDF file rather than a built-in robot.
+pub fn is_urdf(value: &str) -> bool {
+    value.ends_with(".urdf")
+}
+
+/// The URDF arm at `path` with armsweep's default motors
+/// ([`RobotDef::from_urdf`]). Each file is read once per process: a sweep
+/// resolves thousands of cases of one arm, and every case sees the same
+/// file, even if it changes on disk during the run.
+pub fn urdf_robot(path: &std::path::Path) -> Result<RobotDef, urdf::UrdfError> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    type Cache = Mutex<HashMap<std::path::PathBuf, Result<RobotDef, urdf::UrdfError>>>;
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    if let Some(hit) = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
+        return hit.clone();
+    }
+    let loaded = urdf::load(path, None).map(RobotDef::from_urdf);
+    cache
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .insert(key, loaded.clone());
+    loaded
 }
 
 /// A built-in robot by name.

@@ -25,6 +25,7 @@ pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
     let mut obj = Map::new();
     obj.insert("status".into(), json!(o.status.as_str()));
     obj.insert("failure".into(), json!(o.failure.map(|f| f.as_str())));
+    obj.insert("joints".into(), json!(r.joint_names));
     obj.insert("message".into(), json!(o.message));
     obj.insert("msqerr1".into(), num(o.msqerr1));
     obj.insert("msqerr2".into(), num(o.msqerr2));

@@ -48,6 +48,10 @@ fn value_schema(p: &ParamSpec) -> Json {
         }
         Kind::Bool => json!({ "type": "boolean" }),
         Kind::Choice(options) => json!({ "type": "string", "enum": options }),
+        Kind::Robot(names) => json!({
+            "type": "string",
+            "anyOf": [{ "enum": names }, { "pattern": "\\.urdf$" }]
+        }),
     };
     s["description"] = json!(describe(p));
     if let Some(d) = default_json(p) {
