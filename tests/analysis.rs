@@ -106,6 +106,7 @@ fn synthetic(dir: &Path) {
         started: 0,
         finished: Some(0),
         shard: armsweep_study::Shard::WHOLE,
+        robot_files: Vec::new(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }
@@ -160,6 +161,7 @@ fn drawn(dir: &Path, rows: &[(f64, &str)]) {
         started: 0,
         finished: Some(0),
         shard: armsweep_study::Shard::WHOLE,
+        robot_files: Vec::new(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }

@@ -276,11 +276,20 @@ fn check_bands_independently(results: &Path, supply: &str, committed: &str) {
 }
 
 #[test]
-fn committed_paper_and_rrr_reports_are_current() {
+fn committed_paper_rrr_and_urdf_reports_are_current() {
     let studies = ["table1", "fig3", "fig4", "delay", "prediction"]
         .map(|s| format!("paper/{s}"))
         .into_iter()
-        .chain(["rrr/tip", "rrr/joint", "examples/quickstart"].map(String::from));
+        .chain(
+            [
+                "rrr/tip",
+                "rrr/joint",
+                "examples/quickstart",
+                "urdf/panda",
+                "urdf/ur5",
+            ]
+            .map(String::from),
+        );
     for s in studies {
         let d = tmp(&format!("report-{}", s.replace('/', "-")));
         run(&format!("studies/{s}.toml"), &d.join("res"));

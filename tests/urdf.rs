@@ -381,3 +381,62 @@ fn a_study_reads_its_urdf_relative_to_itself() {
         "{e}"
     );
 }
+
+/// `bench --robot FILE.urdf` measures a URDF arm.
+#[test]
+fn bench_measures_a_urdf_arm() {
+    let ur5 = root().join("robots/ur5/ur5.urdf");
+    let o = armsweep(&[
+        "bench",
+        "--robot",
+        ur5.to_str().unwrap(),
+        "--cases",
+        "16",
+        "--threads",
+        "1",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.trim_end().ends_with("cases/s"), "{out}");
+}
+
+/// The manifest names the URDF file a run read, and `report` reads the
+/// results folder's study copy although its relative path points nowhere
+/// from there.
+#[test]
+fn the_manifest_names_the_urdf_and_report_reads_the_copy() {
+    let dir = fresh_dir("urdf", "manifest");
+    std::fs::create_dir_all(dir.join("deep/arms")).unwrap();
+    std::fs::copy(
+        root().join("robots/ur5/ur5.urdf"),
+        dir.join("deep/arms/ur5.urdf"),
+    )
+    .unwrap();
+    let study = dir.join("deep/study.toml");
+    std::fs::write(&study, "[study]\nname = \"m\"\n[base]\nrobot = \"arms/ur5.urdf\"\nduration = 0.3\n[grid]\npayload_error = [0.0, 0.1]\n").unwrap();
+    let out = dir.join("out");
+    let o = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("_manifest.json")).unwrap())
+            .unwrap();
+    let files = m["robot_files"].as_array().unwrap();
+    assert_eq!(files.len(), 1);
+    assert!(
+        files[0].as_str().unwrap().ends_with("deep/arms/ur5.urdf"),
+        "{files:?}"
+    );
+    let o = armsweep(&[
+        "report",
+        out.to_str().unwrap(),
+        "--out",
+        dir.join("rep").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

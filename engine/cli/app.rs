@@ -347,7 +347,7 @@ pub enum Command {
         /// Cases per measurement.
         #[arg(long, value_name = "M", default_value_t = 10000)]
         cases: usize,
-        /// Built-in robot.
+        /// Built-in robot, or a URDF file (FILE.urdf).
         #[arg(long, value_name = "NAME", default_value = "planar2r")]
         robot: String,
         /// `shared` (default sweep) or `distinct` (no schedule sharing).
@@ -455,9 +455,12 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
             "--cases {cases}: give 1 to {MAX_BENCH_CASES} (10,000 cases measure in seconds)"
         )));
     }
-    if armsweep_study::robots::builtin(robot).is_none() {
+    if armsweep_study::robots::is_urdf(robot) {
+        armsweep_study::robots::urdf_robot(std::path::Path::new(robot))
+            .map_err(|e| CliError::Input(format!("--robot {robot}: {e}")))?;
+    } else if armsweep_study::robots::builtin(robot).is_none() {
         return Err(CliError::Input(format!(
-            "--robot {robot}: unknown; built in: {}",
+            "--robot {robot}: unknown; built in: {}, or a URDF file (FILE.urdf)",
             armsweep_study::robots::BUILTIN_ROBOTS.join(", ")
         )));
     }

@@ -34,9 +34,12 @@ pub fn case_settings(robot: &str, mix: Mix, i: usize, m: usize) -> Settings {
         s.insert("plant.friction", Value::Float(0.05));
     }
     if mix == Mix::Distinct {
-        let base_ratio = armsweep_study::robots::builtin(robot)
-            .map(|r| r.motors[0].kg)
-            .unwrap_or(30.0);
+        let def = if armsweep_study::robots::is_urdf(robot) {
+            armsweep_study::robots::urdf_robot(std::path::Path::new(robot)).ok()
+        } else {
+            armsweep_study::robots::builtin(robot)
+        };
+        let base_ratio = def.map(|r| r.motors[0].kg).unwrap_or(30.0);
         s.insert(
             "motor.gear_ratio",
             Value::Float(base_ratio * (0.8 + 0.4 * i as f64 / m.max(1) as f64)),

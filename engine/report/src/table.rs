@@ -100,7 +100,7 @@ impl ResultsTable {
         parts.sort();
         let copy = dir.join(armsweep_study::STUDY_COPY_FILE);
         let report = match std::fs::read_to_string(&copy) {
-            Ok(text) => armsweep_study::parse(&copy, &text)?.report,
+            Ok(text) => armsweep_study::parse_copy(&copy, &text)?.report,
             Err(_) => None,
         };
         let parts_expected = m.total_cases.div_ceil(m.chunk_size.max(1));

@@ -23,6 +23,10 @@ const STUDY_KEYS: &[&str] = &["name", "description", "seed", "max_cases", "where
 pub(crate) struct Ctx<'a> {
     file: &'a Path,
     text: &'a str,
+    /// Read the files the study names (URDF robots) and resolve its cases:
+    /// when the study is loaded to run, not when a results folder's copy is
+    /// read for its report ([`parse_copy`]).
+    check_files: bool,
 }
 
 impl Ctx<'_> {
@@ -44,10 +48,9 @@ pub fn load(path: &Path) -> Result<Study, StudyError> {
             "not a text file (invalid UTF-8): a study file is TOML text",
         )
     })?;
-    parse(path, &text)
+    parse_checked(path, &text, true)
 }
 
-/// Parses and checks study `text` (named `file` in messages).
 /// The first `(i, j)`, `i < j < n`, whose `key`s are equal (one pass with
 /// a hash map: an axis may have millions of values). Keys are the values'
 /// exact `Debug` text (`f64` prints round-trip digits).
@@ -66,8 +69,26 @@ fn first_repeat(n: usize, key: impl Fn(usize) -> String) -> Option<(usize, usize
 /// take 255 bytes per name).
 pub const MAX_NAME_CHARS: usize = 100;
 
+/// Parses and checks study `text` (named `file` in messages), reading the
+/// URDF files it names (relative to `file`'s folder).
 pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
-    let cx = Ctx { file, text };
+    parse_checked(file, text, true)
+}
+
+/// Parses a results folder's copy of its study (`_study.toml`) for its
+/// declarations, axes and filters, without reading the files it names or
+/// resolving its cases: the run that wrote the copy checked them, and the
+/// copy's relative paths point nowhere from the results folder.
+pub fn parse_copy(file: &Path, text: &str) -> Result<Study, StudyError> {
+    parse_checked(file, text, false)
+}
+
+fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, StudyError> {
+    let cx = Ctx {
+        file,
+        text,
+        check_files,
+    };
     if text.trim().is_empty() {
         return Err(cx.err(0, "the study file is empty; it needs at least `[study] name = \"...\"` (see studies/examples/quickstart.toml)"));
     }
@@ -365,14 +386,16 @@ pub fn parse(file: &Path, text: &str) -> Result<Study, StudyError> {
         text: text.to_string(),
         hash: fnv1a_hex(canonical(text).as_bytes()),
     };
-    super::expand::validate(&study).map_err(|invalid| {
-        let off = match (&invalid.expression, invalid.key) {
-            (Some(e), _) => text.find(e.as_str()).unwrap_or(0),
-            (None, Some(key)) => origin_offset(text, key),
-            (None, None) => 0,
-        };
-        cx.err(off, invalid.message)
-    })?;
+    if cx.check_files {
+        super::expand::validate(&study).map_err(|invalid| {
+            let off = match (&invalid.expression, invalid.key) {
+                (Some(e), _) => text.find(e.as_str()).unwrap_or(0),
+                (None, Some(key)) => origin_offset(text, key),
+                (None, None) => 0,
+            };
+            cx.err(off, invalid.message)
+        })?;
+    }
     if let Some((decl, refs)) = report {
         let columns: Vec<String> = crate::results::Results::new(study.joint_count())
             .schema()
@@ -599,8 +622,10 @@ fn urdf_value(cx: &Ctx, spec: &ParamSpec, off: usize, v: Value) -> Result<Value,
             } else {
                 cx.file.parent().unwrap_or(Path::new("")).join(path)
             };
-            crate::robots::urdf_robot(&full)
-                .map_err(|e| cx.err(off, format!("`robot = \"{p}\"`: {e}")))?;
+            if cx.check_files {
+                crate::robots::urdf_robot(&full)
+                    .map_err(|e| cx.err(off, format!("`robot = \"{p}\"`: {e}")))?;
+            }
             Ok(Value::Text(full.to_string_lossy().into_owned()))
         }
         _ => Ok(v),

@@ -16,7 +16,7 @@ mod sampling;
 
 pub use error::{CaseError, StudyError};
 pub use listing::{listing_cell, ListingError};
-pub use load::{load, parse};
+pub use load::{load, parse, parse_copy};
 pub(crate) use report::report_schema;
 pub use report::{resolve_column, ComparisonDecl, ComparisonRow, FigureDecl, PlotSpec, ReportDecl};
 pub(crate) use robot::{motors_schema, robot_schema};
@@ -145,6 +145,27 @@ impl Study {
             });
         }
         n.max(1)
+    }
+
+    /// The URDF files the study's `robot` values name (in `[base]`, on axes
+    /// and in zips), in order, each once.
+    pub fn robot_files(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        let values = self.base.get("robot").into_iter().chain(
+            self.grid
+                .iter()
+                .chain(self.zips.iter().flatten())
+                .filter(|a| a.spec.name == "robot")
+                .flat_map(|a| a.values.iter()),
+        );
+        for v in values {
+            if let Value::Text(p) = v {
+                if crate::robots::is_urdf(p) && !out.contains(p) {
+                    out.push(p.clone());
+                }
+            }
+        }
+        out
     }
 
     /// Resolves one case's settings against this study's robot.

@@ -71,6 +71,10 @@ pub struct Manifest {
     /// The share of the chunks this manifest's run takes.
     #[serde(default = "whole")]
     pub shard: Shard,
+    /// The URDF files the study's `robot` values name, as the run read them
+    /// (absent when it names none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub robot_files: Vec<String>,
 }
 
 pub fn now() -> u64 {

@@ -76,6 +76,7 @@ pub fn run(
         started,
         finished: None,
         shard: opts.shard,
+        robot_files: study.robot_files(),
     };
     write_manifest(&opts.out_dir, &manifest)?;
     let copy = opts.out_dir.join(STUDY_COPY_FILE);

@@ -168,7 +168,7 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
     let chunks = total.div_ceil(chunk);
     let filtered = std::fs::read_to_string(dir.join(STUDY_COPY_FILE))
         .ok()
-        .and_then(|t| crate::file::parse(&dir.join(STUDY_COPY_FILE), &t).ok())
+        .and_then(|t| crate::file::parse_copy(&dir.join(STUDY_COPY_FILE), &t).ok())
         .is_none_or(|s| !s.filters.is_empty());
     let count = first.shard.count;
     if let Some(m) = manifests.iter().find(|m| m.shard.count != count) {
