@@ -3,16 +3,7 @@
 
 mod common;
 
-use common::armsweep;
-use std::process::Output;
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{armsweep, stderr, stdout};
 
 #[test]
 fn simulate_json_has_the_documented_fields() {

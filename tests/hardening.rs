@@ -6,7 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::armsweep;
+use common::{armsweep, stderr};
 
 /// 1,280 short cases: 20 chunks of 64.
 const STUDY: &str = "[study]\nname = \"hard\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 64 }\nmotor.gear_ratio = { start = 10, stop = 60, num = 20 }\n";
@@ -15,10 +15,6 @@ fn study(dir: &Path, text: &str) -> PathBuf {
     let p = dir.join("study.toml");
     std::fs::write(&p, text).unwrap();
     p
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Runs `args`, expects exit code 2 and `needle` in the error.

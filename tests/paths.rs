@@ -6,7 +6,7 @@
 mod common;
 
 use armsweep_core::{planar_tip, quintic, Elbow, JointMove, TipMove, Trajectory};
-use common::{armsweep, fresh_dir};
+use common::{armsweep, fresh_dir, stderr};
 
 /// (q, qd, qdd) at `t` of a 3-or-fewer-joint trajectory.
 fn at(tr: &Trajectory, t: f64, n: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
@@ -157,10 +157,6 @@ fn planar_3r_tip_move_follows_its_line_with_exact_rates() {
         2.5,
         Some(1.5),
     );
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 fn simulate(sets: &[&str], extra: &[&str]) -> std::process::Output {

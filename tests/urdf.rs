@@ -291,15 +291,7 @@ fn a_locked_joint_merges_its_child_into_the_parent() {
 }
 
 mod common;
-use common::{armsweep, fresh_dir};
-
-fn stdout(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{armsweep, fresh_dir, stderr, stdout};
 
 /// `--set robot=FILE.urdf`: the default case of each shipped arm runs with
 /// status ok, no saturated period and no warning (its default motors and

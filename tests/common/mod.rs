@@ -11,6 +11,18 @@ pub fn armsweep(args: &[&str]) -> Output {
         .expect("binary runs")
 }
 
+/// A finished run's standard output, as text.
+#[allow(dead_code)]
+pub fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A finished run's standard error, as text.
+#[allow(dead_code)]
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
 /// An empty folder `armsweep-GROUP-PID-NAME` under the system's temporary
 /// directory (removed first if a previous run left it).
 #[allow(dead_code)] // not every test binary that includes this module needs it
