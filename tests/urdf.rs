@@ -219,6 +219,16 @@ fn a_small_arm_loads_and_what_cannot_be_simulated_is_refused_at_its_line() {
         "{e}"
     );
 
+    let limits = arm(
+        &J1.replace(
+            "<axis",
+            r#"<limit lower="1" upper="-1" effort="5" velocity="1"/><axis"#,
+        ),
+        L2,
+        "",
+    );
+    assert!(refusal(&limits, None).contains("lower <= upper"));
+
     let unknown = arm(&J1.replace("revolute", "hinge"), L2, "");
     assert!(refusal(&unknown, None).contains("type `hinge`"));
 

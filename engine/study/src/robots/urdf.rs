@@ -541,21 +541,26 @@ impl<'r> Tree<'r> {
                 ),
             ));
         }
-        let limits = chain
-            .iter()
-            .map(|&ji| {
-                let j = &robot.joints[ji];
-                let l = &j.limit;
-                let given =
-                    l.lower != 0.0 || l.upper != 0.0 || l.effort != 0.0 || l.velocity != 0.0;
-                (j.joint_type == JointType::Revolute || given).then_some(JointLimit {
-                    lower: l.lower,
-                    upper: l.upper,
-                    effort: l.effort,
-                    velocity: l.velocity,
-                })
-            })
-            .collect();
+        let mut limits = Vec::with_capacity(n);
+        for &ji in &chain {
+            let j = &robot.joints[ji];
+            let l = &j.limit;
+            let values = [l.lower, l.upper, l.effort, l.velocity];
+            // urdf-rs gives zeros for a missing <limit>.
+            if values.iter().all(|v| *v == 0.0) {
+                limits.push(None);
+                continue;
+            }
+            if values.iter().any(|v| !v.is_finite()) || l.lower > l.upper {
+                return Err(src.err_of("joint", &j.name, format!("joint `{}` has <limit lower=\"{}\" upper=\"{}\">: give finite limits with lower <= upper", j.name, l.lower, l.upper)));
+            }
+            limits.push(Some(JointLimit {
+                lower: l.lower,
+                upper: l.upper,
+                effort: l.effort,
+                velocity: l.velocity,
+            }));
+        }
         Ok(UrdfArm {
             name: robot.name.clone(),
             joint_names: chain
