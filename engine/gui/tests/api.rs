@@ -121,6 +121,32 @@ fn answers_equal_simulate_json_and_carry_a_bounded_trace() {
     assert_eq!(trace["links"], serde_json::json!([0.4, 0.3, 0.2]));
 }
 
+/// The API takes a URDF arm as `simulate --set robot=FILE.urdf` does, and
+/// answers with its joints named.
+#[test]
+fn a_urdf_arm_is_simulated_as_the_cli_does() {
+    let addr = server(Limits::default());
+    let ur5 = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/ur5/ur5.urdf");
+    let body = serde_json::json!({ "set": { "robot": ur5, "duration": 0.5 } }).to_string();
+    let (status, mut got) = post(addr, &body);
+    assert_eq!(status, 200, "{got}");
+    got.as_object_mut().unwrap().remove("trace");
+    let robot = format!("robot={ur5}");
+    assert_eq!(got, cli_json(&[robot.as_str(), "duration=0.5"]));
+    assert_eq!(got["joints"][0], "shoulder_pan_joint");
+    assert_eq!(got["status"], "ok");
+    let missing = r#"{"set": {"robot": "nowhere.urdf"}}"#;
+    let (status, got) = post(addr, missing);
+    assert_eq!(status, 400, "{got}");
+    assert!(
+        got["error"]
+            .as_str()
+            .unwrap()
+            .contains("cannot read the URDF file"),
+        "{got}"
+    );
+}
+
 #[test]
 fn bad_requests_get_4xx_with_the_cli_message_and_the_server_stays_up() {
     let addr = server(Limits::default());
