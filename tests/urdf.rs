@@ -430,8 +430,9 @@ fn the_manifest_names_the_urdf_and_report_reads_the_copy() {
             .unwrap();
     let files = m["robot_files"].as_array().unwrap();
     assert_eq!(files.len(), 1);
+    let named = std::path::PathBuf::from(files[0].as_str().unwrap());
     assert!(
-        files[0].as_str().unwrap().ends_with("deep/arms/ur5.urdf"),
+        named.is_absolute() && named.ends_with("deep/arms/ur5.urdf"),
         "{files:?}"
     );
     let o = armsweep(&[

@@ -148,7 +148,8 @@ impl Study {
     }
 
     /// The URDF files the study's `robot` values name (in `[base]`, on axes
-    /// and in zips), in order, each once.
+    /// and in zips), in order, each once, as absolute paths where they
+    /// resolve.
     pub fn robot_files(&self) -> Vec<String> {
         let mut out: Vec<String> = Vec::new();
         let values = self.base.get("robot").into_iter().chain(
@@ -160,8 +161,13 @@ impl Study {
         );
         for v in values {
             if let Value::Text(p) = v {
-                if crate::robots::is_urdf(p) && !out.contains(p) {
-                    out.push(p.clone());
+                if crate::robots::is_urdf(p) {
+                    // The absolute path when the file is there to resolve it.
+                    let path = std::fs::canonicalize(p)
+                        .map_or_else(|_| p.clone(), |c| c.to_string_lossy().into_owned());
+                    if !out.contains(&path) {
+                        out.push(path);
+                    }
                 }
             }
         }
