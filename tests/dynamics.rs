@@ -2,6 +2,7 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 mod common;
+use common::{bias, mass};
 
 use armsweep_core::dynamics::crba;
 use armsweep_core::dynamics::{dh_chain, Chain, DhConvention, DhLink, MAX_DOF};
@@ -31,20 +32,6 @@ fn chain(name: &str, payload: Option<f64>) -> Chain {
     let r = builtin(name).unwrap();
     let n = r.dof();
     r.chain(payload.unwrap_or(r.payload), &vec![0.0; n], &vec![0.0; n])
-}
-
-fn mass(c: &Chain, q: &[f64]) -> Vec<f64> {
-    let n = c.dof();
-    let mut m = vec![0.0; n * n];
-    crba(c, q, &mut m);
-    m
-}
-
-fn bias(c: &Chain, q: &[f64], qd: &[f64], g: Gravity) -> Vec<f64> {
-    let n = c.dof();
-    let mut t = vec![0.0; n];
-    rnea(c, q, qd, &vec![0.0; n], g, &mut t);
-    t
 }
 
 /// docs/model.md section 1's closed form for planar2r (payload folded into link 2).

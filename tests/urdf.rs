@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use armsweep_core::dynamics::{crba, rnea, Chain, Gravity};
+use armsweep_core::dynamics::{Chain, Gravity};
 use armsweep_study::robots::builtin;
 use armsweep_study::robots::urdf::{self, UrdfArm};
 
@@ -15,20 +15,6 @@ fn root() -> &'static Path {
 
 fn load(path: &str, tip: Option<&str>) -> UrdfArm {
     urdf::load(&root().join(path), tip).unwrap_or_else(|e| panic!("{e}"))
-}
-
-fn mass(c: &Chain, q: &[f64]) -> Vec<f64> {
-    let n = c.dof();
-    let mut m = vec![0.0; n * n];
-    crba(c, q, &mut m);
-    m
-}
-
-fn bias(c: &Chain, q: &[f64], qd: &[f64], g: Gravity) -> Vec<f64> {
-    let n = c.dof();
-    let mut t = vec![0.0; n];
-    rnea(c, q, qd, &vec![0.0; n], g, &mut t);
-    t
 }
 
 /// `|a - b| <= tol * max |b|` entry by entry.
@@ -301,7 +287,7 @@ fn a_locked_joint_merges_its_child_into_the_parent() {
 }
 
 mod common;
-use common::{armsweep, fresh_dir, stderr, stdout};
+use common::{armsweep, bias, fresh_dir, mass, stderr, stdout};
 
 /// `--set robot=FILE.urdf`: the default case of each shipped arm runs with
 /// status ok, no saturated period and no warning (its default motors and
@@ -442,4 +428,17 @@ fn the_manifest_names_the_urdf_and_report_reads_the_copy() {
         dir.join("rep").to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// A robot path with a control character is refused before any file is
+/// touched (it would reach error messages and the manifest).
+#[test]
+fn a_robot_path_with_control_characters_is_refused() {
+    let o = armsweep(&["simulate", "--set", "robot=arm\u{1b}[2J.urdf"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("no control characters"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -60,3 +60,26 @@ pub fn resolved<S: AsRef<str>>(sets: &[S]) -> armsweep_study::params::Resolved {
 pub fn case<S: AsRef<str>>(sets: &[S]) -> armsweep_core::CaseModel {
     resolved(sets).case
 }
+
+/// M(q) by CRBA, row-major.
+#[allow(dead_code)]
+pub fn mass(c: &armsweep_core::dynamics::Chain, q: &[f64]) -> Vec<f64> {
+    let n = c.dof();
+    let mut m = vec![0.0; n * n];
+    armsweep_core::dynamics::crba(c, q, &mut m);
+    m
+}
+
+/// `C(q, qd) qd` (+ `g(q)` with gravity on) by RNEA at zero acceleration.
+#[allow(dead_code)]
+pub fn bias(
+    c: &armsweep_core::dynamics::Chain,
+    q: &[f64],
+    qd: &[f64],
+    g: armsweep_core::dynamics::Gravity,
+) -> Vec<f64> {
+    let n = c.dof();
+    let mut t = vec![0.0; n];
+    armsweep_core::dynamics::rnea(c, q, qd, &vec![0.0; n], g, &mut t);
+    t
+}

@@ -195,6 +195,12 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
                 ))
             }
         }
+        (Kind::Robot(_), Value::Text(s)) if s.chars().any(char::is_control) => {
+            Err(ParamError::new(
+                spec.name,
+                format!("got {s:?}; a robot's name or path has no control characters"),
+            ))
+        }
         (Kind::Robot(names), Value::Text(s)) => {
             if names.contains(&s.as_str()) || s.ends_with(".urdf") {
                 Ok(Value::Text(s))
