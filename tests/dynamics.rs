@@ -414,9 +414,16 @@ fn planar_fast_path_agrees_with_the_spatial_algorithms() {
 
 #[test]
 fn fast_forward_dynamics_match_the_general_path() {
-    // The planar kernel, and the fused spatial one (puma560: one trig pass
+    // The planar kernel, and the fused spatial one (puma560, 6 joints; the
+    // Panda from URDF, 7 joints with axes rotated onto z: one trig pass
     // shared by RNEA and CRBA) against the general RNEA, CRBA and Cholesky.
+    let panda = format!(
+        "robot={}/robots/panda/panda.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    );
     for sets in [
+        &[panda.as_str()][..],
+        &[panda.as_str(), "actuator=ideal", "robot.friction=0.1"],
         &["robot=planar2r"][..],
         &["robot=planar3r"],
         &["robot=planar2r", "actuator=ideal"],
@@ -430,7 +437,8 @@ fn fast_forward_dynamics_match_the_general_path() {
         ],
     ] {
         let model = common::case(sets).plant;
-        assert_eq!(model.is_planar(), !sets[0].contains("puma"));
+        assert_eq!(model.is_planar(), sets[0].contains("planar"));
+        assert_eq!(model.is_fused_spatial(), !model.is_planar());
         let general = model.clone().without_fast_path();
         let n = model.dof();
         let mut rng = Rng(7);
@@ -449,6 +457,49 @@ fn fast_forward_dynamics_match_the_general_path() {
                 assert!(
                     (a[i] - b[i]).abs() < 1e-10 * (1.0 + b[i].abs()),
                     "{sets:?} xdot[{i}] {} vs {}",
+                    a[i],
+                    b[i]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_fused_spatial_kernel_takes_every_joint_count_up_to_twelve() {
+    // Spatial DH chains of 1 to 12 joints with twisted axes and offset
+    // centres of mass: the fused kernel (instantiated per joint count)
+    // against the general RNEA, CRBA and Cholesky.
+    use armsweep_core::{Actuation, DynModel};
+    let mut rng = Rng(12);
+    for n in 1..=MAX_DOF {
+        let links: Vec<DhLink> = (0..n)
+            .map(|i| DhLink {
+                a: rng.uniform(0.05, 0.4),
+                alpha: [0.0, 1.5707963267948966, -1.5707963267948966, 0.7][i % 4],
+                d: rng.uniform(-0.2, 0.2),
+                offset: rng.uniform(-1.0, 1.0),
+                mass: rng.uniform(0.5, 5.0),
+                com: [rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)],
+                inertia: [[0.05, 0.001, 0.0], [0.001, 0.04, 0.002], [0.0, 0.002, 0.03]],
+            })
+            .collect();
+        let c = dh_chain(DhConvention::Standard, &links, &vec![0.05; n]);
+        let model = DynModel::new(c, Actuation::Ideal);
+        assert!(!model.is_planar() && model.is_fused_spatial(), "{n} joints");
+        let general = model.clone().without_fast_path();
+        assert!(!general.is_fused_spatial());
+        for _ in 0..10 {
+            let x: Vec<f64> = rng.vec(n, 3.0).into_iter().chain(rng.vec(n, 4.0)).collect();
+            let u = rng.vec(n, 20.0);
+            let (mut a, mut b) = (vec![0.0; 2 * n], vec![0.0; 2 * n]);
+            model.forward(&x, &u, &mut a).unwrap();
+            general.forward(&x, &u, &mut b).unwrap();
+            let scale = b.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+            for i in 0..2 * n {
+                assert!(
+                    (a[i] - b[i]).abs() < 1e-10 * scale,
+                    "{n} joints, xdot[{i}] {} vs {}",
                     a[i],
                     b[i]
                 );

@@ -199,10 +199,12 @@ fn batched_planar3r_and_moves_are_bit_identical_to_alone() {
 
 #[test]
 fn batched_per_lane_fallbacks_and_puma_are_bit_identical_to_alone() {
-    // Inductance takes each lane through its own model; puma560 the fused
-    // spatial kernel in lanes.
+    // Inductance takes each lane through its own model; puma560 (6 joints)
+    // and the Panda (7 joints, from URDF) the fused spatial kernel in lanes.
     check_family(&["duration=0.3", "plant.inductance=true"]);
     check_family(&["robot=puma560", "duration=0.2"]);
+    let panda = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/panda/panda.urdf");
+    check_family(&[&format!("robot={panda}"), "duration=0.2"]);
 }
 
 #[test]

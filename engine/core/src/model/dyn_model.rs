@@ -20,9 +20,6 @@ use crate::model::actuator::Motor;
 use crate::num::Real;
 use crate::MAX_DOF;
 
-/// Joint counts the fixed-size kernels (planar lanes, fused spatial) are
-/// instantiated for.
-pub(crate) const FUSED_JOINTS: usize = 6;
 use crate::linalg::cholesky::{solve_spd, solve_spd_lanes};
 use crate::num::Lane;
 
@@ -43,8 +40,8 @@ pub struct DynModel {
     actuation: Actuation,
     /// The chain's planar fast path, when it is planar (derived from `chain`).
     planar: Option<Planar>,
-    /// The fused spatial fast path, for other chains of up to
-    /// [`FUSED_JOINTS`] joints (derived from `chain`).
+    /// The fused spatial fast path, for every other chain (derived from
+    /// `chain`; `None` only after [`DynModel::without_fast_path`]).
     spatial: Option<Spatial>,
     /// The actuation's constants in the form the hot loop uses (derived from
     /// `actuation`).
@@ -229,7 +226,7 @@ impl DynModel {
     /// A model of `chain` driven by `actuation` (detects the planar fast path).
     pub fn new(chain: Chain, actuation: Actuation) -> Self {
         let planar = Planar::of(&chain);
-        let spatial = if planar.is_none() && chain.dof() <= FUSED_JOINTS {
+        let spatial = if planar.is_none() {
             Spatial::lanes::<f64>(&[&chain])
         } else {
             None
@@ -279,6 +276,12 @@ impl DynModel {
     /// Whether the planar fast path is in use.
     pub fn is_planar(&self) -> bool {
         self.planar.is_some()
+    }
+
+    /// Whether the fused spatial kernel is in use (every non-planar chain,
+    /// 1 to 12 joints, unless built [`without_fast_path`](Self::without_fast_path)).
+    pub fn is_fused_spatial(&self) -> bool {
+        self.spatial.is_some()
     }
 
     /// Joint-space inverse dynamics (RNEA, or its planar form).
@@ -385,14 +388,7 @@ impl DynModel {
             return with_joints!(pl.dof(), forward_planar(self, pl, x, u, xdot));
         }
         if let Some(sp) = &self.spatial {
-            return match sp.dof() {
-                1 => forward_spatial::<1>(self, sp, x, u, xdot),
-                2 => forward_spatial::<2>(self, sp, x, u, xdot),
-                3 => forward_spatial::<3>(self, sp, x, u, xdot),
-                4 => forward_spatial::<4>(self, sp, x, u, xdot),
-                5 => forward_spatial::<5>(self, sp, x, u, xdot),
-                _ => forward_spatial::<6>(self, sp, x, u, xdot),
-            };
+            return with_joints!(sp.dof(), forward_spatial(self, sp, x, u, xdot));
         }
         let n = self.dof();
         let (pos, vel) = x.split_at(n);

@@ -5,7 +5,8 @@
 use super::dispatch::KernelIsa;
 use crate::dynamics::Planar;
 use crate::dynamics::Spatial;
-use crate::model::dyn_model::{DynModel, ModelSide};
+use crate::dynamics::with_joints;
+use crate::model::dyn_model::{DynModel, JointTerms, ModelSide};
 use crate::num::{Lane, MASK_LANES};
 use crate::sim::integrate::Derivative;
 use crate::MAX_DOF;
@@ -14,30 +15,28 @@ use crate::MAX_DOF;
 /// per batch and read in the hot loop: kept inline rather than boxed.
 #[allow(clippy::large_enum_variant)]
 pub(super) enum Eval<T: Lane> {
-    /// The planar kernel on every lane at once (no inductance, up to
-    /// [`LANE_KERNEL_JOINTS`] joints).
+    /// The planar kernel on every lane at once (no inductance).
     Planar {
         n: usize,
         planar: Planar<T>,
         side: ModelSide<T>,
     },
-    /// The fused spatial kernel on every lane at once (6 joints).
+    /// The fused spatial kernel on every lane at once (no inductance).
     Spatial {
+        n: usize,
         spatial: Spatial<T>,
         side: ModelSide<T>,
     },
-    /// Each lane by its own model's `forward` (inductance, or more joints
-    /// than the fixed-size kernels take).
+    /// Each lane by its own model's `forward` (inductance, lanes of
+    /// different geometry, or the general path).
     PerLane,
 }
-
-pub(super) const LANE_KERNEL_JOINTS: usize = crate::model::dyn_model::FUSED_JOINTS;
 
 impl<T: Lane> Eval<T> {
     pub(super) fn of(models: &[&DynModel], inductance: bool) -> Self {
         let n = models[0].dof();
         // One lane: the model's own `forward` runs the same kernels.
-        if T::WIDTH == 1 || inductance || n > LANE_KERNEL_JOINTS {
+        if T::WIDTH == 1 || inductance {
             return Eval::PerLane;
         }
         let mut sides = [models[0].side(); MASK_LANES];
@@ -45,9 +44,7 @@ impl<T: Lane> Eval<T> {
             sides[l] = m.side();
         }
         let len = models.len();
-        // The fused spatial kernel is batched at 6 joints (the arms it is
-        // for); other spatial joint counts take their lanes one by one.
-        if models[0].spatial().is_some() && n == 6 {
+        if models[0].spatial().is_some() {
             let mut chains = [models[0].chain(); MASK_LANES];
             for (l, m) in models.iter().enumerate() {
                 if m.spatial().is_none() {
@@ -57,6 +54,7 @@ impl<T: Lane> Eval<T> {
             }
             return match Spatial::lanes::<T>(&chains[..len]) {
                 Some(spatial) => Eval::Spatial {
+                    n,
                     spatial,
                     side: ModelSide::lanes(&sides[..len]),
                 },
@@ -95,18 +93,27 @@ impl<T: Lane> Eval<T> {
         xdot: &mut [T],
     ) -> u32 {
         match self {
-            Eval::Planar { n, planar, side } => match n {
-                1 => I::forward::<T, _, 1>(side, planar, x, u, xdot),
-                2 => I::forward::<T, _, 2>(side, planar, x, u, xdot),
-                3 => I::forward::<T, _, 3>(side, planar, x, u, xdot),
-                4 => I::forward::<T, _, 4>(side, planar, x, u, xdot),
-                5 => I::forward::<T, _, 5>(side, planar, x, u, xdot),
-                _ => I::forward::<T, _, 6>(side, planar, x, u, xdot),
-            },
-            Eval::Spatial { spatial, side } => I::forward::<T, _, 6>(side, spatial, x, u, xdot),
+            Eval::Planar { n, planar, side } => {
+                with_joints!(*n, kernel_forward[I, T, Planar<T>](side, planar, x, u, xdot))
+            }
+            Eval::Spatial { n, spatial, side } => {
+                with_joints!(*n, kernel_forward[I, T, Spatial<T>](side, spatial, x, u, xdot))
+            }
             Eval::PerLane => per_lane(models, inductance, x, u, xdot),
         }
     }
+}
+
+/// `I::forward` at the joint count `N` (the shape `with_joints!` calls).
+#[inline(always)]
+fn kernel_forward<I: KernelIsa, T: Lane, K: JointTerms<T, N>, const N: usize>(
+    side: &ModelSide<T>,
+    kernel: &K,
+    x: &[T],
+    u: &[T],
+    xdot: &mut [T],
+) -> u32 {
+    I::forward::<T, K, N>(side, kernel, x, u, xdot)
 }
 
 /// One side's `xdot = f(x, u)` under the held command `u`, for [`Rk4`].
