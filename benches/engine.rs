@@ -248,5 +248,51 @@ fn cases(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, dynamics, design_parts, cases);
+/// The top-row exponential of a discretisation's shape (nx states, nx/2
+/// inputs and a drift column) three ways: the fixed-size hand kernel where
+/// it exists, the runtime-sized hand kernel, and faer's matmul and LU
+/// (docs/performance.md, "faer and the hand kernels"). The matrix: a
+/// damped chain of masses and springs times a 5 ms period, with inputs and
+/// drift 50x the state block's norm, as a motor-side design has.
+fn expm_paths(c: &mut Criterion) {
+    use armsweep_core::{expm_augmented, ExpmPath, Isa};
+    let mut g = c.benchmark_group("expm top rows");
+    g.sample_size(20)
+        .warm_up_time(Duration::from_millis(300))
+        .measurement_time(Duration::from_secs(1));
+    for nx in [2, 4, 6, 8, 10, 12, 14, 16, 20, 24] {
+        let (n, m) = (nx / 2, nx / 2 + 1);
+        let dim = nx + m;
+        let period = 0.005;
+        let mut top = vec![0.0; nx * dim];
+        for i in 0..n {
+            top[i * dim + n + i] = period;
+            let row = (n + i) * dim;
+            top[row + i] = -400.0 * period;
+            if i > 0 {
+                top[row + i - 1] = 200.0 * period;
+            }
+            if i + 1 < n {
+                top[row + i + 1] = 200.0 * period;
+            }
+            top[row + n + i] = -30.0 * period;
+            for j in 0..m {
+                top[row + nx + j] = 50.0 * (1.0 + 0.1 * j as f64) * period;
+            }
+        }
+        let mut out = vec![0.0; nx * dim];
+        for path in [ExpmPath::FixedSize, ExpmPath::RuntimeSized, ExpmPath::Faer] {
+            if path == ExpmPath::FixedSize && !ExpmPath::has_fixed_size(nx, m) {
+                continue;
+            }
+            let mut ws = AugmentedExpm::<f64>::with_path(nx, m, Isa::detect(), path);
+            g.bench_function(format!("nx={nx:02}/{}", path.as_str()), |b| {
+                b.iter(|| expm_augmented(black_box(&top), &mut out, &mut ws).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, dynamics, design_parts, cases, expm_paths);
 criterion_main!(benches);

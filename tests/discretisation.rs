@@ -11,7 +11,7 @@ use armsweep_core::{
     desired_state, expm, expm_augmented, linearise, AffineModel, AugmentedExpm, CaseModel,
     Discretiser, ExpmError, ExpmWorkspace, Isa,
 };
-use armsweep_core::{expm_augmented_lanes, Lanes, LANES};
+use armsweep_core::{expm_augmented_lanes, ExpmPath, Lanes, LANES};
 use faer::Mat;
 
 /// Top rows `[Φ, Γ, d]` by the dense exponential of `[[A, B, w], [0, 0, 0]] T`.
@@ -102,7 +102,7 @@ fn arms_of_seven_to_twelve_joints_exponentiate_as_the_dense_exponential_does() {
         seed ^= seed << 17;
         (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
     };
-    for joints in [7, 9, 12] {
+    for joints in [1, 2, 4, 6, 7, 9, 12] {
         let nx = 2 * joints;
         let m = joints + 1;
         let dim = nx + m;
@@ -131,12 +131,21 @@ fn arms_of_seven_to_twelve_joints_exponentiate_as_the_dense_exponential_does() {
                 }
                 top[i * dim + nx + joints] = w[i] * period;
             }
-            for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
-                if !isa.available() {
+            // Every path: the fixed-size copy where there is one, the
+            // runtime-sized one, and faer; the hand paths on every
+            // instruction set.
+            let paths = [ExpmPath::FixedSize, ExpmPath::RuntimeSized, ExpmPath::Faer];
+            for (isa, path) in [Isa::Baseline, Isa::Avx2, Isa::Avx512]
+                .into_iter()
+                .flat_map(|isa| paths.map(|p| (isa, p)))
+            {
+                if !isa.available()
+                    || path == ExpmPath::FixedSize && !ExpmPath::has_fixed_size(nx, m)
+                {
                     continue;
                 }
-                let mut ws = AugmentedExpm::with_isa(nx, m, isa);
-                assert!(!ws.kernel().fixed_size);
+                let mut ws = AugmentedExpm::with_path(nx, m, isa, path);
+                assert_eq!(ws.kernel().path, path);
                 let mut out = vec![0.0; nx * dim];
                 expm_augmented(&top, &mut out, &mut ws).unwrap();
                 for j in 0..dim {
@@ -145,7 +154,7 @@ fn arms_of_seven_to_twelve_joints_exponentiate_as_the_dense_exponential_does() {
                         let diff = (out[i * dim + j] - e[(i, j)]).abs();
                         assert!(
                             diff <= 1e-13 * scale,
-                            "{joints} joints, T={period}, {isa:?}, ({i}, {j}): {} vs {}",
+                            "{joints} joints, T={period}, {isa:?} {path:?}, ({i}, {j}): {} vs {}",
                             out[i * dim + j],
                             e[(i, j)]
                         );
@@ -249,8 +258,10 @@ fn non_finite_input_is_refused() {
 
 #[test]
 fn every_instruction_set_computes_the_same_bits() {
-    // The fixed-size copies (2R, 3R, 6 joints) and the general one (5
-    // states), on each instruction set this processor has.
+    // The fixed-size copies (2R, 3R, 6 joints) and the runtime-sized one
+    // (5 states), on each instruction set this processor has. (faer, the
+    // production path of other shapes, picks its own instruction set: see
+    // `the_faer_path_is_reproducible_on_one_machine`.)
     for sets in [
         &["control.period=0.05"][..],
         &["robot=planar3r", "control.period=0.025"],
@@ -277,12 +288,17 @@ fn every_instruction_set_computes_the_same_bits() {
                 top[i * dim + nx + n] = lin.w[i] * c.control.period;
             }
             let run = |isa: Isa, top: &[f64], nx: usize, m: usize| {
-                let mut ws = AugmentedExpm::with_isa(nx, m, isa);
+                let path = if ExpmPath::has_fixed_size(nx, m) {
+                    ExpmPath::FixedSize
+                } else {
+                    ExpmPath::RuntimeSized
+                };
+                let mut ws = AugmentedExpm::with_path(nx, m, isa, path);
                 let mut out = vec![0.0; top.len()];
                 expm_augmented(top, &mut out, &mut ws).unwrap();
                 out.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
             };
-            // A 5-state matrix (no fixed-size copy) takes the general one.
+            // A 5-state matrix (no fixed-size copy) takes the runtime-sized one.
             let five: Vec<f64> = (0..30)
                 .map(|idx| (0.37 * idx as f64 + t).sin() * if idx % 6 == 5 { 40.0 } else { 2.0 })
                 .collect();
@@ -303,27 +319,29 @@ fn every_instruction_set_computes_the_same_bits() {
 }
 
 #[test]
-fn every_shape_runs_a_copy_compiled_for_the_chosen_instruction_set() {
-    // The copies compute the same bits, so the comparison above cannot see
-    // which one ran; this checks the routing: a shape without a fixed-size
-    // copy (1, 4, 5 and 7–12 joints) runs the runtime-sized copy of the
-    // workspace's instruction set, not the baseline's.
+fn every_shape_runs_the_path_production_chose() {
+    // The copies compute the same bits, so the comparisons above cannot see
+    // which one ran; this checks the routing: the fixed-size copy of the
+    // workspace's instruction set for 2, 3 and 6 joints, faer for every
+    // other joint count (docs/performance.md, "faer and the hand kernels").
     for isa in [Isa::Baseline, Isa::Avx2, Isa::Avx512] {
         if !isa.available() {
             eprintln!("skipping {}: this processor lacks it", isa.as_str());
             continue;
         }
-        for (joints, fixed) in [(1, false), (2, true), (3, true), (4, false), (5, false)] {
+        for joints in 1..=12 {
             let nx = 2 * joints;
-            let ws = AugmentedExpm::<f64>::with_isa(nx, joints + 1, isa);
-            let kernel = ws.kernel();
-            assert_eq!(kernel.isa, isa, "{joints} joints");
-            assert_eq!(kernel.fixed_size, fixed, "{joints} joints");
-        }
-        for joints in [6, 7, 12] {
-            let ws = AugmentedExpm::<Lanes<LANES>>::with_isa(2 * joints, joints + 1, isa);
-            assert_eq!(ws.kernel().isa, isa, "{joints} joints");
-            assert_eq!(ws.kernel().fixed_size, joints == 6, "{joints} joints");
+            let want = if matches!(joints, 2 | 3 | 6) {
+                ExpmPath::FixedSize
+            } else {
+                ExpmPath::Faer
+            };
+            let one = AugmentedExpm::<f64>::with_isa(nx, joints + 1, isa);
+            let lanes = AugmentedExpm::<Lanes<LANES>>::with_isa(nx, joints + 1, isa);
+            for kernel in [one.kernel(), lanes.kernel()] {
+                assert_eq!(kernel.isa, isa, "{joints} joints");
+                assert_eq!(kernel.path, want, "{joints} joints");
+            }
         }
     }
 }
@@ -362,7 +380,8 @@ fn eight_lanes_give_each_matrix_its_own_bits() {
     // Eight designs' matrices side by side, with different squarings per
     // lane (periods 0.01 to 0.2 s, so 0 to several), one lane far from
     // normal, and one non-finite lane, which fails alone.
-    for robot in ["planar2r", "planar3r", "puma560"] {
+    let panda = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/panda/panda.urdf");
+    for robot in ["planar2r", "planar3r", "puma560", panda] {
         let periods = [0.01, 0.2, 0.05, 0.1, 0.02, 0.15, 0.03, 0.08];
         let mut mats: Vec<Vec<f64>> = periods
             .iter()
@@ -412,4 +431,50 @@ fn eight_lanes_give_each_matrix_its_own_bits() {
             assert!(squarings.len() >= 3, "{robot}: squarings {squarings:?}");
         }
     }
+}
+
+#[test]
+fn the_faer_path_is_reproducible_on_one_machine() {
+    // faer's kernels may use FMA where the processor has it, so their last
+    // bits can differ between processors; on one machine they must not
+    // differ between calls, workspaces, interleaved shapes or threads.
+    let c = case(&[&format!(
+        "robot={}/robots/panda/panda.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    )]);
+    let tops: Vec<Vec<f64>> = (0..6).map(|k| augmented_top(&c, 7 * k)).collect();
+    let (nx, m) = (14, 8);
+    let bits = |ws: &mut AugmentedExpm, top: &[f64]| {
+        let mut out = vec![0.0; top.len()];
+        expm_augmented(top, &mut out, ws).unwrap();
+        out.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    };
+    let mut ws = AugmentedExpm::new(nx, m);
+    assert_eq!(ws.kernel().path, ExpmPath::Faer);
+    let first: Vec<_> = tops.iter().map(|t| bits(&mut ws, t)).collect();
+    // Again, in reverse, between exponentials of another shape on faer.
+    let mut other = AugmentedExpm::new(16, 9);
+    let noise: Vec<f64> = (0..16 * 25).map(|i| (i as f64 * 0.1).sin() * 0.3).collect();
+    for (k, t) in tops.iter().enumerate().rev() {
+        bits(&mut other, &noise);
+        assert_eq!(bits(&mut ws, t), first[k], "period {k}, again");
+        assert_eq!(
+            bits(&mut AugmentedExpm::new(nx, m), t),
+            first[k],
+            "period {k}, fresh"
+        );
+    }
+    // On two threads at once.
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| {
+                let mut ws = AugmentedExpm::new(nx, m);
+                for _ in 0..20 {
+                    for (k, t) in tops.iter().enumerate() {
+                        assert_eq!(bits(&mut ws, t), first[k], "period {k}, threaded");
+                    }
+                }
+            });
+        }
+    });
 }

@@ -471,16 +471,21 @@ fn the_fused_spatial_kernel_takes_every_joint_count_up_to_twelve() {
     // centres of mass: the fused kernel (instantiated per joint count)
     // against the general RNEA, CRBA and Cholesky.
     use armsweep_core::{Actuation, DynModel};
+    use std::f64::consts::FRAC_PI_2;
     let mut rng = Rng(12);
     for n in 1..=MAX_DOF {
         let links: Vec<DhLink> = (0..n)
             .map(|i| DhLink {
                 a: rng.uniform(0.05, 0.4),
-                alpha: [0.0, 1.5707963267948966, -1.5707963267948966, 0.7][i % 4],
+                alpha: [0.0, FRAC_PI_2, -FRAC_PI_2, 0.7][i % 4],
                 d: rng.uniform(-0.2, 0.2),
                 offset: rng.uniform(-1.0, 1.0),
                 mass: rng.uniform(0.5, 5.0),
-                com: [rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)],
+                com: [
+                    rng.uniform(-0.1, 0.1),
+                    rng.uniform(-0.1, 0.1),
+                    rng.uniform(-0.1, 0.1),
+                ],
                 inertia: [[0.05, 0.001, 0.0], [0.001, 0.04, 0.002], [0.0, 0.002, 0.03]],
             })
             .collect();

@@ -46,6 +46,13 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// The shipped Panda (7 joints, URDF).
+const PANDA: &str = concat!(
+    "robot=",
+    env!("CARGO_MANIFEST_DIR"),
+    "/robots/panda/panda.urdf"
+);
+
 /// (allocations while designing, allocations while simulating).
 fn count(sets: &[&str]) -> (usize, usize) {
     let case = common::case(sets);
@@ -80,6 +87,8 @@ fn loops_do_not_allocate() {
         &["control.delay=0"],
         &["control.prediction=false"],
         &["robot=puma560", "trajectory.velocity_amplitude=1"],
+        // 7 joints: the fused spatial kernel at 7, and faer's exponential.
+        &[PANDA],
         &[
             "robot=planar3r",
             "trajectory.kind=tip",
@@ -111,7 +120,7 @@ fn loops_do_not_allocate() {
 
 #[test]
 fn designs_in_lanes_do_not_allocate() {
-    for robot in ["planar2r", "planar3r", "puma560"] {
+    for robot in ["planar2r", "planar3r", "puma560", &PANDA["robot=".len()..]] {
         let cases: Vec<_> = (0..8)
             .map(|i| {
                 common::case(&[

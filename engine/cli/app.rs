@@ -455,15 +455,21 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
             "--cases {cases}: give 1 to {MAX_BENCH_CASES} (10,000 cases measure in seconds)"
         )));
     }
-    if armsweep_study::robots::is_urdf(robot) {
+    let joints = if armsweep_study::robots::is_urdf(robot) {
         armsweep_study::robots::urdf_robot(std::path::Path::new(robot))
-            .map_err(|e| CliError::Input(format!("--robot {robot}: {e}")))?;
-    } else if armsweep_study::robots::builtin(robot).is_none() {
-        return Err(CliError::Input(format!(
-            "--robot {robot}: unknown; built in: {}, or a URDF file (FILE.urdf)",
-            armsweep_study::robots::BUILTIN_ROBOTS.join(", ")
-        )));
-    }
+            .map_err(|e| CliError::Input(format!("--robot {robot}: {e}")))?
+            .dof()
+    } else {
+        match armsweep_study::robots::builtin(robot) {
+            Some(r) => r.dof(),
+            None => {
+                return Err(CliError::Input(format!(
+                    "--robot {robot}: unknown; built in: {}, or a URDF file (FILE.urdf)",
+                    armsweep_study::robots::BUILTIN_ROBOTS.join(", ")
+                )))
+            }
+        }
+    };
     let mix = if mix == "distinct" {
         Mix::Distinct
     } else {
@@ -483,6 +489,13 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
     println!(
         "lanes: {lanes} x f64 on {} (cases sharing a schedule run {lanes} at a time; docs/performance.md)",
         isa.as_str()
+    );
+    // The design's exponential for this state size (the motor-side state,
+    // 2 per joint; inputs plus the drift column).
+    let states = 2 * joints;
+    println!(
+        "designs: {} ({states} states; docs/performance.md, \"faer and the hand kernels\")",
+        armsweep_core::ExpmPath::production(states, joints + 1).as_str()
     );
     let report = |r: &crate::bench::BenchResult| {
         println!(

@@ -59,7 +59,7 @@ pub use linalg::cholesky::{cholesky_in_place, cholesky_solve, NotPositiveDefinit
 pub use linalg::eigen::{largest_eigenvalue, EigenWorkspace, NoConvergence};
 pub use linalg::expm::{expm, ExpmError, ExpmWorkspace};
 pub use linalg::expm_augmented::{
-    expm_augmented, expm_augmented_lanes, AugmentedExpm, ExpmKernel, LaneFailures,
+    expm_augmented, expm_augmented_lanes, AugmentedExpm, ExpmKernel, ExpmPath, LaneFailures,
 };
 pub use model::actuator::Motor;
 pub use model::case::{CaseModel, ControlSettings, PredictionMethod, Strategy};

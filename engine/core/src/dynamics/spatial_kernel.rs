@@ -1,4 +1,5 @@
-//! A fused fast path for spatial chains (docs/performance.md, "6 joints"):
+//! A fused fast path for spatial chains of 1 to 12 joints (docs/performance.md,
+//! "URDF arms, and any joint count"):
 //! one `sin_cos` per joint, the joint rotations computed once and shared by
 //! the bias forces (RNEA with zero joint accelerations) and the mass matrix
 //! (CRBA), fixed-size arrays at the joint count `N`, and the inertial

@@ -26,6 +26,14 @@
 //! Row-major slices throughout; [`AugmentedExpm`] holds every buffer, so a
 //! call allocates nothing.
 //!
+//! **Paths.** The products and the solve come from one of two places: the
+//! hand-written loops below (compiled with the sizes as constants for the
+//! common shapes, at runtime sizes otherwise, once per instruction set), or
+//! faer's `matmul` and partial-pivoting LU on the same top-row blocks
+//! ([`ExpmPath`]). Which shape takes which is decided by measurement
+//! (docs/performance.md, "faer and the hand kernels"); everything else (the
+//! scaling decision, the Padé sums) is the same code on both.
+//!
 //! **Lanes.** The code is generic over [`Lane`]: `f64` is one matrix,
 //! `Lanes<8>` eight of one shape at once (the designs of eight cases,
 //! docs/performance.md, "Designs"). Each lane takes its own number of
@@ -35,6 +43,11 @@
 
 use crate::linalg::expm::{ExpmError, B13, THETA13};
 use crate::num::{per_isa, Isa, Lane, Lanes, LANES};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::lu::partial_pivoting::{factor, solve};
+use faer::linalg::matmul::matmul;
+use faer::reborrow::ReborrowMut;
+use faer::{Accum, Mat, MatMut, MatRef, Par};
 
 /// θ13 of Al-Mohy and Higham (2009) for the `d_k` bound.
 const THETA13_2009: f64 = 4.25;
@@ -44,11 +57,53 @@ const THETA13_2005: f64 = THETA13;
 /// backward error series (as tabulated by Al-Mohy and Higham).
 const ABS_C27_RECIP: f64 = 1.1325077560602111e35;
 
-/// Buffers for the exponential of one (nx, m) shape, one matrix per lane of
-/// `T`.
-pub struct AugmentedExpm<T: Lane = f64> {
-    nx: usize,
-    dim: usize,
+/// How the exponential of a shape is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ExpmPath {
+    /// The hand loops compiled with the sizes as constants (nx = 4, 6 and 12
+    /// with m = nx/2 + 1: planar 2R and 3R arms and 6-joint arms).
+    FixedSize,
+    /// The hand loops at runtime sizes.
+    RuntimeSized,
+    /// faer's `matmul` and partial-pivoting LU (`Par::Seq`, scratch
+    /// reused) on the top-row blocks, one matrix at a time: lanes go one by
+    /// one through it.
+    Faer,
+}
+
+impl ExpmPath {
+    /// The shapes with a fixed-size copy.
+    pub fn has_fixed_size(nx: usize, m: usize) -> bool {
+        matches!((nx, nx + m), (4, 7) | (6, 10) | (12, 19))
+    }
+
+    /// The path production takes for `nx` states and `m` input and drift
+    /// columns: the fixed-size copy where there is one, faer otherwise. faer
+    /// measured faster than the runtime-sized loops at every state count
+    /// from 4 to 24 and level at 2; the fixed-size copies are faster at 4
+    /// and 6 states, and at 12 they are kept although faer measured faster,
+    /// so that 6-joint arms keep their numbers (docs/performance.md, "faer
+    /// and the hand kernels").
+    pub fn production(nx: usize, m: usize) -> Self {
+        if Self::has_fixed_size(nx, m) {
+            ExpmPath::FixedSize
+        } else {
+            ExpmPath::Faer
+        }
+    }
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ExpmPath::FixedSize => "fixed-size top-row Padé-13",
+            ExpmPath::RuntimeSized => "runtime-sized top-row Padé-13",
+            ExpmPath::Faer => "faer top-row Padé-13",
+        }
+    }
+}
+
+/// The intermediate top-row blocks of one exponential, one matrix per lane
+/// of `T`.
+struct Buffers<T> {
     /// The scaled top rows of M, nx×dim; then the powers' top rows.
     a: Vec<T>,
     a2: Vec<T>,
@@ -65,29 +120,12 @@ pub struct AugmentedExpm<T: Lane = f64> {
     /// Two row vectors of length dim for `|| |M|^27 ||_1`.
     row: Vec<T>,
     row_next: Vec<T>,
-    /// Squarings the last call took, per lane.
-    squarings: [i32; LANES],
-    /// The instruction set the fixed-size copies run with.
-    isa: Isa,
 }
 
-impl<T: Lane> AugmentedExpm<T> {
-    /// Buffers for `A` of nx×nx and `N` of nx×m, computing with the best
-    /// instruction set this processor has.
-    pub fn new(nx: usize, m: usize) -> Self {
-        Self::with_isa(nx, m, Isa::detect())
-    }
-
-    /// As [`new`](Self::new) on a chosen instruction set (the results are
-    /// the same bits on every one). Panics if the processor lacks it.
-    pub fn with_isa(nx: usize, m: usize, isa: Isa) -> Self {
-        assert!(isa.available(), "this processor has no {}", isa.as_str());
-        assert!(T::WIDTH <= LANES);
-        let dim = nx + m;
+impl<T: Lane> Buffers<T> {
+    fn new(nx: usize, dim: usize) -> Self {
         let top = || vec![T::zero(); nx * dim];
-        AugmentedExpm {
-            nx,
-            dim,
+        Buffers {
             a: top(),
             a2: top(),
             a4: top(),
@@ -100,8 +138,76 @@ impl<T: Lane> AugmentedExpm<T> {
             pivots: vec![0; nx * nx],
             row: vec![T::zero(); dim],
             row_next: vec![T::zero(); dim],
+        }
+    }
+}
+
+/// faer's scratch and one matrix's buffers, for the [`ExpmPath::Faer`] path.
+struct FaerPath {
+    bufs: Buffers<f64>,
+    ops: FaerOps,
+    /// One lane's input and output top rows.
+    m_in: Vec<f64>,
+    m_out: Vec<f64>,
+}
+
+/// Buffers for the exponential of one (nx, m) shape, one matrix per lane of
+/// `T`.
+pub struct AugmentedExpm<T: Lane = f64> {
+    nx: usize,
+    dim: usize,
+    /// The hand paths' buffers (empty on the faer path).
+    bufs: Buffers<T>,
+    /// Squarings the last call took, per lane.
+    squarings: [i32; LANES],
+    /// The instruction set the hand copies run with.
+    isa: Isa,
+    path: ExpmPath,
+    /// `Some` exactly on the faer path.
+    faer: Option<Box<FaerPath>>,
+}
+
+impl<T: Lane> AugmentedExpm<T> {
+    /// Buffers for `A` of nx×nx and `N` of nx×m, computing with the best
+    /// instruction set this processor has, on the production path.
+    pub fn new(nx: usize, m: usize) -> Self {
+        Self::with_isa(nx, m, Isa::detect())
+    }
+
+    /// As [`new`](Self::new) on a chosen instruction set (the hand paths give
+    /// the same bits on every one). Panics if the processor lacks it.
+    pub fn with_isa(nx: usize, m: usize, isa: Isa) -> Self {
+        Self::with_path(nx, m, isa, ExpmPath::production(nx, m))
+    }
+
+    /// As [`with_isa`](Self::with_isa) on a chosen path (for measurements
+    /// and tests). Panics if the processor lacks `isa`, or for
+    /// [`ExpmPath::FixedSize`] on a shape without a fixed-size copy.
+    pub fn with_path(nx: usize, m: usize, isa: Isa, path: ExpmPath) -> Self {
+        assert!(isa.available(), "this processor has no {}", isa.as_str());
+        assert!(T::WIDTH <= LANES);
+        assert!(
+            path != ExpmPath::FixedSize || ExpmPath::has_fixed_size(nx, m),
+            "no fixed-size copy for nx = {nx}, m = {m}"
+        );
+        let dim = nx + m;
+        let faer = (path == ExpmPath::Faer).then(|| {
+            Box::new(FaerPath {
+                bufs: Buffers::new(nx, dim),
+                ops: FaerOps::new(nx, dim),
+                m_in: vec![0.0; nx * dim],
+                m_out: vec![0.0; nx * dim],
+            })
+        });
+        let hand = if faer.is_some() { (0, 0) } else { (nx, dim) };
+        AugmentedExpm {
+            nx,
+            dim,
+            bufs: Buffers::new(hand.0, hand.1),
             squarings: [0; LANES],
             isa,
+            path,
+            faer,
         }
     }
 
@@ -156,6 +262,123 @@ fn mul_top<T: Lane>(nx: usize, dim: usize, x: &[T], y: &[T], z: &mut [T]) {
                 *zj += xk * yj;
             }
         }
+    }
+}
+
+/// The products and the solve an exponential is built from.
+trait TopRowOps<T: Lane> {
+    /// `z = x[:, :nx] · y` for top-row blocks (nx×dim, row-major).
+    fn mul_top(&mut self, nx: usize, dim: usize, x: &[T], y: &[T], z: &mut [T]);
+    /// Factors the n×n row-major `lu` (in place) and solves `lu · X = b`
+    /// for the n×cols row-major `b` in place; returns the lanes whose
+    /// pivot was zero or non-finite (their `b` is meaningless).
+    fn factor_solve(
+        &mut self,
+        n: usize,
+        cols: usize,
+        lu: &mut [T],
+        pivots: &mut [u32],
+        b: &mut [T],
+    ) -> u32;
+}
+
+/// The hand-written loops (any lane type).
+struct Hand;
+
+impl<T: Lane> TopRowOps<T> for Hand {
+    #[inline(always)]
+    fn mul_top(&mut self, nx: usize, dim: usize, x: &[T], y: &[T], z: &mut [T]) {
+        mul_top(nx, dim, x, y, z)
+    }
+    #[inline(always)]
+    fn factor_solve(
+        &mut self,
+        n: usize,
+        cols: usize,
+        lu: &mut [T],
+        pivots: &mut [u32],
+        b: &mut [T],
+    ) -> u32 {
+        let singular = lu_in_place(n, lu, pivots);
+        lu_solve(n, cols, lu, pivots, b);
+        singular
+    }
+}
+
+/// faer's kernels and their scratch (one matrix).
+struct FaerOps {
+    /// The LU factors, column-major (faer's preferred layout).
+    lu: Mat<f64>,
+    perm: Vec<usize>,
+    perm_inv: Vec<usize>,
+    stack: MemBuffer,
+}
+
+impl FaerOps {
+    fn new(nx: usize, dim: usize) -> Self {
+        let req =
+            factor::lu_in_place_scratch::<usize, f64>(nx, nx, Par::Seq, Default::default()).or(
+                solve::solve_in_place_scratch::<usize, f64>(nx, dim, Par::Seq),
+            );
+        let mut ops = FaerOps {
+            lu: Mat::zeros(nx, nx),
+            perm: vec![0; nx],
+            perm_inv: vec![0; nx],
+            stack: MemBuffer::new(req),
+        };
+        // faer's x86 kernels allocate a packing buffer per thread on their
+        // first product; one product of this shape now keeps the hot loop
+        // free of allocation on the thread that builds the workspace (a
+        // workspace is built by the thread that uses it).
+        let zeros = vec![0.0; nx * dim];
+        ops.mul_top(nx, dim, &zeros, &zeros, &mut vec![0.0; nx * dim]);
+        ops
+    }
+}
+
+impl TopRowOps<f64> for FaerOps {
+    fn mul_top(&mut self, nx: usize, dim: usize, x: &[f64], y: &[f64], z: &mut [f64]) {
+        let x = MatRef::from_row_major_slice(x, nx, dim).subcols(0, nx);
+        let y = MatRef::from_row_major_slice(y, nx, dim);
+        let z = MatMut::from_row_major_slice_mut(z, nx, dim);
+        matmul(z, Accum::Replace, x, y, 1.0, Par::Seq);
+    }
+    fn factor_solve(
+        &mut self,
+        n: usize,
+        cols: usize,
+        lu: &mut [f64],
+        _: &mut [u32],
+        b: &mut [f64],
+    ) -> u32 {
+        for i in 0..n {
+            for j in 0..n {
+                self.lu[(i, j)] = lu[i * n + j];
+            }
+        }
+        let (_, perm) = factor::lu_in_place(
+            self.lu.as_mut(),
+            &mut self.perm,
+            &mut self.perm_inv,
+            Par::Seq,
+            MemStack::new(&mut self.stack),
+            Default::default(),
+        );
+        if (0..n).any(|i| {
+            let d = self.lu[(i, i)];
+            d == 0.0 || !d.is_finite()
+        }) {
+            return 1;
+        }
+        solve::solve_in_place(
+            self.lu.as_ref(),
+            self.lu.as_ref(),
+            perm,
+            MatMut::from_row_major_slice_mut(b, n, cols).rb_mut(),
+            Par::Seq,
+            MemStack::new(&mut self.stack),
+        );
+        0
     }
 }
 
@@ -255,6 +478,7 @@ fn lin_comb<T: Lane>(dim: usize, dst: &mut [T], terms: &[(f64, &[T])], identity:
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn pade_half<T: Lane>(
+    ops: &mut impl TopRowOps<T>,
     nx: usize,
     dim: usize,
     (a2, a4, a6): (&[T], &[T], &[T]),
@@ -271,7 +495,7 @@ fn pade_half<T: Lane>(
         0.0,
         false,
     );
-    mul_top(nx, dim, a6, scratch, dst);
+    ops.mul_top(nx, dim, a6, scratch, dst);
     lin_comb(
         dim,
         dst,
@@ -289,6 +513,7 @@ fn pade_half<T: Lane>(
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn squarings<T: Lane>(
+    ops: &mut impl TopRowOps<T>,
     nx: usize,
     dim: usize,
     a: &[T],
@@ -317,7 +542,7 @@ fn squarings<T: Lane>(
         return;
     }
     let n6 = one_norm_top(dim, a6);
-    mul_top(nx, dim, a4, a4, spare);
+    ops.mul_top(nx, dim, a4, a4, spare);
     let n8 = one_norm_top(dim, spare);
     // η3 = max(d6, d8) ≤ θ13, compared without the roots.
     let mut rooted = 0u32;
@@ -329,7 +554,7 @@ fn squarings<T: Lane>(
         }
     }
     if rooted != 0 {
-        mul_top(nx, dim, a4, a6, spare);
+        ops.mul_top(nx, dim, a4, a6, spare);
         let n10 = one_norm_top(dim, spare);
         for l in 0..w {
             if rooted >> l & 1 == 1 {
@@ -419,45 +644,49 @@ pub fn expm_augmented_lanes(
 /// Which compiled copy of the exponential a workspace runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ExpmKernel {
-    /// The instruction set the copy is compiled for.
+    /// The instruction set the hand copies are compiled for (faer picks
+    /// its own at run time).
     pub isa: Isa,
-    /// Whether the shape has its own copy with the sizes as constants
-    /// (nx = 4, 6, 12 with m = nx/2 + 1: planar 2R, 3R and 6-joint arms);
-    /// otherwise the runtime-sized copy for the same instruction set runs.
-    pub fixed_size: bool,
+    /// The path: fixed-size, runtime-sized or faer.
+    pub path: ExpmPath,
 }
 
 impl<T: Lane> AugmentedExpm<T> {
     /// The copy [`expm_augmented`] and [`expm_augmented_lanes`] run for this
-    /// workspace's shape and instruction set.
+    /// workspace's shape, path and instruction set.
     pub fn kernel(&self) -> ExpmKernel {
         ExpmKernel {
             isa: self.isa,
-            fixed_size: matches!((self.nx, self.dim), (4, 7) | (6, 10) | (12, 19)),
+            path: self.path,
         }
     }
 }
 
 fn dispatch<T: Lane>(m_top: &[T], out: &mut [T], ws: &mut AugmentedExpm<T>) -> LaneFailures {
+    let (bufs, s) = (&mut ws.bufs, &mut ws.squarings);
+    if let Some(f) = ws.faer.as_deref_mut() {
+        return faer_lane_by_lane(ws.nx, ws.dim, m_top, out, f, s);
+    }
     // The common shapes get their own copy with the sizes as constants,
     // which LLVM unrolls and vectorises; every other shape gets the
     // runtime-sized copy; both once per instruction set. `avx512f` implies
     // FMA, but rustc never contracts `a * b + c` into a fused operation
     // (no fast-math), and nothing is reassociated, so every copy computes
     // the same bits.
+    let on_fixed = ws.path == ExpmPath::FixedSize;
     macro_rules! shapes {
         ($fixed:ident, $sized:ident) => {
             match (ws.nx, ws.dim) {
-                (4, 7) => $fixed::<T, 4, 7>(m_top, out, ws),
-                (6, 10) => $fixed::<T, 6, 10>(m_top, out, ws),
-                (12, 19) => $fixed::<T, 12, 19>(m_top, out, ws),
-                (nx, dim) => $sized::<T>(nx, dim, m_top, out, ws),
+                (4, 7) if on_fixed => $fixed::<T, 4, 7>(m_top, out, bufs, s),
+                (6, 10) if on_fixed => $fixed::<T, 6, 10>(m_top, out, bufs, s),
+                (12, 19) if on_fixed => $fixed::<T, 12, 19>(m_top, out, bufs, s),
+                (nx, dim) => $sized::<T>(nx, dim, m_top, out, bufs, s),
             }
         };
     }
     match ws.isa {
         // SAFETY: `ws.isa` is only ever an instruction set this processor
-        // has (`AugmentedExpm::with_isa` asserts it).
+        // has (`AugmentedExpm::with_path` asserts it).
         #[cfg(target_arch = "x86_64")]
         Isa::Avx512 => unsafe { shapes!(fixed_avx512, sized_avx512) },
         #[cfg(target_arch = "x86_64")]
@@ -466,40 +695,80 @@ fn dispatch<T: Lane>(m_top: &[T], out: &mut [T], ws: &mut AugmentedExpm<T>) -> L
     }
 }
 
+/// The faer path: each lane's matrix alone through faer's kernels (so a
+/// lane's result is the bits of its matrix computed alone).
+fn faer_lane_by_lane<T: Lane>(
+    nx: usize,
+    dim: usize,
+    m_top: &[T],
+    out: &mut [T],
+    f: &mut FaerPath,
+    squarings: &mut [i32; LANES],
+) -> LaneFailures {
+    let mut failed = LaneFailures::default();
+    for l in 0..T::WIDTH {
+        for (x, v) in f.m_in.iter_mut().zip(m_top) {
+            *x = v.lane(l);
+        }
+        let mut s = [0; LANES];
+        let r = sized(
+            &mut f.ops,
+            nx,
+            dim,
+            &f.m_in,
+            &mut f.m_out,
+            &mut f.bufs,
+            &mut s,
+        );
+        squarings[l] = s[0];
+        failed.non_finite |= (r.non_finite & 1) << l;
+        failed.singular |= (r.singular & 1) << l;
+        for (o, &x) in out.iter_mut().zip(&f.m_out) {
+            o.set_lane(l, x);
+        }
+    }
+    failed
+}
+
 per_isa! {
     /// [`sized`] at compile-time sizes: planar 2R and 3R arms and 6-joint arms.
     fn fixed / fixed_avx2 / fixed_avx512 [T: Lane, const NX: usize, const DIM: usize] (
         m_top: &[T],
         out: &mut [T],
-        ws: &mut AugmentedExpm<T>,
+        bufs: &mut Buffers<T>,
+        s: &mut [i32; LANES],
     ) -> LaneFailures {
-        sized(NX, DIM, m_top, out, ws)
+        sized(&mut Hand, NX, DIM, m_top, out, bufs, s)
     }
 }
 
 per_isa! {
-    /// [`sized`] at runtime sizes (arms of 1, 4, 5 and 7–12 joints, and any
-    /// shape without a fixed copy), compiled once per instruction set so
-    /// that the inlined body is vectorised for it.
+    /// [`sized`] at runtime sizes ([`ExpmPath::RuntimeSized`]: measurements
+    /// and tests; production takes faer where there is no fixed copy),
+    /// compiled once per instruction set so that the inlined body is
+    /// vectorised for it.
     fn sized_baseline / sized_avx2 / sized_avx512 [T: Lane] (
         nx: usize,
         dim: usize,
         m_top: &[T],
         out: &mut [T],
-        ws: &mut AugmentedExpm<T>,
+        bufs: &mut Buffers<T>,
+        s: &mut [i32; LANES],
     ) -> LaneFailures {
-        sized(nx, dim, m_top, out, ws)
+        sized(&mut Hand, nx, dim, m_top, out, bufs, s)
     }
 }
 
 /// The exponential for nx×dim top rows, every lane of `T`.
 #[inline(always)]
 fn sized<T: Lane>(
+    ops: &mut impl TopRowOps<T>,
     nx: usize,
     dim: usize,
     m_top: &[T],
     out: &mut [T],
-    ws: &mut AugmentedExpm<T>,
+    ws: &mut Buffers<T>,
+    s: &mut [i32; LANES],
 ) -> LaneFailures {
     debug_assert!(m_top.len() == nx * dim && out.len() == nx * dim);
     let mut failed = LaneFailures::default();
@@ -510,11 +779,11 @@ fn sized<T: Lane>(
         return failed;
     }
     ws.a.copy_from_slice(m_top);
-    mul_top(nx, dim, &ws.a, &ws.a, &mut ws.a2);
-    mul_top(nx, dim, &ws.a2, &ws.a2, &mut ws.a4);
-    mul_top(nx, dim, &ws.a4, &ws.a2, &mut ws.a6);
-    let mut s = [0i32; LANES];
+    ops.mul_top(nx, dim, &ws.a, &ws.a, &mut ws.a2);
+    ops.mul_top(nx, dim, &ws.a2, &ws.a2, &mut ws.a4);
+    ops.mul_top(nx, dim, &ws.a4, &ws.a2, &mut ws.a6);
     squarings(
+        ops,
         nx,
         dim,
         &ws.a,
@@ -523,18 +792,17 @@ fn sized<T: Lane>(
         &mut ws.t1,
         &mut ws.row,
         &mut ws.row_next,
-        &mut s,
+        s,
     );
-    ws.squarings = s;
     let most = s[..T::WIDTH].iter().copied().max().unwrap_or(0);
     if most > 0 {
         let scale = T::gather(|l| 0.5f64.powi(s[l]));
         for (a, &m) in ws.a.iter_mut().zip(m_top) {
             *a = m * scale;
         }
-        mul_top(nx, dim, &ws.a, &ws.a, &mut ws.a2);
-        mul_top(nx, dim, &ws.a2, &ws.a2, &mut ws.a4);
-        mul_top(nx, dim, &ws.a4, &ws.a2, &mut ws.a6);
+        ops.mul_top(nx, dim, &ws.a, &ws.a, &mut ws.a2);
+        ops.mul_top(nx, dim, &ws.a2, &ws.a2, &mut ws.a4);
+        ops.mul_top(nx, dim, &ws.a4, &ws.a2, &mut ws.a6);
     }
     let b = &B13;
     let powers = (&ws.a2[..], &ws.a4[..], &ws.a6[..]);
@@ -542,6 +810,7 @@ fn sized<T: Lane>(
     // The bracket W has lower rows [0, b1 I], so U's top rows are
     // A[:, :nx] W_top + [0, b1 N].
     pade_half(
+        ops,
         nx,
         dim,
         powers,
@@ -551,7 +820,7 @@ fn sized<T: Lane>(
         &mut ws.t1,
         &mut ws.t2,
     );
-    mul_top(nx, dim, &ws.a, &ws.t2, &mut ws.u);
+    ops.mul_top(nx, dim, &ws.a, &ws.t2, &mut ws.u);
     for i in 0..nx {
         for j in nx..dim {
             ws.u[i * dim + j] += ws.a[i * dim + j].scale(b[1]);
@@ -560,6 +829,7 @@ fn sized<T: Lane>(
     // V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I
     // (lower rows [0, b0 I]).
     pade_half(
+        ops,
         nx,
         dim,
         powers,
@@ -582,11 +852,11 @@ fn sized<T: Lane>(
             out[idx] = ws.u[idx].scale(2.0);
         }
     }
-    failed.singular = lu_in_place(nx, &mut ws.lu, &mut ws.pivots) & !failed.non_finite;
-    lu_solve(nx, dim, &ws.lu, &ws.pivots, out);
+    failed.singular =
+        ops.factor_solve(nx, dim, &mut ws.lu, &mut ws.pivots, out) & !failed.non_finite;
     // Squarings: [R11, R12] -> [R11 R11, R11 R12 + R12], lane l s[l] times.
     for round in 0..most {
-        mul_top(nx, dim, out, out, &mut ws.t1);
+        ops.mul_top(nx, dim, out, out, &mut ws.t1);
         for i in 0..nx {
             for j in nx..dim {
                 ws.t1[i * dim + j] += out[i * dim + j];

@@ -3,9 +3,9 @@
 //! its own model.
 
 use super::dispatch::KernelIsa;
+use crate::dynamics::with_joints;
 use crate::dynamics::Planar;
 use crate::dynamics::Spatial;
-use crate::dynamics::with_joints;
 use crate::model::dyn_model::{DynModel, JointTerms, ModelSide};
 use crate::num::{Lane, MASK_LANES};
 use crate::sim::integrate::Derivative;
