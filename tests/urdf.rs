@@ -167,6 +167,18 @@ const L2: &str = r#"<link name="l2">
       <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.001"/></inertial>
   </link>"#;
 
+/// The small arm with two revolute fingers on its last link: a branch.
+fn fingers() -> String {
+    arm(
+        J1,
+        L2,
+        r#"<joint name="f1" type="revolute"><parent link="l2"/><child link="finger1"/><axis xyz="1 0 0"/></joint>
+  <link name="finger1"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <joint name="f2" type="revolute"><parent link="l2"/><child link="finger2"/><axis xyz="1 0 0"/></joint>
+  <link name="finger2"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>"#,
+    )
+}
+
 fn refusal(text: &str, tip: Option<&str>) -> String {
     match urdf::parse(text, "arm.urdf", tip) {
         Ok(a) => panic!("accepted: {:?}", a.joint_names),
@@ -232,14 +244,7 @@ fn a_small_arm_loads_and_what_cannot_be_simulated_is_refused_at_its_line() {
 
     // Two revolute fingers: the chain branches; the leaves are listed and
     // robot.tip_link picks one (the other finger is locked at 0).
-    let fingers = arm(
-        J1,
-        L2,
-        r#"<joint name="f1" type="revolute"><parent link="l2"/><child link="finger1"/><axis xyz="1 0 0"/></joint>
-  <link name="finger1"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
-  <joint name="f2" type="revolute"><parent link="l2"/><child link="finger2"/><axis xyz="1 0 0"/></joint>
-  <link name="finger2"><inertial><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>"#,
-    );
+    let fingers = fingers();
     let e = refusal(&fingers, None);
     assert!(
         e.contains("`finger1`, `finger2`") && e.contains("robot.tip_link"),
@@ -441,4 +446,204 @@ fn a_robot_path_with_control_characters_is_refused() {
         "{}",
         stderr(&o)
     );
+}
+
+/// The `robot.tip_link` column of a results folder's rows, by case id.
+fn tip_links(out: &Path) -> Vec<(u64, Option<String>)> {
+    use arrow::array::{Array, StringArray, UInt64Array};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let mut rows = Vec::new();
+    for e in std::fs::read_dir(out).unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !(name.starts_with("part-") && name.ends_with(".parquet")) {
+            continue;
+        }
+        let reader =
+            ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(e.path()).unwrap())
+                .unwrap()
+                .build()
+                .unwrap();
+        for batch in reader {
+            let batch = batch.unwrap();
+            let ids = batch.column_by_name("case_id").unwrap();
+            let ids = ids.as_any().downcast_ref::<UInt64Array>().unwrap();
+            let tip = arrow::compute::cast(
+                batch.column_by_name("robot_tip_link").unwrap(),
+                &arrow::datatypes::DataType::Utf8,
+            )
+            .unwrap();
+            let tip = tip.as_any().downcast_ref::<StringArray>().unwrap();
+            for i in 0..batch.num_rows() {
+                rows.push((
+                    ids.value(i),
+                    tip.is_valid(i).then(|| tip.value(i).to_string()),
+                ));
+            }
+        }
+    }
+    rows.sort();
+    rows
+}
+
+#[test]
+fn robot_tip_link_picks_the_chain_of_a_branching_arm() {
+    let dir = fresh_dir("urdf", "tip-link");
+    let file = dir.join("fingers.urdf");
+    std::fs::write(&file, fingers()).unwrap();
+    let robot = format!("robot={}", file.display());
+    // Without a tip link: refused with the leaves and what to set (exit 2).
+    let o = armsweep(&["simulate", "--set", &robot]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("robot.tip_link"), "{}", stderr(&o));
+    // With one: the chain ends at that finger; the other is locked.
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        &robot,
+        "--set",
+        "robot.tip_link=finger2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let j: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(j["joints"], serde_json::json!(["j1", "j2", "f2"]));
+    let o = armsweep(&[
+        "dynamics",
+        "--set",
+        &robot,
+        "--set",
+        "robot.tip_link=finger1",
+        "--q",
+        "0,0,0",
+    ]);
+    assert!(
+        o.status.success() && stdout(&o).contains("f1"),
+        "{}",
+        stderr(&o)
+    );
+    // A link the file lacks: did-you-mean; a tip link on a built-in arm: refused.
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        &robot,
+        "--set",
+        "robot.tip_link=finger3",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("did you mean `finger1`"),
+        "{}",
+        stderr(&o)
+    );
+    let o = armsweep(&["simulate", "--set", "robot.tip_link=finger1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a URDF file"), "{}", stderr(&o));
+
+    // The table form, and the tip link as a column of the results.
+    let study = dir.join("table.toml");
+    std::fs::write(
+        &study,
+        "[study]\nname = \"fingers\"\n[robot]\nurdf = \"fingers.urdf\"\ntip_link = \"finger1\"\n[base]\nduration = 0.3\n[grid]\npayload_error = [0.0, 0.1]\n",
+    )
+    .unwrap();
+    let out = dir.join("out-table");
+    let o = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let finger1 = Some("finger1".to_string());
+    assert_eq!(
+        tip_links(&out),
+        [(0, finger1.clone()), (1, finger1.clone())]
+    );
+
+    // On an axis: one chain per value, each row naming its own.
+    let study = dir.join("axis.toml");
+    std::fs::write(
+        &study,
+        "[study]\nname = \"fingers\"\n[base]\nrobot = \"fingers.urdf\"\nduration = 0.3\n[grid]\nrobot.tip_link = [\"finger1\", \"finger2\"]\n",
+    )
+    .unwrap();
+    let out = dir.join("out-axis");
+    let o = armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        tip_links(&out),
+        [(0, finger1), (1, Some("finger2".to_string()))]
+    );
+
+    // A study without the tip link stops at the robot line; a wrong one at its own.
+    for (text, line, needle) in [
+        ("[study]\nname = \"f\"\n[base]\nrobot = \"fingers.urdf\"\n", 4, "robot.tip_link"),
+        ("[study]\nname = \"f\"\n[base]\nrobot = \"fingers.urdf\"\n\"robot.tip_link\" = \"fnger1\"\n", 5, "did you mean `finger1`"),
+        ("[study]\nname = \"f\"\n[robot]\nurdf = \"fingers.urdf\"\ntip_link = \"fnger1\"\n", 0, "did you mean `finger1`"),
+        ("[study]\nname = \"f\"\n[robot]\nurdf = \"fingers.urdf\"\nlinks = []\n", 5, "takes urdf, tip_link and payload"),
+        ("[study]\nname = \"f\"\n[robot]\nurdf = \"fingers.urdf\"\n[base]\nrobot = \"puma560\"\n", 6, "give it once"),
+    ] {
+        std::fs::write(&study, text).unwrap();
+        let o = armsweep(&["run", study.to_str().unwrap(), "--out", dir.join("never").to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{text}");
+        let e = stderr(&o);
+        assert!(e.contains(needle), "{text}: {e}");
+        if line > 0 {
+            assert!(e.contains(&format!("axis.toml:{line}:")), "{text}: {e}");
+        }
+        assert!(!dir.join("never").exists(), "nothing written");
+    }
+}
+
+#[test]
+fn the_trace_names_the_urdf_joints() {
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    let dir = fresh_dir("urdf", "trace");
+    let file = dir.join("trace.parquet");
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "robot=robots/panda/panda.urdf",
+        "--set",
+        "duration=0.2",
+        "--trace",
+        file.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("trace joints: j1 = panda_joint1,")
+            && stdout(&o).contains("j7 = panda_joint7"),
+        "{}",
+        stdout(&o)
+    );
+    let reader =
+        ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&file).unwrap()).unwrap();
+    let schema = reader.schema();
+    let names: Vec<String> = serde_json::from_str(&schema.metadata()["armsweep.joints"]).unwrap();
+    assert_eq!(
+        names,
+        (1..=7)
+            .map(|j| format!("panda_joint{j}"))
+            .collect::<Vec<_>>()
+    );
+    for (column, joint) in [
+        ("q_j1", "panda_joint1"),
+        ("u_j7", "panda_joint7"),
+        ("qd_d_j4", "panda_joint4"),
+    ] {
+        let field = schema.field_with_name(column).unwrap();
+        assert_eq!(field.metadata()["joint"], joint, "{column}");
+    }
+    assert!(!schema
+        .field_with_name("t")
+        .unwrap()
+        .metadata()
+        .contains_key("joint"));
 }

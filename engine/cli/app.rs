@@ -456,7 +456,7 @@ fn bench(threads: Option<usize>, cases: usize, robot: &str, mix: &str) -> Result
         )));
     }
     let joints = if armsweep_study::robots::is_urdf(robot) {
-        armsweep_study::robots::urdf_robot(std::path::Path::new(robot))
+        armsweep_study::robots::urdf_robot(std::path::Path::new(robot), None)
             .map_err(|e| CliError::Input(format!("--robot {robot}: {e}")))?
             .dof()
     } else {

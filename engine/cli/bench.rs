@@ -35,7 +35,7 @@ pub fn case_settings(robot: &str, mix: Mix, i: usize, m: usize) -> Settings {
     }
     if mix == Mix::Distinct {
         let def = if armsweep_study::robots::is_urdf(robot) {
-            armsweep_study::robots::urdf_robot(std::path::Path::new(robot)).ok()
+            armsweep_study::robots::urdf_robot(std::path::Path::new(robot), None).ok()
         } else {
             armsweep_study::robots::builtin(robot)
         };

@@ -23,7 +23,7 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
         Some(p) => Some(
             TraceFile::create(
                 p,
-                resolved.case.dof(),
+                &resolved.joint_names,
                 resolved.planar_lengths.clone(),
                 control_unit(&resolved),
             )
@@ -52,6 +52,14 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
         print_summary(&resolved, &outcome);
         if let (Some(rows), Some(p)) = (trace_rows, trace_path) {
             println!("trace: {rows} rows written to {}", p.display());
+            let named: Vec<String> = (1..)
+                .zip(&resolved.joint_names)
+                .filter(|(j, name)| **name != format!("j{j}"))
+                .map(|(j, name)| format!("j{j} = {name}"))
+                .collect();
+            if !named.is_empty() {
+                println!("trace joints: {}", named.join(", "));
+            }
         }
     }
     if outcome.saturated_periods as usize * 2 > resolved.case.periods {

@@ -27,6 +27,10 @@ pub(crate) struct Ctx<'a> {
     /// when the study is loaded to run, not when a results folder's copy is
     /// read for its report ([`parse_copy`]).
     check_files: bool,
+    /// The URDF files the study names, as (offset of the value, the value
+    /// as written, the path relative to the study file's folder): read
+    /// once the whole file is parsed, with the study's `robot.tip_link`.
+    urdf_files: std::cell::RefCell<Vec<(usize, String, std::path::PathBuf)>>,
 }
 
 impl Ctx<'_> {
@@ -88,6 +92,7 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         file,
         text,
         check_files,
+        urdf_files: Default::default(),
     };
     if text.trim().is_empty() {
         return Err(cx.err(0, "the study file is empty; it needs at least `[study] name = \"...\"` (see studies/examples/quickstart.toml)"));
@@ -347,8 +352,31 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         }
     }
 
-    // [robot] + [motors]: the study's own arm.
-    let robot = match root.get("robot") {
+    // [robot] + [motors]: the study's own arm; or `[robot] urdf = "…"`, the
+    // table form of `robot = "FILE.urdf"` with its optional keys.
+    let urdf_table = root
+        .get("robot")
+        .filter(|r| matches!(r.get_ref(), DeValue::Table(t) if t.get("urdf").is_some()));
+    if let Some(r) = urdf_table {
+        if let Some(m) = root.get("motors") {
+            return Err(cx.err(m.span().start, "`[motors]` goes with a `[robot]` of links; a URDF arm's motors are motor.* parameters in [base] or on axes"));
+        }
+        for (spec, value) in urdf_robot_table(&cx, r)? {
+            if let Some(off) = origin.get(spec.name) {
+                return Err(cx.err(
+                    *off,
+                    format!(
+                        "`{}` is set here and in `[robot]` (line {}): give it once",
+                        spec.name,
+                        Location::of(cx.text, r.span().start).line
+                    ),
+                ));
+            }
+            base.insert(spec.name, value);
+            origin.insert(spec.name, r.span().start);
+        }
+    }
+    let robot = match root.get("robot").filter(|_| urdf_table.is_none()) {
         Some(r) => {
             let def = super::robot::parse(&cx, r, root.get("motors"))?;
             if let Some(off) = origin.get("robot") {
@@ -370,6 +398,15 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         .map(|r| super::report::parse(&cx, r))
         .transpose()?;
 
+    if cx.check_files {
+        check_urdf_files(
+            &cx,
+            &base,
+            origin.get("robot.tip_link").copied(),
+            &grid,
+            &zips,
+        )?;
+    }
     let mut study = Study {
         report: None,
         robot,
@@ -622,14 +659,96 @@ fn urdf_value(cx: &Ctx, spec: &ParamSpec, off: usize, v: Value) -> Result<Value,
             } else {
                 cx.file.parent().unwrap_or(Path::new("")).join(path)
             };
-            if cx.check_files {
-                crate::robots::urdf_robot(&full)
-                    .map_err(|e| cx.err(off, format!("`robot = \"{p}\"`: {e}")))?;
-            }
+            cx.urdf_files
+                .borrow_mut()
+                .push((off, p.clone(), full.clone()));
             Ok(Value::Text(full.to_string_lossy().into_owned()))
         }
         _ => Ok(v),
     }
+}
+
+/// Reads every URDF file the study names, with the study's
+/// `robot.tip_link` (from `[base]` or `[robot]`), so that a file armsweep
+/// cannot simulate is the study's error at its value (exit 2). A tip link
+/// on an axis is checked value by value when the study is validated.
+fn check_urdf_files(
+    cx: &Ctx,
+    base: &Settings,
+    tip_offset: Option<usize>,
+    grid: &[Axis],
+    zips: &[Vec<Axis>],
+) -> Result<(), StudyError> {
+    const TIP: &str = "robot.tip_link";
+    if grid
+        .iter()
+        .chain(zips.iter().flatten())
+        .any(|a| a.spec.name == TIP)
+    {
+        return Ok(());
+    }
+    let tip = match base.get(TIP) {
+        Some(Value::Text(t)) => Some(t.as_str()),
+        _ => None,
+    };
+    for (off, written, full) in cx.urdf_files.borrow().iter() {
+        crate::robots::urdf_robot(full, tip).map_err(|e| {
+            // A link the file lacks is the tip link's line; anything else the file's.
+            match tip_offset.filter(|_| e.message.contains("robot.tip_link = ")) {
+                Some(at) => cx.err(at, format!("`robot.tip_link` with `{written}`: {e}")),
+                None => cx.err(*off, format!("`robot = \"{written}\"`: {e}")),
+            }
+        })?;
+    }
+    Ok(())
+}
+
+/// `[robot] urdf = "FILE.urdf"` with optional `tip_link` and `payload`: the
+/// base values it stands for.
+fn urdf_robot_table(
+    cx: &Ctx,
+    r: &Spanned<DeValue>,
+) -> Result<Vec<(&'static ParamSpec, Value)>, StudyError> {
+    let DeValue::Table(t) = r.get_ref() else {
+        unreachable!("only a table has an `urdf` key");
+    };
+    let mut out = Vec::new();
+    for (k, v) in t.iter() {
+        let (name, what) = match k.get_ref().as_ref() {
+            "urdf" => ("robot", "a URDF file's path"),
+            "tip_link" => ("robot.tip_link", "a link's name"),
+            "payload" => ("robot.payload", "a mass [kg]"),
+            other => {
+                let hint = hint_among(other, ["urdf", "tip_link", "payload"].into_iter());
+                return Err(cx.err(k.span().start, format!("`[robot] {other}`: a URDF robot table takes urdf, tip_link and payload{hint}; the arm's links come from the file")));
+            }
+        };
+        let spec = crate::params::find(name).expect("a parameter of the table");
+        let value = convert(cx, v)
+            .map_err(|e| {
+                cx.err(
+                    v.span().start,
+                    format!("`[robot] {}`: {}", k.get_ref(), e.message),
+                )
+            })
+            .and_then(|x| {
+                check(spec, x).map_err(|e| {
+                    cx.err(
+                        v.span().start,
+                        format!("`[robot] {}` ({what}): {e}", k.get_ref()),
+                    )
+                })
+            })?;
+        if name == "robot" && !matches!(&value, Value::Text(p) if crate::robots::is_urdf(p)) {
+            return Err(cx.err(
+                v.span().start,
+                "`[robot] urdf` must be a URDF file's path, ending in .urdf",
+            ));
+        }
+        let value = urdf_value(cx, spec, v.span().start, value)?;
+        out.push((spec, value));
+    }
+    Ok(out)
 }
 
 fn number_field(cx: &Ctx, t: &DeTable, key: &str, at: usize) -> Result<Option<f64>, StudyError> {

@@ -113,11 +113,46 @@ impl Study {
     /// value in `[base]`, on an axis or in a zip, and the table's default
     /// robot when none is named. A `[derive]`d `robot` may be any built-in
     /// one. This is the width of the per-joint result columns.
+    ///
+    /// A URDF arm is read with each `robot.tip_link` the study gives (the
+    /// chain, and so its joint count, depends on it). A URDF file that
+    /// cannot be read counts as the most joints an arm may have: only a
+    /// results folder's copy of a study can meet one (a study is checked
+    /// when it loads to run), and its report then checks column names
+    /// against the widest table.
     pub fn joint_count(&self) -> usize {
         use crate::robots::{builtin, BUILTIN_ROBOTS};
+        let tips: Vec<Option<&str>> = {
+            let mut t: Vec<Option<&str>> = self
+                .base
+                .get("robot.tip_link")
+                .into_iter()
+                .chain(
+                    self.grid
+                        .iter()
+                        .chain(self.zips.iter().flatten())
+                        .filter(|a| a.spec.name == "robot.tip_link")
+                        .flat_map(|a| a.values.iter()),
+                )
+                .filter_map(|v| match v {
+                    Value::Text(s) => Some(Some(s.as_str())),
+                    _ => None,
+                })
+                .collect();
+            if t.is_empty() {
+                t.push(None);
+            }
+            t
+        };
         let dof = |name: &str| {
             if crate::robots::is_urdf(name) {
-                crate::robots::urdf_robot(std::path::Path::new(name)).map_or(0, |r| r.dof())
+                tips.iter()
+                    .map(|tip| {
+                        crate::robots::urdf_robot(std::path::Path::new(name), *tip)
+                            .map_or(armsweep_core::dynamics::MAX_DOF, |r| r.dof())
+                    })
+                    .max()
+                    .unwrap_or(0)
             } else {
                 builtin(name).map_or(0, |r| r.dof())
             }

@@ -400,7 +400,18 @@ pub fn robot_schema() -> Json {
     let num = json!({ "type": "number" });
     let nn = json!({ "type": "number", "minimum": 0 });
     let v3 = json!({ "type": "array", "items": num, "minItems": 3, "maxItems": 3 });
-    json!({
+    let urdf = json!({
+        "type": "object",
+        "description": "a URDF arm: the table form of robot = \"FILE.urdf\" (with robot.tip_link and robot.payload)",
+        "required": ["urdf"],
+        "additionalProperties": false,
+        "properties": {
+            "urdf": { "type": "string", "pattern": "\\.urdf$", "description": "the URDF file, relative to the study file" },
+            "tip_link": { "type": "string", "minLength": 1, "description": "the link the chain ends at, when the moving joints branch" },
+            "payload": { "type": "number", "minimum": 0, "description": "point mass at the tool point [kg]" }
+        }
+    });
+    let links = json!({
         "type": "object",
         "description": "a robot defined in the study; its name becomes the `robot` value",
         "required": ["name", "kind", "links"],
@@ -420,7 +431,8 @@ pub fn robot_schema() -> Json {
                 ] }
             }
         }
-    })
+    });
+    json!({ "anyOf": [links, urdf] })
 }
 
 /// The JSON Schema of `[motors]`.

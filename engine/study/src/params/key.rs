@@ -97,14 +97,14 @@ impl Key<bool> {
 }
 
 impl Key<String> {
-    /// A choice parameter (its value is one of the row's names), or the
-    /// robot (a name or a URDF path).
+    /// A choice parameter (its value is one of the row's names), the
+    /// robot (a name or a URDF path), or a URDF link's name.
     pub const fn choice(name: &str) -> Self {
         Self::checked(
             name,
             matches!(
                 PARAMS[index_of(name)].kind,
-                Kind::Choice(_) | Kind::Robot(_)
+                Kind::Choice(_) | Kind::Robot(_) | Kind::Link
             ),
         )
     }

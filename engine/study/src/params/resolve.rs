@@ -63,6 +63,7 @@ const PLANT_MOTOR_RA: Key<Vec<f64>> = Key::joints("plant.motor.ra");
 const ROBOT: Key<String> = Key::choice("robot");
 const ROBOT_FRICTION: Key<Vec<f64>> = Key::joints("robot.friction");
 const ROBOT_PAYLOAD: Key<f64> = Key::float("robot.payload");
+const ROBOT_TIP_LINK: Key<String> = Key::choice("robot.tip_link");
 const TRAJECTORY_CENTRE: Key<Vec<f64>> = Key::joints("trajectory.centre");
 const TRAJECTORY_ELBOW: Key<String> = Key::choice("trajectory.elbow");
 const TRAJECTORY_KIND: Key<String> = Key::choice("trajectory.kind");
@@ -194,10 +195,27 @@ pub fn resolve_with(
     settings: &Settings,
     custom: Option<&RobotDef>,
 ) -> Result<Resolved, ParamError> {
+    let tip_link = match settings.get(ROBOT_TIP_LINK.name()) {
+        Some(Value::Text(t)) => Some(t.as_str()),
+        _ => None,
+    };
     let robot = match (settings.get(ROBOT.name()), custom) {
         (Some(Value::Text(path)), _) if robots::is_urdf(path) => {
-            robots::urdf_robot(std::path::Path::new(path))
-                .map_err(|e| ParamError::new(ROBOT.name(), e.to_string()))?
+            robots::urdf_robot(std::path::Path::new(path), tip_link).map_err(|e| {
+                // A link the file lacks is the tip's fault; anything else the file's.
+                let key = if tip_link.is_some() && e.message.contains("robot.tip_link") {
+                    ROBOT_TIP_LINK.name()
+                } else {
+                    ROBOT.name()
+                };
+                ParamError::new(key, e.to_string())
+            })?
+        }
+        _ if tip_link.is_some() => {
+            return Err(ParamError::new(
+                ROBOT_TIP_LINK.name(),
+                "picks the chain of a URDF arm; `robot` is not a URDF file here (set robot = \"FILE.urdf\", or remove robot.tip_link)",
+            ));
         }
         (Some(Value::Text(name)), _) => robots::builtin(name).ok_or_else(|| {
             ParamError::new(
@@ -214,6 +232,9 @@ pub fn resolve_with(
     let n = robot.dof();
     let mut values = BTreeMap::new();
     values.insert(ROBOT.name(), Value::Text(robot.name.clone()));
+    if let Some(t) = tip_link {
+        values.insert(ROBOT_TIP_LINK.name(), Value::Text(t.to_string()));
+    }
     let mut r = Resolver {
         settings,
         robot,

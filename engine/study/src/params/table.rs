@@ -21,6 +21,9 @@ pub enum Kind {
     /// A built-in robot's name (one of these) or the path of a URDF file
     /// (any text ending in `.urdf`).
     Robot(&'static [&'static str]),
+    /// The name of a link of the robot's URDF file (any non-empty text
+    /// without control characters; the file decides whether it exists).
+    Link,
 }
 
 /// Where a parameter's default comes from.
@@ -158,6 +161,7 @@ impl ParamSpec {
             Kind::Bool => "true | false".into(),
             Kind::Choice(c) => c.join(" | "),
             Kind::Robot(c) => format!("{} | FILE.urdf", c.join(" | ")),
+            Kind::Link => "link name".into(),
         }
     }
 
@@ -171,6 +175,7 @@ impl ParamSpec {
                 "one of {}, or a URDF file's path (ending in .urdf)",
                 c.join(", ")
             ),
+            Kind::Link => "a link of the robot's URDF file".into(),
         }
     }
 }
@@ -206,6 +211,14 @@ pub static PARAMS: &[ParamSpec] = &[
         D::Text("planar2r"),
         R::ANY,
         "which arm: a built-in robot, or a URDF file (a path ending in .urdf; in a study file, relative to the study file); a study may define its own in [robot] instead",
+    ),
+    p(
+        "robot.tip_link",
+        K::Link,
+        "-",
+        D::Unset,
+        R::ANY,
+        "URDF arms: the link the chain ends at, when the moving joints branch (a gripper's fingers, a dual arm); joints off the chain are locked at 0 and merged. Unset (null in the results): the one leaf every moving joint leads to",
     ),
     p(
         "robot.payload",

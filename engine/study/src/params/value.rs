@@ -145,7 +145,7 @@ pub fn parse(spec: &ParamSpec, text: &str) -> Result<Value, ParamError> {
                 format!("got `{t}`; expected true or false"),
             )),
         },
-        Kind::Choice(_) | Kind::Robot(_) => check(spec, Value::Text(t.to_string())),
+        Kind::Choice(_) | Kind::Robot(_) | Kind::Link => check(spec, Value::Text(t.to_string())),
     }
 }
 
@@ -210,6 +210,16 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
                     spec.name,
                     format!("got `{s}`; expected a built-in robot ({}){hint}, or a URDF file's path ending in .urdf", names.join(", ")),
                 ))
+            }
+        }
+        (Kind::Link, Value::Text(s)) => {
+            if s.is_empty() || s.chars().any(char::is_control) {
+                Err(ParamError::new(
+                    spec.name,
+                    format!("got {s:?}; expected a link's name from the URDF file (not empty, no control characters)"),
+                ))
+            } else {
+                Ok(Value::Text(s))
             }
         }
         (_, v) => Err(mismatch(&v)),

@@ -208,21 +208,29 @@ pub fn is_urdf(value: &str) -> bool {
     value.ends_with(".urdf")
 }
 
-/// The URDF arm at `path` with armsweep's default motors
-/// ([`RobotDef::from_urdf`]). Each file is read once per process: a sweep
-/// resolves thousands of cases of one arm, and every case sees the same
-/// file, even if it changes on disk during the run.
-pub fn urdf_robot(path: &std::path::Path) -> Result<RobotDef, urdf::UrdfError> {
+/// The URDF arm at `path`, its chain ending at `tip_link` if given
+/// (`robot.tip_link`), with armsweep's default motors
+/// ([`RobotDef::from_urdf`]). Each (file, tip link) is read once per
+/// process: a sweep resolves thousands of cases of one arm, and every case
+/// sees the same file, even if it changes on disk during the run.
+pub fn urdf_robot(
+    path: &std::path::Path,
+    tip_link: Option<&str>,
+) -> Result<RobotDef, urdf::UrdfError> {
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
-    type Cache = Mutex<HashMap<std::path::PathBuf, Result<RobotDef, urdf::UrdfError>>>;
+    type Key = (std::path::PathBuf, Option<String>);
+    type Cache = Mutex<HashMap<Key, Result<RobotDef, urdf::UrdfError>>>;
     static CACHE: OnceLock<Cache> = OnceLock::new();
     let cache = CACHE.get_or_init(Default::default);
-    let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    let key = (
+        std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()),
+        tip_link.map(str::to_string),
+    );
     if let Some(hit) = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
         return hit.clone();
     }
-    let loaded = urdf::load(path, None).map(RobotDef::from_urdf);
+    let loaded = urdf::load(path, tip_link).map(RobotDef::from_urdf);
     cache
         .lock()
         .unwrap_or_else(|p| p.into_inner())

@@ -52,6 +52,7 @@ fn value_schema(p: &ParamSpec) -> Json {
             "type": "string",
             "anyOf": [{ "enum": names }, { "pattern": "\\.urdf$" }]
         }),
+        Kind::Link => json!({ "type": "string", "minLength": 1 }),
     };
     s["description"] = json!(describe(p));
     if let Some(d) = default_json(p) {

@@ -17,8 +17,14 @@ use crate::results::output::{write_table, TableFormat, WriteError};
 /// `qd_d_jN` (desired) [rad, rad/s], `u_jN` (applied command, V or N m);
 /// for planar arms then the tip's `x_tip`, `y_tip` (actual) and `x_tip_d`,
 /// `y_tip_d` (desired) [m], by forward kinematics.
+///
+/// Joint `jN` is the chain's N-th joint; its name (a URDF joint's, or `jN`
+/// for the built-in arms) is in each per-joint field's metadata (`joint`)
+/// and, in order, in the schema's `armsweep.joints` (a JSON list).
 pub struct Trace {
     n: usize,
+    /// The joints' names, in chain order.
+    joints: Vec<String>,
     /// Link lengths of a planar arm [m].
     planar: Option<Vec<f64>>,
     names: Vec<String>,
@@ -61,6 +67,7 @@ impl Trace {
         let names_len = names.len();
         Trace {
             n,
+            joints: (1..=n).map(|j| format!("j{j}")).collect(),
             planar,
             names,
             columns,
@@ -70,6 +77,14 @@ impl Trace {
             pending: false,
             cancel: None,
         }
+    }
+
+    /// Names the joints (one per joint, in chain order) in the schema.
+    pub fn with_joint_names(mut self, names: &[String]) -> Self {
+        if names.len() == self.n {
+            self.joints = names.to_vec();
+        }
+        self
     }
 
     /// The case stops at its next control period once `flag` is set.
@@ -115,19 +130,29 @@ impl Trace {
         }
     }
 
-    /// The trace's schema, each field's unit in its metadata.
+    /// The trace's schema: each field's unit in its metadata (and a
+    /// per-joint field's joint name), the joints' names in the schema's.
     fn schema(&self, control_unit: &str) -> Arc<Schema> {
         let fields: Vec<Field> = self
             .names
             .iter()
             .map(|n| {
-                Field::new(n, DataType::Float64, false).with_metadata(HashMap::from([(
-                    "unit".to_string(),
-                    Self::unit(n, control_unit),
-                )]))
+                let mut meta = HashMap::from([("unit".to_string(), Self::unit(n, control_unit))]);
+                let joint = n
+                    .rsplit_once("_j")
+                    .and_then(|(_, j)| j.parse::<usize>().ok())
+                    .and_then(|j| self.joints.get(j.wrapping_sub(1)));
+                if let Some(name) = joint {
+                    meta.insert("joint".to_string(), name.clone());
+                }
+                Field::new(n, DataType::Float64, false).with_metadata(meta)
             })
             .collect();
-        Arc::new(Schema::new(fields))
+        let joints = serde_json::to_string(&self.joints).expect("JSON of strings");
+        Arc::new(Schema::new_with_metadata(
+            fields,
+            HashMap::from([("armsweep.joints".to_string(), joints)]),
+        ))
     }
 
     /// The trace as one Arrow batch, each field's unit in its metadata.
@@ -218,17 +243,18 @@ pub struct TraceFile {
 }
 
 impl TraceFile {
-    /// Starts `path` (CSV or Parquet by extension) for `n` joints.
+    /// Starts `path` (CSV or Parquet by extension) for the joints named
+    /// `joints` (in chain order).
     pub fn create(
         path: &Path,
-        n: usize,
+        joints: &[String],
         planar: Option<Vec<f64>>,
         control_unit: &str,
     ) -> Result<TraceFile, WriteError> {
         let format = TableFormat::from_path(path).ok_or_else(|| WriteError::UnknownFormat {
             path: path.to_path_buf(),
         })?;
-        let trace = Trace::new(n, planar);
+        let trace = Trace::new(joints.len(), planar).with_joint_names(joints);
         let tmp = crate::results::output::temporary_sibling_keeping_extension(path);
         let file = std::fs::File::create(&tmp).map_err(|e| WriteError::io(path, e))?;
         let out = match format {
