@@ -22,6 +22,12 @@ fn dual_number_jacobians_match_finite_differences() {
         &["robot=planar3r", "actuator=ideal"],
         &["robot=puma560"],
         &["robot=puma560", "actuator=ideal"],
+        // 7 joints: the Panda from URDF.
+        &[concat!(
+            "robot=",
+            env!("CARGO_MANIFEST_DIR"),
+            "/robots/panda/panda.urdf"
+        )],
     ] {
         let case = resolved(sets).case;
         let model = &case.controller;
@@ -99,6 +105,12 @@ fn one_jet_pass_gives_the_bits_of_one_dual_pass_per_direction() {
         &["robot=planar3r", "trajectory.kind=tip"],
         &["robot=puma560"],
         &["robot=puma560", "actuator=ideal"],
+        // 7 joints: the Panda from URDF.
+        &[concat!(
+            "robot=",
+            env!("CARGO_MANIFEST_DIR"),
+            "/robots/panda/panda.urdf"
+        )],
     ] {
         let case = resolved(sets).case;
         let model = &case.controller;

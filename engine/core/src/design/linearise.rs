@@ -37,7 +37,7 @@ impl AffineModel {
 /// Linearises `model` at state `x0 = [pos; vel]` with nominal model
 /// acceleration `acc0`; `u0` is computed by inverse dynamics. No allocation.
 ///
-/// Arms of 2, 3 and 6 joints take every Jacobian column in one pass of
+/// Arms of 2, 3, 6 and 7 joints take every Jacobian column in one pass of
 /// [`Jet`] numbers; other joint counts take one [`Dual`] pass per column
 /// ([`linearise_each_direction`]). Both give the same bits.
 pub fn linearise(
@@ -50,6 +50,7 @@ pub fn linearise(
         2 => linearise_in_one_pass::<4>(model, x0, acc0, out),
         3 => linearise_in_one_pass::<6>(model, x0, acc0, out),
         6 => linearise_in_one_pass::<12>(model, x0, acc0, out),
+        7 => linearise_in_one_pass::<14>(model, x0, acc0, out),
         _ => linearise_each_direction(model, x0, acc0, out),
     }
 }
