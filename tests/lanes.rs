@@ -43,20 +43,7 @@ fn fingerprint(o: &CaseOutcome) -> String {
 /// the supply differ. Some saturate (heavy payloads, low Vmax), one diverges
 /// (a plant armature resistance of 0.01 ohm).
 fn family(base: &[&str]) -> Vec<CaseModel> {
-    let plant_sides: [&[&str]; 11] = [
-        &["payload_error=0"],
-        &["payload_error=0.1"],
-        &["payload_error=0.2", "plant.friction=0.05"],
-        &["payload_error=20"],
-        &["motor.vmax=12"],
-        &["plant.motor.ra=0.01"],
-        &["plant.link_mass_error=0.3", "payload_error=-0.5"],
-        &["plant.motor.jm=1e-5", "plant.motor.bm=2e-4"],
-        &["payload_error=0.05", "motor.vmax=30"],
-        &["plant.friction=0.2"],
-        &["payload_error=100"],
-    ];
-    plant_sides
+    family_sides()
         .iter()
         .map(|extra| {
             case(
@@ -68,6 +55,23 @@ fn family(base: &[&str]) -> Vec<CaseModel> {
             )
         })
         .collect()
+}
+
+/// The plant-side settings of [`family`].
+fn family_sides() -> [&'static [&'static str]; 11] {
+    [
+        &["payload_error=0"],
+        &["payload_error=0.1"],
+        &["payload_error=0.2", "plant.friction=0.05"],
+        &["payload_error=20"],
+        &["motor.vmax=12"],
+        &["plant.motor.ra=0.01"],
+        &["plant.link_mass_error=0.3", "payload_error=-0.5"],
+        &["plant.motor.jm=1e-5", "plant.motor.bm=2e-4"],
+        &["payload_error=0.05", "motor.vmax=30"],
+        &["plant.friction=0.2"],
+        &["payload_error=100"],
+    ]
 }
 
 fn alone(c: &CaseModel, schedule: &Schedule) -> String {
@@ -358,4 +362,40 @@ fn cases_that_cannot_share_a_batch_are_told_apart() {
         batchable(&a, &case(&["motor.gear_ratio=20", "control.q2=1e-4"])),
         "controllers may differ"
     );
+}
+
+#[test]
+fn batched_planar_arms_of_eight_joints_are_bit_identical_to_alone() {
+    // The planar kernel in lanes beyond 6 joints: planar3r extended to 8
+    // links, the family's plant sides.
+    use armsweep_core::dynamics::PlanarLink;
+    use armsweep_study::params::resolve_with;
+    use armsweep_study::robots::{builtin, Kinematics};
+    let mut def = builtin("planar3r").unwrap();
+    let Kinematics::Planar(links) = &mut def.kinematics else {
+        unreachable!("planar3r is planar")
+    };
+    while links.len() < 8 {
+        let last = links[links.len() - 1].clone();
+        links.push(PlanarLink {
+            length: last.length * 0.8,
+            mass: last.mass * 0.7,
+            com: last.com * 0.8,
+            inertia: last.inertia * 0.5,
+        });
+        def.motors.push(def.motors[2]);
+    }
+    def.name = "planar8r".into();
+    let base = ["duration=0.3"];
+    let cases: Vec<CaseModel> = family_sides()
+        .iter()
+        .map(|extra| {
+            let sets: Vec<&str> = base.iter().chain(extra.iter()).copied().collect();
+            resolve_with(&common::settings(&sets), Some(&def))
+                .unwrap_or_else(|e| panic!("{sets:?}: {e}"))
+                .case
+        })
+        .collect();
+    assert_eq!(cases[0].dof(), 8);
+    check_cases(&["planar8r"], cases, true);
 }
