@@ -23,7 +23,9 @@ const CRATES: &[(&str, &[&str], &[&str])] = &[
     ),
     (
         "engine/study/src",
-        &["robots", "params", "results", "file", "exec", "run", "view"],
+        &[
+            "names", "robots", "params", "results", "file", "exec", "run", "view",
+        ],
         &[],
     ),
 ];

@@ -287,6 +287,7 @@ fn committed_paper_rrr_and_urdf_reports_are_current() {
                 "examples/quickstart",
                 "urdf/panda",
                 "urdf/ur5",
+                "motors/catalogue",
             ]
             .map(String::from),
         );

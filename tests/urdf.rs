@@ -292,7 +292,7 @@ fn a_locked_joint_merges_its_child_into_the_parent() {
 }
 
 mod common;
-use common::{armsweep, bias, fresh_dir, mass, stderr, stdout};
+use common::{armsweep, bias, fresh_dir, mass, run_study, stderr, stdout};
 
 /// `--set robot=FILE.urdf`: the default case of each shipped arm runs with
 /// status ok, no saturated period and no warning (its default motors and
@@ -541,19 +541,12 @@ fn robot_tip_link_picks_the_chain_of_a_branching_arm() {
 
     // The table form, and the tip link as a column of the results.
     let study = dir.join("table.toml");
-    std::fs::write(
+    let out = dir.join("out-table");
+    let o = run_study(
         &study,
         "[study]\nname = \"fingers\"\n[robot]\nurdf = \"fingers.urdf\"\ntip_link = \"finger1\"\n[base]\nduration = 0.3\n[grid]\npayload_error = [0.0, 0.1]\n",
-    )
-    .unwrap();
-    let out = dir.join("out-table");
-    let o = armsweep(&[
-        "run",
-        study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+        &out,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let finger1 = Some("finger1".to_string());
     assert_eq!(
@@ -563,19 +556,12 @@ fn robot_tip_link_picks_the_chain_of_a_branching_arm() {
 
     // On an axis: one chain per value, each row naming its own.
     let study = dir.join("axis.toml");
-    std::fs::write(
+    let out = dir.join("out-axis");
+    let o = run_study(
         &study,
         "[study]\nname = \"fingers\"\n[base]\nrobot = \"fingers.urdf\"\nduration = 0.3\n[grid]\nrobot.tip_link = [\"finger1\", \"finger2\"]\n",
-    )
-    .unwrap();
-    let out = dir.join("out-axis");
-    let o = armsweep(&[
-        "run",
-        study.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+        &out,
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         tip_links(&out),

@@ -26,6 +26,20 @@ pub fn stderr(o: &Output) -> String {
 /// An empty folder `armsweep-GROUP-PID-NAME` under the system's temporary
 /// directory (removed first if a previous run left it).
 #[allow(dead_code)] // not every test binary that includes this module needs it
+/// Writes `text` to the study file `study`, then `armsweep run STUDY --out
+/// OUT --quiet`.
+#[allow(dead_code)]
+pub fn run_study(study: &std::path::Path, text: &str, out: &std::path::Path) -> Output {
+    std::fs::write(study, text).unwrap();
+    armsweep(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ])
+}
+
 pub fn fresh_dir(group: &str, name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("armsweep-{group}-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);

@@ -23,6 +23,7 @@
 
 mod exec;
 mod file;
+mod names;
 pub mod params;
 mod results;
 pub mod robots;

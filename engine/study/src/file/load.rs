@@ -578,6 +578,20 @@ pub(super) fn convert(cx: &Ctx, v: &Spanned<DeValue>) -> Result<Value, StudyErro
                     .map_err(|_| cx.err(at, format!("bad number `{t}`")))?,
             )
         }
+        // A list of names (motor.model per joint) is one text, comma-separated.
+        DeValue::Array(a)
+            if !a.is_empty() && a.iter().all(|x| matches!(x.get_ref(), DeValue::String(_))) =>
+        {
+            Value::Text(
+                a.iter()
+                    .map(|x| match x.get_ref() {
+                        DeValue::String(s) => s.to_string(),
+                        _ => unreachable!("all strings"),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(","),
+            )
+        }
         DeValue::Array(a) => Value::List(numbers(cx, a)?),
         other => {
             return Err(cx.err(
@@ -662,6 +676,22 @@ fn urdf_value(cx: &Ctx, spec: &ParamSpec, off: usize, v: Value) -> Result<Value,
             cx.urdf_files
                 .borrow_mut()
                 .push((off, p.clone(), full.clone()));
+            Ok(Value::Text(full.to_string_lossy().into_owned()))
+        }
+        // A motor catalogue: relative to the study file, read now.
+        (Kind::Catalog, Value::Text(p)) => {
+            let path = Path::new(p);
+            let full = if path.is_absolute() {
+                path.to_path_buf()
+            } else {
+                cx.file.parent().unwrap_or(Path::new("")).join(path)
+            };
+            if cx.check_files {
+                crate::robots::catalog::cached(&full)
+                    .map_err(|e| cx.err(off, format!("`motor.catalog = \"{p}\"`: {e}")))?;
+            }
+            // The absolute path where the file is there to resolve it.
+            let full = std::fs::canonicalize(&full).unwrap_or(full);
             Ok(Value::Text(full.to_string_lossy().into_owned()))
         }
         _ => Ok(v),

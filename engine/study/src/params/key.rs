@@ -104,7 +104,7 @@ impl Key<String> {
             name,
             matches!(
                 PARAMS[index_of(name)].kind,
-                Kind::Choice(_) | Kind::Robot(_) | Kind::Link
+                Kind::Choice(_) | Kind::Robot(_) | Kind::Link | Kind::Catalog | Kind::MotorModel
             ),
         )
     }

@@ -43,6 +43,8 @@ const DURATION: Key<f64> = Key::float("duration");
 const INTEGRATION_MAX_STEPS: Key<i64> = Key::int("integration.max_steps");
 const INTEGRATION_STEP: Key<f64> = Key::float("integration.step");
 const MOTOR_BANDWIDTH: Key<Vec<f64>> = Key::joints("motor.bandwidth");
+const MOTOR_CATALOG: Key<String> = Key::choice("motor.catalog");
+const MOTOR_MODEL: Key<String> = Key::choice("motor.model");
 const MOTOR_BM: Key<Vec<f64>> = Key::joints("motor.bm");
 const MOTOR_GEAR_RATIO: Key<Vec<f64>> = Key::joints("motor.gear_ratio");
 const MOTOR_JM: Key<Vec<f64>> = Key::joints("motor.jm");
@@ -185,6 +187,76 @@ impl Resolver<'_> {
     }
 }
 
+/// `motor.model` from `motor.catalog`: the named motors' constants become
+/// the robot's own motors (so every motor default, and the plant's, reads
+/// them); gear ratio and supply stay the robot's. Returns the two values
+/// for the results.
+fn catalogue_motors(
+    settings: &Settings,
+    robot: &mut RobotDef,
+) -> Result<Vec<(&'static str, Value)>, ParamError> {
+    let text = |key: &Key<String>| match settings.get(key.name()) {
+        Some(Value::Text(t)) => Some(t.clone()),
+        _ => None,
+    };
+    let (catalog, model) = match (text(&MOTOR_CATALOG), text(&MOTOR_MODEL)) {
+        (None, None) => return Ok(Vec::new()),
+        (Some(_), None) => {
+            return Err(ParamError::new(
+                MOTOR_CATALOG.name(),
+                "names a catalogue, and no motor.model picks from it: set motor.model = \"NAME\" (or remove motor.catalog)",
+            ))
+        }
+        (None, Some(_)) => {
+            return Err(ParamError::new(
+                MOTOR_MODEL.name(),
+                "names catalogue motors: set motor.catalog = \"FILE.csv\" too",
+            ))
+        }
+        (Some(c), Some(m)) => (c, m),
+    };
+    for key in [
+        MOTOR_RA,
+        MOTOR_LA,
+        MOTOR_KI,
+        MOTOR_KB,
+        MOTOR_JM,
+        MOTOR_BM,
+        MOTOR_BANDWIDTH,
+    ] {
+        if settings.contains_key(key.name()) {
+            return Err(ParamError::new(
+                key.name(),
+                "set together with motor.model: the catalogue gives ra, la, ki, kb, jm and bm (and so the bandwidth); remove one (plant.motor.* may still change the plant's)",
+            ));
+        }
+    }
+    let cat = robots::catalog::cached(std::path::Path::new(&catalog))
+        .map_err(|e| ParamError::new(MOTOR_CATALOG.name(), e.to_string()))?;
+    let names: Vec<&str> = model.split(',').collect();
+    let n = robot.dof();
+    if names.len() != 1 && names.len() != n {
+        return Err(ParamError::new(
+            MOTOR_MODEL.name(),
+            format!(
+                "{} names for {n} joints: give one name for every joint, or one per joint",
+                names.len()
+            ),
+        ));
+    }
+    for (j, motor) in robot.motors.iter_mut().enumerate() {
+        let m = cat
+            .motor(names[if names.len() == 1 { 0 } else { j }])
+            .map_err(|e| ParamError::new(MOTOR_MODEL.name(), e.to_string()))?;
+        (motor.ra, motor.la, motor.ki, motor.kb, motor.jm, motor.bm) =
+            (m.ra, m.la, m.ki, m.kb, m.jm, m.bm);
+    }
+    Ok(vec![
+        (MOTOR_CATALOG.name(), Value::Text(catalog)),
+        (MOTOR_MODEL.name(), Value::Text(model)),
+    ])
+}
+
 /// Validates `settings` and builds the case.
 pub fn resolve(settings: &Settings) -> Result<Resolved, ParamError> {
     resolve_with(settings, None)
@@ -229,11 +301,15 @@ pub fn resolve_with(
         (_, Some(def)) => def.clone(),
         _ => robots::builtin("planar2r").expect("built in"),
     };
+    let mut robot = robot;
     let n = robot.dof();
     let mut values = BTreeMap::new();
     values.insert(ROBOT.name(), Value::Text(robot.name.clone()));
     if let Some(t) = tip_link {
         values.insert(ROBOT_TIP_LINK.name(), Value::Text(t.to_string()));
+    }
+    for (key, value) in catalogue_motors(settings, &mut robot)? {
+        values.insert(key, value);
     }
     let mut r = Resolver {
         settings,

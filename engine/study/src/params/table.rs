@@ -24,6 +24,11 @@ pub enum Kind {
     /// The name of a link of the robot's URDF file (any non-empty text
     /// without control characters; the file decides whether it exists).
     Link,
+    /// A motor catalogue: the path of a CSV file (ending in `.csv`).
+    Catalog,
+    /// Motors of the catalogue: one name for every joint, or one per joint
+    /// separated by commas (the catalogue decides whether they exist).
+    MotorModel,
 }
 
 /// Where a parameter's default comes from.
@@ -162,6 +167,8 @@ impl ParamSpec {
             Kind::Choice(c) => c.join(" | "),
             Kind::Robot(c) => format!("{} | FILE.urdf", c.join(" | ")),
             Kind::Link => "link name".into(),
+            Kind::Catalog => "FILE.csv".into(),
+            Kind::MotorModel => "NAME | NAME1,NAME2,...".into(),
         }
     }
 
@@ -176,6 +183,8 @@ impl ParamSpec {
                 c.join(", ")
             ),
             Kind::Link => "a link of the robot's URDF file".into(),
+            Kind::Catalog => "a CSV file's path (ending in .csv)".into(),
+            Kind::MotorModel => "names of motor.catalog's motors".into(),
         }
     }
 }
@@ -509,6 +518,22 @@ pub static PARAMS: &[ParamSpec] = &[
         "plant-side motor viscous friction",
     ),
     p(
+        "motor.catalog",
+        K::Catalog,
+        "-",
+        D::Unset,
+        R::ANY,
+        "a motor catalogue, a CSV file of real motors (columns name, ra, la, ki, kb, jm, bm, i_cont, i_peak; in a study file, relative to the study file); motor.model picks from it",
+    ),
+    p(
+        "motor.model",
+        K::MotorModel,
+        "-",
+        D::Unset,
+        R::ANY,
+        "catalogue motors: one name for every joint, or one per joint (NAME1,NAME2,...; in a study file's [base] a list of names); sets ra, la, ki, kb, jm and bm of the controller's model and the plant (plant.motor.* still override the plant); gear ratio and supply stay motor.gear_ratio and motor.vmax",
+    ),
+    p(
         "motor.ra",
         K::PerJoint,
         "ohm",
@@ -609,39 +634,7 @@ pub fn did_you_mean(name: &str) -> String {
     }
 }
 
-/// `; did you mean `c`?` for the one of `candidates` closest to `word`
-/// (empty if none is close): the hint every "unknown name" error ends with.
-pub fn hint_among<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> String {
-    closest_among(word, candidates)
-        .first()
-        .map(|c| format!("; did you mean `{c}`?"))
-        .unwrap_or_default()
-}
-
-/// Up to three of `candidates` closest to `word`, best first; only those
-/// within a plausible typo distance (or sharing the last dotted segment).
-pub fn closest_among<'a>(word: &str, candidates: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
-    let last = word.rsplit('.').next().unwrap_or(word);
-    let mut scored: Vec<(usize, &str)> = candidates
-        .map(|c| {
-            let d = strsim::levenshtein(word, c);
-            let tail = c.rsplit('.').next().unwrap_or(c);
-            let d = if tail == last { d.min(2) } else { d };
-            // A prefix of a name (`puma` for `puma560`) is as good as a typo.
-            (
-                if c.starts_with(word) && !word.is_empty() {
-                    d.min(1)
-                } else {
-                    d
-                },
-                c,
-            )
-        })
-        .filter(|(d, c)| *d <= (c.len().max(word.len()) / 3).max(2))
-        .collect();
-    scored.sort();
-    scored.into_iter().take(3).map(|(_, c)| c).collect()
-}
+pub use crate::names::{closest_among, hint_among};
 
 #[cfg(test)]
 mod tests {

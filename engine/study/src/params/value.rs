@@ -145,7 +145,9 @@ pub fn parse(spec: &ParamSpec, text: &str) -> Result<Value, ParamError> {
                 format!("got `{t}`; expected true or false"),
             )),
         },
-        Kind::Choice(_) | Kind::Robot(_) | Kind::Link => check(spec, Value::Text(t.to_string())),
+        Kind::Choice(_) | Kind::Robot(_) | Kind::Link | Kind::Catalog | Kind::MotorModel => {
+            check(spec, Value::Text(t.to_string()))
+        }
     }
 }
 
@@ -209,6 +211,39 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
                 Err(ParamError::new(
                     spec.name,
                     format!("got `{s}`; expected a built-in robot ({}){hint}, or a URDF file's path ending in .urdf", names.join(", ")),
+                ))
+            }
+        }
+        (Kind::Catalog | Kind::MotorModel, Value::Text(s))
+            if s.trim().is_empty() || s.chars().any(char::is_control) =>
+        {
+            Err(ParamError::new(
+                spec.name,
+                format!(
+                    "got {s:?}; expected {} (not empty, no control characters)",
+                    spec.kind_text()
+                ),
+            ))
+        }
+        (Kind::Catalog, Value::Text(s)) => {
+            if s.ends_with(".csv") {
+                Ok(Value::Text(s))
+            } else {
+                Err(ParamError::new(
+                    spec.name,
+                    format!("got `{s}`; expected a CSV file's path ending in .csv"),
+                ))
+            }
+        }
+        (Kind::MotorModel, Value::Text(s)) => {
+            if s.split(',').any(|n| n.trim().is_empty()) {
+                Err(ParamError::new(
+                    spec.name,
+                    format!("got `{s}`: an empty name; give one name, or one per joint separated by commas"),
+                ))
+            } else {
+                Ok(Value::Text(
+                    s.split(',').map(str::trim).collect::<Vec<_>>().join(","),
                 ))
             }
         }

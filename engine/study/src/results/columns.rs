@@ -17,7 +17,7 @@ use crate::params::{Kind, Value, PARAMS};
 use crate::results::output::WriteError;
 
 /// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
@@ -55,12 +55,13 @@ fn param_columns(joints: usize) -> Vec<(String, DataType, &'static str, usize)> 
             Kind::Float => out.push((stem, DataType::Float64, p.unit, i)),
             Kind::Int => out.push((stem, DataType::Int64, p.unit, i)),
             Kind::Bool => out.push((stem, DataType::Boolean, p.unit, i)),
-            Kind::Choice(_) | Kind::Robot(_) | Kind::Link => out.push((
-                stem,
-                DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
-                p.unit,
-                i,
-            )),
+            Kind::Choice(_) | Kind::Robot(_) | Kind::Link | Kind::Catalog | Kind::MotorModel => out
+                .push((
+                    stem,
+                    DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
+                    p.unit,
+                    i,
+                )),
             Kind::PerJoint => {
                 for j in 1..=joints {
                     out.push((format!("{stem}_j{j}"), DataType::Float64, p.unit, i));

@@ -2,6 +2,7 @@
 //! friction and motors. The built-in benchmark arms are docs/model.md section 10
 //! and `puma560.md`.
 
+pub mod catalog;
 pub mod urdf;
 
 use std::f64::consts::FRAC_PI_2;

@@ -380,15 +380,11 @@ impl<'r> Tree<'r> {
         if let Some(tip) = tip_link {
             let Some(&l) = self.link.get(tip) else {
                 let names: Vec<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
-                let near = names
-                    .iter()
-                    .min_by(|a, b| strsim::levenshtein(a, tip).cmp(&strsim::levenshtein(b, tip)))
-                    .map(|n| format!(" (did you mean `{n}`?)"))
-                    .unwrap_or_default();
+                let near = crate::names::hint_among(tip, names.iter().copied());
                 return Err(self.source.err(
                     None,
                     format!(
-                        "robot.tip_link = `{tip}` is not a link of this file{near}; its links: {}",
+                        "robot.tip_link = `{tip}` is not a link of this file{near} (its links: {})",
                         names.join(", ")
                     ),
                 ));

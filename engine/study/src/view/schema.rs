@@ -53,6 +53,13 @@ fn value_schema(p: &ParamSpec) -> Json {
             "anyOf": [{ "enum": names }, { "pattern": "\\.urdf$" }]
         }),
         Kind::Link => json!({ "type": "string", "minLength": 1 }),
+        Kind::Catalog => json!({ "type": "string", "pattern": "\\.csv$" }),
+        Kind::MotorModel => json!({
+            "anyOf": [
+                { "type": "string", "minLength": 1 },
+                { "type": "array", "items": { "type": "string", "minLength": 1 }, "minItems": 1 }
+            ]
+        }),
     };
     s["description"] = json!(describe(p));
     if let Some(d) = default_json(p) {

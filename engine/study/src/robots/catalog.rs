@@ -1,0 +1,387 @@
+//! A motor catalogue: a CSV file of real motors, one per row, read by
+//! header (docs/model.md, "A motor catalogue").
+//!
+//! ```text
+//! # comment lines start with #
+//! name,ra,la,ki,kb,jm,bm,i_cont,i_peak,price
+//! RE40-148877,0.299,8.2e-5,0.0302,0.0302,1.42e-5,,5.77,80.2,420
+//! ```
+//!
+//! Columns, SI units: `name`, `ra` [ohm], `la` [H], `ki` [N m/A], `kb`
+//! [V s/rad], `jm` [kg m^2], `bm` [N m s/rad], `i_cont` and `i_peak` [A].
+//! A header may carry its unit in brackets (`ra [ohm]`). `la`, `bm`,
+//! `i_cont` and `i_peak` may be empty (0 for `la` and `bm`, no rating for
+//! the currents); `ra`, `ki`, `kb` and `jm` must be positive numbers.
+//! Other columns (price, mass, part number) are kept as text with the
+//! motor. Fields may be double-quoted (`"a, b"`, `""` for a quote).
+
+use std::path::Path;
+
+/// One catalogue motor.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CatalogMotor {
+    pub name: String,
+    /// 1-based line of its row.
+    pub line: usize,
+    /// [ohm].
+    pub ra: f64,
+    /// [H]; 0 when not given.
+    pub la: f64,
+    /// [N m/A].
+    pub ki: f64,
+    /// [V s/rad].
+    pub kb: f64,
+    /// [kg m^2].
+    pub jm: f64,
+    /// [N m s/rad]; 0 when not given.
+    pub bm: f64,
+    /// Continuous current rating [A], when given.
+    pub i_cont: Option<f64>,
+    /// Peak current rating [A], when given.
+    pub i_peak: Option<f64>,
+    /// The other columns' values, in `Catalog::extra_columns` order.
+    pub extra: Vec<String>,
+}
+
+/// A catalogue file's motors.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Catalog {
+    /// The file, as given.
+    pub file: String,
+    pub motors: Vec<CatalogMotor>,
+    /// Headers beyond the known columns, in file order.
+    pub extra_columns: Vec<String>,
+}
+
+/// Why a catalogue cannot be used: where, and what would be right.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{file}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
+pub struct CatalogError {
+    pub file: String,
+    /// 1-based line at fault, when one is.
+    pub line: Option<usize>,
+    pub message: String,
+}
+
+/// The known columns: name, whether a value is required, whether it must
+/// be positive (otherwise non-negative).
+const COLUMNS: [(&str, bool, bool); 9] = [
+    ("name", true, false),
+    ("ra", true, true),
+    ("la", false, false),
+    ("ki", true, true),
+    ("kb", true, true),
+    ("jm", true, true),
+    ("bm", false, false),
+    ("i_cont", false, true),
+    ("i_peak", false, true),
+];
+
+/// Reads the catalogue at `path`.
+pub fn load(path: &Path) -> Result<Catalog, CatalogError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| CatalogError {
+        file: file.clone(),
+        line: None,
+        message: format!("cannot read the motor catalogue: {e}"),
+    })?;
+    let text = String::from_utf8(bytes).map_err(|_| CatalogError {
+        file: file.clone(),
+        line: None,
+        message: "not a text file (invalid UTF-8): a motor catalogue is CSV text".into(),
+    })?;
+    parse(&text, &file)
+}
+
+/// Splits one CSV line into fields (double quotes group, `""` is a quote).
+fn fields(line: &str) -> Result<Vec<String>, String> {
+    let mut out = Vec::new();
+    let mut field = String::new();
+    let mut quoted = false;
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                chars.next();
+                field.push('"');
+            }
+            ('"', true) => quoted = false,
+            ('"', false) if field.trim().is_empty() => {
+                field.clear();
+                quoted = true;
+            }
+            (',', false) => out.push(std::mem::take(&mut field).trim().to_string()),
+            (c, _) => field.push(c),
+        }
+    }
+    if quoted {
+        return Err("a quoted field is not closed (a `\"` is missing)".into());
+    }
+    out.push(field.trim().to_string());
+    Ok(out)
+}
+
+/// Parses catalogue text; `file` names it in errors.
+pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
+    let err = |line: Option<usize>, message: String| CatalogError {
+        file: file.to_string(),
+        line,
+        message,
+    };
+    let mut rows = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim_end_matches('\r')))
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let Some((header_line, header)) = rows.next() else {
+        return Err(err(
+            None,
+            format!(
+                "the catalogue is empty: it needs a header row ({}) and one row per motor",
+                names()
+            ),
+        ));
+    };
+    let header: Vec<String> = fields(header)
+        .map_err(|m| err(Some(header_line), m))?
+        .into_iter()
+        .map(|h| {
+            // `ra [ohm]` names the column `ra`.
+            let stem = h.split('[').next().unwrap_or("").trim();
+            stem.to_ascii_lowercase()
+        })
+        .collect();
+    let mut index = [usize::MAX; COLUMNS.len()];
+    for (k, (col, required, _)) in COLUMNS.iter().enumerate() {
+        match header.iter().position(|h| h == col) {
+            Some(i) => index[k] = i,
+            None if *required => {
+                return Err(err(
+                    Some(header_line),
+                    format!(
+                        "the header has no `{col}` column; a catalogue's columns are {}",
+                        names()
+                    ),
+                ))
+            }
+            None => {}
+        }
+    }
+    for (i, h) in header.iter().enumerate() {
+        if h.is_empty() {
+            return Err(err(
+                Some(header_line),
+                format!("column {} has no name in the header", i + 1),
+            ));
+        }
+        if let Some(j) = header[..i].iter().position(|g| g == h) {
+            return Err(err(
+                Some(header_line),
+                format!(
+                    "the header names `{h}` twice (columns {} and {})",
+                    j + 1,
+                    i + 1
+                ),
+            ));
+        }
+    }
+    let extra_columns: Vec<String> = header
+        .iter()
+        .filter(|h| !COLUMNS.iter().any(|(c, _, _)| c == h))
+        .cloned()
+        .collect();
+    let mut motors: Vec<CatalogMotor> = Vec::new();
+    for (line, row) in rows {
+        let cells = fields(row).map_err(|m| err(Some(line), m))?;
+        if cells.len() != header.len() {
+            return Err(err(
+                Some(line),
+                format!(
+                    "{} fields where the header has {}",
+                    cells.len(),
+                    header.len()
+                ),
+            ));
+        }
+        let cell = |k: usize| (index[k] != usize::MAX).then(|| cells[index[k]].as_str());
+        let name = cell(0).unwrap_or_default().to_string();
+        if name.is_empty() {
+            return Err(err(Some(line), "the motor has no name".into()));
+        }
+        if name.contains(',') || name.chars().any(char::is_control) {
+            return Err(err(
+                Some(line),
+                format!("motor name `{name}` holds a comma or a control character: motor.model lists names separated by commas, so a name cannot hold one"),
+            ));
+        }
+        if let Some(first) = motors.iter().find(|m| m.name == name) {
+            return Err(err(
+                Some(line),
+                format!(
+                    "motor `{name}` is listed twice (also at line {}): give each name once",
+                    first.line
+                ),
+            ));
+        }
+        let mut value = [None; COLUMNS.len()];
+        for (k, (col, required, positive)) in COLUMNS.iter().enumerate().skip(1) {
+            let text = cell(k).unwrap_or_default();
+            if text.is_empty() {
+                if *required {
+                    return Err(err(
+                        Some(line),
+                        format!("motor `{name}` has no `{col}`: it is required"),
+                    ));
+                }
+                continue;
+            }
+            let v: f64 = text.parse().map_err(|_| {
+                err(
+                    Some(line),
+                    format!("motor `{name}`: `{col}` = `{text}` is not a number"),
+                )
+            })?;
+            let ok = v.is_finite() && if *positive { v > 0.0 } else { v >= 0.0 };
+            if !ok {
+                return Err(err(
+                    Some(line),
+                    format!(
+                        "motor `{name}`: `{col}` = {text} must be a finite {} number",
+                        if *positive {
+                            "positive"
+                        } else {
+                            "non-negative"
+                        }
+                    ),
+                ));
+            }
+            value[k] = Some(v);
+        }
+        let at = |k: usize| value[k].unwrap_or(0.0);
+        motors.push(CatalogMotor {
+            name,
+            line,
+            ra: at(1),
+            la: at(2),
+            ki: at(3),
+            kb: at(4),
+            jm: at(5),
+            bm: at(6),
+            i_cont: value[7],
+            i_peak: value[8],
+            extra: extra_columns
+                .iter()
+                .map(|c| cells[header.iter().position(|h| h == c).expect("a header")].clone())
+                .collect(),
+        });
+    }
+    if motors.is_empty() {
+        return Err(err(
+            Some(header_line),
+            "the catalogue has a header and no motor: add one row per motor".into(),
+        ));
+    }
+    Ok(Catalog {
+        file: file.to_string(),
+        motors,
+        extra_columns,
+    })
+}
+
+fn names() -> String {
+    COLUMNS.map(|(c, _, _)| c).join(", ")
+}
+
+impl Catalog {
+    /// The motor called `name`, or an error with the nearest names.
+    pub fn motor(&self, name: &str) -> Result<&CatalogMotor, CatalogError> {
+        self.motors.iter().find(|m| m.name == name).ok_or_else(|| {
+            let hint = crate::names::hint_among(name, self.motors.iter().map(|m| m.name.as_str()));
+            CatalogError {
+                file: self.file.clone(),
+                line: None,
+                message: format!("no motor named `{name}` in the catalogue{hint}"),
+            }
+        })
+    }
+}
+
+/// The catalogue at `path`, read once per process (every case of a sweep
+/// sees the same file, even if it changes on disk during the run).
+pub fn cached(path: &Path) -> Result<Catalog, CatalogError> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    type Cache = Mutex<HashMap<std::path::PathBuf, Result<Catalog, CatalogError>>>;
+    static CACHE: OnceLock<Cache> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    if let Some(hit) = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
+        return hit.clone();
+    }
+    let loaded = load(path);
+    cache
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .insert(key, loaded.clone());
+    loaded
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const GOOD: &str = "# illustrative\nname,ra [ohm],la,ki,kb,jm,bm,i_cont,i_peak,price\nA,1.0,1e-3,0.1,0.1,1e-5,,2.0,20,100\n\"B big\",0.5,,0.2,0.2,3e-5,1e-6,,,\"1,200\"\n";
+
+    #[test]
+    fn a_catalogue_reads_by_header_with_units_quotes_and_empty_fields() {
+        let c = parse(GOOD, "m.csv").unwrap();
+        assert_eq!(c.extra_columns, ["price"]);
+        assert_eq!(c.motors.len(), 2);
+        let b = c.motor("B big").unwrap();
+        assert_eq!((b.ra, b.la, b.ki, b.bm, b.line), (0.5, 0.0, 0.2, 1e-6, 4));
+        assert_eq!((b.i_cont, b.i_peak), (None, None));
+        assert_eq!(b.extra, ["1,200"]);
+        assert_eq!(c.motor("A").unwrap().i_cont, Some(2.0));
+    }
+
+    #[test]
+    fn what_cannot_be_used_is_refused_at_its_line() {
+        let refusal = |text: &str| parse(text, "m.csv").unwrap_err().to_string();
+        assert!(refusal("").contains("empty"), "{}", refusal(""));
+        assert!(refusal("# only a comment\n").contains("empty"));
+        let e = refusal("name,ra,ki,kb\nA,1,1,1\n");
+        assert!(
+            e.starts_with("m.csv:1:") && e.contains("no `jm` column"),
+            "{e}"
+        );
+        let e = refusal("name,ra,ki,kb,jm\n");
+        assert!(e.contains("no motor"), "{e}");
+        let e = refusal("name,ra,ki,kb,jm\nA,1,1,1,1\nA,2,1,1,1\n");
+        assert!(
+            e.starts_with("m.csv:3:") && e.contains("also at line 2"),
+            "{e}"
+        );
+        let e = refusal("name,ra,ki,kb,jm\nA,one,1,1,1\n");
+        assert!(
+            e.starts_with("m.csv:2:") && e.contains("not a number"),
+            "{e}"
+        );
+        let e = refusal("name,ra,ki,kb,jm\nA,0,1,1,1\n");
+        assert!(e.contains("`ra` = 0 must be a finite positive"), "{e}");
+        let e = refusal("name,ra,ki,kb,jm,bm\nA,1,1,1,1,-1\n");
+        assert!(e.contains("non-negative"), "{e}");
+        let e = refusal("name,ra,ki,kb,jm\nA,1,1,1\n");
+        assert!(e.contains("4 fields where the header has 5"), "{e}");
+        let e = refusal("name,ra,ki,kb,jm\nA,,1,1,1\n");
+        assert!(e.contains("no `ra`"), "{e}");
+        let e = refusal("name,ra,ki,kb,jm,ra\nA,1,1,1,1,1\n");
+        assert!(e.contains("twice"), "{e}");
+        let e = refusal("name,ra,ki,kb,jm\n\"A,1,1,1,1\n");
+        assert!(e.contains("not closed"), "{e}");
+        let c = parse(GOOD, "m.csv").unwrap();
+        let e = c.motor("Bb big").unwrap_err().to_string();
+        assert!(e.contains("did you mean `B big`"), "{e}");
+        let e = refusal("name,ra,ki,kb,jm\n\"A,B\",1,1,1,1\n");
+        assert!(e.contains("holds a comma"), "{e}");
+    }
+}
