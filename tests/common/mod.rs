@@ -23,12 +23,9 @@ pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// An empty folder `armsweep-GROUP-PID-NAME` under the system's temporary
-/// directory (removed first if a previous run left it).
-#[allow(dead_code)] // not every test binary that includes this module needs it
 /// Writes `text` to the study file `study`, then `armsweep run STUDY --out
 /// OUT --quiet`.
-#[allow(dead_code)]
+#[allow(dead_code)] // not every test binary that includes this module needs it
 pub fn run_study(study: &std::path::Path, text: &str, out: &std::path::Path) -> Output {
     std::fs::write(study, text).unwrap();
     armsweep(&[
@@ -40,6 +37,9 @@ pub fn run_study(study: &std::path::Path, text: &str, out: &std::path::Path) -> 
     ])
 }
 
+/// An empty folder `armsweep-GROUP-PID-NAME` under the system's temporary
+/// directory (removed first if a previous run left it).
+#[allow(dead_code)] // not every test binary that includes this module needs it
 pub fn fresh_dir(group: &str, name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("armsweep-{group}-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
