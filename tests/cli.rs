@@ -101,7 +101,7 @@ fn trace_is_written_as_csv_and_parquet() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t,q_j1,q_j2,qd_j1,qd_j2,q_d_j1,q_d_j2,qd_d_j1,qd_d_j2,u_j1,u_j2,x_tip,y_tip,x_tip_d,y_tip_d"
+        "t,q_j1,q_j2,qd_j1,qd_j2,q_d_j1,q_d_j2,qd_d_j1,qd_d_j2,u_j1,u_j2,x_tip,y_tip,x_tip_d,y_tip_d,current_j1,current_j2"
     );
     // N_t + 1 samples: 10 periods of 50 steps, plus t = 0.
     assert_eq!(lines.count(), 501);
@@ -128,6 +128,10 @@ fn trace_is_written_as_csv_and_parquet() {
             .get("unit")
             .map(String::as_str),
         Some("V")
+    );
+    assert_eq!(
+        schema.field_with_name("current_j2").unwrap().metadata()["unit"],
+        "A"
     );
     let rows: usize = reader.build().unwrap().map(|b| b.unwrap().num_rows()).sum();
     assert_eq!(rows, 501);

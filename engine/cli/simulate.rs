@@ -25,6 +25,7 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
                 p,
                 &resolved.joint_names,
                 resolved.planar_lengths.clone(),
+                matches!(resolved.case.plant.actuation(), Actuation::DcMotor(_)),
                 control_unit(&resolved),
             )
             .map_err(|e| CliError::Input(format!("--trace: {e}")))?,
@@ -167,6 +168,10 @@ fn print_summary(r: &Resolved, o: &CaseOutcome) {
         list(&o.peak_command),
         control_unit(r)
     );
+    if !o.rms_current.is_empty() {
+        println!("rms current             {} A", list(&o.rms_current));
+        println!("peak current            {} A", list(&o.peak_current));
+    }
     println!(
         "saturated periods       {} of {}",
         o.saturated_periods, c.periods

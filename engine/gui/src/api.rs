@@ -232,8 +232,12 @@ pub fn simulate_cancellable(
     }
     let samples = case.periods * case.steps_per_period + 1;
     let stride = samples.div_ceil(limits.trace_points.max(1));
-    let mut trace =
-        Trace::sampled(case.dof(), resolved.planar_lengths.clone(), stride).cancelled_by(cancel);
+    let mut trace = Trace::sampled(case.dof(), resolved.planar_lengths.clone(), stride)
+        .with_currents(matches!(
+            case.plant.actuation(),
+            armsweep_core::Actuation::DcMotor(_)
+        ))
+        .cancelled_by(cancel);
     let outcome = armsweep_core::run_case(case, Some(&mut trace));
     trace.finish();
     let mut out = case_json(&resolved, &outcome);

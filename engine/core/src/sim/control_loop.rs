@@ -8,6 +8,7 @@ use super::periods::Periods;
 use super::{bandwidths, TraceSink, Workspace, CANCELLED, DIVERGENCE_LIMIT};
 use crate::design::schedule::{DesignError, Schedule};
 use crate::model::case::{CaseModel, PredictionMethod, Strategy};
+use crate::model::dyn_model::Actuation;
 use crate::num::{Lane, MASK_LANES};
 use crate::sim::metrics::{CaseOutcome, ErrorAccumulator, FailureKind, Status};
 use crate::MAX_DOF;
@@ -84,7 +85,19 @@ pub(super) fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
             } else {
                 c.trajectory.failed_final_errors()
             };
+            // DC motors: each joint's armature current over the samples.
+            let dc = matches!(c.plant.actuation(), Actuation::DcMotor(_));
+            let (rms_current, peak_current) = match (dc, failure) {
+                (false, _) => (Vec::new(), Vec::new()),
+                (true, None) => (
+                    (0..n).map(|j| lane_errors.rms_current(j)).collect(),
+                    lane_errors.peak_current[..n].to_vec(),
+                ),
+                (true, Some(_)) => (vec![f64::NAN; n], vec![f64::NAN; n]),
+            };
             CaseOutcome {
+                rms_current,
+                peak_current,
                 prediction_amplification: amplification,
                 status: failure.map_or(Status::Ok, FailureKind::status),
                 failure,
@@ -346,8 +359,12 @@ fn run_periods<T: Lane, P: Periods, I: KernelIsa>(
     let (mut q0, mut qd0, mut qdd0) = ([0.0; MAX_DOF], [0.0; MAX_DOF], [0.0; MAX_DOF]);
     case.trajectory
         .eval(0.0, &mut q0[..n], &mut qd0[..n], &mut qdd0[..n]);
+    samples.currents = matches!(case.plant.actuation(), Actuation::DcMotor(_));
+    samples.inductance = inductance;
     for j in 0..n {
         samples.inv_scale[j] = T::gather(|l| 1.0 / lane_case(l).plant.scale(j));
+        samples.kb[j] = T::gather(|l| lane_case(l).plant_motors()[j].kb);
+        samples.ra[j] = T::gather(|l| lane_case(l).plant_motors()[j].ra);
         x[j] = T::gather(|l| lane_case(l).plant.scale(j) * q0[j]);
         x[n + j] = T::gather(|l| lane_case(l).plant.scale(j) * qd0[j]);
     }
@@ -513,6 +530,15 @@ pub(super) fn count(saturated: &mut [u32; MASK_LANES], clipped: u32) {
 pub(super) struct SampleBuffers<T> {
     /// 1 / (joint → model scale) per joint.
     inv_scale: Vec<T>,
+    /// Whether the plant has DC motors (whose armature currents are
+    /// sampled), and whether the current is a state (with inductance).
+    currents: bool,
+    inductance: bool,
+    /// The plant motors' Kb [V s/rad] and Ra [ohm] per joint.
+    kb: Vec<T>,
+    ra: Vec<T>,
+    /// This sample's armature currents [A].
+    current: Vec<T>,
     q: Vec<T>,
     qd: Vec<T>,
     dq: Vec<T>,
@@ -524,6 +550,11 @@ impl<T: Lane> SampleBuffers<T> {
         let z = || vec![T::zero(); n];
         SampleBuffers {
             inv_scale: z(),
+            currents: false,
+            inductance: false,
+            kb: z(),
+            ra: z(),
+            current: z(),
             q: z(),
             qd: z(),
             dq: z(),
@@ -556,11 +587,27 @@ pub(super) fn sample<T: Lane>(
         b.dqd[j] = b.qd[j] - T::cst(qd_d[j]);
     }
     errors.add(&b.dq[..n], &b.dqd[..n]);
+    if b.currents {
+        // The armature current: the state with inductance, otherwise
+        // (ea − Kb thd_m) / Ra under the applied voltage (docs/model.md,
+        // section 9).
+        for j in 0..n {
+            b.current[j] = if b.inductance {
+                x[2 * n + j]
+            } else {
+                (applied[j] - b.kb[j] * x[n + j]) / b.ra[j]
+            };
+        }
+        errors.add_currents(&b.current[..n]);
+    }
     if let Some(sink) = trace.as_deref_mut() {
         assert_eq!(T::WIDTH, 1, "traces are of single cases");
         let lane0 = |v: &[T]| -> [f64; MAX_DOF] {
             std::array::from_fn(|j| v.get(j).map_or(0.0, |x| x.lane(0)))
         };
+        if b.currents {
+            sink.record_current(&lane0(&b.current[..n])[..n]);
+        }
         let (q, qd, u) = (lane0(&b.q[..n]), lane0(&b.qd[..n]), lane0(&applied[..n]));
         sink.record(t, &q[..n], &qd[..n], &q_d[..n], &qd_d[..n], &u[..n]);
     }

@@ -2,6 +2,7 @@
 
 use crate::design::schedule::DesignError;
 use crate::num::Lane;
+use crate::MAX_DOF;
 
 /// How a case ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -102,14 +103,19 @@ impl From<&DesignError> for FailureKind {
     }
 }
 
-/// Running sums of the tracking errors, sampled at every integration step
-/// (per lane of a batch when `T` is [`crate::Lanes`]).
+/// Running sums of the tracking errors and the armature currents, sampled
+/// at every integration step (per lane of a batch when `T` is
+/// [`crate::Lanes`]).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ErrorAccumulator<T = f64> {
     pub samples: u64,
     pub sum_position_sq: T,
     pub sum_velocity_sq: T,
     pub max_position_error: T,
+    /// Per joint: the sum of the squared armature currents [A^2] and the
+    /// largest |current| [A] (DC motors; zero for ideal actuators).
+    pub sum_current_sq: [T; MAX_DOF],
+    pub peak_current: [T; MAX_DOF],
 }
 
 impl<T: Lane> ErrorAccumulator<T> {
@@ -128,6 +134,15 @@ impl<T: Lane> ErrorAccumulator<T> {
         self.samples += 1;
     }
 
+    /// Adds the armature currents of the sample just added (DC motors).
+    #[inline(always)]
+    pub fn add_currents(&mut self, current: &[T]) {
+        for (j, &i) in current.iter().enumerate() {
+            self.sum_current_sq[j] += i * i;
+            self.peak_current[j] = self.peak_current[j].max(i.abs());
+        }
+    }
+
     /// Lane `l`'s sums.
     pub fn lane(&self, l: usize) -> ErrorAccumulator {
         ErrorAccumulator {
@@ -135,6 +150,8 @@ impl<T: Lane> ErrorAccumulator<T> {
             sum_position_sq: self.sum_position_sq.lane(l),
             sum_velocity_sq: self.sum_velocity_sq.lane(l),
             max_position_error: self.max_position_error.lane(l),
+            sum_current_sq: self.sum_current_sq.map(|v| v.lane(l)),
+            peak_current: self.peak_current.map(|v| v.lane(l)),
         }
     }
 }
@@ -148,6 +165,12 @@ impl ErrorAccumulator {
     /// MSQERR2 [(rad/s)^2].
     pub fn msqerr2(&self) -> f64 {
         self.sum_velocity_sq / self.samples as f64
+    }
+
+    /// The RMS armature current of joint `j` [A], over the same samples as
+    /// MSQERR.
+    pub fn rms_current(&self, j: usize) -> f64 {
+        (self.sum_current_sq[j] / self.samples as f64).sqrt()
     }
 }
 
@@ -174,6 +197,12 @@ pub struct CaseOutcome {
     pub final_position_error: Option<f64>,
     /// Peak |command| per joint before clipping [V or N m].
     pub peak_command: Vec<f64>,
+    /// DC motors: the RMS armature current per joint [A], over the same
+    /// samples as MSQERR (NaN unless ok); empty for ideal actuators.
+    pub rms_current: Vec<f64>,
+    /// DC motors: the largest |armature current| per joint [A] (NaN unless
+    /// ok); empty for ideal actuators.
+    pub peak_current: Vec<f64>,
     /// Control periods in which any joint's command was clipped.
     pub saturated_periods: u32,
     /// `max_k |R(λ_max(A_k) T2)|^(T/T2)`: the growth of the controller's
@@ -203,6 +232,8 @@ impl CaseOutcome {
             final_tip_error: None,
             final_position_error: None,
             peak_command: Vec::new(),
+            rms_current: Vec::new(),
+            peak_current: Vec::new(),
             saturated_periods: 0,
             prediction_amplification: None,
             bandwidth_electrical: Vec::new(),

@@ -47,6 +47,11 @@ pub trait TraceSink {
     /// `u` the applied (clipped) command.
     fn record(&mut self, t: f64, q: &[f64], qd: &[f64], q_d: &[f64], qd_d: &[f64], u: &[f64]);
 
+    /// DC motors: the armature currents [A] of the sample the next
+    /// [`record`](Self::record) reports (called just before it). The
+    /// default ignores them.
+    fn record_current(&mut self, _current: &[f64]) {}
+
     /// Asked once per control period: `true` stops the case there with
     /// status `error` and the message [`CANCELLED`] (a GUI whose client
     /// has gone). The default never cancels.
@@ -218,6 +223,14 @@ pub fn design_failure(case: &CaseModel, error: &DesignError) -> CaseOutcome {
     let (electrical, no_load, loaded) = bandwidths(case);
     CaseOutcome {
         peak_command: vec![f64::NAN; case.dof()],
+        rms_current: match case.plant.actuation() {
+            crate::model::dyn_model::Actuation::DcMotor(_) => vec![f64::NAN; case.dof()],
+            crate::model::dyn_model::Actuation::Ideal => Vec::new(),
+        },
+        peak_current: match case.plant.actuation() {
+            crate::model::dyn_model::Actuation::DcMotor(_) => vec![f64::NAN; case.dof()],
+            crate::model::dyn_model::Actuation::Ideal => Vec::new(),
+        },
         prediction_amplification: None,
         final_tip_error: case.trajectory.failed_final_errors().0,
         final_position_error: case.trajectory.failed_final_errors().1,

@@ -44,6 +44,8 @@ const INTEGRATION_MAX_STEPS: Key<i64> = Key::int("integration.max_steps");
 const INTEGRATION_STEP: Key<f64> = Key::float("integration.step");
 const MOTOR_BANDWIDTH: Key<Vec<f64>> = Key::joints("motor.bandwidth");
 const MOTOR_CATALOG: Key<String> = Key::choice("motor.catalog");
+const MOTOR_I_CONT: Key<Vec<f64>> = Key::joints("motor.i_cont");
+const MOTOR_I_PEAK: Key<Vec<f64>> = Key::joints("motor.i_peak");
 const MOTOR_MODEL: Key<String> = Key::choice("motor.model");
 const MOTOR_BM: Key<Vec<f64>> = Key::joints("motor.bm");
 const MOTOR_GEAR_RATIO: Key<Vec<f64>> = Key::joints("motor.gear_ratio");
@@ -244,17 +246,28 @@ fn catalogue_motors(
             ),
         ));
     }
+    let (mut i_cont, mut i_peak) = (Vec::new(), Vec::new());
     for (j, motor) in robot.motors.iter_mut().enumerate() {
         let m = cat
             .motor(names[if names.len() == 1 { 0 } else { j }])
             .map_err(|e| ParamError::new(MOTOR_MODEL.name(), e.to_string()))?;
         (motor.ra, motor.la, motor.ki, motor.kb, motor.jm, motor.bm) =
             (m.ra, m.la, m.ki, m.kb, m.jm, m.bm);
+        // A rating the row leaves empty is NaN here and null in the results.
+        i_cont.push(m.i_cont.unwrap_or(f64::NAN));
+        i_peak.push(m.i_peak.unwrap_or(f64::NAN));
     }
-    Ok(vec![
+    let mut out = vec![
         (MOTOR_CATALOG.name(), Value::Text(catalog)),
         (MOTOR_MODEL.name(), Value::Text(model)),
-    ])
+    ];
+    // The catalogue's ratings, unless given by hand.
+    for (key, rating) in [(MOTOR_I_CONT, i_cont), (MOTOR_I_PEAK, i_peak)] {
+        if !settings.contains_key(key.name()) && rating.iter().any(|r| !r.is_nan()) {
+            out.push((key.name(), Value::List(rating)));
+        }
+    }
+    Ok(out)
 }
 
 /// Validates `settings` and builds the case.
@@ -320,6 +333,9 @@ pub fn resolve_with(
     let mut notes = Vec::new();
 
     // Motor inertia from the bandwidth, when given.
+    // The current ratings (the catalogue's, or given): read for the results.
+    r.optional(MOTOR_I_CONT)?;
+    r.optional(MOTOR_I_PEAK)?;
     if let Some(bw) = r.optional(MOTOR_BANDWIDTH)? {
         if settings.contains_key(MOTOR_JM.name()) {
             return Err(ParamError::new(MOTOR_BANDWIDTH.name(), "set together with `motor.jm`; give one of them (the bandwidth derives Jm = (Bm + Ki Kb / Ra) / bandwidth)"));

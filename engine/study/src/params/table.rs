@@ -605,6 +605,22 @@ pub static PARAMS: &[ParamSpec] = &[
         R::POSITIVE,
         "no-load mechanical bandwidth; sets Jm = (Bm + Ki Kb / Ra) / bandwidth",
     ),
+    p(
+        "motor.i_cont",
+        K::PerJoint,
+        "A",
+        D::Unset,
+        R::POSITIVE,
+        "the motors' continuous current rating (from motor.model's catalogue row when it has one); gives the results' current_ratio_rms_jN = rms_current_jN / i_cont",
+    ),
+    p(
+        "motor.i_peak",
+        K::PerJoint,
+        "A",
+        D::Unset,
+        R::POSITIVE,
+        "the motors' peak current rating (from motor.model's catalogue row when it has one); gives current_ratio_peak_jN = peak_current_jN / i_peak",
+    ),
 ];
 
 /// Looks a parameter up by canonical name.

@@ -17,7 +17,7 @@ use crate::params::{Kind, Value, PARAMS};
 use crate::results::output::WriteError;
 
 /// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 6;
+pub const SCHEMA_VERSION: u32 = 7;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
@@ -25,6 +25,10 @@ const JOINT_METRICS: &[(&str, &str)] = &[
     ("bandwidth_no_load", "rad/s"),
     ("bandwidth_loaded", "rad/s"),
     ("bandwidth_electrical", "rad/s"),
+    ("rms_current", "A"),
+    ("peak_current", "A"),
+    ("current_ratio_rms", "-"),
+    ("current_ratio_peak", "-"),
 ];
 
 /// One case's row.
@@ -190,7 +194,9 @@ impl Results {
             let col: ArrayRef = match (&ty, spec.kind) {
                 (_, Kind::PerJoint) => Arc::new(Float64Array::from_iter(lookup.iter().map(|r| {
                     match get(r) {
-                        Some(Value::List(v)) => v.get(j).copied(),
+                        // NaN stands for a value a joint lacks (a catalogue
+                        // row's empty rating): null.
+                        Some(Value::List(v)) => v.get(j).copied().filter(|x| !x.is_nan()),
                         Some(Value::Float(x)) => Some(*x),
                         _ => None,
                     }
@@ -242,16 +248,39 @@ impl Results {
         };
         cols.push(optional(|o| o.final_tip_error));
         cols.push(optional(|o| o.final_position_error));
-        let per: [fn(&CaseOutcome) -> &Vec<f64>; 4] = [
+        let per: [fn(&CaseOutcome) -> &Vec<f64>; 6] = [
             |o| &o.peak_command,
             |o| &o.bandwidth_no_load,
             |o| &o.bandwidth_loaded,
             |o| &o.bandwidth_electrical,
+            |o| &o.rms_current,
+            |o| &o.peak_current,
         ];
         for g in per {
             for j in 0..n {
                 cols.push(Arc::new(Float64Array::from_iter(
                     rows.iter().map(|r| g(&r.outcome).get(j).copied()),
+                )));
+            }
+        }
+        // The currents against the motors' ratings: null without a rating
+        // (or a current: ideal actuators).
+        let rating =
+            |row: &HashMap<&'static str, &'a Value>, key: &str, j: usize| match row.get(key) {
+                Some(Value::List(v)) => v.get(j).copied().filter(|x| !x.is_nan()),
+                _ => None,
+            };
+        type Current = fn(&CaseOutcome) -> &Vec<f64>;
+        let against: [(Current, &str); 2] = [
+            (|o| &o.rms_current, "motor.i_cont"),
+            (|o| &o.peak_current, "motor.i_peak"),
+        ];
+        for (current, key) in against {
+            for j in 0..n {
+                cols.push(Arc::new(Float64Array::from_iter(
+                    rows.iter()
+                        .zip(&lookup)
+                        .map(|(r, row)| Some(current(&r.outcome).get(j)? / rating(row, key, j)?)),
                 )));
             }
         }

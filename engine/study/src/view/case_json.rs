@@ -36,6 +36,10 @@ pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
         optional(o.final_position_error),
     );
     obj.insert("peak_command".into(), list(&o.peak_command));
+    // Armature currents [A]: null for ideal actuators.
+    let currents = |v: &[f64]| if v.is_empty() { Json::Null } else { list(v) };
+    obj.insert("rms_current".into(), currents(&o.rms_current));
+    obj.insert("peak_current".into(), currents(&o.peak_current));
     obj.insert("saturated_periods".into(), json!(o.saturated_periods));
     obj.insert("periods".into(), json!(r.case.periods));
     obj.insert(

@@ -16,7 +16,8 @@ use crate::results::output::{write_table, TableFormat, WriteError};
 /// Columns: `t` [s], then per joint `q_jN`, `qd_jN` (actual), `q_d_jN`,
 /// `qd_d_jN` (desired) [rad, rad/s], `u_jN` (applied command, V or N m);
 /// for planar arms then the tip's `x_tip`, `y_tip` (actual) and `x_tip_d`,
-/// `y_tip_d` (desired) [m], by forward kinematics.
+/// `y_tip_d` (desired) [m], by forward kinematics; with DC motors last the
+/// armature currents `current_jN` [A] ([`Trace::with_currents`]).
 ///
 /// Joint `jN` is the chain's N-th joint; its name (a URDF joint's, or `jN`
 /// for the built-in arms) is in each per-joint field's metadata (`joint`)
@@ -25,6 +26,10 @@ pub struct Trace {
     n: usize,
     /// The joints' names, in chain order.
     joints: Vec<String>,
+    /// Whether the `current_jN` columns are kept, and the currents of the
+    /// sample [`TraceSink::record`] reports next.
+    currents: bool,
+    current: Vec<f64>,
     /// Link lengths of a planar arm [m].
     planar: Option<Vec<f64>>,
     names: Vec<String>,
@@ -68,6 +73,8 @@ impl Trace {
         Trace {
             n,
             joints: (1..=n).map(|j| format!("j{j}")).collect(),
+            currents: false,
+            current: vec![0.0; n],
             planar,
             names,
             columns,
@@ -77,6 +84,19 @@ impl Trace {
             pending: false,
             cancel: None,
         }
+    }
+
+    /// Adds the armature currents `current_jN` [A] as the last columns (DC
+    /// motors; the loop reports them with [`TraceSink::record_current`]).
+    pub fn with_currents(mut self, currents: bool) -> Self {
+        if currents && !self.currents {
+            self.currents = true;
+            for j in 1..=self.n {
+                self.names.push(format!("current_j{j}"));
+                self.columns.push(Vec::new());
+            }
+        }
+        self
     }
 
     /// Names the joints (one per joint, in chain order) in the schema.
@@ -126,6 +146,7 @@ impl Trace {
             "q" | "q_d" => "rad".into(),
             "x_tip" | "y_tip" | "x_tip_d" | "y_tip_d" => "m".into(),
             "qd" | "qd_d" => "rad/s".into(),
+            "current" => "A".into(),
             _ => control_unit.into(),
         }
     }
@@ -187,6 +208,11 @@ impl Trace {
 }
 
 impl TraceSink for Trace {
+    fn record_current(&mut self, current: &[f64]) {
+        let n = self.n;
+        self.current[..n].copy_from_slice(&current[..n]);
+    }
+
     fn record(&mut self, t: f64, q: &[f64], qd: &[f64], q_d: &[f64], qd_d: &[f64], u: &[f64]) {
         let n = self.n;
         let keep = self.seen.is_multiple_of(self.stride);
@@ -201,6 +227,9 @@ impl TraceSink for Trace {
             let (x, y) = armsweep_core::planar_tip(l, q);
             let (xd, yd) = armsweep_core::planar_tip(l, q_d);
             row.extend([x, y, xd, yd]);
+        }
+        if self.currents {
+            row.extend_from_slice(&self.current);
         }
         if keep {
             for (c, v) in self.columns.iter_mut().zip(&self.row) {
@@ -244,17 +273,21 @@ pub struct TraceFile {
 
 impl TraceFile {
     /// Starts `path` (CSV or Parquet by extension) for the joints named
-    /// `joints` (in chain order).
+    /// `joints` (in chain order), with the `current_jN` columns when
+    /// `currents` (DC motors).
     pub fn create(
         path: &Path,
         joints: &[String],
         planar: Option<Vec<f64>>,
+        currents: bool,
         control_unit: &str,
     ) -> Result<TraceFile, WriteError> {
         let format = TableFormat::from_path(path).ok_or_else(|| WriteError::UnknownFormat {
             path: path.to_path_buf(),
         })?;
-        let trace = Trace::new(joints.len(), planar).with_joint_names(joints);
+        let trace = Trace::new(joints.len(), planar)
+            .with_joint_names(joints)
+            .with_currents(currents);
         let tmp = crate::results::output::temporary_sibling_keeping_extension(path);
         let file = std::fs::File::create(&tmp).map_err(|e| WriteError::io(path, e))?;
         let out = match format {
@@ -362,6 +395,10 @@ impl Drop for TraceFile {
 }
 
 impl TraceSink for TraceFile {
+    fn record_current(&mut self, current: &[f64]) {
+        self.trace.record_current(current);
+    }
+
     fn record(&mut self, t: f64, q: &[f64], qd: &[f64], q_d: &[f64], qd_d: &[f64], u: &[f64]) {
         self.trace.record(t, q, qd, q_d, qd_d, u);
         if self.trace.rows() >= TRACE_CHUNK_ROWS {
