@@ -107,6 +107,7 @@ fn synthetic(dir: &Path) {
         finished: Some(0),
         shard: armsweep_study::Shard::WHOLE,
         robot_files: Vec::new(),
+        motor_catalogs: Vec::new(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }
@@ -162,6 +163,7 @@ fn drawn(dir: &Path, rows: &[(f64, &str)]) {
         finished: Some(0),
         shard: armsweep_study::Shard::WHOLE,
         robot_files: Vec::new(),
+        motor_catalogs: Vec::new(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }

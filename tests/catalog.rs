@@ -102,6 +102,15 @@ fn a_study_sweeps_catalogue_motors_and_refuses_a_bad_catalogue_at_its_line() {
     assert!(o.status.success(), "{}", stderr(&o));
     let o = armsweep(&["status", out.to_str().unwrap()]);
     assert!(stdout(&o).contains("ok 3"), "{}", stdout(&o));
+    // The manifest names the catalogue the run read, by its absolute path.
+    let manifest: Json =
+        serde_json::from_str(&std::fs::read_to_string(out.join("_manifest.json")).unwrap())
+            .unwrap();
+    let want = std::fs::canonicalize(&csv).unwrap();
+    assert_eq!(
+        manifest["motor_catalogs"],
+        serde_json::json!([want.to_str().unwrap()])
+    );
 
     // Refused with exit 2 and nothing written: a bad row at the CSV's own
     // file and line, inside the study's error at the motor.catalog line;

@@ -186,17 +186,30 @@ impl Study {
     /// and in zips), in order, each once, as absolute paths where they
     /// resolve.
     pub fn robot_files(&self) -> Vec<String> {
+        self.files_named_by("robot", crate::robots::is_urdf)
+    }
+
+    /// The motor catalogues the study's `motor.catalog` values name, as
+    /// [`Study::robot_files`] lists URDF files.
+    pub fn motor_catalogs(&self) -> Vec<String> {
+        self.files_named_by("motor.catalog", |_| true)
+    }
+
+    /// The values of parameter `name` that `is_file` takes for file paths
+    /// (in `[base]`, on axes and in zips), in order, each once, as absolute
+    /// paths where they resolve.
+    fn files_named_by(&self, name: &str, is_file: impl Fn(&str) -> bool) -> Vec<String> {
         let mut out: Vec<String> = Vec::new();
-        let values = self.base.get("robot").into_iter().chain(
+        let values = self.base.get(name).into_iter().chain(
             self.grid
                 .iter()
                 .chain(self.zips.iter().flatten())
-                .filter(|a| a.spec.name == "robot")
+                .filter(|a| a.spec.name == name)
                 .flat_map(|a| a.values.iter()),
         );
         for v in values {
             if let Value::Text(p) = v {
-                if crate::robots::is_urdf(p) {
+                if is_file(p) {
                     // The absolute path when the file is there to resolve it.
                     let path = std::fs::canonicalize(p)
                         .map_or_else(|_| p.clone(), |c| c.to_string_lossy().into_owned());

@@ -75,6 +75,10 @@ pub struct Manifest {
     /// (absent when it names none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub robot_files: Vec<String>,
+    /// The motor catalogues the study's `motor.catalog` values name, as the
+    /// run read them (absent when it names none).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub motor_catalogs: Vec<String>,
 }
 
 pub fn now() -> u64 {

@@ -77,6 +77,7 @@ pub fn run(
         finished: None,
         shard: opts.shard,
         robot_files: study.robot_files(),
+        motor_catalogs: study.motor_catalogs(),
     };
     write_manifest(&opts.out_dir, &manifest)?;
     let copy = opts.out_dir.join(STUDY_COPY_FILE);
