@@ -309,21 +309,9 @@ impl Catalog {
 /// The catalogue at `path`, read once per process (every case of a sweep
 /// sees the same file, even if it changes on disk during the run).
 pub fn cached(path: &Path) -> Result<Catalog, CatalogError> {
-    use std::collections::HashMap;
-    use std::sync::{Mutex, OnceLock};
-    type Cache = Mutex<HashMap<std::path::PathBuf, Result<Catalog, CatalogError>>>;
-    static CACHE: OnceLock<Cache> = OnceLock::new();
-    let cache = CACHE.get_or_init(Default::default);
-    let key = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-    if let Some(hit) = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
-        return hit.clone();
-    }
-    let loaded = load(path);
-    cache
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .insert(key, loaded.clone());
-    loaded
+    static CACHE: super::FileCache<std::path::PathBuf, Result<Catalog, CatalogError>> =
+        super::FileCache::new();
+    CACHE.get_or_load(super::canonical(path), || load(path))
 }
 
 #[cfg(test)]

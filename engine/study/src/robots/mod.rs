@@ -218,25 +218,42 @@ pub fn urdf_robot(
     path: &std::path::Path,
     tip_link: Option<&str>,
 ) -> Result<RobotDef, urdf::UrdfError> {
-    use std::collections::HashMap;
-    use std::sync::{Mutex, OnceLock};
     type Key = (std::path::PathBuf, Option<String>);
-    type Cache = Mutex<HashMap<Key, Result<RobotDef, urdf::UrdfError>>>;
-    static CACHE: OnceLock<Cache> = OnceLock::new();
-    let cache = CACHE.get_or_init(Default::default);
-    let key = (
-        std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf()),
-        tip_link.map(str::to_string),
-    );
-    if let Some(hit) = cache.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
-        return hit.clone();
+    static CACHE: FileCache<Key, Result<RobotDef, urdf::UrdfError>> = FileCache::new();
+    let key = (canonical(path), tip_link.map(str::to_string));
+    CACHE.get_or_load(key, || urdf::load(path, tip_link).map(RobotDef::from_urdf))
+}
+
+/// A path made absolute where the file is there to resolve it (so one file
+/// named two ways is one cache entry).
+pub(crate) fn canonical(path: &std::path::Path) -> std::path::PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// What a process read from its input files (URDF arms, motor
+/// catalogues), each read once: every case of a sweep sees one version of
+/// a file even if it changes on disk during the run.
+pub(crate) struct FileCache<K, V>(
+    std::sync::OnceLock<std::sync::Mutex<std::collections::HashMap<K, V>>>,
+);
+
+impl<K: std::hash::Hash + Eq, V: Clone> FileCache<K, V> {
+    pub(crate) const fn new() -> Self {
+        FileCache(std::sync::OnceLock::new())
     }
-    let loaded = urdf::load(path, tip_link).map(RobotDef::from_urdf);
-    cache
-        .lock()
-        .unwrap_or_else(|p| p.into_inner())
-        .insert(key, loaded.clone());
-    loaded
+
+    /// The value stored for `key`, or `load()`'s, stored.
+    pub(crate) fn get_or_load(&self, key: K, load: impl FnOnce() -> V) -> V {
+        let map = self.0.get_or_init(Default::default);
+        if let Some(hit) = map.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
+            return hit.clone();
+        }
+        let loaded = load();
+        map.lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(key, loaded.clone());
+        loaded
+    }
 }
 
 /// A built-in robot by name.
