@@ -120,6 +120,7 @@ fn spec(t: &ResultsTable, allow_saturation: bool) -> MatchSpec {
         threshold: 1e-4,
         by: vec![t.resolve_key("payload_error").unwrap()],
         allow_saturation,
+        require: Vec::new(),
     }
 }
 
@@ -166,6 +167,99 @@ fn drawn(dir: &Path, rows: &[(f64, &str)]) {
         motor_catalogs: Vec::new(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
+}
+
+#[test]
+fn requirements_fail_cases_and_name_the_first_requirement_failed() {
+    use armsweep_report::frontier::Outcome::*;
+    let d = tmp("require");
+    drawn(
+        &d,
+        &[
+            (1.0, "######"), // passes everywhere on the metric
+            (2.0, "s#####"), // saturation outranks a requirement
+            (3.0, "##d..."), // so do diverged cases; the metric ranks below
+        ],
+    );
+    let t = ResultsTable::load(&d).unwrap();
+    let mut sp = spec(&t, false);
+    sp.by.clear();
+    let parse = |text: &str| armsweep_study::Requirement::parse(text, &t.names).unwrap();
+    // Supplies 1, 2, 4, 8, 16, 32: the first requirement cuts below 4, the
+    // second above 16 (payload_error is 0 and 0.1 in every cell: the 0.1
+    // case fails `payload_error < 0.05` only where the other holds).
+    sp.require = vec![
+        parse("motor.bandwidth >= 4"),
+        parse("motor_bandwidth_j1 <= 16 || payload_error < 0.05"),
+    ];
+    let rows = bands(&t, &sp).unwrap();
+    let get = |w: f64| rows.iter().find(|r| r.demand == w).unwrap();
+    let outcomes = |w: f64| get(w).cells.iter().map(|c| c.outcome).collect::<Vec<_>>();
+    assert_eq!(
+        outcomes(1.0),
+        [
+            Requirement(0),
+            Requirement(0),
+            Pass,
+            Pass,
+            Pass,
+            Requirement(1)
+        ]
+    );
+    let b = get(1.0).band.clone().unwrap();
+    assert_eq!((b.low, b.high), (4.0, 16.0));
+    assert_eq!(
+        (b.fail_below, b.fail_above),
+        (Some(Requirement(0)), Some(Requirement(1)))
+    );
+    assert_eq!(
+        Requirement(1).describe(&sp),
+        "require motor_bandwidth_j1 <= 16 || payload_error < 0.05"
+    );
+    assert_eq!(
+        outcomes(2.0),
+        [Saturation, Requirement(0), Pass, Pass, Pass, Requirement(1)]
+    );
+    assert_eq!(
+        outcomes(3.0),
+        [
+            Requirement(0),
+            Requirement(0),
+            Diverged,
+            Metric,
+            Metric,
+            Requirement(1)
+        ]
+    );
+    let cells: String = get(3.0).cells.iter().map(|c| c.outcome.symbol()).collect();
+    assert_eq!(cells, "11d..2");
+    // The typed table names the requirement.
+    let batch = bands_batch(&rows, &sp);
+    let below = batch
+        .column_by_name("fail_below")
+        .unwrap()
+        .as_any()
+        .downcast_ref::<arrow::array::StringArray>()
+        .unwrap()
+        .value(0)
+        .to_string();
+    assert_eq!(below, "require motor.bandwidth >= 4");
+    // A diverged case's msqerr1 is null (it would fail the requirement),
+    // but the case is blamed on its status, which ranks higher.
+    sp.require = vec![parse("msqerr1 >= 0")];
+    sp.threshold = 1.0;
+    let rows = bands(&t, &sp).unwrap();
+    let diverged = &rows.iter().find(|r| r.demand == 3.0).unwrap().cells[2];
+    assert_eq!(
+        diverged.outcome, Diverged,
+        "status outranks the requirement"
+    );
+    // Unknown columns are refused with the closest one.
+    let e = armsweep_study::Requirement::parse("motor.bandwith >= 4", &t.names).unwrap_err();
+    assert!(
+        e.to_string().contains("did you mean `motor_bandwidth_j1`"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -384,6 +478,32 @@ fn match_and_report_commands_on_a_real_small_study() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("trajectory_omega"));
+    // So are requirements over unknown columns, and ones that are no condition.
+    for (require, says) in [
+        ("peak_comand_j1 <= 40", "did you mean `peak_command_j1`"),
+        ("peak_command_j1 + 40", "not true or false"),
+    ] {
+        let o = armsweep(&[
+            "match",
+            res.to_str().unwrap(),
+            "--demand",
+            "trajectory.omega",
+            "--supply",
+            "motor.bandwidth",
+            "--metric",
+            "msqerr1",
+            "--threshold",
+            "1e-3",
+            "--require",
+            require,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{require}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(says) && err.contains("--require"),
+            "{require}: {err}"
+        );
+    }
     // An unknown --out extension is refused before any work (nothing printed).
     let o = armsweep(&[
         "match",

@@ -146,6 +146,11 @@ pub struct MatchArgs {
     /// Count cases with saturated periods as acceptable.
     #[arg(long)]
     pub allow_saturation: bool,
+    /// A condition every passing case also meets, over result columns
+    /// (repeatable): `current_ratio_rms_j1 <= 1`, `peak_command_j2 <= 40`.
+    /// A null value (no rating, ideal actuators) fails it.
+    #[arg(long = "require", value_name = "EXPR")]
+    pub require: Vec<String>,
     /// Also write the table to FILE (.csv or .parquet).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
@@ -186,8 +191,13 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
         threshold: a.threshold,
         by: keys(&t, a.by.as_deref())?,
         allow_saturation: a.allow_saturation,
+        require: requirements(&t, &a.require)?,
     };
     let rows = bands(&t, &spec).map_err(CliError::from)?;
+    // A ratio of supply to demand reads as a bandwidth ratio only when both
+    // are frequencies (the same unit); otherwise the printed table leaves it
+    // out (the --out table keeps the columns, documented in schemas/bands.md).
+    let ratios = !t.unit(&spec.demand).is_empty() && t.unit(&spec.demand) == t.unit(&spec.supply);
     // The printed table: one line per (group, demand), the band and its edges.
     let header: Vec<String> = spec
         .by
@@ -207,11 +217,24 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
             ]
             .map(String::from),
         )
+        .filter(|h| ratios || !h.starts_with("ratio_"))
         .collect();
-    let lines: Vec<Vec<String>> = rows.iter().map(row_cells).collect();
+    let lines: Vec<Vec<String>> = rows.iter().map(|r| row_cells(r, &spec, ratios)).collect();
     print_table(&header, &lines);
+    let required: String = spec
+        .require
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            format!(
+                ", {} fails `{}`",
+                Outcome::Requirement(k.min(255) as u8).symbol(),
+                r.text
+            )
+        })
+        .collect();
     println!(
-        "cells: # pass, s saturation, . {} above {}, d diverged, e error; a band edge at the first or last cell is censored",
+        "cells: # pass, s saturation{required}, . {} above {}, d diverged, e error; a band edge at the first or last cell is censored",
         spec.metric,
         format_number(spec.threshold)
     );
@@ -236,6 +259,7 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
         supply: unit_label(&t, &spec.supply),
         demand: unit_label(&t, &spec.demand),
         legend_title: spec.by.join(", "),
+        requirements: spec.require.iter().map(|r| r.text.clone()).collect(),
     };
     let mut groups: Vec<(String, Vec<&BandRow>)> = Vec::new();
     for r in &rows {
@@ -316,36 +340,42 @@ fn unit_label(t: &ResultsTable, c: &str) -> String {
     }
 }
 
-fn row_cells(r: &BandRow) -> Vec<String> {
+/// Parses every `--require` against the results' columns.
+pub fn requirements(
+    t: &ResultsTable,
+    texts: &[String],
+) -> Result<Vec<armsweep_study::Requirement>, CliError> {
+    texts
+        .iter()
+        .map(|text| {
+            armsweep_study::Requirement::parse(text, &t.names)
+                .map_err(|e| CliError::Input(format!("--require: {e}")))
+        })
+        .collect()
+}
+
+fn row_cells(r: &BandRow, spec: &MatchSpec, ratios: bool) -> Vec<String> {
     let mut v = r.group.clone();
     v.push(format_number(r.demand));
     let num = |x: Option<f64>| x.map(format_number).unwrap_or_default();
     let b = r.band.as_ref();
     v.push(b.map_or("none".into(), |b| format_number(b.low)));
     v.push(num(b.map(|b| b.high)));
-    v.push(num(b.map(|b| b.low / r.demand)));
-    v.push(num(b.map(|b| b.high / r.demand)));
+    if ratios {
+        v.push(num(b.map(|b| b.low / r.demand)));
+        v.push(num(b.map(|b| b.high / r.demand)));
+    }
     let reason = |o: Option<Outcome>, censored: bool| {
         if censored {
             "none (censored)".to_string()
         } else {
-            o.map_or(String::new(), |o| o.as_str().to_string())
+            o.map_or(String::new(), |o| o.describe(spec))
         }
     };
     v.push(b.map_or(String::new(), |b| reason(b.fail_below, b.low_censored)));
     v.push(b.map_or(String::new(), |b| reason(b.fail_above, b.high_censored)));
     v.push(r.tested().to_string());
-    let mut cells: String = r
-        .cells
-        .iter()
-        .map(|c| match c.outcome {
-            Outcome::Pass => '#',
-            Outcome::Saturation => 's',
-            Outcome::Metric => '.',
-            Outcome::Diverged => 'd',
-            Outcome::Error => 'e',
-        })
-        .collect();
+    let mut cells: String = r.cells.iter().map(|c| c.outcome.symbol()).collect();
     if r.intervals.len() > 1 {
         cells.push_str(&format!("  ({} intervals)", r.intervals.len()));
     }

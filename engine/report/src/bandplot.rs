@@ -15,7 +15,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::frontier::{BandRow, Outcome};
-use super::plot::{log_ticks, write_figure, DrawResult, COLOURS};
+use super::plot::{log_ticks, wrap, write_figure, DrawResult, COLOURS};
 use super::report::wants_log;
 use super::table::format_number;
 use crate::ReportError;
@@ -26,6 +26,8 @@ pub struct Labels {
     pub supply: String,
     pub demand: String,
     pub legend_title: String,
+    /// The `--require` expressions, in order (each failure has its colour).
+    pub requirements: Vec<String>,
 }
 
 fn outcome_colour(o: Outcome) -> RGBColor {
@@ -33,6 +35,13 @@ fn outcome_colour(o: Outcome) -> RGBColor {
         Outcome::Pass => RGBColor(44, 160, 44),
         Outcome::Saturation => RGBColor(214, 39, 40),
         Outcome::Metric => RGBColor(255, 187, 120),
+        // Blues and teals, distinct from the other outcomes, cycling.
+        Outcome::Requirement(k) => [
+            RGBColor(31, 119, 180),
+            RGBColor(23, 190, 207),
+            RGBColor(174, 199, 232),
+            RGBColor(0, 84, 110),
+        ][k as usize % 4],
         Outcome::Diverged => RGBColor(148, 103, 189),
         Outcome::Error => RGBColor(60, 60, 60),
     }
@@ -172,30 +181,35 @@ fn map_on<DB: DrawingBackend>(
             ("sans-serif", 16),
         ))
         .map_err(err)?;
-    let entries = [
-        (Outcome::Pass, "pass"),
-        (Outcome::Saturation, "saturation"),
-        (Outcome::Metric, "metric above threshold"),
-        (Outcome::Diverged, "diverged"),
-        (Outcome::Error, "error"),
+    let mut entries = vec![
+        (Outcome::Pass, "pass".to_string()),
+        (Outcome::Saturation, "saturation".to_string()),
+        (Outcome::Metric, "metric above threshold".to_string()),
     ];
-    for (k, (o, name)) in entries.iter().enumerate() {
-        let y = 70 + 26 * k as i32;
+    for (k, r) in labels.requirements.iter().enumerate() {
+        entries.push((Outcome::Requirement(k.min(255) as u8), format!("fails {r}")));
+    }
+    entries.extend([
+        (Outcome::Diverged, "diverged".to_string()),
+        (Outcome::Error, "error".to_string()),
+    ]);
+    // Entries stack downwards; a long one (a requirement) wraps.
+    let mut y = 70;
+    for (o, name) in &entries {
         legend
             .draw(&Rectangle::new(
                 [(10, y - 8), (34, y + 8)],
                 outcome_colour(*o).filled(),
             ))
             .map_err(err)?;
-        legend
-            .draw(&Text::new(
-                name.to_string(),
-                (42, y - 8),
-                ("sans-serif", 14),
-            ))
-            .map_err(err)?;
+        for line in wrap(name, 26) {
+            legend
+                .draw(&Text::new(line, (42, y - 8), ("sans-serif", 14)))
+                .map_err(err)?;
+            y += 18;
+        }
+        y += 8;
     }
-    let y = 70 + 26 * entries.len() as i32;
     legend
         .draw(&Rectangle::new(
             [(10, y - 8), (34, y + 8)],

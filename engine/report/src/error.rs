@@ -43,6 +43,8 @@ pub enum ReportError {
     StudyCopy(#[from] armsweep_study::StudyError),
     #[error(transparent)]
     Write(#[from] WriteError),
+    #[error(transparent)]
+    Requirement(#[from] armsweep_study::RequirementError),
 }
 
 impl ReportError {
@@ -60,6 +62,7 @@ impl ReportError {
                 | ReportError::Arrow { .. }
                 | ReportError::Column { .. }
                 | ReportError::StudyCopy(_)
+                | ReportError::Requirement(_)
         )
     }
 

@@ -6,8 +6,11 @@
 //! `metric <= threshold`, and no saturated period (unless allowed). Other
 //! varying parameters thus count as conditions the actuator must cope with.
 //!
+//! - Requirements (`--require EXPR`, over result columns) add to the
+//!   threshold: a case passes only if every one holds, and a case that fails
+//!   one is blamed on the first it fails.
 //! - A failing cell's reason is its worst case's, in the order `error`,
-//!   `diverged`, `saturation`, `metric`.
+//!   `diverged`, `saturation`, a requirement (the first failed), `metric`.
 //! - The passing supplies form intervals of consecutive tested values; the
 //!   main band is the widest (most values; the lower on a tie).
 //! - An edge is censored when it is the lowest or highest value tested for
@@ -18,11 +21,12 @@
 use std::collections::BTreeMap;
 
 use super::report::Key;
-use super::table::{format_number, ResultsTable};
+use super::table::{format_number, Column, ResultsTable};
 use crate::ReportError;
+use armsweep_study::{CellValue, Requirement};
 
 /// What to match (column names, already resolved).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug)]
 pub struct MatchSpec {
     pub demand: String,
     pub supply: String,
@@ -30,6 +34,8 @@ pub struct MatchSpec {
     pub threshold: f64,
     pub by: Vec<String>,
     pub allow_saturation: bool,
+    /// Conditions every passing case meets besides the threshold, in order.
+    pub require: Vec<Requirement>,
 }
 
 /// The outcome of one (group, demand, supply) cell.
@@ -38,6 +44,9 @@ pub enum Outcome {
     Pass,
     /// Every case ok and unsaturated, some metric above the threshold.
     Metric,
+    /// Some case fails requirement `k` (0-based, `MatchSpec::require`), the
+    /// first it fails; none saturated.
+    Requirement(u8),
     /// Some case saturated (and saturation is not allowed).
     Saturation,
     /// Some case diverged.
@@ -51,9 +60,37 @@ impl Outcome {
         match self {
             Outcome::Pass => "pass",
             Outcome::Metric => "metric",
+            Outcome::Requirement(_) => "requirement",
             Outcome::Saturation => "saturation",
             Outcome::Diverged => "diverged",
             Outcome::Error => "error",
+        }
+    }
+
+    /// The reason in words: [`Outcome::as_str`], a requirement as
+    /// `require EXPR`.
+    pub fn describe(self, spec: &MatchSpec) -> String {
+        match self {
+            Outcome::Requirement(k) => match spec.require.get(k as usize) {
+                Some(r) => format!("require {}", r.text),
+                None => "requirement".into(),
+            },
+            o => o.as_str().to_string(),
+        }
+    }
+
+    /// The character of the printed cell strip: `#` pass, `.` metric, `s`
+    /// saturation, `d` diverged, `e` error, `1`..`9` a requirement (`r`
+    /// past the ninth).
+    pub fn symbol(self) -> char {
+        match self {
+            Outcome::Pass => '#',
+            Outcome::Metric => '.',
+            Outcome::Requirement(k) if k < 9 => char::from(b'1' + k),
+            Outcome::Requirement(_) => 'r',
+            Outcome::Saturation => 's',
+            Outcome::Diverged => 'd',
+            Outcome::Error => 'e',
         }
     }
 }
@@ -146,6 +183,8 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
                 };
                 if !spec.allow_saturation && saturated.is_some_and(|s| s[i] > 0.0) {
                     Outcome::Saturation
+                } else if let Some(k) = first_failed(t, i, &spec.require)? {
+                    Outcome::Requirement(k)
                 } else if metric[i] <= spec.threshold {
                     Outcome::Pass
                 } else {
@@ -161,6 +200,29 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
         .into_iter()
         .map(|((group, d), cells)| row(group, d.0, cells.into_values().collect(), spec))
         .collect())
+}
+
+/// The first requirement row `i` fails, if any.
+fn first_failed(
+    t: &ResultsTable,
+    i: usize,
+    require: &[Requirement],
+) -> Result<Option<u8>, ReportError> {
+    for (k, r) in require.iter().enumerate() {
+        if !r.holds(&|c| cell_value(t, c, i))? {
+            return Ok(Some(k.min(u8::MAX as usize) as u8));
+        }
+    }
+    Ok(None)
+}
+
+/// Row `i` of column `c` for a requirement ("" text and NaN are nulls).
+pub fn cell_value<'a>(t: &'a ResultsTable, c: &str, i: usize) -> CellValue<'a> {
+    match t.columns.get(c) {
+        Some(Column::Num(v)) => CellValue::Num(v[i]),
+        Some(Column::Text(v)) if !v[i].is_empty() => CellValue::Text(Some(&v[i])),
+        _ => CellValue::Text(None),
+    }
 }
 
 fn row(group: Vec<String>, demand: f64, cells: Vec<SupplyCell>, spec: &MatchSpec) -> BandRow {
@@ -210,7 +272,7 @@ fn row(group: Vec<String>, demand: f64, cells: Vec<SupplyCell>, spec: &MatchSpec
         let dominant = count
             .iter()
             .max_by_key(|(o, n)| (**n, std::cmp::Reverse(**o)))
-            .map(|(o, n)| format!("{} in {n} of {}", o.as_str(), cells.len()))
+            .map(|(o, n)| format!("{} in {n} of {}", o.describe(spec), cells.len()))
             .unwrap_or_default();
         let seen = cells
             .iter()
@@ -288,7 +350,7 @@ pub fn bands_batch(rows: &[BandRow], spec: &MatchSpec) -> arrow::record_batch::R
         Some(if censored {
             "none".into()
         } else {
-            o.map_or("none", Outcome::as_str).to_string()
+            o.map_or("none".into(), |o| o.describe(spec))
         })
     };
     num(&spec.demand, &|r| Some(r.demand), &mut fields, &mut cols);
@@ -402,7 +464,7 @@ pub fn bands_markdown() -> String {
         ("band_high", "float64, nullable", "highest supply of the main band"),
         ("low_censored", "bool, nullable", "band_low is the lowest supply tested: the true edge lies below the study's range"),
         ("high_censored", "bool, nullable", "band_high is the highest supply tested: the true edge lies above the study's range"),
-        ("fail_below", "string, nullable", "why the tested supply just below the band fails: saturation, metric, diverged, error; none when censored"),
+        ("fail_below", "string, nullable", "why the tested supply just below the band fails: saturation, metric, diverged, error, or `require EXPR` (the first `--require` its worst case fails); none when censored"),
         ("fail_above", "string, nullable", "why the tested supply just above the band fails; none when censored"),
         ("ratio_low", "float64, nullable", "band_low / demand"),
         ("ratio_high", "float64, nullable", "band_high / demand"),
@@ -414,7 +476,7 @@ pub fn bands_markdown() -> String {
         ("note", "string, nullable", "when nothing passes: the dominant failure and the best metric seen"),
     ];
     let mut out = String::from(
-        "# Band columns\n\nGenerated by `armsweep schema --bands`; do not edit. One row per (`--by` group, demand value) of\n`armsweep match --out FILE.csv|FILE.parquet`. A cell (group, demand, supply) passes when all its cases\nfinish ok, meet `metric <= threshold` and never saturate (unless `--allow-saturation`); a failing cell's\nreason is its worst case's, in the order error, diverged, saturation, metric.\n\n| column | type | meaning |\n|---|---|---|\n",
+        "# Band columns\n\nGenerated by `armsweep schema --bands`; do not edit. One row per (`--by` group, demand value) of\n`armsweep match --out FILE.csv|FILE.parquet`. A cell (group, demand, supply) passes when all its cases\nfinish ok, meet `metric <= threshold` and every `--require` condition, and never saturate (unless\n`--allow-saturation`); a failing cell's reason is its worst case's, in the order error, diverged,\nsaturation, requirement (the first one failed), metric. `ratio_low` and `ratio_high` divide by the demand\nwhatever it is: they read as bandwidth ratios only when supply and demand are both frequencies.\n\n| column | type | meaning |\n|---|---|---|\n",
     );
     for (name, ty, meaning) in rows {
         out.push_str(&format!("| `{name}` | {ty} | {meaning} |\n"));

@@ -65,6 +65,49 @@ pub(crate) fn register_font() {
     });
 }
 
+/// `text` broken at spaces into lines of at most `width` characters (a
+/// longer word stands on its own line): legend titles and entries wrap
+/// instead of running out of the figure.
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ').filter(|w| !w.is_empty()) {
+        match lines.last_mut() {
+            Some(l) if l.chars().count() + 1 + word.chars().count() <= width => {
+                l.push(' ');
+                l.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    if lines.is_empty() {
+        lines.push(String::new());
+    }
+    lines
+}
+
+#[cfg(test)]
+mod wrap_tests {
+    #[test]
+    fn long_text_wraps_at_spaces_and_short_text_stays_whole() {
+        assert_eq!(super::wrap("pass", 26), ["pass"]);
+        assert_eq!(
+            super::wrap(
+                "fails current_ratio_rms_j1 <= 1 && peak_command_j1 <= 40",
+                26
+            ),
+            [
+                "fails current_ratio_rms_j1",
+                "<= 1 && peak_command_j1 <=",
+                "40"
+            ]
+        );
+        assert_eq!(
+            super::wrap("a_very_long_single_word_beyond", 10),
+            ["a_very_long_single_word_beyond"]
+        );
+    }
+}
+
 /// Drawing inside one backend; the message becomes a [`ReportError::Draw`].
 pub(crate) type DrawResult = Result<(), String>;
 

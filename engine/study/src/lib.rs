@@ -35,9 +35,10 @@ pub use view::schema;
 
 pub use exec::{batch_isa, execute, execute_many, run_block, run_one, Workspaces, BLOCK_CASES};
 pub use file::{
-    fnv1a_hex, listing_cell, load, parse, parse_copy, resolve_column, Axis, CaseError,
+    fnv1a_hex, listing_cell, load, parse, parse_copy, resolve_column, Axis, CaseError, CellValue,
     ComparisonDecl, ComparisonRow, Derived, FigureDecl, Filter, ListingError, PlotSpec, ReportDecl,
-    Sample, SampleMethod, SampledParam, Study, StudyError, DEFAULT_MAX_CASES,
+    Requirement, RequirementError, Sample, SampleMethod, SampledParam, Study, StudyError,
+    DEFAULT_MAX_CASES,
 };
 pub use results::output::{
     persist, temporary_sibling, temporary_sibling_keeping_extension, write_atomically, write_table,

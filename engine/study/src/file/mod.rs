@@ -11,6 +11,7 @@ mod listing;
 mod load;
 mod location;
 mod report;
+mod requirement;
 mod robot;
 mod sampling;
 
@@ -19,6 +20,7 @@ pub use listing::{listing_cell, ListingError};
 pub use load::{load, parse, parse_copy};
 pub(crate) use report::report_schema;
 pub use report::{resolve_column, ComparisonDecl, ComparisonRow, FigureDecl, PlotSpec, ReportDecl};
+pub use requirement::{CellValue, Requirement, RequirementError};
 pub(crate) use robot::{motors_schema, robot_schema};
 
 use crate::params::{ParamSpec, Resolved, Settings, Value};
