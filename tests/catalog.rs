@@ -138,3 +138,138 @@ fn a_study_sweeps_catalogue_motors_and_refuses_a_bad_catalogue_at_its_line() {
         assert!(!never.exists(), "nothing written");
     }
 }
+
+/// A catalogue's extra columns (price, part number) travel into the results
+/// as `motor_<column>_jN`, per joint, typed, with the header's unit.
+#[test]
+fn catalogue_columns_travel_into_the_results_per_joint() {
+    use arrow::array::{Array, AsArray};
+    use arrow::datatypes::{DataType, Float64Type};
+    let dir = fresh_dir("catalog", "columns");
+    let (csv, study) = (dir.join("motors.csv"), dir.join("study.toml"));
+    std::fs::write(
+        &csv,
+        "name,ra,la,ki,kb,jm,bm,price [EUR],part number\n\
+         A,1.0,2e-3,0.25,0.25,2e-4,1e-4,390,P-17\n\
+         B,1.6,2e-3,0.18,0.18,8e-5,4e-5,,Q 4\n",
+    )
+    .unwrap();
+    let sweep = "[study]\nname = \"cat\"\n[base]\nmotor.catalog = \"motors.csv\"\nduration = 0.2\n[grid]\nmotor.model = [\"A\", [\"B\", \"A\"]]\n";
+    let out = dir.join("out");
+    let o = run_study(&study, sweep, &out);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let part = std::fs::read_dir(&out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .unwrap();
+    let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+        std::fs::File::open(&part).unwrap(),
+    )
+    .unwrap()
+    .build()
+    .unwrap();
+    let batch = reader.into_iter().next().unwrap().unwrap();
+    let schema = batch.schema();
+    let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
+    // Last, in catalogue order, per joint.
+    assert_eq!(
+        names[names.len() - 4..],
+        [
+            "motor_price_j1",
+            "motor_price_j2",
+            "motor_part_number_j1",
+            "motor_part_number_j2"
+        ]
+    );
+    let price = schema.field_with_name("motor_price_j1").unwrap();
+    assert_eq!(price.data_type(), &DataType::Float64);
+    assert_eq!(price.metadata()["unit"], "EUR");
+    assert_eq!(
+        schema
+            .field_with_name("motor_part_number_j1")
+            .unwrap()
+            .data_type(),
+        &DataType::Utf8
+    );
+    let num = |c: &str| {
+        let a = batch
+            .column_by_name(c)
+            .unwrap()
+            .as_primitive::<Float64Type>();
+        (0..a.len())
+            .map(|i| a.is_valid(i).then(|| a.value(i)))
+            .collect::<Vec<_>>()
+    };
+    let text = |c: &str| {
+        let a = batch.column_by_name(c).unwrap().as_string::<i32>();
+        (0..a.len())
+            .map(|i| a.value(i).to_string())
+            .collect::<Vec<_>>()
+    };
+    // Case 0: A on both joints; case 1: B on joint 1 (no price: null), A on 2.
+    assert_eq!(num("motor_price_j1"), [Some(390.0), None]);
+    assert_eq!(num("motor_price_j2"), [Some(390.0), Some(390.0)]);
+    assert_eq!(text("motor_part_number_j1"), ["P-17", "Q 4"]);
+    assert_eq!(text("motor_part_number_j2"), ["P-17", "P-17"]);
+    // A requirement or a `best` over them reads them by name.
+    let o = armsweep(&[
+        "match",
+        out.to_str().unwrap(),
+        "--demand",
+        "trajectory.omega",
+        "--supply",
+        "motor.gear_ratio",
+        "--metric",
+        "msqerr1",
+        "--threshold",
+        "1",
+        "--require",
+        "motor_price_j1 < 400",
+        "--figure",
+        dir.join("fr").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+/// An extra column may not take a name armsweep writes itself: every
+/// `motor.*` parameter's column is refused, at the header's line.
+#[test]
+fn a_catalogue_column_may_not_shadow_a_motor_parameter() {
+    let dir = fresh_dir("catalog", "reserved");
+    let csv = dir.join("motors.csv");
+    let motor_params: Vec<&str> = armsweep_study::params::PARAMS
+        .iter()
+        .map(|p| p.name)
+        .filter(|n| n.starts_with("motor."))
+        .collect();
+    assert!(motor_params.len() >= 10);
+    for p in motor_params {
+        let column = p.trim_start_matches("motor.");
+        // The known columns (ra, ki, ...) are read as such; any other is extra.
+        if ["ra", "la", "ki", "kb", "jm", "bm", "i_cont", "i_peak"].contains(&column) {
+            continue;
+        }
+        std::fs::write(
+            &csv,
+            format!("# header below\nname,ra,ki,kb,jm,{column}\nA,1,0.2,0.2,1e-4,3\n"),
+        )
+        .unwrap();
+        let o = armsweep(&[
+            "simulate",
+            "--set",
+            &format!("motor.catalog={}", csv.display()),
+            "--set",
+            "motor.model=A",
+            "--set",
+            "duration=0.1",
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{column}");
+        let e = stderr(&o);
+        assert!(
+            e.contains("motors.csv:2:") && e.contains("writes itself"),
+            "{column}: {e}"
+        );
+    }
+}

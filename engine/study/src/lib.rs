@@ -46,8 +46,8 @@ pub use results::output::{
 };
 pub use results::part::PartIdentity;
 pub use results::{
-    is_manifest_file, now, Manifest, ResultRow, Results, Shard, MANIFEST_FILE, SCHEMA_VERSION,
-    STUDY_COPY_FILE,
+    is_manifest_file, now, CatalogColumn, Manifest, ResultRow, Results, Shard, MANIFEST_FILE,
+    SCHEMA_VERSION, STUDY_COPY_FILE,
 };
 pub use run::status::{folder_status, folders_status, FolderStatus, ShardStatus, StatusError};
 pub use run::{

@@ -434,7 +434,8 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         })?;
     }
     if let Some((decl, refs)) = report {
-        let columns: Vec<String> = crate::results::Results::new(study.joint_count())
+        let columns: Vec<String> = study
+            .results_layout()
             .schema()
             .fields()
             .iter()

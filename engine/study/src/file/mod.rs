@@ -191,6 +191,21 @@ impl Study {
         self.files_named_by("robot", crate::robots::is_urdf)
     }
 
+    /// The layout of the study's results: per-joint columns for
+    /// [`Study::joint_count`] joints, and the extra columns of the motor
+    /// catalogues it names (those that can be read).
+    pub fn results_layout(&self) -> crate::results::Results {
+        let catalogs: Vec<_> = self
+            .motor_catalogs()
+            .iter()
+            .filter_map(|p| crate::robots::catalog::cached(std::path::Path::new(p)).ok())
+            .collect();
+        crate::results::Results::with_catalog_columns(
+            self.joint_count(),
+            crate::results::CatalogColumn::of(&catalogs),
+        )
+    }
+
     /// The motor catalogues the study's `motor.catalog` values name, as
     /// [`Study::robot_files`] lists URDF files.
     pub fn motor_catalogs(&self) -> Vec<String> {

@@ -17,7 +17,7 @@ use crate::params::{Kind, Value, PARAMS};
 use crate::results::output::WriteError;
 
 /// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 7;
+pub const SCHEMA_VERSION: u32 = 8;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
@@ -47,7 +47,58 @@ pub struct ResultRow {
 /// Column layout for studies of up to `joints` joints.
 pub struct Results {
     pub joints: usize,
+    /// The catalogue's extra columns, `motor_<column>_jN`, written last.
+    pub catalog_columns: Vec<CatalogColumn>,
     schema: Arc<Schema>,
+}
+
+/// An extra column of the study's motor catalogues (price, mass, part
+/// number), carried into the results per joint as `{stem}_jN`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CatalogColumn {
+    /// The catalogue's header (lower case, without its unit).
+    pub header: String,
+    /// `motor_` and the header in snake case.
+    pub stem: String,
+    /// From the header's brackets; "-" when none.
+    pub unit: String,
+    /// Every value in every catalogue that has the column is a number (or
+    /// empty): the column is float64; otherwise text.
+    pub numeric: bool,
+}
+
+impl CatalogColumn {
+    /// The extra columns of `catalogs`, in order of first appearance, each
+    /// once (a column numeric in one catalogue and text in another is text).
+    pub fn of(catalogs: &[crate::robots::catalog::Catalog]) -> Vec<CatalogColumn> {
+        let mut out: Vec<CatalogColumn> = Vec::new();
+        for cat in catalogs {
+            for (k, header) in cat.extra_columns.iter().enumerate() {
+                let numeric = cat.motors.iter().all(|m| {
+                    m.extra[k].trim().is_empty() || m.extra[k].trim().parse::<f64>().is_ok()
+                });
+                let unit = match cat.extra_units[k].as_str() {
+                    "" => "-".to_string(),
+                    u => u.to_string(),
+                };
+                match out.iter_mut().find(|c| c.header == *header) {
+                    Some(c) => {
+                        c.numeric &= numeric;
+                        if c.unit == "-" {
+                            c.unit = unit;
+                        }
+                    }
+                    None => out.push(CatalogColumn {
+                        header: header.clone(),
+                        stem: crate::robots::catalog::Catalog::extra_column_stem(header),
+                        unit,
+                        numeric,
+                    }),
+                }
+            }
+        }
+        out
+    }
 }
 
 fn param_columns(joints: usize) -> Vec<(String, DataType, &'static str, usize)> {
@@ -77,7 +128,13 @@ fn param_columns(joints: usize) -> Vec<(String, DataType, &'static str, usize)> 
 }
 
 impl Results {
+    /// The layout without catalogue columns.
     pub fn new(joints: usize) -> Self {
+        Self::with_catalog_columns(joints, Vec::new())
+    }
+
+    /// The layout with `catalog_columns` after the fixed columns.
+    pub fn with_catalog_columns(joints: usize, catalog_columns: Vec<CatalogColumn>) -> Self {
         let mut fields = vec![with_unit(
             Field::new("case_id", DataType::UInt64, false),
             "-",
@@ -124,6 +181,19 @@ impl Results {
             Field::new("wall_time_us", DataType::UInt64, false),
             "us",
         ));
+        for c in &catalog_columns {
+            let ty = if c.numeric {
+                DataType::Float64
+            } else {
+                DataType::Utf8
+            };
+            for j in 1..=joints {
+                fields.push(with_unit(
+                    Field::new(format!("{}_j{j}", c.stem), ty.clone(), true),
+                    &c.unit,
+                ));
+            }
+        }
         let units: std::collections::BTreeMap<&str, &str> = fields
             .iter()
             .map(|f| (f.name().as_str(), f.metadata()["unit"].as_str()))
@@ -144,6 +214,7 @@ impl Results {
         ]);
         Results {
             joints,
+            catalog_columns,
             schema: Arc::new(Schema::new_with_metadata(fields, metadata)),
         }
     }
@@ -299,7 +370,72 @@ impl Results {
         cols.push(Arc::new(UInt64Array::from_iter_values(
             rows.iter().map(|r| r.wall_time_us),
         )));
+        if !self.catalog_columns.is_empty() {
+            self.push_catalog_columns(&lookup, &mut cols);
+        }
         RecordBatch::try_new(self.schema.clone(), cols).expect("columns match the schema")
+    }
+
+    /// The catalogue columns of `rows`: each joint's motor's value, null
+    /// where the case names no catalogue motor, the joint does not exist, or
+    /// the catalogue lacks the column or leaves it empty.
+    fn push_catalog_columns(
+        &self,
+        lookup: &[HashMap<&'static str, &Value>],
+        cols: &mut Vec<ArrayRef>,
+    ) {
+        use crate::robots::catalog::{cached, Catalog};
+        let mut catalogs: HashMap<&str, Option<Catalog>> = HashMap::new();
+        // Per row: the catalogue and each joint's motor row index.
+        let motors: Vec<Option<(&str, Vec<usize>)>> = lookup
+            .iter()
+            .map(|row| {
+                let (Some(Value::Text(path)), Some(Value::Text(model))) =
+                    (row.get("motor.catalog"), row.get("motor.model"))
+                else {
+                    return None;
+                };
+                let joints = match row.get("motor.ra") {
+                    Some(Value::List(v)) => v.len(),
+                    _ => 1,
+                };
+                let cat = catalogs
+                    .entry(path.as_str())
+                    .or_insert_with(|| cached(Path::new(path)).ok())
+                    .as_ref()?;
+                let names: Vec<&str> = model.split(',').collect();
+                let index = (0..joints)
+                    .map(|j| {
+                        let name = names[if names.len() == 1 {
+                            0
+                        } else {
+                            j.min(names.len() - 1)
+                        }];
+                        cat.motors.iter().position(|m| m.name == name)
+                    })
+                    .collect::<Option<Vec<usize>>>()?;
+                Some((path.as_str(), index))
+            })
+            .collect();
+        for c in &self.catalog_columns {
+            for j in 0..self.joints {
+                let value = |m: &Option<(&str, Vec<usize>)>| -> Option<String> {
+                    let (path, index) = m.as_ref()?;
+                    let cat = catalogs.get(path)?.as_ref()?;
+                    let k = cat.extra_columns.iter().position(|h| *h == c.header)?;
+                    let v = cat.motors[*index.get(j)?].extra[k].trim();
+                    (!v.is_empty()).then(|| v.to_string())
+                };
+                let col: ArrayRef = if c.numeric {
+                    Arc::new(Float64Array::from_iter(
+                        motors.iter().map(|m| value(m)?.parse::<f64>().ok()),
+                    ))
+                } else {
+                    Arc::new(StringArray::from_iter(motors.iter().map(value)))
+                };
+                cols.push(col);
+            }
+        }
     }
 
     /// Writes `rows` to `path` as one zstd Parquet part with statistics,

@@ -13,7 +13,8 @@
 //! `i_cont` and `i_peak` may be empty (0 for `la` and `bm`, no rating for
 //! the currents); `ra`, `ki`, `kb` and `jm` must be positive numbers.
 //! Other columns (price, mass, part number) are kept as text with the
-//! motor. Fields may be double-quoted (`"a, b"`, `""` for a quote).
+//! motor, and their units; the results carry them as `motor_<column>_jN`
+//! ([`Catalog::extra_column_stem`]). Fields may be double-quoted (`"a, b"`, `""` for a quote).
 
 use std::path::Path;
 
@@ -51,6 +52,8 @@ pub struct Catalog {
     pub motors: Vec<CatalogMotor>,
     /// Headers beyond the known columns, in file order.
     pub extra_columns: Vec<String>,
+    /// Their units (the text in brackets, "" when none), same order.
+    pub extra_units: Vec<String>,
 }
 
 /// Why a catalogue cannot be used: where, and what would be right.
@@ -142,9 +145,9 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
             ),
         ));
     };
-    let header: Vec<String> = fields(header)
-        .map_err(|m| err(Some(header_line), m))?
-        .into_iter()
+    let raw_header = fields(header).map_err(|m| err(Some(header_line), m))?;
+    let header: Vec<String> = raw_header
+        .iter()
         .map(|h| {
             // `ra [ohm]` names the column `ra`.
             let stem = h.split('[').next().unwrap_or("").trim();
@@ -185,11 +188,31 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
             ));
         }
     }
-    let extra_columns: Vec<String> = header
-        .iter()
-        .filter(|h| !COLUMNS.iter().any(|(c, _, _)| c == h))
-        .cloned()
+    let extra: Vec<usize> = (0..header.len())
+        .filter(|&i| !COLUMNS.iter().any(|(c, _, _)| *c == header[i]))
         .collect();
+    let extra_columns: Vec<String> = extra.iter().map(|&i| header[i].clone()).collect();
+    let extra_units: Vec<String> = extra
+        .iter()
+        .map(|&i| {
+            let h = &raw_header[i];
+            h.split_once('[')
+                .map(|(_, u)| u.trim_end().trim_end_matches(']').trim().to_string())
+                .unwrap_or_default()
+        })
+        .collect();
+    for (&i, c) in extra.iter().zip(&extra_columns) {
+        let stem = Catalog::extra_column_stem(c);
+        if RESERVED.contains(&stem.as_str()) || stem == "motor_" {
+            return Err(err(
+                Some(header_line),
+                format!(
+                    "column {} `{c}` would be the results column `{stem}_jN`, which armsweep writes itself: rename it (e.g. `{c} (catalogue)`)",
+                    i + 1
+                ),
+            ));
+        }
+    }
     let mut motors: Vec<CatalogMotor> = Vec::new();
     for (line, row) in rows {
         let cells = fields(row).map_err(|m| err(Some(line), m))?;
@@ -285,14 +308,51 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         file: file.to_string(),
         motors,
         extra_columns,
+        extra_units,
     })
 }
+
+/// The `motor_*` result columns armsweep writes itself (parameters and
+/// ratings), which a catalogue's extra column may not take.
+const RESERVED: &[&str] = &[
+    "motor_bandwidth",
+    "motor_gear_ratio",
+    "motor_vmax",
+    "motor_model",
+    "motor_catalog",
+    "motor_ra",
+    "motor_la",
+    "motor_ki",
+    "motor_kb",
+    "motor_jm",
+    "motor_bm",
+    "motor_i_cont",
+    "motor_i_peak",
+];
 
 fn names() -> String {
     COLUMNS.map(|(c, _, _)| c).join(", ")
 }
 
 impl Catalog {
+    /// The results column stem of extra column `header`: `motor_` and the
+    /// header in snake case (`part number` → `motor_part_number`), to which
+    /// `_jN` is added per joint.
+    pub fn extra_column_stem(header: &str) -> String {
+        let mut stem = String::from("motor_");
+        for c in header.chars() {
+            match c {
+                c if c.is_ascii_alphanumeric() => stem.push(c.to_ascii_lowercase()),
+                _ if stem.ends_with('_') => {}
+                _ => stem.push('_'),
+            }
+        }
+        while stem.len() > "motor_".len() && stem.ends_with('_') {
+            stem.pop();
+        }
+        stem
+    }
+
     /// The motor called `name`, or an error with the nearest names.
     pub fn motor(&self, name: &str) -> Result<&CatalogMotor, CatalogError> {
         self.motors.iter().find(|m| m.name == name).ok_or_else(|| {

@@ -34,7 +34,7 @@ use armsweep_core::{ScheduleCache, Status};
 use crate::file::Study;
 use crate::results::output::{write_atomically, WriteError};
 use crate::results::part::PartIdentity;
-use crate::results::{now, Manifest, ResultRow, Results, SCHEMA_VERSION, STUDY_COPY_FILE};
+use crate::results::{now, Manifest, ResultRow, SCHEMA_VERSION, STUDY_COPY_FILE};
 use crate::run::folder::{part_name, Entry};
 
 /// Cases per part file for a study of `total` cases: a power of two near
@@ -110,7 +110,7 @@ pub fn run(
         estimate_uncertainty: calibration.map(|(_, relative)| relative),
     });
 
-    let results = Results::new(study.joint_count());
+    let results = study.results_layout();
     let counts = [AtomicU64::new(0), AtomicU64::new(0), AtomicU64::new(0)];
     let snapshot = || StatusCounts {
         ok: counts[0].load(Ordering::Relaxed),

@@ -234,6 +234,7 @@ pub fn results_markdown() -> String {
             if f.is_nullable() { ", nullable" } else { "" }
         ));
     }
+    out.push_str("| `motor_<column>_jN` | float64 or utf8, nullable | the catalogue header's unit | a study whose `motor.catalog` has columns beyond the known ones (price, mass, part number) gets one column per such column and joint, after every column above: the joint's catalogue motor's value (`price [EUR]` → `motor_price_j1`, unit EUR; float64 when every value is a number, else text); null when the case names no catalogue motor or the row leaves it empty |\n");
     out
 }
 
