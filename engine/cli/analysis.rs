@@ -387,11 +387,17 @@ fn row_cells(r: &BandRow, spec: &MatchSpec, ratios: bool) -> Vec<String> {
 }
 
 fn print_table(header: &[String], rows: &[Vec<String>]) {
+    print_table_with_notes(header, rows, &[]);
+}
+
+/// A table with its columns aligned; `notes[k]` (when given) are lines
+/// printed under row `k`.
+fn print_table_with_notes(header: &[String], rows: &[Vec<String>], notes: &[Vec<String>]) {
     let widths: Vec<usize> = (0..header.len())
         .map(|c| {
             rows.iter()
-                .map(|r| r[c].len())
-                .chain([header[c].len()])
+                .map(|r| r[c].chars().count())
+                .chain([header[c].chars().count()])
                 .max()
                 .unwrap_or(0)
         })
@@ -407,7 +413,173 @@ fn print_table(header: &[String], rows: &[Vec<String>]) {
             .to_string()
     };
     println!("{}", line(header));
-    for r in rows {
+    for (k, r) in rows.iter().enumerate() {
         println!("{}", line(r));
+        for n in notes.get(k).into_iter().flatten() {
+            println!("{n}");
+        }
     }
+}
+
+/// `armsweep best`'s arguments (the help is `armsweep best --help`).
+#[derive(clap::Args, Debug)]
+pub struct BestArgs {
+    /// The results folder.
+    pub dir: PathBuf,
+    /// One answer per value of this (e.g. trajectory.move_time).
+    #[arg(long, value_name = "KEY")]
+    pub demand: String,
+    /// The column whose smallest value wins (motor.gear_ratio, motor_price_j1, ...);
+    /// several, comma-separated, are taken in order (ties of the first go to the second).
+    #[arg(long, value_name = "KEYS")]
+    pub minimise: String,
+    /// Separate answers per value of these (comma-separated).
+    #[arg(long, value_name = "KEYS")]
+    pub by: Option<String>,
+    /// A figure of merit a passing case keeps at or below --threshold.
+    #[arg(long, value_name = "COLUMN", requires = "threshold")]
+    pub metric: Option<String>,
+    /// Largest acceptable --metric.
+    #[arg(
+        long,
+        value_name = "X",
+        allow_hyphen_values = true,
+        requires = "metric"
+    )]
+    pub threshold: Option<f64>,
+    /// A condition every passing case meets, over result columns (repeatable).
+    #[arg(long = "require", value_name = "EXPR")]
+    pub require: Vec<String>,
+    /// Count cases with saturated periods as passing.
+    #[arg(long)]
+    pub allow_saturation: bool,
+    /// Also write the table to FILE (.csv or .parquet).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// The port of `armsweep gui` in the printed links.
+    #[arg(long, value_name = "PORT", default_value_t = 8765)]
+    pub port: u16,
+}
+
+pub fn best(a: BestArgs) -> Result<(), CliError> {
+    use armsweep_report::best::{
+        best as best_rows, best_batch, gui_url, rerun_command, rerun_settings, shown_columns,
+        BestSpec,
+    };
+    if let Some(x) = a.threshold.filter(|x| !x.is_finite()) {
+        return Err(CliError::Input(format!(
+            "--threshold {x}: must be a finite number"
+        )));
+    }
+    let out_format = match &a.out {
+        Some(out) => {
+            crate::app::usable_output_file(out)?;
+            crate::app::outside_results(&a.dir, out, "--out")?;
+            Some(TableFormat::from_path(out).ok_or_else(|| {
+                CliError::Input(format!(
+                    "--out {}: the file name must end in .csv or .parquet",
+                    out.display()
+                ))
+            })?)
+        }
+        None => None,
+    };
+    let t = load(&a.dir)?;
+    let metric = match (&a.metric, a.threshold) {
+        (Some(m), Some(x)) => Some((t.resolve_key(m).map_err(CliError::from)?, x)),
+        _ => None,
+    };
+    let spec = BestSpec {
+        demand: t.resolve_key(&a.demand).map_err(CliError::from)?,
+        minimise: keys(&t, Some(&a.minimise))?,
+        by: keys(&t, a.by.as_deref())?,
+        metric,
+        require: requirements(&t, &a.require)?,
+        allow_saturation: a.allow_saturation,
+    };
+    let rows = best_rows(&t, &spec)?;
+    // The study beside the results names each case's settings.
+    let settings: Vec<_> = rows
+        .iter()
+        .map(|r| rerun_settings(&t, t.study.as_ref()?, r.row?))
+        .collect();
+    let commands: Vec<Option<String>> = settings
+        .iter()
+        .map(|s| s.as_ref().map(rerun_command))
+        .collect();
+    // The GUI drives moves of the planar arms.
+    let in_gui = |i: usize| {
+        let text = |c: &str| t.columns.get(c).map(|col| col.label(i)).unwrap_or_default();
+        ["planar2r", "planar3r"].contains(&text("robot").as_str())
+            && ["joint", "tip"].contains(&text("trajectory_kind").as_str())
+    };
+    let urls: Vec<Option<String>> = rows
+        .iter()
+        .zip(&settings)
+        .map(|(r, s)| Some(gui_url(s.as_ref()?, a.port)).filter(|_| r.row.is_some_and(in_gui)))
+        .collect();
+    let shown = shown_columns(&t, &spec);
+    let header: Vec<String> = spec
+        .by
+        .iter()
+        .cloned()
+        .chain([spec.demand.clone(), "case_id".into()])
+        .chain(spec.minimise.iter().cloned())
+        .chain(shown.iter().cloned())
+        .chain(["passing".to_string()])
+        .collect();
+    let lines: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| {
+            let mut v = r.group.clone();
+            v.push(format_number(r.demand));
+            let cell = |c: &str| r.row.map(|i| t.column(c).label(i)).unwrap_or_default();
+            match r.row {
+                Some(_) => v.push(cell("case_id")),
+                None => v.push("none".into()),
+            }
+            v.extend(spec.minimise.iter().map(|c| cell(c)));
+            v.extend(shown.iter().map(|c| cell(c)));
+            v.push(format!("{} of {}", r.passing, r.cases));
+            v
+        })
+        .collect();
+    let extra: Vec<Vec<String>> = rows
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let mut v = Vec::new();
+            if r.row.is_none() {
+                v.push("  no case passes".to_string());
+            }
+            if let Some(c) = &commands[k] {
+                v.push(format!("  rerun: {c}"));
+            } else if r.row.is_some() {
+                v.push(
+                    "  rerun: the study defines its own robot; no --set command names this case"
+                        .into(),
+                );
+            }
+            if let Some(u) = &urls[k] {
+                v.push(format!(
+                    "  gui:   {u}   (with `armsweep gui --port {}` running)",
+                    a.port
+                ));
+            }
+            v
+        })
+        .collect();
+    print_table_with_notes(&header, &lines, &extra);
+    let answered = rows.iter().filter(|r| r.row.is_some()).count();
+    println!(
+        "best: {answered} of {} rows have a passing case; the smallest {} is chosen, ties to the lowest case_id",
+        rows.len(),
+        spec.minimise.join(", then ")
+    );
+    if let (Some(out), Some(format)) = (&a.out, out_format) {
+        armsweep_study::write_table(out, &best_batch(&t, &rows, &spec, &commands, &urls), format)
+            .map_err(|e| CliError::Runtime(e.to_string()))?;
+        println!("table written to {}", out.display());
+    }
+    Ok(())
 }

@@ -325,12 +325,27 @@ pub enum Command {
     /// saturated period (unless --allow-saturation). The passing values form a band,
     /// band_low..band_high; an edge at the first or last value tested is censored, and
     /// fail_below / fail_above say why the neighbours fail (saturation, metric, diverged,
-    /// error). Prints the table, writes --out (.csv or .parquet, typed columns listed by
+    /// error, or the first --require condition failed). Prints the table, writes --out (.csv or .parquet, typed columns listed by
     /// `armsweep schema --bands`) and draws a band plot and one feasibility map per group.
     #[command(
-        after_help = "Example:\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --out bands.csv --figure bands"
+        after_help = "Examples:\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --out bands.csv --figure bands\n  armsweep match DIR --demand trajectory.omega --supply motor.gear_ratio --metric msqerr1 \\\n      --threshold 1e-4 --by motor.model --require 'current_ratio_rms_j1 <= 1'"
     )]
     Match(crate::analysis::MatchArgs),
+    /// The best passing design per demand value: the case that minimises a column.
+    ///
+    /// For each value of --demand (e.g. trajectory.move_time) and each group of --by, the
+    /// case with the smallest --minimise (motor.gear_ratio, a catalogue column such as
+    /// motor_price_j1, peak_command_j1, ...) among those that pass: status ok, no saturated
+    /// period (unless --allow-saturation), METRIC <= THRESHOLD when --metric is given, and
+    /// every --require condition. Ties go to the lowest case_id. Each case stands alone:
+    /// put a condition every design must survive (payload_error) in --by, or use `match`.
+    /// Prints the table, each answer followed by the command that reruns it and, for the
+    /// planar arms' moves, the GUI page that opens it; --out writes the table (.csv or
+    /// .parquet, typed).
+    #[command(
+        after_help = "Example:\n  armsweep best results/motors-moves --demand trajectory.move_time \\\n      --minimise motor_price_j1 --metric max_position_error --threshold 0.01 \\\n      --require 'current_ratio_rms_j1 <= 1 && current_ratio_rms_j2 <= 1' --out best.csv"
+    )]
+    Best(crate::analysis::BestArgs),
     /// Measure end-to-end throughput: M default-parameter cases on N threads.
     ///
     /// The cases vary only payload_error and the plant side, as a real sweep does (so
@@ -409,6 +424,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             log_y,
         }),
         Command::Match(args) => analysis::matching(args),
+        Command::Best(args) => analysis::best(args),
         Command::Bench {
             threads,
             cases,

@@ -5,12 +5,15 @@
 //!   columns, with units from the Parquet metadata.
 //! - [`report`]: figures (SVG and PNG, via plotters) and markdown tables of a
 //!   metric against a parameter, one line per group.
+//! - [`best`]: the passing case that minimises a column, per demand value
+//!   (`armsweep best`).
 //! - [`frontier`]: actuator-bandwidth matching as feasible bands
 //!   (`armsweep match`), and [`bandplot`] its feasibility map and band plot.
 //!
 //! Errors are [`ReportError`]s; nothing here prints.
 
 pub mod bandplot;
+pub mod best;
 mod error;
 pub mod frontier;
 pub mod plot;

@@ -60,6 +60,9 @@ pub struct ResultsTable {
     /// The `[report]` the study file declares (read from the study copy
     /// beside the results), if any.
     pub report: Option<armsweep_study::ReportDecl>,
+    /// The study that wrote the folder (its copy beside the results), when
+    /// it can be read: what it sweeps, and each case's settings.
+    pub study: Option<armsweep_study::Study>,
     /// Set when the run that wrote the folder has not finished: what is
     /// missing and how to complete it.
     pub incomplete: Option<String>,
@@ -99,10 +102,11 @@ impl ResultsTable {
             .collect();
         parts.sort();
         let copy = dir.join(armsweep_study::STUDY_COPY_FILE);
-        let report = match std::fs::read_to_string(&copy) {
-            Ok(text) => armsweep_study::parse_copy(&copy, &text)?.report,
+        let study = match std::fs::read_to_string(&copy) {
+            Ok(text) => Some(armsweep_study::parse_copy(&copy, &text)?),
             Err(_) => None,
         };
+        let report = study.as_ref().and_then(|s| s.report.clone());
         let parts_expected = m.total_cases.div_ceil(m.chunk_size.max(1));
         let unfinished = manifests.iter().any(|m| m.finished.is_none());
         let incomplete = (unfinished || (parts.len() as u64) < parts_expected).then(|| {
@@ -117,6 +121,7 @@ impl ResultsTable {
         let mut t = ResultsTable {
             study_name,
             report,
+            study,
             incomplete,
             ..Default::default()
         };
@@ -247,6 +252,48 @@ impl ResultsTable {
             })
             .cloned()
             .collect()
+    }
+
+    /// The columns of the parameters the study sweeps (grid, zips,
+    /// samples; never `[derive]`d ones), in the study's order, that take more
+    /// than one value here: a per-joint parameter gives its `_j1` column, and
+    /// its other joints' columns where they differ from joint 1 somewhere.
+    /// Without a readable study copy, [`ResultsTable::varying_parameters`].
+    pub fn swept_columns(&self) -> Vec<String> {
+        let Some(study) = &self.study else {
+            return self.varying_parameters();
+        };
+        let varies = |c: &Column| (1..self.rows).any(|i| c.label(i) != c.label(0));
+        let mut out = Vec::new();
+        for spec in study.swept_parameters() {
+            let stem = spec.column();
+            if let Some(c) = self.columns.get(&stem) {
+                if varies(c) {
+                    out.push(stem);
+                }
+                continue;
+            }
+            let first = format!("{stem}_j1");
+            let Some(j1) = self.columns.get(&first) else {
+                continue;
+            };
+            let mut joints = vec![first];
+            for j in 2.. {
+                let name = format!("{stem}_j{j}");
+                let Some(c) = self.columns.get(&name) else {
+                    break;
+                };
+                let differs =
+                    (0..self.rows).any(|i| c.label(i) != j1.label(i) && c.label(i) != "NaN");
+                if differs {
+                    joints.push(name);
+                }
+            }
+            if joints.iter().any(|n| varies(&self.columns[n])) {
+                out.extend(joints);
+            }
+        }
+        out
     }
 
     /// Whether row `i` finished ok.

@@ -191,6 +191,28 @@ impl Study {
         self.files_named_by("robot", crate::robots::is_urdf)
     }
 
+    /// The parameters the study sweeps, in file order: grid axes, zipped
+    /// axes, sampled parameters (each once; `[derive]`d ones are not swept).
+    pub fn swept_parameters(&self) -> Vec<&'static ParamSpec> {
+        let mut out: Vec<&'static ParamSpec> = Vec::new();
+        let specs = self
+            .grid
+            .iter()
+            .chain(self.zips.iter().flatten())
+            .map(|a| a.spec)
+            .chain(
+                self.sample
+                    .iter()
+                    .flat_map(|s| s.params.iter().map(|p| p.spec)),
+            );
+        for spec in specs {
+            if !out.iter().any(|o| o.name == spec.name) {
+                out.push(spec);
+            }
+        }
+        out
+    }
+
     /// The layout of the study's results: per-joint columns for
     /// [`Study::joint_count`] joints, and the extra columns of the motor
     /// catalogues it names (those that can be read).
