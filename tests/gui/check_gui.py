@@ -145,11 +145,14 @@ def main():
         set_input(driver, "theta1", 1.0)
         click_run(driver)
         check(wait_done(driver) == "done", "joint mode runs")
-        check(len(driver.find_elements(By.CSS_SELECTOR, ".uplot")) == 3, "three plots are drawn")
+        check(len(driver.find_elements(By.CSS_SELECTOR, ".uplot")) == 4,
+              "four plots are drawn (errors, tip error, voltages, currents)")
         sent = driver.execute_script("return settings()")
         check(sent["trajectory.kind"] == "joint" and sent["trajectory.target"] == [1.0, -0.6, -0.6],
               f"the page sends the joint targets it shows: {sent}")
-        compare_with_cli(a.binary, driver, "joint mode")
+        want = compare_with_cli(a.binary, driver, "joint mode")
+        check(shown(driver, "rms-current") == want["rms_current"],
+              f"the RMS currents shown equal the CLI's {want['rms_current']}")
         if a.screenshots:
             driver.save_screenshot(os.path.join(a.screenshots, "gui-joint.png"))
 
@@ -214,6 +217,23 @@ def main():
         message = driver.find_element(By.ID, "error").text
         check("control.period" in message and "integration.step" in message,
               f"the page shows the server's message: {message}")
+        # A link (as `armsweep best` prints) opens a case: the page takes its
+        # settings, runs it, and says what it took; a setting with no input
+        # here is sent as given.
+        link = (url + "?set=robot=planar2r&set=trajectory.kind=joint&set=trajectory.target=0.8,-0.4"
+                "&set=motor.gear_ratio=50&set=trajectory.move_time=0.8&set=trajectory.settle_time=0.3")
+        driver.execute_script("document.body.dataset.state = ''; document.body.dataset.animation = '';")
+        driver.get(link)
+        check(wait_done(driver) == "done", "a link's case runs when the page opens")
+        sent = driver.execute_script("return settings()")
+        check(sent["robot"] == "planar2r" and sent["trajectory.target"] == [0.8, -0.4]
+              and sent["motor.gear_ratio"] == 50 and sent["trajectory.move_time"] == 0.8
+              and sent["trajectory.settle_time"] == "0.3",
+              f"the page takes the link's settings: {sent}")
+        note = driver.find_element(By.ID, "from-link")
+        check(note.is_displayed() and "trajectory.settle_time" in note.text,
+              f"the page says what the link set: {note.text}")
+        compare_with_cli(a.binary, driver, "a linked case")
     finally:
         driver.quit()
         server.send_signal(signal.SIGINT)

@@ -39,9 +39,50 @@ function number(id) {
   return v !== "" && Number.isFinite(x) ? x : v;
 }
 
+// Settings a link gave (`?set=KEY=VALUE&set=…`, as `armsweep best` prints)
+// that no input on the page holds: sent with every run, as given.
+let linked = {};
+
+/// Fills the form from the page's query string and says what it took;
+/// returns whether the link named any setting.
+function from_link() {
+  const sets = new URLSearchParams(location.search).getAll("set");
+  if (!sets.length) return false;
+  const taken = [];
+  for (const s of sets) {
+    const at = s.indexOf("=");
+    if (at < 1) continue;
+    const key = s.slice(0, at), value = s.slice(at + 1);
+    taken.push(key + "=" + value);
+    if (key === "robot" && [...$("robot").options].some((o) => o.value === value)) {
+      $("robot").value = value;
+    } else if (key === "trajectory.kind" && (value === "joint" || value === "tip")) {
+      $("mode-" + value).checked = true;
+    } else if (key === "trajectory.target") {
+      value.replace(/[\[\]]/g, "").split(",").forEach((v, j) => { if ($("theta" + (j + 1))) $("theta" + (j + 1)).value = v.trim(); });
+    } else {
+      const el = document.querySelector('[data-key="' + CSS.escape(key) + '"]');
+      if (el) {
+        el.value = value;
+        const range = $(el.id + "-range");
+        if (range) range.value = value;
+      } else {
+        linked[key] = value;
+      }
+    }
+  }
+  for (const range of document.querySelectorAll("input[type=range]")) range.value = $(range.id.replace(/-range$/, "")).value;
+  const note = $("from-link");
+  note.textContent = "Settings from the link: " + taken.join(", ") +
+    (Object.keys(linked).length ? " (" + Object.keys(linked).join(", ") + " have no input here and are sent as given)" : "");
+  note.dataset.linked = JSON.stringify(linked);
+  note.hidden = false;
+  return true;
+}
+
 /// The request's settings, keyed as `--set` keys them.
 function settings() {
-  const set = { "robot": $("robot").value, "trajectory.kind": mode() };
+  const set = Object.assign({}, linked, { "robot": $("robot").value, "trajectory.kind": mode() });
   if (mode() === "joint") {
     set["trajectory.target"] = [1, 2, 3].slice(0, joints()).map((j) => number("theta" + j));
   }
@@ -147,6 +188,28 @@ function draw_plots(a) {
     }
   }
   plots.push(new uPlot(opts(dc ? "V" : "N m", ser), data, $("plot-u")));
+  // Armature currents, against the continuous rating when the motor has one.
+  const cur = series(c, "current", n);
+  $("plot-i-box").hidden = !dc || !cur[0];
+  if (dc && cur[0]) {
+    const iser = cur.map((_, j) => ({ label: "i" + (j + 1), stroke: COLOURS[j] }));
+    const idata = [t].concat(cur);
+    const rating = a.parameters["motor.i_cont"];
+    if (Array.isArray(rating)) {
+      rating.forEach((r, j) => {
+        if (r === null || !Number.isFinite(r)) return;
+        for (const sign of [1, -1]) {
+          idata.push(t.map(() => sign * r));
+          iser.push({ label: (sign > 0 ? "+" : "−") + "i_cont" + (j + 1), stroke: COLOURS[j], dash: [6, 4], width: 1 });
+        }
+      });
+    }
+    plots.push(new uPlot(opts("A", iser), idata, $("plot-i")));
+    $("rms-current").textContent = a.rms_current.map((x) => x.toPrecision(4)).join(", ");
+    $("rms-current").dataset.value = JSON.stringify(a.rms_current);
+  } else {
+    show("rms-current", null);
+  }
 }
 
 // --- the arm -------------------------------------------------------------
@@ -220,3 +283,4 @@ function animate(a) {
   frame = requestAnimationFrame(step);
 }
 $("replay").addEventListener("click", () => last && animate(last));
+if (from_link()) { layout(); run(); }
