@@ -385,6 +385,7 @@ fn report_aggregates_only_ok_cases_and_labels_units() {
         x: "trajectory_omega".into(),
         y: "msqerr1".into(),
         by: vec!["payload_error".into()],
+        facet: Vec::new(),
         log_x: None,
         log_y: None,
         title: None,
@@ -696,8 +697,8 @@ fn report_orders_labels_as_numbers_and_says_what_it_cannot_draw() {
     );
     let svg = std::fs::read_to_string(rep.join("msqerr1.svg")).unwrap();
     assert!(
-        svg.contains("omega [rad/s]") && svg.contains("motor_la_j1 [H]"),
-        "legend units"
+        svg.contains("omega [rad/s],") && svg.contains("motor_la_j1 [H]"),
+        "legend units, the title wrapped after its comma"
     );
     // An interrupted run's folder says so.
     let big = d.join("big.toml");
@@ -733,4 +734,146 @@ fn report_orders_labels_as_numbers_and_says_what_it_cannot_draw() {
     assert!(std::fs::read_to_string(d.join("rep2/report.md"))
         .unwrap()
         .contains("incomplete results"));
+}
+
+/// Without `[report]`, the default report follows the sweep: x is the swept
+/// parameter with most values, lines the next, the other swept ones facet
+/// the figure into panels (nothing averaged), and a `[derive]`d parameter is
+/// neither lines nor panels.
+#[test]
+fn the_default_report_follows_a_sweep_of_four_axes_and_a_derived_one() {
+    use armsweep_report::report::default_specs;
+    let d = tmp("default-report");
+    let f = d.join("s.toml");
+    std::fs::write(
+        &f,
+        "[study]\nname = \"four\"\n[base]\nduration = 0.4\n\
+         [grid]\nactuator = [\"dc_motor\", \"ideal\"]\ncontrol.period = [0.02, 0.05]\n\
+         payload_error = [0.0, 0.1, 0.2]\ntrajectory.omega = [1.0, 2.0, 3.0, 4.0]\n\
+         [derive]\n\"control.prediction_step\" = \"control.period / 2\"\n",
+    )
+    .unwrap();
+    let res = d.join("res");
+    let o = armsweep(&[
+        "run",
+        f.to_str().unwrap(),
+        "--out",
+        res.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = ResultsTable::load(&res).unwrap();
+    // The derived parameter varies too, but is not swept.
+    assert!(t
+        .varying_parameters()
+        .contains(&"control_prediction_step".to_string()));
+    let specs = default_specs(&t).unwrap();
+    assert_eq!(specs.len(), 2, "msqerr1 and msqerr2");
+    let (_, s) = &specs[0];
+    assert_eq!(s.x, "trajectory_omega", "the most values");
+    assert_eq!(s.by, ["payload_error"], "the next most");
+    assert_eq!(
+        s.facet,
+        ["actuator", "control_period"],
+        "the rest, in the study's order"
+    );
+    let fig = figure(&t, "msqerr1", s).unwrap();
+    assert_eq!(fig.plot.panels.len(), 4, "2 actuators x 2 periods");
+    assert_eq!(
+        fig.plot.series.len(),
+        3,
+        "one legend entry per payload error"
+    );
+    for p in &fig.plot.panels {
+        assert_eq!(p.series.len(), 3, "{}", p.title);
+        assert!(
+            p.series.iter().all(|l| l.points.len() == 4),
+            "{}: every omega",
+            p.title
+        );
+    }
+    assert_eq!(
+        fig.plot.panels[0].title,
+        "actuator, period = dc_motor, 0.02"
+    );
+    assert!(!fig.markdown.contains("Averaged over"), "{}", fig.markdown);
+    assert_eq!(fig.markdown.matches("**actuator, period = ").count(), 4);
+    assert!(
+        fig.markdown
+            .contains("| trajectory_omega [rad/s] ↓ · payload_error → |"),
+        "{}",
+        fig.markdown
+    );
+    // Each panel's value is the one case with those settings.
+    let panel = &fig.plot.panels[3]; // ideal, 0.05
+    let line = panel.series.iter().find(|l| l.label == "0.1").unwrap();
+    let (omega, y) = line.points[1];
+    let (om, pe, act, per, m) = (
+        t.num("trajectory_omega").unwrap(),
+        t.num("payload_error").unwrap(),
+        t.column("actuator"),
+        t.num("control_period").unwrap(),
+        t.num("msqerr1").unwrap(),
+    );
+    let i = (0..t.rows)
+        .find(|&i| om[i] == omega && pe[i] == 0.1 && act.label(i) == "ideal" && per[i] == 0.05)
+        .unwrap();
+    assert_eq!(y, m[i]);
+    // The command draws it: one figure per metric, faceted.
+    let o = armsweep(&[
+        "report",
+        res.to_str().unwrap(),
+        "--out",
+        d.join("rep").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(d.join("rep/msqerr1.svg").exists() && d.join("rep/msqerr2.png").exists());
+    // Byte-stable: the same results draw the same files.
+    let o = armsweep(&[
+        "report",
+        res.to_str().unwrap(),
+        "--out",
+        d.join("rep2").to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    for file in ["msqerr1.svg", "msqerr1.png", "report.md"] {
+        assert_eq!(
+            std::fs::read(d.join("rep").join(file)).unwrap(),
+            std::fs::read(d.join("rep2").join(file)).unwrap(),
+            "{file}"
+        );
+    }
+
+    // A parameter with more values than a legend holds is never lines, and
+    // what makes too many panels is averaged over, said in the table.
+    let f2 = d.join("wide.toml");
+    std::fs::write(
+        &f2,
+        "[study]\nname = \"wide\"\n[base]\nduration = 0.2\n\
+         [grid]\npayload_error = { start = 0.0, stop = 0.26, num = 14 }\n\
+         trajectory.omega = { start = 1.0, stop = 3.0, num = 15 }\n",
+    )
+    .unwrap();
+    let res2 = d.join("res2");
+    let o = armsweep(&[
+        "run",
+        f2.to_str().unwrap(),
+        "--out",
+        res2.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t2 = ResultsTable::load(&res2).unwrap();
+    let (_, s2) = &default_specs(&t2).unwrap()[0];
+    assert_eq!(s2.x, "trajectory_omega");
+    assert!(
+        s2.by.is_empty() && s2.facet.is_empty(),
+        "14 values: neither lines nor panels"
+    );
+    let fig = figure(&t2, "m", s2).unwrap();
+    assert!(
+        fig.markdown.contains("Averaged over: payload_error."),
+        "{}",
+        fig.markdown
+    );
 }

@@ -37,9 +37,15 @@ fn read_all(dir: &Path) -> (BTreeMap<String, Vec<f64>>, BTreeMap<String, Vec<Str
                     DataType::Utf8 | DataType::Dictionary(_, _) => {
                         let a = arrow::compute::cast(a, &DataType::Utf8).unwrap();
                         let a = a.as_string::<i32>();
-                        text.entry(f.name().clone()).or_insert_with(Vec::new).extend(
-                            (0..a.len()).map(|i| if a.is_null(i) { String::new() } else { a.value(i).to_string() }),
-                        );
+                        text.entry(f.name().clone())
+                            .or_insert_with(Vec::new)
+                            .extend((0..a.len()).map(|i| {
+                                if a.is_null(i) {
+                                    String::new()
+                                } else {
+                                    a.value(i).to_string()
+                                }
+                            }));
                     }
                     DataType::Boolean => {}
                     _ => {
@@ -102,14 +108,21 @@ fn best_agrees_with_a_plain_loop_and_its_commands_rerun_the_case() {
         if !passes {
             continue;
         }
-        let key = (num["motor_price_j1"][i], num["motor_gear_ratio_j1"][i], num["case_id"][i] as u64);
+        let key = (
+            num["motor_price_j1"][i],
+            num["motor_gear_ratio_j1"][i],
+            num["case_id"][i] as u64,
+        );
         let demand = (num["trajectory_move_time"][i] * 1000.0).round() as u64;
         let e = want.entry(demand).or_insert(key);
         if key < *e {
             *e = key;
         }
     }
-    assert!(want.len() >= 3, "the study must have answers to compare: {want:?}");
+    assert!(
+        want.len() >= 3,
+        "the study must have answers to compare: {want:?}"
+    );
 
     let (got_num, got_text) = read_all_file(&table);
     let rows = got_num["case_id"].len();
@@ -122,7 +135,10 @@ fn best_agrees_with_a_plain_loop_and_its_commands_rerun_the_case() {
                 assert_eq!(got_num["motor_price_j1"][r], price);
                 assert_eq!(got_num["motor_gear_ratio_j1"][r], ratio);
             }
-            None => assert!(got_num["case_id"][r].is_nan(), "no case passes at {demand} ms"),
+            None => assert!(
+                got_num["case_id"][r].is_nan(),
+                "no case passes at {demand} ms"
+            ),
         }
     }
 
@@ -152,11 +168,23 @@ fn best_agrees_with_a_plain_loop_and_its_commands_rerun_the_case() {
     // threshold.
     for (args, says) in [
         (
-            vec!["--demand", "trajectory.move_time", "--minimise", "motor_prize_j1"],
+            vec![
+                "--demand",
+                "trajectory.move_time",
+                "--minimise",
+                "motor_prize_j1",
+            ],
             "motor_price_j1",
         ),
         (
-            vec!["--demand", "trajectory.move_time", "--minimise", "motor_price_j1", "--metric", "msqerr1"],
+            vec![
+                "--demand",
+                "trajectory.move_time",
+                "--minimise",
+                "motor_price_j1",
+                "--metric",
+                "msqerr1",
+            ],
             "--threshold",
         ),
     ] {

@@ -52,6 +52,7 @@ pub struct ReportArgs {
     pub x: Option<String>,
     pub y: Option<String>,
     pub by: Option<String>,
+    pub facet: Option<String>,
     pub log_x: Option<bool>,
     pub log_y: Option<bool>,
 }
@@ -75,6 +76,7 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
                     x,
                     y,
                     by: keys(&t, a.by.as_deref())?,
+                    facet: keys(&t, a.facet.as_deref())?,
                     log_x: a.log_x,
                     log_y: a.log_y,
                     title: None,
@@ -82,9 +84,10 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
             )]
         }
         None => {
-            if a.y.is_some() || a.by.is_some() {
+            if a.y.is_some() || a.by.is_some() || a.facet.is_some() {
                 return Err(CliError::Input(
-                    "--y and --by go with --x (without --x the report picks its figures)".into(),
+                    "--y, --by and --facet go with --x (without --x the report picks its figures)"
+                        .into(),
                 ));
             }
             default_specs(&t)?

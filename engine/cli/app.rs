@@ -285,14 +285,16 @@ pub enum Command {
     /// Figures (SVG, PNG) and markdown tables from a results folder.
     ///
     /// With --x: one figure of --y (default msqerr1) against --x, one line per value of
-    /// --by (comma-separated keys). Without: what the study file's `[report]` table
-    /// declares (figures, and a comparison table such as table1.md beside the paper's
-    /// numbers), or, for a study without one, the parameter with most values on x and
-    /// the others as lines. Only cases with status ok count; cases sharing x and line
-    /// are averaged.
+    /// --by and one panel per value of --facet (comma-separated keys). Without: what the
+    /// study file's `[report]` table declares (figures, and a comparison table such as
+    /// table1.md beside the paper's numbers), or, for a study without one, a figure that
+    /// follows the sweep: the swept parameter with most values on x, the next as lines
+    /// (at most 12), every other swept one as panels (at most 12; what does not fit is
+    /// averaged over, and the table says so); [derive]d parameters are never lines. Only
+    /// cases with status ok count; cases sharing x, line and panel are averaged.
     /// Keys are parameter names (control.period) or column names (bandwidth_loaded_j1).
     #[command(
-        after_help = "Examples:\n  armsweep report results/fig4 --out results/paper/fig4\n  armsweep report results/quickstart --x trajectory.omega --y msqerr1 --by actuator,control.period"
+        after_help = "Examples:\n  armsweep report results/fig4 --out results/paper/fig4\n  armsweep report results/quickstart --x trajectory.omega --y msqerr1 --by actuator,control.period\n  armsweep report results/motors-moves --x motor.gear_ratio --y max_position_error --by motor.model --facet trajectory.move_time"
     )]
     Report {
         /// The results folder (from `armsweep run`).
@@ -309,6 +311,9 @@ pub enum Command {
         /// One line per value of these (comma-separated).
         #[arg(long, value_name = "KEYS")]
         by: Option<String>,
+        /// One panel (small multiple) per value of these (comma-separated).
+        #[arg(long, value_name = "KEYS")]
+        facet: Option<String>,
         /// Force a log (or, with false, linear) x axis; default: log when the values are
         /// positive and span at least 20×.
         #[arg(long, value_name = "BOOL")]
@@ -412,6 +417,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             x,
             y,
             by,
+            facet,
             log_x,
             log_y,
         } => analysis::report(analysis::ReportArgs {
@@ -420,6 +426,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             x,
             y,
             by,
+            facet,
             log_x,
             log_y,
         }),

@@ -36,7 +36,26 @@ pub struct LinePlot {
     pub log_y: bool,
     /// Title of the legend (what distinguishes the lines).
     pub legend_title: String,
+    /// The lines (one panel), or with `panels` the legend's entries: a
+    /// panel's series take the colour and marker of the entry with their
+    /// label.
     pub series: Vec<Series>,
+    /// Small multiples sharing axes and legend; empty: one plot of `series`.
+    pub panels: Vec<Panel>,
+}
+
+/// One panel of a faceted figure.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Panel {
+    /// What the panel holds fixed, e.g. `payload_error = 0.1`.
+    pub title: String,
+    pub series: Vec<Series>,
+}
+
+/// Panels per row of a faceted figure of `n` panels: the nearest to a
+/// square grid (2 for 4 panels, 3 for 5 to 9, 4 for 10 to 16).
+fn panel_columns(n: usize) -> usize {
+    (1..).find(|c| c * c >= n).unwrap_or(1)
 }
 
 /// Line colours, in order (also the band plot's).
@@ -85,8 +104,46 @@ pub fn wrap(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
+/// A comma-separated list (a legend title naming several parameters) in
+/// lines of at most `width` characters, broken after commas where it can
+/// be, and inside an item ([`wrap`]) only when one is longer than a line.
+pub fn wrap_list(text: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let items: Vec<&str> = text.split(", ").collect();
+    for (k, item) in items.iter().enumerate() {
+        let item = if k + 1 < items.len() {
+            format!("{item},")
+        } else {
+            item.to_string()
+        };
+        match lines.last_mut() {
+            Some(l) if l.chars().count() + 1 + item.chars().count() <= width => {
+                l.push(' ');
+                l.push_str(&item);
+            }
+            _ => lines.extend(wrap(&item, width)),
+        }
+    }
+    if lines.is_empty() {
+        lines.push(String::new());
+    }
+    lines
+}
+
 #[cfg(test)]
 mod wrap_tests {
+    #[test]
+    fn a_list_breaks_after_its_commas() {
+        assert_eq!(
+            super::wrap_list("omega [rad/s], motor_la_j1 [H]", 28),
+            ["omega [rad/s],", "motor_la_j1 [H]"]
+        );
+        assert_eq!(
+            super::wrap_list("gear_ratio_j1, period [s]", 28),
+            ["gear_ratio_j1, period [s]"]
+        );
+    }
+
     #[test]
     fn long_text_wraps_at_spaces_and_short_text_stays_whole() {
         assert_eq!(super::wrap("pass", 26), ["pass"]);
@@ -134,6 +191,16 @@ pub(crate) fn write_figure(
     svg_draw: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
     png_draw: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> DrawResult,
 ) -> Result<(), ReportError> {
+    write_figure_sized(stem, (1000, 600), svg_draw, png_draw)
+}
+
+/// [`write_figure`] at `size` pixels (width, height).
+pub(crate) fn write_figure_sized(
+    stem: &Path,
+    size: (u32, u32),
+    svg_draw: &dyn Fn(&DrawingArea<SVGBackend, Shift>) -> DrawResult,
+    png_draw: &dyn Fn(&DrawingArea<BitMapBackend, Shift>) -> DrawResult,
+) -> Result<(), ReportError> {
     register_font();
     let (svg, png) = (with_suffix(stem, "svg"), with_suffix(stem, "png"));
     let (svg_tmp, png_tmp) = (
@@ -146,11 +213,11 @@ pub(crate) fn write_figure(
     };
     let drawn = (|| {
         {
-            let root = SVGBackend::new(&svg_tmp, (1000, 600)).into_drawing_area();
+            let root = SVGBackend::new(&svg_tmp, size).into_drawing_area();
             svg_draw(&root).map_err(|m| failed(&svg, m))?;
             root.present().map_err(|e| failed(&svg, e.to_string()))?;
         }
-        let root = BitMapBackend::new(&png_tmp, (1000, 600)).into_drawing_area();
+        let root = BitMapBackend::new(&png_tmp, size).into_drawing_area();
         png_draw(&root).map_err(|m| failed(&png, m))?;
         root.present().map_err(|e| failed(&png, e.to_string()))?;
         Ok(())
@@ -186,41 +253,92 @@ pub fn log_ticks(lo: f64, hi: f64) -> Vec<f64> {
     }
 }
 
+/// Line `i`'s marker: circle, triangle or cross by `i`, larger past each
+/// round of colours, so lines that coincide still show one marker each.
+/// `$draw` draws one element (a chart's `draw_series` over `$points`, or a
+/// drawing area's `draw` of one point).
+macro_rules! markers {
+    ($i:expr, $points:expr, |$e:ident| $draw:expr) => {{
+        let i: usize = $i;
+        let c = COLOURS[i % COLOURS.len()];
+        let size = 3 + (i / COLOURS.len()) as i32 + (i % 3) as i32;
+        match i % 3 {
+            0 => {
+                let $e = $points.map(|p| Circle::new(p, size, c.filled()));
+                $draw
+            }
+            1 => {
+                let $e = $points.map(|p| TriangleMarker::new(p, size + 1, c.filled()));
+                $draw
+            }
+            _ => {
+                let $e = $points.map(|p| Cross::new(p, size, c.stroke_width(2)));
+                $draw
+            }
+        }
+    }};
+}
+
 impl LinePlot {
-    /// Writes `stem.svg` and `stem.png`.
+    /// Writes `stem.svg` and `stem.png`: 1000×600, or with panels 380 px
+    /// per panel column ([`panel_columns`]) and 300 px per row, plus the
+    /// legend.
     pub fn write(&self, stem: &Path) -> Result<(), ReportError> {
-        write_figure(stem, &|area| self.draw(area), &|area| self.draw(area))
+        let size = if self.panels.is_empty() {
+            (1000, 600)
+        } else {
+            let cols = panel_columns(self.panels.len());
+            let rows = self.panels.len().div_ceil(cols) as u32;
+            let cols = cols as u32;
+            (280 + 380 * cols, 50 + 300 * rows)
+        };
+        write_figure_sized(stem, size, &|area| self.draw(area), &|area| self.draw(area))
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("drawing: {e:?}");
         root.fill(&WHITE).map_err(err)?;
-        let (main, legend) = root.split_horizontally(720);
+        let (width, _) = root.dim_in_pixel();
+        let (main, legend) = root.split_horizontally(width as i32 - 280);
         let keep = |v: f64, log: bool| v.is_finite() && (!log || v > 0.0);
-        let points: Vec<Vec<(f64, f64)>> = self
-            .series
+        let drawable = |series: &[Series]| -> Vec<Vec<(f64, f64)>> {
+            series
+                .iter()
+                .map(|s| {
+                    s.points
+                        .iter()
+                        .copied()
+                        .filter(|p| keep(p.0, self.log_x) && keep(p.1, self.log_y))
+                        .collect()
+                })
+                .collect()
+        };
+        let rings = |series: &[Series]| -> Vec<(f64, f64)> {
+            series
+                .iter()
+                .flat_map(|s| {
+                    s.points
+                        .iter()
+                        .zip(&s.marked)
+                        .filter(|(_, m)| **m)
+                        .map(|(p, _)| *p)
+                })
+                .filter(|p| keep(p.0, self.log_x) && keep(p.1, self.log_y))
+                .collect()
+        };
+        // One panel of `series`, or one per facet; the axes span every panel.
+        let panels: Vec<(&str, &[Series])> = if self.panels.is_empty() {
+            vec![(self.title.as_str(), &self.series[..])]
+        } else {
+            self.panels
+                .iter()
+                .map(|p| (p.title.as_str(), &p.series[..]))
+                .collect()
+        };
+        let all: Vec<(f64, f64)> = panels
             .iter()
-            .map(|s| {
-                s.points
-                    .iter()
-                    .copied()
-                    .filter(|p| keep(p.0, self.log_x) && keep(p.1, self.log_y))
-                    .collect()
-            })
+            .flat_map(|(_, s)| drawable(s).into_iter().flatten())
             .collect();
-        let rings: Vec<(f64, f64)> = self
-            .series
-            .iter()
-            .flat_map(|s| {
-                s.points
-                    .iter()
-                    .zip(&s.marked)
-                    .filter(|(_, m)| **m)
-                    .map(|(p, _)| *p)
-            })
-            .filter(|p| keep(p.0, self.log_x) && keep(p.1, self.log_y))
-            .collect();
-        let all: Vec<(f64, f64)> = points.iter().flatten().copied().collect();
         let span = |f: fn(&(f64, f64)) -> f64, log: bool| {
             let lo = all.iter().map(f).fold(f64::INFINITY, f64::min);
             let hi = all.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
@@ -234,30 +352,65 @@ impl LinePlot {
         };
         let (x0, x1) = span(|p| p.0, self.log_x);
         let (y0, y1) = span(|p| p.1, self.log_y);
-        match (self.log_x, self.log_y) {
-            (false, false) => self.chart(&main, x0..x1, y0..y1, &points, &rings),
-            (true, false) => self.chart(
-                &main,
-                (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
-                y0..y1,
-                &points,
-                &rings,
-            ),
-            (false, true) => self.chart(
-                &main,
-                x0..x1,
-                (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
-                &points,
-                &rings,
-            ),
-            (true, true) => self.chart(
-                &main,
-                (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
-                (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
-                &points,
-                &rings,
-            ),
-        }?;
+        let areas = if self.panels.is_empty() {
+            vec![main]
+        } else {
+            let (title, grid) = main.split_vertically(50);
+            title
+                .draw(&Text::new(self.title.clone(), (20, 14), ("sans-serif", 22)))
+                .map_err(err)?;
+            let cols = panel_columns(self.panels.len());
+            let rows = self.panels.len().div_ceil(cols);
+            grid.split_evenly((rows, cols))
+        };
+        let small = !self.panels.is_empty();
+        for ((caption, series), area) in panels.iter().zip(&areas) {
+            let points = drawable(series);
+            let rings = rings(series);
+            // Each line's style is its legend entry's.
+            let styles: Vec<usize> = series
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    if small {
+                        self.series
+                            .iter()
+                            .position(|e| e.label == s.label)
+                            .unwrap_or(i)
+                    } else {
+                        i
+                    }
+                })
+                .collect();
+            let panel = Chart {
+                caption,
+                small,
+                points: &points,
+                styles: &styles,
+                rings: &rings,
+            };
+            match (self.log_x, self.log_y) {
+                (false, false) => self.chart(area, x0..x1, y0..y1, &panel),
+                (true, false) => self.chart(
+                    area,
+                    (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
+                    y0..y1,
+                    &panel,
+                ),
+                (false, true) => self.chart(
+                    area,
+                    x0..x1,
+                    (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
+                    &panel,
+                ),
+                (true, true) => self.chart(
+                    area,
+                    (x0..x1).log_scale().with_key_points(log_ticks(x0, x1)),
+                    (y0..y1).log_scale().with_key_points(log_ticks(y0, y1)),
+                    &panel,
+                ),
+            }?;
+        }
         self.legend(&legend)
     }
 
@@ -266,19 +419,23 @@ impl LinePlot {
         area: &DrawingArea<DB, Shift>,
         x: X,
         y: Y,
-        points: &[Vec<(f64, f64)>],
-        rings: &[(f64, f64)],
+        panel: &Chart,
     ) -> DrawResult
     where
         X::CoordDescType: ValueFormatter<f64>,
         Y::CoordDescType: ValueFormatter<f64>,
     {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("drawing: {e:?}");
+        let (caption, label, desc) = if panel.small {
+            (15, 12, 13)
+        } else {
+            (22, 14, 16)
+        };
         let mut chart = ChartBuilder::on(area)
-            .caption(&self.title, ("sans-serif", 22))
-            .margin(12)
-            .x_label_area_size(55)
-            .y_label_area_size(90)
+            .caption(panel.caption, ("sans-serif", caption))
+            .margin(if panel.small { 8 } else { 12 })
+            .x_label_area_size(if panel.small { 42 } else { 55 })
+            .y_label_area_size(if panel.small { 70 } else { 90 })
             .build_cartesian_2d(x, y)
             .map_err(err)?;
         let scale = |log: bool| if log { " (log scale)" } else { "" };
@@ -288,40 +445,27 @@ impl LinePlot {
             .y_desc(format!("{}{}", self.y_label, scale(self.log_y)))
             .x_label_formatter(&|v: &f64| format_number(*v))
             .y_label_formatter(&|v: &f64| format_number(*v))
-            .x_labels(7)
-            .y_labels(8)
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 16))
+            .x_labels(if panel.small { 5 } else { 7 })
+            .y_labels(if panel.small { 6 } else { 8 })
+            .label_style(("sans-serif", label))
+            .axis_desc_style(("sans-serif", desc))
             .light_line_style(RGBColor(235, 235, 235))
             .draw()
             .map_err(err)?;
-        for (i, pts) in points.iter().enumerate() {
+        for (pts, &i) in panel.points.iter().zip(panel.styles) {
             let c = COLOURS[i % COLOURS.len()];
             chart
                 .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
                 .map_err(err)?;
-            // Marker shape and size vary by line, so lines that coincide
-            // still show one marker each.
-            let size = 3 + (i / COLOURS.len()) as i32 + (i % 3) as i32;
-            match i % 3 {
-                0 => chart
-                    .draw_series(pts.iter().map(|p| Circle::new(*p, size, c.filled())))
-                    .map(|_| ()),
-                1 => chart
-                    .draw_series(
-                        pts.iter()
-                            .map(|p| TriangleMarker::new(*p, size + 1, c.filled())),
-                    )
-                    .map(|_| ()),
-                _ => chart
-                    .draw_series(pts.iter().map(|p| Cross::new(*p, size, c.stroke_width(2))))
-                    .map(|_| ()),
-            }
-            .map_err(err)?;
+            markers!(i, pts.iter().copied(), |e| chart
+                .draw_series(e)
+                .map(|_| ())
+                .map_err(err))?;
         }
         chart
             .draw_series(
-                rings
+                panel
+                    .rings
                     .iter()
                     .map(|p| Circle::new(*p, 8, BLACK.stroke_width(2))),
             )
@@ -331,25 +475,34 @@ impl LinePlot {
 
     fn legend<DB: DrawingBackend>(&self, legend: &DrawingArea<DB, Shift>) -> DrawResult {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("drawing: {e:?}");
-        legend
-            .draw(&Text::new(
-                self.legend_title.clone(),
-                (10, 40),
-                ("sans-serif", 16),
-            ))
-            .map_err(err)?;
+        // A long title wraps rather than running out of the figure.
+        let mut y = 40;
+        for line in wrap_list(&self.legend_title, 28) {
+            legend
+                .draw(&Text::new(line, (10, y), ("sans-serif", 16)))
+                .map_err(err)?;
+            y += 20;
+        }
+        y += 10;
         for (i, s) in self.series.iter().enumerate() {
-            let y = 70 + 24 * i as i32;
             let c = COLOURS[i % COLOURS.len()];
             legend
                 .draw(&PathElement::new(vec![(10, y), (40, y)], c.stroke_width(3)))
                 .map_err(err)?;
+            // The line's marker, as on the plot.
+            markers!(i, std::iter::once((25, y)), |e| e
+                .into_iter()
+                .try_for_each(|m| legend.draw(&m))
+                .map_err(err))?;
             legend
                 .draw(&Text::new(s.label.clone(), (48, y - 8), ("sans-serif", 14)))
                 .map_err(err)?;
+            y += 24;
         }
-        if self.series.iter().any(|s| s.marked.iter().any(|m| *m)) {
-            let y = 70 + 24 * self.series.len() as i32 + 12;
+        let marked = |s: &Series| s.marked.iter().any(|m| *m);
+        if self.series.iter().any(marked) || self.panels.iter().any(|p| p.series.iter().any(marked))
+        {
+            let y = y + 12;
             legend
                 .draw(&Circle::new((25, y), 8, BLACK.stroke_width(2)))
                 .map_err(err)?;
@@ -363,4 +516,15 @@ impl LinePlot {
         }
         Ok(())
     }
+}
+
+/// What one panel draws.
+struct Chart<'a> {
+    caption: &'a str,
+    /// A panel of small multiples (smaller type).
+    small: bool,
+    points: &'a [Vec<(f64, f64)>],
+    /// Per line, its legend entry (colour and marker).
+    styles: &'a [usize],
+    rings: &'a [(f64, f64)],
 }

@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use super::plot::{LinePlot, Series};
+use super::plot::{LinePlot, Panel, Series};
 use super::table::{format_number, ResultsTable};
 use crate::ReportError;
 /// What to plot ([`armsweep_study::PlotSpec`]); here its names are
@@ -67,13 +67,64 @@ pub fn label_order(a: &str, b: &str) -> std::cmp::Ordering {
             (Some(x), Some(y)) => {
                 let o = match (x.parse::<f64>(), y.parse::<f64>()) {
                     (Ok(u), Ok(v)) => u.total_cmp(&v),
-                    _ => x.cmp(y),
+                    _ => natural_order(x, y),
                 };
                 if o != std::cmp::Ordering::Equal {
                     return o;
                 }
             }
         }
+    }
+}
+
+/// Text with its runs of digits compared as numbers: M-60 < M-120.
+fn natural_order(a: &str, b: &str) -> std::cmp::Ordering {
+    let (mut a, mut b) = (a.as_bytes(), b.as_bytes());
+    loop {
+        match (a.first(), b.first()) {
+            (None, None) => return std::cmp::Ordering::Equal,
+            (None, Some(_)) => return std::cmp::Ordering::Less,
+            (Some(_), None) => return std::cmp::Ordering::Greater,
+            (Some(x), Some(y)) if x.is_ascii_digit() && y.is_ascii_digit() => {
+                let run = |s: &[u8]| s.iter().take_while(|c| c.is_ascii_digit()).count();
+                let (na, nb) = (run(a), run(b));
+                let (da, db) = (&a[..na], &b[..nb]);
+                // Leading zeros aside, the longer run is the larger number.
+                let strip = |d: &[u8]| {
+                    let z = d.iter().take_while(|c| **c == b'0').count();
+                    d[z.min(d.len().saturating_sub(1))..].to_vec()
+                };
+                let (sa, sb) = (strip(da), strip(db));
+                let o = sa.len().cmp(&sb.len()).then(sa.cmp(&sb)).then(na.cmp(&nb));
+                if o != std::cmp::Ordering::Equal {
+                    return o;
+                }
+                (a, b) = (&a[na..], &b[nb..]);
+            }
+            (Some(x), Some(y)) => {
+                if x != y {
+                    return x.cmp(y);
+                }
+                (a, b) = (&a[1..], &b[1..]);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod order_tests {
+    use super::label_order;
+    use std::cmp::Ordering::*;
+
+    #[test]
+    fn labels_read_in_number_order() {
+        assert_eq!(label_order("M-60", "M-120"), Less);
+        assert_eq!(label_order("M-750", "M-120"), Greater);
+        assert_eq!(label_order("121", "1102"), Less);
+        assert_eq!(label_order("10, rk4", "10, linear"), Greater);
+        assert_eq!(label_order("0.5, b", "2.33, a"), Less);
+        assert_eq!(label_order("RE40", "RE40"), Equal);
+        assert_eq!(label_order("a007", "a7"), Greater);
     }
 }
 
@@ -85,6 +136,15 @@ fn short(col: &str) -> &str {
 }
 
 pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportError> {
+    aggregate_where(t, spec, &|_| true)
+}
+
+/// [`aggregate`] over the rows `keep` accepts (one panel of a faceted figure).
+pub fn aggregate_where(
+    t: &ResultsTable,
+    spec: &PlotSpec,
+    keep: &dyn Fn(usize) -> bool,
+) -> Result<Aggregate, ReportError> {
     let x = t
         .num(&spec.x)
         .ok_or_else(|| ReportError::not_numeric(&spec.x, " and cannot be the x axis"))?;
@@ -98,13 +158,16 @@ pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportE
     let candidates: Vec<String> = t
         .varying_parameters()
         .into_iter()
-        .filter(|c| *c != spec.x && !spec.by.contains(c))
+        .filter(|c| *c != spec.x && !spec.by.contains(c) && !spec.facet.contains(c))
         .collect();
     let mut first_row: BTreeMap<(String, Key), usize> = BTreeMap::new();
     let sat = t.num("saturated_periods");
     let mut saturated: BTreeMap<String, BTreeMap<Key, usize>> = BTreeMap::new();
     let mut differs = vec![false; candidates.len()];
     for i in 0..t.rows {
+        if !keep(i) {
+            continue;
+        }
         if !t.ok(i) || !y[i].is_finite() || !x[i].is_finite() {
             skipped += 1;
             continue;
@@ -177,24 +240,188 @@ pub struct Figure {
 }
 
 pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, ReportError> {
-    let agg = aggregate(t, spec)?;
-    if agg.lines.is_empty() {
+    // One aggregate per panel: the whole table, or each facet value's rows.
+    let facets: Vec<String> = if spec.facet.is_empty() {
+        vec![String::new()]
+    } else {
+        let mut v: Vec<String> = (0..t.rows)
+            .map(|i| group_label(t, &spec.facet, i))
+            .collect();
+        v.sort_by(|a, b| label_order(a, b));
+        v.dedup();
+        v
+    };
+    let aggs: Vec<(String, Aggregate)> = facets
+        .into_iter()
+        .map(|f| {
+            let agg = if spec.facet.is_empty() {
+                aggregate(t, spec)?
+            } else {
+                aggregate_where(t, spec, &|i| group_label(t, &spec.facet, i) == f)?
+            };
+            Ok((f, agg))
+        })
+        .collect::<Result<_, ReportError>>()?;
+    let aggs: Vec<(String, Aggregate)> = aggs
+        .into_iter()
+        .filter(|(_, a)| !a.lines.is_empty() || spec.facet.is_empty())
+        .collect();
+    if aggs.iter().all(|(_, a)| a.lines.is_empty()) {
         return Err(ReportError::NothingToPlot {
             column: spec.y.clone(),
         });
     }
-    let xs: Vec<f64> = agg
-        .lines
-        .values()
-        .flat_map(|l| l.keys().map(|k| k.0))
+    let xs: Vec<f64> = aggs
+        .iter()
+        .flat_map(|(_, a)| a.lines.values().flat_map(|l| l.keys().map(|k| k.0)))
         .collect();
-    let ys: Vec<f64> = agg
-        .lines
-        .values()
-        .flat_map(|l| l.values().map(|v| v.0))
+    let ys: Vec<f64> = aggs
+        .iter()
+        .flat_map(|(_, a)| a.lines.values().flat_map(|l| l.values().map(|v| v.0)))
         .collect();
     let log_x = spec.log_x.unwrap_or_else(|| wants_log(xs.iter().copied()));
     let log_y = spec.log_y.unwrap_or_else(|| wants_log(ys.iter().copied()));
+    let legend_title = spec
+        .by
+        .iter()
+        .map(|b| match t.unit(b) {
+            "" => short(b).to_string(),
+            u => format!("{} [{u}]", short(b)),
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    let facet_name = spec
+        .facet
+        .iter()
+        .map(|f| short(f))
+        .collect::<Vec<_>>()
+        .join(", ");
+    // One facet parameter with a unit: `move_time = 0.3 s`.
+    let facet_unit = match spec.facet.as_slice() {
+        [one] if !t.unit(one).is_empty() => format!(" {}", t.unit(one)),
+        _ => String::new(),
+    };
+    let mut panels: Vec<Panel> = Vec::new();
+    let mut md = String::new();
+    for (facet, agg) in &aggs {
+        let series = panel_series(agg);
+        if !spec.facet.is_empty() {
+            md.push_str(&format!("**{facet_name} = {facet}{facet_unit}**\n\n"));
+        }
+        md.push_str(&panel_table(t, spec, agg, &legend_title));
+        md.push('\n');
+        panels.push(Panel {
+            title: if spec.facet.is_empty() {
+                String::new()
+            } else {
+                format!("{facet_name} = {facet}{facet_unit}")
+            },
+            series,
+        });
+    }
+    // The legend: every line label of any panel, in reading order.
+    let mut labels: Vec<String> = panels
+        .iter()
+        .flat_map(|p| p.series.iter().map(|s| s.label.clone()))
+        .collect();
+    labels.sort_by(|a, b| label_order(a, b));
+    labels.dedup();
+    let all_series: Vec<&Series> = panels.iter().flat_map(|p| &p.series).collect();
+    // Points a log axis cannot show (x or y ≤ 0).
+    let hidden = all_series
+        .iter()
+        .flat_map(|s| &s.points)
+        .filter(|(x, y)| (log_x && *x <= 0.0) || (log_y && *y <= 0.0))
+        .count();
+    let identical = all_series
+        .iter()
+        .find(|s| s.label.contains("(identical to "))
+        .map(|s| s.label.clone());
+    let title = spec
+        .title
+        .clone()
+        .unwrap_or_else(|| format!("{}: {} vs {}", t.study_name, spec.y, spec.x));
+    let plot = if spec.facet.is_empty() {
+        LinePlot {
+            title,
+            x_label: axis_label(t, &spec.x),
+            y_label: axis_label(t, &spec.y),
+            log_x,
+            log_y,
+            legend_title,
+            series: panels.pop().map(|p| p.series).unwrap_or_default(),
+            panels: Vec::new(),
+        }
+    } else {
+        LinePlot {
+            title,
+            x_label: axis_label(t, &spec.x),
+            y_label: axis_label(t, &spec.y),
+            log_x,
+            log_y,
+            legend_title,
+            series: labels
+                .iter()
+                .map(|l| Series {
+                    label: l.clone(),
+                    points: Vec::new(),
+                    marked: Vec::new(),
+                })
+                .collect(),
+            panels,
+        }
+    };
+    md.push_str(&format!(
+        "Values: {} (mean over cases with status ok).",
+        axis_label(t, &spec.y)
+    ));
+    let mut averaged: Vec<String> = Vec::new();
+    for (_, a) in &aggs {
+        for c in &a.averaged_over {
+            if !averaged.contains(c) {
+                averaged.push(c.clone());
+            }
+        }
+    }
+    if !averaged.is_empty() {
+        md.push_str(&format!(" Averaged over: {}.", averaged.join(", ")));
+    }
+    let skipped: usize = aggs.iter().map(|(_, a)| a.skipped).sum();
+    if skipped > 0 {
+        md.push_str(&format!(
+            " {skipped} case(s) left out (not ok or no value)."
+        ));
+    }
+    if aggs
+        .iter()
+        .any(|(_, a)| a.saturated.values().any(|m| !m.is_empty()))
+    {
+        md.push_str(" A cell marked *k/n averages n cases of which k saturated (a command clipped in at least one period); the figure rings those points.");
+    }
+    if hidden > 0 {
+        md.push_str(&format!(
+            " {hidden} point(s) at or below zero are in the table but not in the figure: its log axis cannot show them."
+        ));
+    }
+    if let Some(label) = identical {
+        md.push_str(&format!(
+            " Some lines coincide exactly ({label}); the legend says which."
+        ));
+    }
+    if let Some(note) = &t.incomplete {
+        md.push_str(&format!(" Warning: {note}."));
+    }
+    md.push('\n');
+    Ok(Figure {
+        name: name.to_string(),
+        plot,
+        markdown: md,
+    })
+}
+
+/// One panel's lines, in reading order; a line drawn exactly over an
+/// earlier one is labelled as such.
+fn panel_series(agg: &Aggregate) -> Vec<Series> {
     let mut labels: Vec<&String> = agg.lines.keys().collect();
     labels.sort_by(|a, b| label_order(a, b));
     let mut series: Vec<Series> = labels
@@ -208,47 +435,30 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
                 .collect(),
         })
         .collect();
-    // A line drawn exactly over an earlier one would be invisible: say so.
     for i in 1..series.len() {
         if let Some(j) = (0..i).find(|&j| series[j].points == series[i].points) {
             let same = series[j].label.clone();
             series[i].label = format!("{} (identical to {same})", series[i].label);
         }
     }
-    // Points a log axis cannot show (x or y ≤ 0).
-    let hidden = series
-        .iter()
-        .flat_map(|s| &s.points)
-        .filter(|(x, y)| (log_x && *x <= 0.0) || (log_y && *y <= 0.0))
-        .count();
-    let legend_title = spec
-        .by
-        .iter()
-        .map(|b| match t.unit(b) {
-            "" => short(b).to_string(),
-            u => format!("{} [{u}]", short(b)),
-        })
-        .collect::<Vec<_>>()
-        .join(", ");
-    let plot = LinePlot {
-        title: spec
-            .title
-            .clone()
-            .unwrap_or_else(|| format!("{}: {} vs {}", t.study_name, spec.y, spec.x)),
-        x_label: axis_label(t, &spec.x),
-        y_label: axis_label(t, &spec.y),
-        log_x,
-        log_y,
-        legend_title,
-        series,
-    };
-    // Markdown: one row per x, one column per line.
+    series
+}
+
+/// One panel's markdown table: one row per x, one column per line; the
+/// corner cell names both (`x ↓ · lines →`).
+fn panel_table(t: &ResultsTable, spec: &PlotSpec, agg: &Aggregate, lines_name: &str) -> String {
+    let mut labels: Vec<&String> = agg.lines.keys().collect();
+    labels.sort_by(|a, b| label_order(a, b));
     let mut all_x: Vec<Key> = agg.lines.values().flat_map(|l| l.keys().copied()).collect();
     all_x.sort();
     all_x.dedup();
+    let corner = if lines_name.is_empty() {
+        axis_label(t, &spec.x)
+    } else {
+        format!("{} ↓ · {lines_name} →", axis_label(t, &spec.x))
+    };
     let mut md = format!(
-        "| {} | {} |\n|---|{}\n",
-        axis_label(t, &spec.x),
+        "| {corner} | {} |\n|---|{}\n",
         labels
             .iter()
             .map(|l| l.as_str())
@@ -273,77 +483,52 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
             cells.join(" | ")
         ));
     }
-    md.push_str(&format!(
-        "\nValues: {} (mean over cases with status ok).",
-        axis_label(t, &spec.y)
-    ));
-    if !agg.averaged_over.is_empty() {
-        md.push_str(&format!(
-            " Averaged over: {}.",
-            agg.averaged_over.join(", ")
-        ));
-    }
-    if agg.skipped > 0 {
-        md.push_str(&format!(
-            " {} case(s) left out (not ok or no value).",
-            agg.skipped
-        ));
-    }
-    if agg.saturated.values().any(|m| !m.is_empty()) {
-        md.push_str(" A cell marked *k/n averages n cases of which k saturated (a command clipped in at least one period); the figure rings those points.");
-    }
-    if hidden > 0 {
-        md.push_str(&format!(
-            " {hidden} point(s) at or below zero are in the table but not in the figure: its log axis cannot show them."
-        ));
-    }
-    if let Some(s) = plot
-        .series
-        .iter()
-        .find(|s| s.label.contains("(identical to "))
-    {
-        md.push_str(&format!(
-            " Some lines coincide exactly ({}); the legend says which.",
-            s.label
-        ));
-    }
-    if let Some(note) = &t.incomplete {
-        md.push_str(&format!(" Warning: {note}."));
-    }
-    md.push('\n');
-    Ok(Figure {
-        name: name.to_string(),
-        plot,
-        markdown: md,
-    })
+    md
 }
 
+/// Most lines a figure's legend holds; a parameter with more values is
+/// never drawn as lines.
+pub const MAX_LINES: usize = 12;
+/// Most panels of a faceted figure; parameters whose combinations would
+/// make more are averaged over, and the table says so.
+pub const MAX_PANELS: usize = 12;
+
 /// The figures for a study: those its `[report]` declares, or else the
-/// parameter with most values on x and the others (up to 10 lines) as lines.
+/// default that follows the sweep. Of the parameters the study sweeps (its
+/// axes and samples, never `[derive]`d ones):
+/// - x is the numeric one with the most values (the first on a tie);
+/// - lines are the next with the most values that a legend can hold (at
+///   most [`MAX_LINES`]);
+/// - every other one facets the figure into small multiples, one panel per
+///   combination, as long as they make at most [`MAX_PANELS`] panels
+///   (parameters with the fewest values first); what does not fit is
+///   averaged over, and the figure's table says over what.
 pub fn default_specs(t: &ResultsTable) -> Result<Vec<(String, PlotSpec)>, ReportError> {
     if let Some(decl) = t.report.as_ref().filter(|d| !d.figures.is_empty()) {
         return decl
             .figures
             .iter()
             .map(|f| {
+                let resolve = |names: &[String]| {
+                    names
+                        .iter()
+                        .map(|b| t.resolve_key(b))
+                        .collect::<Result<Vec<_>, _>>()
+                };
                 Ok((
                     f.name.clone(),
                     PlotSpec {
                         x: t.resolve_key(&f.plot.x)?,
                         y: t.resolve_key(&f.plot.y)?,
-                        by: f
-                            .plot
-                            .by
-                            .iter()
-                            .map(|b| t.resolve_key(b))
-                            .collect::<Result<_, _>>()?,
+                        by: resolve(&f.plot.by)?,
+                        facet: resolve(&f.plot.facet)?,
                         ..f.plot.clone()
                     },
                 ))
             })
             .collect();
     }
-    let varying: Vec<String> = t.varying_parameters();
+    let swept: Vec<String> = t.swept_columns();
     let distinct = |c: &String| {
         let col = t.column(c);
         let mut v: Vec<String> = (0..t.rows).map(|i| col.label(i)).collect();
@@ -351,32 +536,45 @@ pub fn default_specs(t: &ResultsTable) -> Result<Vec<(String, PlotSpec)>, Report
         v.dedup();
         v.len()
     };
-    let Some(x) = varying
-        .iter()
-        .filter(|c| t.num(c).is_some())
-        .max_by_key(|c| distinct(c))
-        .cloned()
-    else {
+    let counts: Vec<usize> = swept.iter().map(distinct).collect();
+    // The first with the most values: max_by_key keeps the last on a tie.
+    let pick = |ok: &dyn Fn(usize) -> bool| -> Option<usize> {
+        (0..swept.len())
+            .filter(|&k| ok(k))
+            .fold(None, |best: Option<usize>, k| match best {
+                Some(b) if counts[b] >= counts[k] => Some(b),
+                _ => Some(k),
+            })
+    };
+    let Some(x) = pick(&|k| t.num(&swept[k]).is_some()) else {
         return Ok(vec![]);
     };
-    let mut by: Vec<String> = Vec::new();
-    let mut combos = 1;
-    for c in varying.iter().filter(|c| **c != x) {
-        let d = distinct(c);
-        if combos * d <= 10 {
-            combos *= d;
-            by.push(c.clone());
+    let line = pick(&|k| k != x && counts[k] <= MAX_LINES);
+    let mut rest: Vec<usize> = (0..swept.len())
+        .filter(|&k| k != x && Some(k) != line)
+        .collect();
+    rest.sort_by_key(|&k| (counts[k], k));
+    let mut facet = Vec::new();
+    let mut panels = 1;
+    for k in rest {
+        if panels * counts[k] <= MAX_PANELS {
+            panels *= counts[k];
+            facet.push(k);
         }
     }
+    facet.sort();
+    let by: Vec<String> = line.map(|k| swept[k].clone()).into_iter().collect();
+    let facet: Vec<String> = facet.into_iter().map(|k| swept[k].clone()).collect();
     Ok(["msqerr1", "msqerr2"]
         .iter()
         .map(|y| {
             (
                 y.to_string(),
                 PlotSpec {
-                    x: x.clone(),
+                    x: swept[x].clone(),
                     y: y.to_string(),
                     by: by.clone(),
+                    facet: facet.clone(),
                     log_x: None,
                     log_y: None,
                     title: None,

@@ -8,6 +8,7 @@
 //! x = "payload_error"                  # parameter name or results column
 //! y = "msqerr1"
 //! by = ["actuator", "control.period"]  # one line per combination
+//! facet = ["payload_error"]            # one panel per combination (small multiples)
 //! log_x = false                        # default: log when positive and spanning 20x
 //! title = "MSQERR1 against payload error"
 //!
@@ -52,6 +53,9 @@ pub struct PlotSpec {
     pub x: String,
     pub y: String,
     pub by: Vec<String>,
+    /// One panel per combination of these (small multiples sharing axes
+    /// and legend); empty: one panel.
+    pub facet: Vec<String>,
     /// `None`: decide from the data (log when positive and spanning ≥ 20×).
     pub log_x: Option<bool>,
     pub log_y: Option<bool>,
@@ -93,7 +97,7 @@ pub(super) struct NameRef {
 }
 
 const REPORT_KEYS: &[&str] = &["figure", "comparison"];
-const FIGURE_KEYS: &[&str] = &["name", "x", "y", "by", "log_x", "log_y", "title"];
+const FIGURE_KEYS: &[&str] = &["name", "x", "y", "by", "facet", "log_x", "log_y", "title"];
 const COMPARISON_KEYS: &[&str] = &[
     "name",
     "title",
@@ -212,6 +216,10 @@ pub(super) fn parse(
                 Some(v) => names(cx, v, "by")?,
                 None => Vec::new(),
             };
+            let facet = match ft.get("facet") {
+                Some(v) => names(cx, v, "facet")?,
+                None => Vec::new(),
+            };
             let name = match ft.get("name") {
                 Some(v) => {
                     let n = text(cx, v, "name")?;
@@ -238,6 +246,7 @@ pub(super) fn parse(
                     x: x.name.clone(),
                     y: y.name.clone(),
                     by: by.iter().map(|b| b.name.clone()).collect(),
+                    facet: facet.iter().map(|b| b.name.clone()).collect(),
                     log_x: opt_bool("log_x")?,
                     log_y: opt_bool("log_y")?,
                     title: ft.get("title").map(|v| text(cx, v, "title")).transpose()?,
@@ -246,6 +255,7 @@ pub(super) fn parse(
             refs.push(x);
             refs.push(y);
             refs.extend(by);
+            refs.extend(facet);
         }
     }
     if let Some(c) = t.get("comparison") {
@@ -453,6 +463,7 @@ pub fn report_schema() -> serde_json::Value {
                     "properties": {
                         "name": { "allOf": [stem], "description": "file stem of the SVG and PNG (default: y)" },
                         "x": name, "y": name, "by": names,
+                        "facet": { "allOf": [names], "description": "one panel per combination of these (small multiples sharing axes and legend)" },
                         "log_x": { "type": "boolean", "description": "default: log when positive and spanning 20x" },
                         "log_y": { "type": "boolean", "description": "default: log when positive and spanning 20x" },
                         "title": { "type": "string" }
