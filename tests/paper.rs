@@ -47,7 +47,7 @@ fn committed_table1_is_current() {
     let committed = std::fs::read_to_string(root().join("results/paper/table1/table1.md")).unwrap();
     assert_eq!(
         fresh, committed,
-        "results/paper/table1/table1.md is stale: rerun the commands in docs/paper.md"
+        "results/paper/table1/table1.md is stale: run `bash results/regenerate.sh`"
     );
     // The paper's Table 1 as printed (real actuators, T = T2), in the rows'
     // order: payload error 5, 10, 20 %, each at T = 0.05 and 0.025 s.
@@ -155,7 +155,7 @@ fn committed_bands_are_current_and_agree_with_an_independent_computation() {
         assert_eq!(
             std::fs::read_to_string(&out).unwrap(),
             committed,
-            "results/bandwidth/{file}.csv is stale: rerun the commands in docs/paper.md"
+            "results/bandwidth/{file}.csv is stale: run `bash results/regenerate.sh`"
         );
         check_bands_independently(&d.join("res"), &supply.replace('.', "_"), &committed);
     }
@@ -288,6 +288,7 @@ fn committed_paper_rrr_and_urdf_reports_are_current() {
                 "urdf/panda",
                 "urdf/ur5",
                 "motors/catalogue",
+                "motors/moves",
             ]
             .map(String::from),
         );
@@ -311,7 +312,37 @@ fn committed_paper_rrr_and_urdf_reports_are_current() {
             std::fs::read_to_string(root().join(format!("results/{s}/report.md"))).unwrap();
         assert_eq!(
             fresh, committed,
-            "results/{s}/report.md is stale: rerun the commands in docs/paper.md or the README"
+            "results/{s}/report.md is stale: run `bash results/regenerate.sh`"
         );
+        if s == "motors/moves" {
+            // Its `best` table, the README's answer, as regenerate.sh writes it.
+            let best = d.join("best.csv");
+            let o = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
+                .current_dir(root())
+                .args([
+                    "best",
+                    d.join("res").to_str().unwrap(),
+                    "--demand",
+                    "trajectory.move_time",
+                    "--minimise",
+                    "motor_price_j1,motor.gear_ratio",
+                    "--metric",
+                    "max_position_error",
+                    "--threshold",
+                    "0.02",
+                    "--require",
+                    "current_ratio_rms_j1 <= 1 && current_ratio_rms_j2 <= 1",
+                    "--out",
+                    best.to_str().unwrap(),
+                ])
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            assert_eq!(
+                std::fs::read_to_string(&best).unwrap(),
+                std::fs::read_to_string(root().join("results/motors/moves/best.csv")).unwrap(),
+                "results/motors/moves/best.csv is stale: run `bash results/regenerate.sh`"
+            );
+        }
     }
 }

@@ -501,10 +501,23 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
         allow_saturation: a.allow_saturation,
     };
     let rows = best_rows(&t, &spec)?;
-    // The study beside the results names each case's settings.
+    // The study beside the results names each case's settings; a file
+    // under the current folder is named relative to it, so that the printed
+    // commands read (and work) the same from the same folder on any machine.
+    let cwd = std::env::current_dir().ok();
     let settings: Vec<_> = rows
         .iter()
-        .map(|r| rerun_settings(&t, t.study.as_ref()?, r.row?))
+        .map(|r| {
+            let mut s = rerun_settings(&t, t.study.as_ref()?, r.row?)?;
+            for v in s.values_mut() {
+                if let (armsweep_study::params::Value::Text(p), Some(cwd)) = (v, &cwd) {
+                    if let Ok(rel) = Path::new(p.as_str()).strip_prefix(cwd) {
+                        *p = rel.to_string_lossy().into_owned();
+                    }
+                }
+            }
+            Some(s)
+        })
         .collect();
     let commands: Vec<Option<String>> = settings
         .iter()
