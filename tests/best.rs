@@ -164,6 +164,40 @@ fn best_agrees_with_a_plain_loop_and_its_commands_rerun_the_case() {
     assert!(url.starts_with("http://127.0.0.1:8765/?set="), "{url}");
     assert!(url.contains("set=trajectory.kind=joint"), "{url}");
 
+    // `match` takes a move time as its demand; ratios of a gear ratio to a
+    // time mean nothing and are not printed (the --out table documents them).
+    let o = armsweep(&[
+        "match",
+        res.to_str().unwrap(),
+        "--demand",
+        "trajectory.move_time",
+        "--supply",
+        "motor.gear_ratio",
+        "--metric",
+        "max_position_error",
+        "--threshold",
+        "0.02",
+        "--by",
+        "motor.model",
+        "--require",
+        "current_ratio_rms_j1 <= 1",
+        "--figure",
+        dir.join("fr").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = stdout(&o);
+    let header = table.lines().next().unwrap();
+    assert!(header.starts_with("motor_model  trajectory_move_time  band_low"), "{header}");
+    assert!(!header.contains("ratio_low"), "{header}");
+    // M-120 at 1.2 s: ratios 50 and 80 pass; below, the current requirement fails.
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("M-120") && l.split_whitespace().nth(1) == Some("1.2"))
+        .unwrap();
+    let cells: Vec<&str> = row.split_whitespace().collect();
+    assert_eq!(&cells[2..4], ["50", "80"], "{row}");
+    assert_eq!(cells[4..8].join(" "), "require current_ratio_rms_j1 <= 1", "{row}");
+
     // Refusals: an unknown column (with the nearest), a metric without a
     // threshold.
     for (args, says) in [
