@@ -187,7 +187,10 @@ fn best_agrees_with_a_plain_loop_and_its_commands_rerun_the_case() {
     assert!(o.status.success(), "{}", stderr(&o));
     let table = stdout(&o);
     let header = table.lines().next().unwrap();
-    assert!(header.starts_with("motor_model  trajectory_move_time  band_low"), "{header}");
+    assert!(
+        header.starts_with("motor_model  trajectory_move_time  band_low"),
+        "{header}"
+    );
     assert!(!header.contains("ratio_low"), "{header}");
     // M-120 at 1.2 s: ratios 50 and 80 pass; below, the current requirement fails.
     let row = table
@@ -196,7 +199,11 @@ fn best_agrees_with_a_plain_loop_and_its_commands_rerun_the_case() {
         .unwrap();
     let cells: Vec<&str> = row.split_whitespace().collect();
     assert_eq!(&cells[2..4], ["50", "80"], "{row}");
-    assert_eq!(cells[4..8].join(" "), "require current_ratio_rms_j1 <= 1", "{row}");
+    assert_eq!(
+        cells[4..8].join(" "),
+        "require current_ratio_rms_j1 <= 1",
+        "{row}"
+    );
 
     // Refusals: an unknown column (with the nearest), a metric without a
     // threshold.

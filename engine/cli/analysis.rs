@@ -36,6 +36,22 @@ fn load(dir: &Path) -> Result<ResultsTable, CliError> {
     Ok(t)
 }
 
+/// Checks an `--out` table file before any work: writable, outside the
+/// results, `.csv` or `.parquet` (which it returns).
+fn table_output(dir: &Path, out: Option<&Path>) -> Result<Option<TableFormat>, CliError> {
+    let Some(out) = out else {
+        return Ok(None);
+    };
+    crate::app::usable_output_file(out)?;
+    crate::app::outside_results(dir, out, "--out")?;
+    TableFormat::from_path(out).map(Some).ok_or_else(|| {
+        CliError::Input(format!(
+            "--out {}: the file name must end in .csv or .parquet",
+            out.display()
+        ))
+    })
+}
+
 fn keys(t: &ResultsTable, list: Option<&str>) -> Result<Vec<String>, CliError> {
     list.map(|l| {
         l.split(',')
@@ -170,19 +186,7 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
         )));
     }
     // Refuse an unusable --out before any work.
-    let out_format = match &a.out {
-        Some(out) => {
-            crate::app::usable_output_file(out)?;
-            crate::app::outside_results(&a.dir, out, "--out")?;
-            Some(TableFormat::from_path(out).ok_or_else(|| {
-                CliError::Input(format!(
-                    "--out {}: the file name must end in .csv or .parquet",
-                    out.display()
-                ))
-            })?)
-        }
-        None => None,
-    };
+    let out_format = table_output(&a.dir, a.out.as_deref())?;
     let stem = a.figure.clone().unwrap_or_else(|| a.dir.join("_frontier"));
     crate::app::usable_output_file(&stem)?;
     crate::app::outside_results(&a.dir, &stem, "--figure")?;
@@ -474,19 +478,7 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
             "--threshold {x}: must be a finite number"
         )));
     }
-    let out_format = match &a.out {
-        Some(out) => {
-            crate::app::usable_output_file(out)?;
-            crate::app::outside_results(&a.dir, out, "--out")?;
-            Some(TableFormat::from_path(out).ok_or_else(|| {
-                CliError::Input(format!(
-                    "--out {}: the file name must end in .csv or .parquet",
-                    out.display()
-                ))
-            })?)
-        }
-        None => None,
-    };
+    let out_format = table_output(&a.dir, a.out.as_deref())?;
     let t = load(&a.dir)?;
     let metric = match (&a.metric, a.threshold) {
         (Some(m), Some(x)) => Some((t.resolve_key(m).map_err(CliError::from)?, x)),

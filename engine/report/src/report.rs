@@ -341,35 +341,32 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
         .title
         .clone()
         .unwrap_or_else(|| format!("{}: {} vs {}", t.study_name, spec.y, spec.x));
-    let plot = if spec.facet.is_empty() {
-        LinePlot {
-            title,
-            x_label: axis_label(t, &spec.x),
-            y_label: axis_label(t, &spec.y),
-            log_x,
-            log_y,
-            legend_title,
-            series: panels.pop().map(|p| p.series).unwrap_or_default(),
-            panels: Vec::new(),
-        }
+    // One panel: its lines. Panels: the legend's entries, and the panels.
+    let (series, panels) = if spec.facet.is_empty() {
+        (
+            panels.pop().map(|p| p.series).unwrap_or_default(),
+            Vec::new(),
+        )
     } else {
-        LinePlot {
-            title,
-            x_label: axis_label(t, &spec.x),
-            y_label: axis_label(t, &spec.y),
-            log_x,
-            log_y,
-            legend_title,
-            series: labels
-                .iter()
-                .map(|l| Series {
-                    label: l.clone(),
-                    points: Vec::new(),
-                    marked: Vec::new(),
-                })
-                .collect(),
-            panels,
-        }
+        let entries = labels
+            .iter()
+            .map(|l| Series {
+                label: l.clone(),
+                points: Vec::new(),
+                marked: Vec::new(),
+            })
+            .collect();
+        (entries, panels)
+    };
+    let plot = LinePlot {
+        title,
+        x_label: axis_label(t, &spec.x),
+        y_label: axis_label(t, &spec.y),
+        log_x,
+        log_y,
+        legend_title,
+        series,
+        panels,
     };
     md.push_str(&format!(
         "Values: {} (mean over cases with status ok).",

@@ -1072,16 +1072,7 @@ fn expression_tree(
         let _ = trial.set_value(id.to_string(), evalexpr::Value::Float(1.0));
     }
     if let Err(e) = tree.eval_with_context(&trial) {
-        use evalexpr::EvalexprError as E;
-        if matches!(
-            e,
-            E::WrongOperatorArgumentAmount { .. }
-                | E::WrongFunctionArgumentAmount { .. }
-                | E::FunctionIdentifierNotFound(_)
-                | E::AppendedToLeafNode
-                | E::PrecedenceViolation
-                | E::MissingOperatorOutsideOfBrace
-        ) {
+        if is_malformed(&e) {
             return Err(cx.err(
                 at,
                 format!("cannot read the expression `{expression}`: {}", explain(&e)),
@@ -1089,6 +1080,22 @@ fn expression_tree(
         }
     }
     Ok(tree)
+}
+
+/// Whether an evaluation error says the expression itself is malformed (an
+/// operand or argument missing, an unknown function) rather than that a
+/// value has the wrong type.
+pub(super) fn is_malformed(e: &evalexpr::EvalexprError<DefaultNumericTypes>) -> bool {
+    use evalexpr::EvalexprError as E;
+    matches!(
+        e,
+        E::WrongOperatorArgumentAmount { .. }
+            | E::WrongFunctionArgumentAmount { .. }
+            | E::FunctionIdentifierNotFound(_)
+            | E::AppendedToLeafNode
+            | E::PrecedenceViolation
+            | E::MissingOperatorOutsideOfBrace
+    )
 }
 
 /// An expression evaluator's error in the project's words.

@@ -15,7 +15,7 @@ use evalexpr::{
     Value as EValue,
 };
 
-use super::load::{explain, MAX_EXPRESSION_CHARS, MAX_EXPRESSION_DEPTH};
+use super::load::{explain, is_malformed, MAX_EXPRESSION_CHARS, MAX_EXPRESSION_DEPTH};
 use super::report::resolve_column;
 use crate::names::hint_among;
 
@@ -102,20 +102,10 @@ impl Requirement {
         match r.value(&|_| CellValue::Num(1.0)) {
             Ok(EValue::Boolean(_)) => {}
             Ok(other) => return Err(refuse(not_a_condition(&other))),
-            Err(e) => {
-                use evalexpr::EvalexprError as E;
-                if matches!(
-                    e,
-                    E::WrongOperatorArgumentAmount { .. }
-                        | E::WrongFunctionArgumentAmount { .. }
-                        | E::FunctionIdentifierNotFound(_)
-                        | E::AppendedToLeafNode
-                        | E::PrecedenceViolation
-                        | E::MissingOperatorOutsideOfBrace
-                ) {
-                    return Err(refuse(format!("cannot read it: {}", explain(&e))));
-                }
+            Err(e) if is_malformed(&e) => {
+                return Err(refuse(format!("cannot read it: {}", explain(&e))));
             }
+            Err(_) => {}
         }
         Ok(r)
     }
