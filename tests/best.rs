@@ -3,6 +3,8 @@
 //! shares no code with it, and the rerun command it prints checked by
 //! running it.
 
+#![allow(clippy::needless_range_loop)] // row loops over parallel columns, as the check reads
+
 mod common;
 use common::{armsweep, fresh_dir, stderr, stdout};
 

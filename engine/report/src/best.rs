@@ -58,8 +58,9 @@ pub fn passes(t: &ResultsTable, i: usize, spec: &BestSpec) -> Result<bool, Repor
         return Ok(false);
     }
     if let Some((metric, threshold)) = &spec.metric {
-        // NaN (null) fails the comparison too.
-        if !(num(metric) <= *threshold) {
+        // NaN (null) fails too.
+        let value = num(metric);
+        if value.is_nan() || value > *threshold {
             return Ok(false);
         }
     }
@@ -100,20 +101,18 @@ pub fn best(t: &ResultsTable, spec: &BestSpec) -> Result<Vec<BestRow>, ReportErr
     }
     let case_id = t.num("case_id").unwrap_or(&[]);
     let mut rows: BTreeMap<(Vec<String>, Key), BestRow> = BTreeMap::new();
-    for i in 0..t.rows {
-        if !demand[i].is_finite() {
+    for (i, &d) in demand.iter().enumerate() {
+        if !d.is_finite() {
             continue;
         }
         let group: Vec<String> = spec.by.iter().map(|b| t.column(b).label(i)).collect();
-        let entry = rows
-            .entry((group.clone(), Key(demand[i])))
-            .or_insert(BestRow {
-                group,
-                demand: demand[i],
-                row: None,
-                passing: 0,
-                cases: 0,
-            });
+        let entry = rows.entry((group.clone(), Key(d))).or_insert(BestRow {
+            group,
+            demand: d,
+            row: None,
+            passing: 0,
+            cases: 0,
+        });
         entry.cases += 1;
         if !passes(t, i, spec)? {
             continue;

@@ -130,41 +130,6 @@ pub fn wrap_list(text: &str, width: usize) -> Vec<String> {
     lines
 }
 
-#[cfg(test)]
-mod wrap_tests {
-    #[test]
-    fn a_list_breaks_after_its_commas() {
-        assert_eq!(
-            super::wrap_list("omega [rad/s], motor_la_j1 [H]", 28),
-            ["omega [rad/s],", "motor_la_j1 [H]"]
-        );
-        assert_eq!(
-            super::wrap_list("gear_ratio_j1, period [s]", 28),
-            ["gear_ratio_j1, period [s]"]
-        );
-    }
-
-    #[test]
-    fn long_text_wraps_at_spaces_and_short_text_stays_whole() {
-        assert_eq!(super::wrap("pass", 26), ["pass"]);
-        assert_eq!(
-            super::wrap(
-                "fails current_ratio_rms_j1 <= 1 && peak_command_j1 <= 40",
-                26
-            ),
-            [
-                "fails current_ratio_rms_j1",
-                "<= 1 && peak_command_j1 <=",
-                "40"
-            ]
-        );
-        assert_eq!(
-            super::wrap("a_very_long_single_word_beyond", 10),
-            ["a_very_long_single_word_beyond"]
-        );
-    }
-}
-
 /// Drawing inside one backend; the message becomes a [`ReportError::Draw`].
 pub(crate) type DrawResult = Result<(), String>;
 
@@ -527,4 +492,39 @@ struct Chart<'a> {
     /// Per line, its legend entry (colour and marker).
     styles: &'a [usize],
     rings: &'a [(f64, f64)],
+}
+
+#[cfg(test)]
+mod wrap_tests {
+    #[test]
+    fn a_list_breaks_after_its_commas() {
+        assert_eq!(
+            super::wrap_list("omega [rad/s], motor_la_j1 [H]", 28),
+            ["omega [rad/s],", "motor_la_j1 [H]"]
+        );
+        assert_eq!(
+            super::wrap_list("gear_ratio_j1, period [s]", 28),
+            ["gear_ratio_j1, period [s]"]
+        );
+    }
+
+    #[test]
+    fn long_text_wraps_at_spaces_and_short_text_stays_whole() {
+        assert_eq!(super::wrap("pass", 26), ["pass"]);
+        assert_eq!(
+            super::wrap(
+                "fails current_ratio_rms_j1 <= 1 && peak_command_j1 <= 40",
+                26
+            ),
+            [
+                "fails current_ratio_rms_j1",
+                "<= 1 && peak_command_j1 <=",
+                "40"
+            ]
+        );
+        assert_eq!(
+            super::wrap("a_very_long_single_word_beyond", 10),
+            ["a_very_long_single_word_beyond"]
+        );
+    }
 }

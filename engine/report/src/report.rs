@@ -111,23 +111,6 @@ fn natural_order(a: &str, b: &str) -> std::cmp::Ordering {
     }
 }
 
-#[cfg(test)]
-mod order_tests {
-    use super::label_order;
-    use std::cmp::Ordering::*;
-
-    #[test]
-    fn labels_read_in_number_order() {
-        assert_eq!(label_order("M-60", "M-120"), Less);
-        assert_eq!(label_order("M-750", "M-120"), Greater);
-        assert_eq!(label_order("121", "1102"), Less);
-        assert_eq!(label_order("10, rk4", "10, linear"), Greater);
-        assert_eq!(label_order("0.5, b", "2.33, a"), Less);
-        assert_eq!(label_order("RE40", "RE40"), Equal);
-        assert_eq!(label_order("a007", "a7"), Greater);
-    }
-}
-
 /// A column name without its common prefixes, for compact labels.
 fn short(col: &str) -> &str {
     col.strip_prefix("control_")
@@ -731,4 +714,21 @@ pub fn write_report(
     write_text(&out.join("report.md"), &index)?;
     written.push("report.md".into());
     Ok(written)
+}
+
+#[cfg(test)]
+mod order_tests {
+    use super::label_order;
+    use std::cmp::Ordering::*;
+
+    #[test]
+    fn labels_read_in_number_order() {
+        assert_eq!(label_order("M-60", "M-120"), Less);
+        assert_eq!(label_order("M-750", "M-120"), Greater);
+        assert_eq!(label_order("121", "1102"), Less);
+        assert_eq!(label_order("10, rk4", "10, linear"), Greater);
+        assert_eq!(label_order("0.5, b", "2.33, a"), Less);
+        assert_eq!(label_order("RE40", "RE40"), Equal);
+        assert_eq!(label_order("a007", "a7"), Greater);
+    }
 }
