@@ -14,6 +14,8 @@ mod report;
 mod requirement;
 mod robot;
 mod sampling;
+#[allow(dead_code)] // the plan of issue 23's search; its runner is not wired yet
+pub(crate) mod search;
 
 pub use error::{CaseError, StudyError};
 pub use listing::{listing_cell, ListingError};
