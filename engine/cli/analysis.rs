@@ -563,10 +563,11 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
             if let Some(c) = &commands[k] {
                 v.push(format!("  rerun: {c}"));
             } else if r.row.is_some() {
-                v.push(
-                    "  rerun: the study defines its own robot; no --set command names this case"
-                        .into(),
-                );
+                v.push(match &t.study {
+                    None => "  rerun: no study copy beside the results names this case's settings".into(),
+                    Some(s) if s.robot.is_some() => "  rerun: the study defines its own robot; no --set command names this case".into(),
+                    Some(_) => "  rerun: the study copy does not expand to this case_id (was the study file edited?)".into(),
+                });
             }
             if let Some(u) = &urls[k] {
                 v.push(format!(
