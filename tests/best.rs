@@ -6,7 +6,7 @@
 #![allow(clippy::needless_range_loop)] // row loops over parallel columns, as the check reads
 
 mod common;
-use common::{armsweep, fresh_dir, stderr, stdout};
+use common::{armsweep, best_of_moves, fresh_dir, stderr, stdout};
 
 use arrow::array::{Array, AsArray};
 use arrow::datatypes::{DataType, Float64Type};
@@ -77,22 +77,7 @@ fn best_agrees_with_a_plain_loop_and_its_commands_rerun_the_case() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = dir.join("best.parquet");
-    let o = armsweep(&[
-        "best",
-        res.to_str().unwrap(),
-        "--demand",
-        "trajectory.move_time",
-        "--minimise",
-        "motor_price_j1,motor.gear_ratio",
-        "--metric",
-        "max_position_error",
-        "--threshold",
-        "0.02",
-        "--require",
-        "current_ratio_rms_j1 <= 1 && current_ratio_rms_j2 <= 1",
-        "--out",
-        table.to_str().unwrap(),
-    ]);
+    let o = best_of_moves(&res, &table);
     assert!(o.status.success(), "{}", stderr(&o));
     let printed = stdout(&o);
 

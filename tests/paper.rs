@@ -317,26 +317,7 @@ fn committed_paper_rrr_and_urdf_reports_are_current() {
         if s == "motors/moves" {
             // Its `best` table, the README's answer, as regenerate.sh writes it.
             let best = d.join("best.csv");
-            let o = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
-                .current_dir(root())
-                .args([
-                    "best",
-                    d.join("res").to_str().unwrap(),
-                    "--demand",
-                    "trajectory.move_time",
-                    "--minimise",
-                    "motor_price_j1,motor.gear_ratio",
-                    "--metric",
-                    "max_position_error",
-                    "--threshold",
-                    "0.02",
-                    "--require",
-                    "current_ratio_rms_j1 <= 1 && current_ratio_rms_j2 <= 1",
-                    "--out",
-                    best.to_str().unwrap(),
-                ])
-                .output()
-                .unwrap();
+            let o = common::best_of_moves(&d.join("res"), &best);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
             assert_eq!(
                 std::fs::read_to_string(&best).unwrap(),

@@ -37,6 +37,27 @@ pub fn run_study(study: &std::path::Path, text: &str, out: &std::path::Path) -> 
     ])
 }
 
+/// `armsweep best` on results of `studies/motors/moves.toml` as the README
+/// and `results/regenerate.sh` run it (the cheapest passing motor, then the
+/// smallest gear ratio, per move time), writing `out`; run from the
+/// repository root, as the committed table's relative paths assume.
+#[allow(dead_code)]
+pub fn best_of_moves(results: &std::path::Path, out: &std::path::Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_armsweep"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(["best", results.to_str().unwrap()])
+        .args(["--demand", "trajectory.move_time"])
+        .args(["--minimise", "motor_price_j1,motor.gear_ratio"])
+        .args(["--metric", "max_position_error", "--threshold", "0.02"])
+        .args([
+            "--require",
+            "current_ratio_rms_j1 <= 1 && current_ratio_rms_j2 <= 1",
+        ])
+        .args(["--out", out.to_str().unwrap()])
+        .output()
+        .expect("binary runs")
+}
+
 /// An empty folder `armsweep-GROUP-PID-NAME` under the system's temporary
 /// directory (removed first if a previous run left it).
 #[allow(dead_code)] // not every test binary that includes this module needs it

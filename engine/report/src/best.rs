@@ -331,12 +331,35 @@ pub fn gui_url(settings: &Settings, port: u16) -> String {
     format!("http://127.0.0.1:{port}/?{}", query.join("&"))
 }
 
+/// `w` as one POSIX shell word: bare when it holds only safe characters,
+/// else single-quoted; a control character (a newline in a path) makes it
+/// an ANSI-C `$'…'` word with `\xNN` escapes, so that the printed command
+/// stays on one line and means exactly `w`.
 fn shell_word(w: &str) -> String {
     let plain = w
         .chars()
         .all(|c| c.is_ascii_alphanumeric() || "=._-,/:+@%".contains(c));
     if plain && !w.is_empty() {
         w.to_string()
+    } else if w.chars().any(char::is_control) {
+        let mut out = String::from("$'");
+        for c in w.chars() {
+            match c {
+                '\\' | '\'' => {
+                    out.push('\\');
+                    out.push(c);
+                }
+                c if c.is_control() => {
+                    let mut buf = [0u8; 4];
+                    for b in c.encode_utf8(&mut buf).bytes() {
+                        out.push_str(&format!("\\x{b:02x}"));
+                    }
+                }
+                c => out.push(c),
+            }
+        }
+        out.push('\'');
+        out
     } else {
         format!("'{}'", w.replace('\'', "'\\''"))
     }
@@ -374,6 +397,17 @@ mod tests {
         assert_eq!(
             gui_url(&s, 8765),
             "http://127.0.0.1:8765/?set=motor.gear_ratio=30,50&set=motor.model=M%20120%27s&set=payload_error=0.1"
+        );
+        // A control character keeps the command on one line, exactly.
+        let mut s = Settings::new();
+        s.insert("robot", Value::Text("arms/a\nb's.urdf".into()));
+        assert_eq!(
+            rerun_command(&s),
+            "armsweep simulate --set $'robot=arms/a\\x0ab\\'s.urdf'"
+        );
+        assert_eq!(
+            gui_url(&s, 1),
+            "http://127.0.0.1:1/?set=robot=arms%2Fa%0Ab%27s.urdf"
         );
     }
 }
