@@ -224,27 +224,34 @@ pub struct Figure {
 
 pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, ReportError> {
     // One aggregate per panel: the whole table, or each facet value's rows.
-    let facets: Vec<String> = if spec.facet.is_empty() {
-        vec![String::new()]
+    // Each row's panel, labelled once; the panels in reading order.
+    let panel_of: Vec<String> = if spec.facet.is_empty() {
+        Vec::new()
     } else {
-        let mut v: Vec<String> = (0..t.rows)
+        (0..t.rows)
             .map(|i| group_label(t, &spec.facet, i))
-            .collect();
-        v.sort_by(|a, b| label_order(a, b));
-        v.dedup();
-        v
+            .collect()
     };
-    let aggs: Vec<(String, Aggregate)> = facets
+    let mut facets: Vec<&str> = panel_of
+        .iter()
+        .map(String::as_str)
+        .collect::<std::collections::BTreeSet<_>>()
         .into_iter()
-        .map(|f| {
-            let agg = if spec.facet.is_empty() {
-                aggregate(t, spec)?
-            } else {
-                aggregate_where(t, spec, &|i| group_label(t, &spec.facet, i) == f)?
-            };
-            Ok((f, agg))
-        })
-        .collect::<Result<_, ReportError>>()?;
+        .collect();
+    facets.sort_by(|a, b| label_order(a, b));
+    let aggs: Vec<(String, Aggregate)> = if spec.facet.is_empty() {
+        vec![(String::new(), aggregate(t, spec)?)]
+    } else {
+        facets
+            .iter()
+            .map(|f| {
+                Ok((
+                    f.to_string(),
+                    aggregate_where(t, spec, &|i| panel_of[i] == *f)?,
+                ))
+            })
+            .collect::<Result<_, ReportError>>()?
+    };
     let aggs: Vec<(String, Aggregate)> = aggs
         .into_iter()
         .filter(|(_, a)| !a.lines.is_empty() || spec.facet.is_empty())
