@@ -60,6 +60,7 @@ fn row(
         ]),
         outcome: o,
         wall_time_us: 1,
+        search_round: None,
         undersampled: false,
     }
 }

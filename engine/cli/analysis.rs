@@ -147,19 +147,21 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
 pub struct MatchArgs {
     /// The results folder.
     pub dir: PathBuf,
-    /// What the path demands (x of the frontier).
+    /// What the path demands (x of the frontier). [a search's folder: its `demand`,
+    /// or the grid axis with the most values]
     #[arg(long, value_name = "KEY")]
-    pub demand: String,
-    /// What the actuator supplies (the value to minimise).
+    pub demand: Option<String>,
+    /// What the actuator supplies (the value to minimise). [a search's folder: its `supply`]
     #[arg(long, value_name = "KEY")]
-    pub supply: String,
-    /// The figure of merit, e.g. msqerr1.
+    pub supply: Option<String>,
+    /// The figure of merit, e.g. msqerr1. [a search's folder: its `metric`]
     #[arg(long, value_name = "COLUMN")]
-    pub metric: String,
-    /// Largest acceptable metric.
+    pub metric: Option<String>,
+    /// Largest acceptable metric. [a search's folder: its `threshold`]
     #[arg(long, value_name = "X", allow_hyphen_values = true)]
-    pub threshold: f64,
-    /// Separate frontiers per value of these (comma-separated).
+    pub threshold: Option<f64>,
+    /// Separate frontiers per value of these (comma-separated). [a search's folder:
+    /// its other grid axes]
     #[arg(long, value_name = "KEYS")]
     pub by: Option<String>,
     /// Count cases with saturated periods as acceptable.
@@ -179,10 +181,9 @@ pub struct MatchArgs {
 }
 
 pub fn matching(a: MatchArgs) -> Result<(), CliError> {
-    if !a.threshold.is_finite() {
+    if let Some(x) = a.threshold.filter(|x| !x.is_finite()) {
         return Err(CliError::Input(format!(
-            "--threshold {}: must be a finite number",
-            a.threshold
+            "--threshold {x}: must be a finite number"
         )));
     }
     // Refuse an unusable --out before any work.
@@ -191,15 +192,8 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
     crate::app::usable_output_file(&stem)?;
     crate::app::outside_results(&a.dir, &stem, "--figure")?;
     let t = load(&a.dir)?;
-    let spec = MatchSpec {
-        demand: t.resolve_key(&a.demand).map_err(CliError::from)?,
-        supply: t.resolve_key(&a.supply).map_err(CliError::from)?,
-        metric: t.resolve_key(&a.metric).map_err(CliError::from)?,
-        threshold: a.threshold,
-        by: keys(&t, a.by.as_deref())?,
-        allow_saturation: a.allow_saturation,
-        require: requirements(&t, &a.require)?,
-    };
+    let spec = match_spec(&t, &a)?;
+    let search = t.study.as_ref().and_then(|s| s.search.as_ref());
     let rows = bands(&t, &spec).map_err(CliError::from)?;
     // A ratio of supply to demand reads as a bandwidth ratio only when both
     // are frequencies (the same unit); otherwise the printed table leaves it
@@ -219,14 +213,19 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
                 "ratio_high",
                 "fail_below",
                 "fail_above",
+                "brackets",
                 "tested",
                 "cells (low → high supply)",
             ]
             .map(String::from),
         )
         .filter(|h| ratios || !h.starts_with("ratio_"))
+        .filter(|h| search.is_some() || h != "brackets")
         .collect();
-    let lines: Vec<Vec<String>> = rows.iter().map(|r| row_cells(r, &spec, ratios)).collect();
+    let lines: Vec<Vec<String>> = rows
+        .iter()
+        .map(|r| row_cells(r, &spec, ratios, search.is_some()))
+        .collect();
     print_table(&header, &lines);
     let required: String = spec
         .require
@@ -361,7 +360,85 @@ pub fn requirements(
         .collect()
 }
 
-fn row_cells(r: &BandRow, spec: &MatchSpec, ratios: bool) -> Vec<String> {
+/// The match asked for: the flags, and for a `[search]`'s folder the
+/// study's search where a flag is not given.
+fn match_spec(t: &ResultsTable, a: &MatchArgs) -> Result<MatchSpec, CliError> {
+    let search = t
+        .study
+        .as_ref()
+        .and_then(|s| s.search.as_ref().map(|x| (s, x)));
+    let need = |flag: &str| {
+        CliError::Input(format!(
+            "--{flag} is needed: {} is not the folder of a study with `[search]`, which would supply it (see `armsweep match --help`)",
+            a.dir.display()
+        ))
+    };
+    let key = |given: &Option<String>, flag: &str, from_search: Option<String>| match given
+        .clone()
+        .or(from_search)
+    {
+        Some(k) => t.resolve_key(&k).map_err(CliError::from),
+        None => Err(need(flag)),
+    };
+    // A search's axes: the demand is its `demand` or the axis with the most
+    // values; the others group the bands.
+    let axes: Vec<(&str, usize)> = search
+        .map(|(s, _)| {
+            s.grid
+                .iter()
+                .chain(s.zips.iter().flatten())
+                .map(|a| (a.spec.name, a.values.len()))
+                .collect()
+        })
+        .unwrap_or_default();
+    let demand_name = search.map(|(_, x)| {
+        x.demand.map(|d| d.name).unwrap_or_else(|| {
+            axes.iter()
+                .fold(None, |best: Option<(&str, usize)>, &(n, k)| match best {
+                    Some((_, bk)) if bk >= k => best,
+                    _ => Some((n, k)),
+                })
+                .map_or("trajectory.omega", |(n, _)| n)
+        })
+    });
+    let demand = key(&a.demand, "demand", demand_name.map(String::from))?;
+    let by = match (&a.by, search) {
+        (None, Some(_)) => {
+            let others: Vec<&str> = axes
+                .iter()
+                .map(|(n, _)| *n)
+                .filter(|n| Some(*n) != demand_name)
+                .collect();
+            keys(t, (!others.is_empty()).then(|| others.join(",")).as_deref())?
+        }
+        _ => keys(t, a.by.as_deref())?,
+    };
+    let mut require = search.map_or(Vec::new(), |(_, x)| x.criterion.require.clone());
+    require.extend(requirements(t, &a.require)?);
+    Ok(MatchSpec {
+        supply: key(
+            &a.supply,
+            "supply",
+            search.map(|(_, x)| x.supply.name.to_string()),
+        )?,
+        metric: key(
+            &a.metric,
+            "metric",
+            search.map(|(_, x)| x.criterion.metric.clone()),
+        )?,
+        threshold: a
+            .threshold
+            .or(search.map(|(_, x)| x.criterion.threshold))
+            .ok_or_else(|| need("threshold"))?,
+        demand,
+        by,
+        allow_saturation: a.allow_saturation
+            || search.is_some_and(|(_, x)| x.criterion.allow_saturation),
+        require,
+    })
+}
+
+fn row_cells(r: &BandRow, spec: &MatchSpec, ratios: bool, brackets: bool) -> Vec<String> {
     let mut v = r.group.clone();
     v.push(format_number(r.demand));
     let num = |x: Option<f64>| x.map(format_number).unwrap_or_default();
@@ -376,11 +453,18 @@ fn row_cells(r: &BandRow, spec: &MatchSpec, ratios: bool) -> Vec<String> {
         if censored {
             "none (censored)".to_string()
         } else {
-            o.map_or(String::new(), |o| o.describe(spec))
+            o.map_or(String::new(), |o| o.describe(&spec.require))
         }
     };
     v.push(b.map_or(String::new(), |b| reason(b.fail_below, b.low_censored)));
     v.push(b.map_or(String::new(), |b| reason(b.fail_above, b.high_censored)));
+    if brackets {
+        // Each edge's bracket as a relative width (`-` when censored).
+        let pct = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{:.2} %", 100.0 * x));
+        v.push(b.map_or(String::new(), |b| {
+            format!("{}, {}", pct(b.low_bracket()), pct(b.high_bracket()))
+        }));
+    }
     v.push(r.tested().to_string());
     let mut cells: String = r.cells.iter().map(|c| c.outcome.symbol()).collect();
     if r.intervals.len() > 1 {

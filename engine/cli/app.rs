@@ -332,8 +332,12 @@ pub enum Command {
     /// fail_below / fail_above say why the neighbours fail (saturation, metric, diverged,
     /// error, or the first --require condition failed). Prints the table, writes --out (.csv or .parquet, typed columns listed by
     /// `armsweep schema --bands`) and draws a band plot and one feasibility map per group.
+    ///
+    /// On the folder of a study with `[search]` no flag is needed: supply, metric, threshold,
+    /// saturation and requirements come from the study, the demand is its `demand` (default
+    /// the grid axis with the most values) and --by its other axes; a flag given overrides.
     #[command(
-        after_help = "Examples:\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --out bands.csv --figure bands\n  armsweep match DIR --demand trajectory.omega --supply motor.gear_ratio --metric msqerr1 \\\n      --threshold 1e-4 --by motor.model --require 'current_ratio_rms_j1 <= 1'"
+        after_help = "Examples:\n  armsweep match results/matching_search\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --out bands.csv --figure bands\n  armsweep match DIR --demand trajectory.omega --supply motor.gear_ratio --metric msqerr1 \\\n      --threshold 1e-4 --by motor.model --require 'current_ratio_rms_j1 <= 1'"
     )]
     Match(crate::analysis::MatchArgs),
     /// The best passing design per demand value: the case that minimises a column.

@@ -44,9 +44,16 @@ impl Progress for Shown {
                 plan.pending
             );
         }
+        let what = match plan.search_round {
+            None => format!("study `{}`", plan.study_name),
+            Some(0) => format!(
+                "study `{}`, search round 0 (coarse points)",
+                plan.study_name
+            ),
+            Some(r) => format!("search round {r} (bisection)"),
+        };
         eprintln!(
-            "study `{}`: {} cases, {} to run on {} thread{}{}",
-            plan.study_name,
+            "{what}: {} cases, {} to run on {} thread{}{}",
             plan.total,
             plan.pending,
             plan.threads,

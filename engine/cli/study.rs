@@ -41,6 +41,26 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
         None => None,
     };
     let s = load(file)?;
+    if let Some(search) = &s.search {
+        // The coarse round is known now; the rounds after it depend on its
+        // outcomes, so only their largest size is.
+        let coarse = s.search_coarse_round(|_| true).len() as u64;
+        let most = s.cells() * search.grid.max_cases(2);
+        let note = format!(
+            "search over {}: {} cells × {} coarse points = {coarse} cases in round 0, then at most {} rounds of bisection; \
+             at most {most} cases in all with two edges per cell (cells × (initial + rounds × transitions), more for a cell with more outcome changes)",
+            search.supply.name,
+            s.cells(),
+            search.grid.initial,
+            search.grid.rounds(),
+        );
+        if count {
+            println!("{coarse}");
+            eprintln!("{note}");
+            return Ok(());
+        }
+        eprintln!("{note}; listing round 0");
+    }
     if count && s.filters.is_empty() {
         // Without `where` filters every case of the product is kept.
         println!("{}", s.total().expect("a loaded study has a size"));
@@ -299,6 +319,19 @@ pub fn run(
                 summary.amplifying
             );
         }
+        if s.search.is_some() {
+            let root = armsweep_study::search_root(&out_dir, shard);
+            eprintln!(
+                "results: {} rows in {}/round-*/part-*.parquet, one folder per search round ({}); `armsweep match {}` reads the bands with the study's criterion",
+                summary.rows,
+                root.display(),
+                armsweep_study::search_record(&root).map_or(String::new(), |r| format!("{} rounds", r.rounds)),
+                out_dir.display()
+            );
+            eprintln!("read them: python -c \"import polars as pl; print(pl.read_parquet('{}/**/part-*.parquet'))\"", out_dir.display());
+            eprintln!("       or: duckdb -c \"SELECT search_round, count(*) FROM '{}/**/part-*.parquet' GROUP BY search_round\"", out_dir.display());
+            return Ok(());
+        }
         if shard.count > 1 {
             eprintln!(
                 "results: this shard's {} parts hold {} rows, in {}/part-*.parquet beside the other shards' (`armsweep status {}` tells how far the whole study is)",
@@ -322,6 +355,11 @@ pub fn run(
 
 /// `armsweep status DIR [--json]`.
 pub fn status(dirs: &[PathBuf], json: bool, quick: bool) -> Result<(), CliError> {
+    if let [dir] = dirs {
+        if let Some(st) = armsweep_study::search_status(dir, quick) {
+            return search_status(&st.map_err(|e| CliError::Input(e.to_string()))?, json);
+        }
+    }
     let st =
         armsweep_study::folders_status(dirs, quick).map_err(|e| CliError::Input(e.to_string()))?;
     let ranges = |r: &[(u64, u64)]| -> Vec<String> {
@@ -422,6 +460,97 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool) -> Result<(), CliError>
         }
         let age = armsweep_study::now().saturating_sub(st.newest_activity);
         println!("newest activity {} ago", human_duration(age as f64));
+    }
+    if st.complete() {
+        Ok(())
+    } else {
+        Err(CliError::Exit(1))
+    }
+}
+
+/// `armsweep status` of a `[search]`'s folder: rounds done per shard.
+fn search_status(st: &armsweep_study::SearchStatus, json: bool) -> Result<(), CliError> {
+    let cases = |r: &armsweep_study::SearchRootStatus| -> u64 {
+        r.rounds
+            .iter()
+            .flat_map(|x| &x.status.shards)
+            .map(|s| s.cases_done)
+            .sum()
+    };
+    let done = |r: &armsweep_study::SearchRootStatus| {
+        r.rounds.iter().filter(|x| x.status.complete()).count()
+    };
+    if json {
+        let roots: Vec<serde_json::Value> = st
+            .roots
+            .iter()
+            .map(|r| {
+                serde_json::json!({
+                    "shard": format!("{}/{}", r.shard.index, r.shard.count),
+                    "rounds": r.rounds.len(),
+                    "rounds_done": done(r),
+                    "cases_done": cases(r),
+                    "finished": r.finished,
+                    "invalid_parts": r.rounds.iter().flat_map(|x| x.status.invalid.iter().map(move |(n, w)| serde_json::json!({"round": x.round, "part": n, "why": w}))).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "study": st.study_name,
+                "search": true,
+                "shards": st.shards,
+                "shards_started": st.roots.len(),
+                "complete": st.complete(),
+                "roots": roots,
+            }))
+            .expect("JSON of plain data")
+        );
+    } else {
+        let finished = st.roots.iter().filter(|r| r.finished).count();
+        println!(
+            "study `{}` (band search): {finished} of {} shard{} finished, {} cases evaluated{}",
+            st.study_name,
+            st.shards,
+            if st.shards == 1 { "" } else { "s" },
+            st.roots.iter().map(cases).sum::<u64>(),
+            if st.complete() { ", complete" } else { "" }
+        );
+        for r in &st.roots {
+            let name = if r.shard.count == 1 {
+                "whole run".to_string()
+            } else {
+                format!("shard {}/{}", r.shard.index, r.shard.count)
+            };
+            println!(
+                "  {name}: {} of {} rounds complete, {} cases{}",
+                done(r),
+                r.rounds.len(),
+                cases(r),
+                if r.finished {
+                    ", finished (every edge bracketed)"
+                } else {
+                    ", not finished: resume with `armsweep run STUDY --out DIR --resume`"
+                }
+            );
+            for x in &r.rounds {
+                for (n, why) in &x.status.invalid {
+                    println!("  invalid part round-{:02}/{n}: {why}", x.round);
+                }
+            }
+        }
+        if (st.roots.len() as u64) < st.shards {
+            println!(
+                "  {} shard{} not started",
+                st.shards - st.roots.len() as u64,
+                if st.shards - st.roots.len() as u64 == 1 {
+                    ""
+                } else {
+                    "s"
+                }
+            );
+        }
     }
     if st.complete() {
         Ok(())

@@ -23,7 +23,7 @@ use std::collections::BTreeMap;
 use super::report::Key;
 use super::table::{format_number, Column, ResultsTable};
 use crate::ReportError;
-use armsweep_study::{CellValue, Requirement};
+use armsweep_study::{CaseValues, CellValue, Criterion, Requirement};
 
 /// What to match (column names, already resolved).
 #[derive(Clone, Debug)]
@@ -38,59 +38,17 @@ pub struct MatchSpec {
     pub require: Vec<Requirement>,
 }
 
-/// The outcome of one (group, demand, supply) cell.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Outcome {
-    Pass,
-    /// Every case ok and unsaturated, some metric above the threshold.
-    Metric,
-    /// Some case fails requirement `k` (0-based, `MatchSpec::require`), the
-    /// first it fails; none saturated.
-    Requirement(u8),
-    /// Some case saturated (and saturation is not allowed).
-    Saturation,
-    /// Some case diverged.
-    Diverged,
-    /// Some case ended in error.
-    Error,
-}
+/// The outcome of a cell: its worst case's ([`armsweep_study::Criterion`]).
+pub use armsweep_study::Outcome;
 
-impl Outcome {
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Outcome::Pass => "pass",
-            Outcome::Metric => "metric",
-            Outcome::Requirement(_) => "requirement",
-            Outcome::Saturation => "saturation",
-            Outcome::Diverged => "diverged",
-            Outcome::Error => "error",
-        }
-    }
-
-    /// The reason in words: [`Outcome::as_str`], a requirement as
-    /// `require EXPR`.
-    pub fn describe(self, spec: &MatchSpec) -> String {
-        match self {
-            Outcome::Requirement(k) => match spec.require.get(k as usize) {
-                Some(r) => format!("require {}", r.text),
-                None => "requirement".into(),
-            },
-            o => o.as_str().to_string(),
-        }
-    }
-
-    /// The character of the printed cell strip: `#` pass, `.` metric, `s`
-    /// saturation, `d` diverged, `e` error, `1`..`9` a requirement (`r`
-    /// past the ninth).
-    pub fn symbol(self) -> char {
-        match self {
-            Outcome::Pass => '#',
-            Outcome::Metric => '.',
-            Outcome::Requirement(k) if k < 9 => char::from(b'1' + k),
-            Outcome::Requirement(_) => 'r',
-            Outcome::Saturation => 's',
-            Outcome::Diverged => 'd',
-            Outcome::Error => 'e',
+impl MatchSpec {
+    /// The per-case rule of this match.
+    pub fn criterion(&self) -> Criterion {
+        Criterion {
+            metric: self.metric.clone(),
+            threshold: self.threshold,
+            allow_saturation: self.allow_saturation,
+            require: self.require.clone(),
         }
     }
 }
@@ -136,6 +94,23 @@ pub struct Band {
     /// Why the value below (above) the band fails; `None` when censored.
     pub fail_below: Option<Outcome>,
     pub fail_above: Option<Outcome>,
+    /// The tested supply just below (above) the band, the failing side of
+    /// the edge's bracket; `None` when censored.
+    pub below: Option<f64>,
+    pub above: Option<f64>,
+}
+
+impl Band {
+    /// The low edge's bracket as a relative width, `band_low / below − 1`
+    /// (`None` when censored): the true edge lies within it.
+    pub fn low_bracket(&self) -> Option<f64> {
+        self.below.map(|b| self.low / b - 1.0)
+    }
+
+    /// The high edge's bracket, `above / band_high − 1`.
+    pub fn high_bracket(&self) -> Option<f64> {
+        self.above.map(|a| a / self.high - 1.0)
+    }
 }
 
 impl BandRow {
@@ -157,6 +132,7 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
         .ok_or_else(|| ReportError::not_numeric(&spec.metric, ""))?;
     let saturated = t.num("saturated_periods");
     let status = t.columns.get("status").map(|_| t.column("status"));
+    let criterion = spec.criterion();
     let mut rows: BTreeMap<(Vec<String>, Key), BTreeMap<Key, SupplyCell>> = BTreeMap::new();
     for i in 0..t.rows {
         if !demand[i].is_finite() || !supply[i].is_finite() {
@@ -174,46 +150,27 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
                 worst: f64::NAN,
             });
         cell.cases += 1;
-        let case = match status.map(|s| s.label(i)).as_deref() {
-            Some("ok") if metric[i].is_finite() => {
-                cell.worst = if cell.worst.is_nan() {
-                    metric[i]
-                } else {
-                    cell.worst.max(metric[i])
-                };
-                if !spec.allow_saturation && saturated.is_some_and(|s| s[i] > 0.0) {
-                    Outcome::Saturation
-                } else if let Some(k) = first_failed(t, i, &spec.require)? {
-                    Outcome::Requirement(k)
-                } else if metric[i] <= spec.threshold {
-                    Outcome::Pass
-                } else {
-                    Outcome::Metric
-                }
-            }
-            Some("diverged") => Outcome::Diverged,
-            _ => Outcome::Error,
-        };
+        if status.is_some_and(|s| s.label(i) == "ok") && metric[i].is_finite() {
+            cell.worst = if cell.worst.is_nan() {
+                metric[i]
+            } else {
+                cell.worst.max(metric[i])
+            };
+        }
+        let status = status.map(|s| s.label(i));
+        let value = |c: &str| cell_value(t, c, i);
+        let case = criterion.classify(&CaseValues {
+            status: status.as_deref(),
+            metric: metric[i],
+            saturated: saturated.map(|s| s[i]),
+            value: &value,
+        })?;
         cell.outcome = cell.outcome.max(case);
     }
     Ok(rows
         .into_iter()
         .map(|((group, d), cells)| row(group, d.0, cells.into_values().collect(), spec))
         .collect())
-}
-
-/// The first requirement row `i` fails, if any.
-fn first_failed(
-    t: &ResultsTable,
-    i: usize,
-    require: &[Requirement],
-) -> Result<Option<u8>, ReportError> {
-    for (k, r) in require.iter().enumerate() {
-        if !r.holds(&|c| cell_value(t, c, i))? {
-            return Ok(Some(k.min(u8::MAX as usize) as u8));
-        }
-    }
-    Ok(None)
 }
 
 /// Row `i` of column `c` for a requirement ("" text and NaN are nulls).
@@ -256,6 +213,8 @@ fn row(group: Vec<String>, demand: f64, cells: Vec<SupplyCell>, spec: &MatchSpec
         high_censored: b + 1 == cells.len(),
         fail_below: (a > 0).then(|| cells[a - 1].outcome),
         fail_above: (b + 1 < cells.len()).then(|| cells[b + 1].outcome),
+        below: (a > 0).then(|| cells[a - 1].supply),
+        above: (b + 1 < cells.len()).then(|| cells[b + 1].supply),
     });
     let best = cells
         .iter()
@@ -272,7 +231,7 @@ fn row(group: Vec<String>, demand: f64, cells: Vec<SupplyCell>, spec: &MatchSpec
         let dominant = count
             .iter()
             .max_by_key(|(o, n)| (**n, std::cmp::Reverse(**o)))
-            .map(|(o, n)| format!("{} in {n} of {}", o.describe(spec), cells.len()))
+            .map(|(o, n)| format!("{} in {n} of {}", o.describe(&spec.require), cells.len()))
             .unwrap_or_default();
         let seen = cells
             .iter()
@@ -350,7 +309,7 @@ pub fn bands_batch(rows: &[BandRow], spec: &MatchSpec) -> arrow::record_batch::R
         Some(if censored {
             "none".into()
         } else {
-            o.map_or("none".into(), |o| o.describe(spec))
+            o.map_or("none".into(), |o| o.describe(&spec.require))
         })
     };
     num(&spec.demand, &|r| Some(r.demand), &mut fields, &mut cols);
@@ -395,6 +354,30 @@ pub fn bands_batch(rows: &[BandRow], spec: &MatchSpec) -> arrow::record_batch::R
                 .as_ref()
                 .and_then(|b| reason(b.fail_above, b.high_censored))
         },
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "below_band",
+        &|r| r.band.as_ref().and_then(|b| b.below),
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "above_band",
+        &|r| r.band.as_ref().and_then(|b| b.above),
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "low_bracket",
+        &|r| r.band.as_ref().and_then(Band::low_bracket),
+        &mut fields,
+        &mut cols,
+    );
+    num(
+        "high_bracket",
+        &|r| r.band.as_ref().and_then(Band::high_bracket),
         &mut fields,
         &mut cols,
     );
@@ -457,7 +440,7 @@ pub fn bands_batch(rows: &[BandRow], spec: &MatchSpec) -> arrow::record_batch::R
 /// `schemas/bands.md`: the columns of `armsweep match --out` (generated by
 /// `armsweep schema --bands`, checked in CI).
 pub fn bands_markdown() -> String {
-    let rows: [(&str, &str, &str); 16] = [
+    let rows: [(&str, &str, &str); 20] = [
         ("<by columns>", "float64 or string", "the `--by` values of the row (numbers stay numbers), one column each, named as in the results"),
         ("<demand column>", "float64", "the demand value of the row, e.g. `trajectory_omega` [rad/s]"),
         ("band_low", "float64, nullable", "lowest supply of the main band (the widest run of consecutive tested supplies that pass); null when none passes"),
@@ -466,6 +449,10 @@ pub fn bands_markdown() -> String {
         ("high_censored", "bool, nullable", "band_high is the highest supply tested: the true edge lies above the study's range"),
         ("fail_below", "string, nullable", "why the tested supply just below the band fails: saturation, metric, diverged, error, or `require EXPR` (the first `--require` its worst case fails); none when censored"),
         ("fail_above", "string, nullable", "why the tested supply just above the band fails; none when censored"),
+        ("below_band", "float64, nullable", "the tested supply just below band_low, the failing side of the low edge's bracket (the true edge lies between the two); null when censored"),
+        ("above_band", "float64, nullable", "the tested supply just above band_high, the failing side of the high edge's bracket; null when censored"),
+        ("low_bracket", "float64, nullable", "the low edge's bracket as a relative width, band_low / below_band − 1 (a grid's spacing there; within a `[search]`'s tolerance once it finished); null when censored"),
+        ("high_bracket", "float64, nullable", "the high edge's bracket, above_band / band_high − 1; null when censored"),
         ("ratio_low", "float64, nullable", "band_low / demand"),
         ("ratio_high", "float64, nullable", "band_high / demand"),
         ("best_supply", "float64, nullable", "the passing supply with the smallest metric"),

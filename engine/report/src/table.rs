@@ -53,6 +53,25 @@ pub fn format_number(x: f64) -> String {
     }
 }
 
+/// The `part-*.parquet` files of one results folder, sorted.
+fn parts_of(dir: &Path) -> Result<Vec<std::path::PathBuf>, ReportError> {
+    let mut parts: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|source| ReportError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("part-"))
+                && p.extension().is_some_and(|e| e == "parquet")
+        })
+        .collect();
+    parts.sort();
+    Ok(parts)
+}
+
 /// All rows of a results folder.
 #[derive(Clone, Debug, Default)]
 pub struct ResultsTable {
@@ -74,8 +93,13 @@ pub struct ResultsTable {
 }
 
 impl ResultsTable {
-    /// Reads every `part-*.parquet` of `dir` (and the manifest's study name).
+    /// Reads every `part-*.parquet` of `dir` (and the manifest's study
+    /// name); for a `[search]`'s folder, every round's (all shards').
     pub fn load(dir: &Path) -> Result<Self, ReportError> {
+        let rounds = armsweep_study::search_round_folders(dir);
+        if armsweep_study::read_manifests(dir).is_empty() && !rounds.is_empty() {
+            return Self::load_search(dir, &rounds);
+        }
         let manifest = dir.join(MANIFEST_FILE);
         // A whole run's manifest, or the shards' (any one names the study).
         let manifests = armsweep_study::read_manifests(dir);
@@ -86,27 +110,7 @@ impl ResultsTable {
                 dir: dir.to_path_buf(),
                 manifest: manifest.clone(),
             })?;
-        let study_name = m.study_name.clone();
-        let mut parts: Vec<_> = std::fs::read_dir(dir)
-            .map_err(|source| ReportError::Io {
-                path: dir.to_path_buf(),
-                source,
-            })?
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| {
-                p.file_name()
-                    .is_some_and(|n| n.to_string_lossy().starts_with("part-"))
-                    && p.extension().is_some_and(|e| e == "parquet")
-            })
-            .collect();
-        parts.sort();
-        let copy = dir.join(armsweep_study::STUDY_COPY_FILE);
-        let study = match std::fs::read_to_string(&copy) {
-            Ok(text) => Some(armsweep_study::parse_copy(&copy, &text)?),
-            Err(_) => None,
-        };
-        let report = study.as_ref().and_then(|s| s.report.clone());
+        let parts = parts_of(dir)?;
         let parts_expected = m.total_cases.div_ceil(m.chunk_size.max(1));
         let unfinished = manifests.iter().any(|m| m.finished.is_none());
         let incomplete = (unfinished || (parts.len() as u64) < parts_expected).then(|| {
@@ -118,6 +122,51 @@ impl ResultsTable {
                 (missing * m.chunk_size).min(m.total_cases),
             )
         });
+        Self::read(dir, &m.study_name, &parts, incomplete)
+    }
+
+    /// A search's folder: the parts of every round, the study from the
+    /// first round's copy; incomplete while any shard's search has not
+    /// finished.
+    fn load_search(dir: &Path, rounds: &[std::path::PathBuf]) -> Result<Self, ReportError> {
+        let mut parts = Vec::new();
+        for r in rounds {
+            parts.extend(parts_of(r)?);
+        }
+        let study_name = armsweep_study::read_manifests(&rounds[0])
+            .first()
+            .map(|m| m.study_name.clone())
+            .unwrap_or_default();
+        let roots = armsweep_study::search_roots(dir);
+        let shards = roots.first().map_or(1, |(s, _)| s.count);
+        let finished = roots
+            .iter()
+            .filter(|(_, root)| armsweep_study::search_record(root).is_some())
+            .count() as u64;
+        let incomplete = (finished < shards).then(|| {
+            format!(
+                "incomplete results: the search has finished in {finished} of {shards} shard{} (resume it with `armsweep run STUDY --out {} --resume`)",
+                if shards == 1 { "" } else { "s" },
+                dir.display()
+            )
+        });
+        Self::read(&rounds[0], &study_name, &parts, incomplete)
+    }
+
+    /// The table of `parts`, the study from `copy_dir`'s copy.
+    fn read(
+        copy_dir: &Path,
+        study_name: &str,
+        parts: &[std::path::PathBuf],
+        incomplete: Option<String>,
+    ) -> Result<Self, ReportError> {
+        let copy = copy_dir.join(armsweep_study::STUDY_COPY_FILE);
+        let study = match std::fs::read_to_string(&copy) {
+            Ok(text) => Some(armsweep_study::parse_copy(&copy, &text)?),
+            Err(_) => None,
+        };
+        let report = study.as_ref().and_then(|s| s.report.clone());
+        let study_name = study_name.to_string();
         let mut t = ResultsTable {
             study_name,
             report,
@@ -125,7 +174,7 @@ impl ResultsTable {
             incomplete,
             ..Default::default()
         };
-        for p in &parts {
+        for p in parts {
             let file = std::fs::File::open(p).map_err(|source| ReportError::Io {
                 path: p.clone(),
                 source,

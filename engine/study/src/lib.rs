@@ -35,10 +35,10 @@ pub use view::schema;
 
 pub use exec::{batch_isa, execute, execute_many, run_block, run_one, Workspaces, BLOCK_CASES};
 pub use file::{
-    fnv1a_hex, listing_cell, load, parse, parse_copy, resolve_column, Axis, CaseError, CellValue,
-    ComparisonDecl, ComparisonRow, Derived, FigureDecl, Filter, ListingError, PlotSpec, ReportDecl,
-    Requirement, RequirementError, Sample, SampleMethod, SampledParam, Study, StudyError,
-    DEFAULT_MAX_CASES,
+    fnv1a_hex, listing_cell, load, parse, parse_copy, resolve_column, Axis, CaseError, CaseValues,
+    CellValue, ComparisonDecl, ComparisonRow, Criterion, Derived, FigureDecl, Filter, ListingError,
+    Outcome, PlotSpec, ReportDecl, Requirement, RequirementError, Sample, SampleMethod,
+    SampledParam, Search, Study, StudyError, SupplyGrid, DEFAULT_MAX_CASES,
 };
 pub use results::output::{
     persist, temporary_sibling, temporary_sibling_keeping_extension, write_atomically, write_table,
@@ -48,6 +48,11 @@ pub use results::part::PartIdentity;
 pub use results::{
     is_manifest_file, now, CatalogColumn, Manifest, ResultRow, Results, Shard, MANIFEST_FILE,
     SCHEMA_VERSION, STUDY_COPY_FILE,
+};
+pub use run::search::{
+    read_outcomes, round_name, rounds_in, search_record, search_root, search_roots,
+    search_round_folders, search_status, RoundStatus, SearchRecord, SearchRootStatus, SearchStatus,
+    SEARCH_FILE,
 };
 pub use run::status::{folder_status, folders_status, FolderStatus, ShardStatus, StatusError};
 pub use run::{

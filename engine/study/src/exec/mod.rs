@@ -235,6 +235,7 @@ fn row(id: u64, values: RowValues, outcome: CaseOutcome, undersampled: bool) -> 
         values,
         outcome,
         wall_time_us: 0,
+        search_round: None,
         undersampled,
     }
 }
@@ -244,7 +245,7 @@ fn row(id: u64, values: RowValues, outcome: CaseOutcome, undersampled: bool) -> 
 /// batched case's `wall_time_us` is its batch's time shared equally.
 pub fn run_block(
     study: &Study,
-    ids: std::ops::Range<u64>,
+    ids: impl Iterator<Item = u64>,
     ws: &mut Workspaces,
     cache: &ScheduleCache,
 ) -> Vec<ResultRow> {

@@ -22,7 +22,43 @@ impl Study {
         if let Some(s) = &self.sample {
             r.push(s.count);
         }
+        if let Some(s) = &self.search {
+            r.push(s.grid.points().unwrap_or(u64::MAX));
+        }
         r
+    }
+
+    /// Cells of the grid and zip axes: every combination of their values
+    /// (a search's supply and a sample's index are not counted).
+    pub fn cells(&self) -> u64 {
+        let n = self.grid.len() + self.zips.len();
+        self.radices()[..n]
+            .iter()
+            .fold(1u64, |acc, r| acc.saturating_mul(*r))
+    }
+
+    /// A search's case id of fine point `j` in `cell`: `cell · P + j`, `P`
+    /// the points of the supply's fine grid (docs/paper.md, "Band search").
+    pub fn search_case_id(&self, cell: u64, j: u64) -> u64 {
+        let points = self
+            .search
+            .as_ref()
+            .and_then(|s| s.grid.points())
+            .unwrap_or(1);
+        cell * points + j
+    }
+
+    /// The coarse round of a search for the cells `owns` keeps, ascending
+    /// (empty without `[search]`).
+    pub fn search_coarse_round(&self, owns: impl Fn(u64) -> bool) -> Vec<u64> {
+        let Some(s) = &self.search else {
+            return Vec::new();
+        };
+        let coarse = s.grid.coarse();
+        (0..self.cells())
+            .filter(|c| owns(*c))
+            .flat_map(|c| coarse.iter().map(move |j| self.search_case_id(c, *j)))
+            .collect()
     }
 
     /// Cases in the full product (before `where`); `None` on overflow.
@@ -52,6 +88,10 @@ impl Study {
             for axis in group {
                 settings.insert(axis.spec.name, axis.values[i].clone());
             }
+        }
+        if let Some(s) = &self.search {
+            let j = d.next().unwrap();
+            settings.insert(s.supply.name, Value::Float(s.grid.value(j)));
         }
         if let Some(s) = &self.sample {
             let i = d.next().unwrap();
@@ -183,7 +223,22 @@ impl From<CaseError> for Invalid {
 /// Checks a study before anything runs: its size, every axis value against
 /// the base, the first cases in full, and that some case survives the filters.
 pub(super) fn validate(study: &Study) -> Result<(), Invalid> {
-    let total = study.total().filter(|t| *t <= study.max_cases).ok_or_else(|| {
+    if let Some(search) = &study.search {
+        let most = study.cells().saturating_mul(search.grid.max_cases(2));
+        if study.total().is_none() || most > study.max_cases {
+            return Err(invalid(
+                Some(search.supply.name),
+                format!(
+                    "the search can take {most} cases or more ({} cells × ({} coarse points + {} rounds × 2 edges)), more than max_cases = {}: shrink an axis, lower `initial`, loosen `tolerance` or raise `[study] max_cases`",
+                    study.cells(),
+                    search.grid.initial,
+                    search.grid.rounds(),
+                    study.max_cases
+                ),
+            ));
+        }
+    }
+    let total = study.total().filter(|t| *t <= study.max_cases || study.search.is_some()).ok_or_else(|| {
         let size = study.total().map(|t| t.to_string()).unwrap_or_else(|| "more than 2^64".into());
         invalid(None, format!("the study has {size} cases, more than max_cases = {}: shrink an axis or raise `[study] max_cases`", study.max_cases))
     })?;
@@ -222,7 +277,13 @@ pub(super) fn validate(study: &Study) -> Result<(), Invalid> {
             .map_err(|e| invalid(find_key(&e.key), e.to_string()))?;
     }
     let mut survivors = 0u64;
-    for id in 0..total {
+    // A search's cases to check are its coarse round's.
+    let ids: Box<dyn Iterator<Item = u64>> = if study.search.is_some() {
+        Box::new(study.search_coarse_round(|_| true).into_iter())
+    } else {
+        Box::new(0..total)
+    };
+    for id in ids {
         if let Some(s) = study.case(id)? {
             if survivors < VALIDATE_FIRST {
                 study

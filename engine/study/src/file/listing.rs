@@ -34,6 +34,9 @@ impl Study {
         if let Some(sm) = &self.sample {
             v.extend(sm.params.iter().map(|p| p.spec.name));
         }
+        if let Some(s) = &self.search {
+            v.push(s.supply.name);
+        }
         v.extend(self.derive.iter().map(|d| d.spec.name));
         v
     }
@@ -47,13 +50,18 @@ impl Study {
     }
 
     /// Calls `row(case_id, cells)` for every case that passes the filters, in
-    /// case_id order; cells follow [`Study::varying`].
+    /// case_id order; cells follow [`Study::varying`]. A search lists its
+    /// coarse round (the later rounds depend on its outcomes).
     pub fn for_each_listed<E: From<CaseError>>(
         &self,
         mut row: impl FnMut(u64, Vec<String>) -> Result<(), E>,
     ) -> Result<(), E> {
         let names = self.varying();
-        for id in 0..self.total().expect("a loaded study has a size") {
+        let ids: Box<dyn Iterator<Item = u64>> = match self.search {
+            Some(_) => Box::new(self.search_coarse_round(|_| true).into_iter()),
+            None => Box::new(0..self.total().expect("a loaded study has a size")),
+        };
+        for id in ids {
             let Some(settings) = self.case(id)? else {
                 continue;
             };

@@ -16,7 +16,7 @@ use crate::params::{
 };
 
 const TABLES: &[&str] = &[
-    "study", "base", "grid", "zip", "sample", "derive", "robot", "motors", "report",
+    "study", "base", "grid", "zip", "sample", "search", "derive", "robot", "motors", "report",
 ];
 const STUDY_KEYS: &[&str] = &["name", "description", "seed", "max_cases", "where"];
 
@@ -320,6 +320,20 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         )?),
     };
 
+    // [search]: one supply parameter bisected per cell, instead of sampled.
+    let search = match root.get("search") {
+        None => None,
+        Some(v) => {
+            if let Some(s) = root.get("sample") {
+                return Err(cx.err(
+                    s.span().start.min(v.span().start),
+                    "`[sample]` and `[search]` do not go together: a search bisects one supply value per cell of the grid; put the sampled parameters on [grid] axes, or run the sample as its own study",
+                ));
+            }
+            Some(super::search_table::parse(&cx, v, &mut taken)?)
+        }
+    };
+
     // [derive]
     let mut derive = Vec::new();
     if let Some(v) = root.get("derive") {
@@ -418,11 +432,18 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         grid,
         zips,
         sample,
+        search: None,
         derive,
         filters,
         text: text.to_string(),
         hash: fnv1a_hex(canonical(text).as_bytes()),
     };
+    // The search's plan is there for validation; its metric and
+    // requirements are checked once the columns are known.
+    let search_decl = search.map(|d| {
+        study.search = Some(d.search.clone());
+        d
+    });
     if cx.check_files {
         super::expand::validate(&study).map_err(|invalid| {
             let off = match (&invalid.expression, invalid.key) {
@@ -433,7 +454,7 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
             cx.err(off, invalid.message)
         })?;
     }
-    if let Some((decl, refs)) = report {
+    if report.is_some() || search_decl.is_some() {
         let columns: Vec<String> = study
             .results_layout()
             .schema()
@@ -441,8 +462,13 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
             .iter()
             .map(|f| f.name().clone())
             .collect();
-        super::report::check_names(&cx, &refs, &columns)?;
-        study.report = Some(decl);
+        if let Some((decl, refs)) = report {
+            super::report::check_names(&cx, &refs, &columns)?;
+            study.report = Some(decl);
+        }
+        if let Some(d) = search_decl {
+            study.search = Some(super::search_table::resolve(&cx, d, &columns)?);
+        }
     }
     Ok(study)
 }
@@ -480,7 +506,7 @@ pub(super) fn table<'a, 'i>(
     }
 }
 
-fn string(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<String, StudyError> {
+pub(super) fn string(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<String, StudyError> {
     match v.get_ref() {
         DeValue::String(s) => Ok(s.to_string()),
         other => Err(cx.err(
@@ -490,7 +516,11 @@ fn string(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<String, StudyErr
     }
 }
 
-fn non_negative_int(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<u64, StudyError> {
+pub(super) fn non_negative_int(
+    cx: &Ctx,
+    v: &Spanned<DeValue>,
+    what: &str,
+) -> Result<u64, StudyError> {
     match convert(cx, v)? {
         Value::Int(i) if i >= 0 => Ok(i as u64),
         other => Err(cx.err(
@@ -782,7 +812,12 @@ fn urdf_robot_table(
     Ok(out)
 }
 
-fn number_field(cx: &Ctx, t: &DeTable, key: &str, at: usize) -> Result<Option<f64>, StudyError> {
+pub(super) fn number_field(
+    cx: &Ctx,
+    t: &DeTable,
+    key: &str,
+    at: usize,
+) -> Result<Option<f64>, StudyError> {
     match t.get(key) {
         None => Ok(None),
         Some(v) => match convert(cx, v)? {

@@ -5,6 +5,7 @@
 //! `[sample]` index (fastest). `case_id` is the index in that full product,
 //! before `where` filters, so it is stable whatever is filtered or resumed.
 
+mod criterion;
 mod error;
 mod expand;
 mod listing;
@@ -14,9 +15,10 @@ mod report;
 mod requirement;
 mod robot;
 mod sampling;
-#[allow(dead_code)] // the plan of issue 23's search; its runner is not wired yet
-pub(crate) mod search;
+mod search;
+mod search_table;
 
+pub use criterion::{CaseValues, Criterion, Outcome};
 pub use error::{CaseError, StudyError};
 pub use listing::{listing_cell, ListingError};
 pub use load::{load, parse, parse_copy};
@@ -24,6 +26,9 @@ pub(crate) use report::report_schema;
 pub use report::{resolve_column, ComparisonDecl, ComparisonRow, FigureDecl, PlotSpec, ReportDecl};
 pub use requirement::{CellValue, Requirement, RequirementError};
 pub(crate) use robot::{motors_schema, robot_schema};
+pub use search::SupplyGrid;
+pub(crate) use search_table::search_schema;
+pub use search_table::Search;
 
 use crate::params::{ParamSpec, Resolved, Settings, Value};
 
@@ -86,6 +91,9 @@ pub struct Study {
     pub grid: Vec<Axis>,
     pub zips: Vec<Vec<Axis>>,
     pub sample: Option<Sample>,
+    /// `[search]`: the cells' supply bisected instead of swept (never with
+    /// `[sample]`).
+    pub search: Option<Search>,
     pub derive: Vec<Derived>,
     pub filters: Vec<Filter>,
     /// What `armsweep report` draws (`[report]`), if the study declares it.

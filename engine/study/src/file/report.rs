@@ -109,7 +109,7 @@ const COMPARISON_KEYS: &[&str] = &[
     "rows",
 ];
 
-fn unknown_key(
+pub(super) fn unknown_key(
     cx: &Ctx,
     k: &Spanned<std::borrow::Cow<str>>,
     place: &str,

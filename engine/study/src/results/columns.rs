@@ -17,7 +17,7 @@ use crate::params::{Kind, Value, PARAMS};
 use crate::results::output::WriteError;
 
 /// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 8;
+pub const SCHEMA_VERSION: u32 = 9;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
@@ -39,6 +39,9 @@ pub struct ResultRow {
     pub values: Option<Vec<(&'static str, Value)>>,
     pub outcome: CaseOutcome,
     pub wall_time_us: u64,
+    /// The `[search]` round that evaluated the case (0 the coarse one);
+    /// `None` outside a search.
+    pub search_round: Option<u32>,
     /// Whether the trajectory's frequency is above pi/T (not a column: the
     /// run counts these cases for its summary).
     pub undersampled: bool,
@@ -180,6 +183,10 @@ impl Results {
         fields.push(with_unit(
             Field::new("wall_time_us", DataType::UInt64, false),
             "us",
+        ));
+        fields.push(with_unit(
+            Field::new("search_round", DataType::UInt32, true),
+            "-",
         ));
         for c in &catalog_columns {
             let ty = if c.numeric {
@@ -369,6 +376,9 @@ impl Results {
         )));
         cols.push(Arc::new(UInt64Array::from_iter_values(
             rows.iter().map(|r| r.wall_time_us),
+        )));
+        cols.push(Arc::new(UInt32Array::from_iter(
+            rows.iter().map(|r| r.search_round),
         )));
         if !self.catalog_columns.is_empty() {
             self.push_catalog_columns(&lookup, &mut cols);

@@ -13,6 +13,7 @@ mod error;
 pub mod folder;
 mod options;
 mod prepare;
+pub mod search;
 pub(crate) mod status;
 
 use crate::exec::{run_block, Workspaces, BLOCK_CASES};
@@ -51,13 +52,57 @@ pub fn chunk_size(total: u64) -> u64 {
     near.max(bounded).min(65_536)
 }
 
-/// Runs `study` into `opts.out_dir`, telling `progress` how it goes.
+/// Runs `study` into `opts.out_dir`, telling `progress` how it goes: every
+/// case of a grid or sample, or a `[search]` round by round
+/// ([`search::run_search`]).
 pub fn run(
     study: &Study,
     opts: &RunOptions,
     progress: &dyn Progress,
 ) -> Result<RunSummary, RunError> {
+    if study.search.is_some() {
+        return search::run_search(study, opts, progress);
+    }
     let total = study.total().expect("a loaded study has a size");
+    run_cases(study, Cases::All(total), None, opts, progress)
+}
+
+/// The cases one results folder holds: a whole study (case ids `0..n`) or
+/// a list of case ids (a search round). Chunks and parts count positions in
+/// it; rows carry the case ids.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Cases<'a> {
+    All(u64),
+    List(&'a [u64]),
+}
+
+impl Cases<'_> {
+    fn len(&self) -> u64 {
+        match self {
+            Cases::All(n) => *n,
+            Cases::List(ids) => ids.len() as u64,
+        }
+    }
+
+    /// The case id at position `p`.
+    fn id(&self, p: u64) -> u64 {
+        match self {
+            Cases::All(_) => p,
+            Cases::List(ids) => ids[p as usize],
+        }
+    }
+}
+
+/// Runs `cases` of `study` into `opts.out_dir` as one ordinary results
+/// folder; `round` is written in every row's `search_round`.
+fn run_cases(
+    study: &Study,
+    cases: Cases,
+    round: Option<u32>,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunSummary, RunError> {
+    let total = cases.len();
     let (chunk, done, _lock) = prepare(study, opts, total)?;
     let total_chunks = total.div_ceil(chunk);
     let pending: Vec<u64> = (0..total_chunks)
@@ -97,7 +142,7 @@ pub fn run(
         })?;
     let calibration = opts
         .calibrate
-        .then(|| calibrate(study, &pending, chunk, total, &cache));
+        .then(|| calibrate(study, cases, &pending, chunk, &cache));
     let estimate_seconds =
         calibration.map(|(per_case, _)| per_case * pending_cases as f64 / opts.threads as f64);
     progress.start(&RunPlan {
@@ -108,6 +153,7 @@ pub fn run(
         threads: opts.threads,
         estimate_seconds,
         estimate_uncertainty: calibration.map(|(_, relative)| relative),
+        search_round: round,
     });
 
     let results = study.results_layout();
@@ -171,7 +217,9 @@ pub fn run(
                             return;
                         }
                         let block_end = (block + BLOCK_CASES as u64).min(end);
-                        for row in run_block(study, block..block_end, ws, &cache) {
+                        let ids = (block..block_end).map(|p| cases.id(p));
+                        for mut row in run_block(study, ids, ws, &cache) {
+                            row.search_round = round;
                             let idx = match row.outcome.status {
                                 Status::Ok => 0,
                                 Status::Diverged => 1,
@@ -276,11 +324,12 @@ const WINDOW_CASES: u64 = 8;
 /// `cache`).
 fn calibrate(
     study: &Study,
+    cases: Cases,
     pending: &[u64],
     chunk: u64,
-    total: u64,
     cache: &ScheduleCache,
 ) -> (f64, f64) {
+    let total = cases.len();
     let mut ws = Workspaces::default();
     let windows = CALIBRATION_WINDOWS.min(pending.len() as u64).max(1);
     let mut times = Vec::with_capacity(windows as usize);
@@ -293,7 +342,12 @@ fn calibrate(
         let width = WINDOW_CASES.min(len);
         let start = first + (s * 7919 + 13) % (len - width + 1);
         let t0 = Instant::now();
-        run_block(study, start..start + width, &mut ws, cache);
+        run_block(
+            study,
+            (start..start + width).map(|p| cases.id(p)),
+            &mut ws,
+            cache,
+        );
         times.push(t0.elapsed().as_secs_f64() / width as f64);
     }
     let count = times.len().max(1) as f64;
@@ -311,9 +365,14 @@ fn calibrate(
 /// relative standard error, from cases drawn evenly across the whole study
 /// (as [`run`] estimates before it starts; `armsweep slurm` sizes its tasks
 /// with it).
+/// A search's cases are drawn from its coarse round.
 pub fn case_time(study: &Study) -> (f64, f64) {
-    let total = study.total().expect("a loaded study has a size");
-    let chunk = chunk_size(total);
-    let chunks: Vec<u64> = (0..total.div_ceil(chunk)).collect();
-    calibrate(study, &chunks, chunk, total, &ScheduleCache::default())
+    let coarse = study.search_coarse_round(|_| true);
+    let cases = match study.search {
+        Some(_) => Cases::List(&coarse),
+        None => Cases::All(study.total().expect("a loaded study has a size")),
+    };
+    let chunk = chunk_size(cases.len());
+    let chunks: Vec<u64> = (0..cases.len().div_ceil(chunk)).collect();
+    calibrate(study, cases, &chunks, chunk, &ScheduleCache::default())
 }

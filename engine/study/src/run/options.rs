@@ -44,6 +44,9 @@ pub struct RunPlan {
     /// controller, which a sweep shares among many cases, so the estimate
     /// tends to be high (the CLI shows at least ±25 %).
     pub estimate_uncertainty: Option<f64>,
+    /// The `[search]` round these cases are (0 the coarse one); `None`
+    /// outside a search. A search starts once per round it runs.
+    pub search_round: Option<u32>,
 }
 
 /// Cases finished so far, by status.

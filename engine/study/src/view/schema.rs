@@ -192,6 +192,7 @@ pub fn study_schema() -> Json {
             "grid": axes,
             "zip": { "type": "array", "items": axes, "description": "groups of axes of equal length that advance together" },
             "sample": sample,
+            "search": crate::file::search_schema(),
             "derive": derive,
             "robot": { "$ref": "#/$defs/robot" },
             "motors": { "$ref": "#/$defs/motors" },
@@ -266,6 +267,7 @@ fn column_meaning(name: &str) -> String {
         "prediction_amplification" => "max over periods of \\|R(λ_max(A_k) T2)\\|^(T/T2), R the RK4 stability polynomial: growth of the controller's fastest linearised mode over one prediction; above 1 the prediction amplifies it (null unless the controller predicts with RK4)",
         "status" => "ok, diverged or error",
         "message" => "empty when ok; otherwise what happened and when",
+        "search_round" => "the `[search]` round that evaluated the case: 0 the coarse round, k the k-th round of bisection (docs/paper.md, \"Band search\"); null outside a search",
         "wall_time_us" => "time spent on the case: its block of up to 64 cases (resolution, design and simulation, batched in SIMD lanes where cases share a loop shape) divided evenly among them",
         _ => "",
     }

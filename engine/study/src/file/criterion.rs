@@ -1,0 +1,187 @@
+//! Whether one case passes a matching criterion, and if not why: the one
+//! rule `armsweep match` applies to every case of a cell and a `[search]`
+//! applies to every case it evaluates, so that a search's bisection and the
+//! bands `match` reads off its results agree case for case.
+//!
+//! A case passes when its status is ok, it never saturated (unless
+//! saturation is allowed), every requirement holds, and its metric is at
+//! most the threshold. A failing case is blamed, in this order of
+//! precedence, on: error, diverged, saturation, the first requirement it
+//! fails, the metric.
+
+use super::requirement::{CellValue, Requirement, RequirementError};
+
+/// The outcome of one case (or of a cell: its worst case's).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Outcome {
+    Pass,
+    /// Ok and unsaturated, the metric above the threshold.
+    Metric,
+    /// Fails requirement `k` (0-based, in the order given), the first it
+    /// fails; not saturated.
+    Requirement(u8),
+    /// Saturated (and saturation is not allowed).
+    Saturation,
+    Diverged,
+    /// Ended in error (or a status that is not ok or diverged).
+    Error,
+}
+
+impl Outcome {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Outcome::Pass => "pass",
+            Outcome::Metric => "metric",
+            Outcome::Requirement(_) => "requirement",
+            Outcome::Saturation => "saturation",
+            Outcome::Diverged => "diverged",
+            Outcome::Error => "error",
+        }
+    }
+
+    /// The reason in words: [`Outcome::as_str`], a requirement as
+    /// `require EXPR` (its text from `require`).
+    pub fn describe(self, require: &[Requirement]) -> String {
+        match self {
+            Outcome::Requirement(k) => match require.get(k as usize) {
+                Some(r) => format!("require {}", r.text),
+                None => "requirement".into(),
+            },
+            o => o.as_str().to_string(),
+        }
+    }
+
+    /// The character of a printed cell strip: `#` pass, `.` metric, `s`
+    /// saturation, `d` diverged, `e` error, `1`..`9` a requirement (`r`
+    /// past the ninth).
+    pub fn symbol(self) -> char {
+        match self {
+            Outcome::Pass => '#',
+            Outcome::Metric => '.',
+            Outcome::Requirement(k) if k < 9 => char::from(b'1' + k),
+            Outcome::Requirement(_) => 'r',
+            Outcome::Saturation => 's',
+            Outcome::Diverged => 'd',
+            Outcome::Error => 'e',
+        }
+    }
+}
+
+/// What a passing case meets.
+#[derive(Clone, Debug)]
+pub struct Criterion {
+    /// The metric's results column (e.g. `msqerr1`).
+    pub metric: String,
+    /// The largest acceptable metric.
+    pub threshold: f64,
+    /// Saturated periods do not fail a case.
+    pub allow_saturation: bool,
+    /// Conditions every passing case also meets, in order.
+    pub require: Vec<Requirement>,
+}
+
+/// One case's values, as [`Criterion::classify`] reads them.
+pub struct CaseValues<'a, 'v> {
+    /// The `status` column (`None` when null).
+    pub status: Option<&'a str>,
+    /// The metric (NaN when null).
+    pub metric: f64,
+    /// `saturated_periods` (NaN or `None` when unknown: counts as unsaturated).
+    pub saturated: Option<f64>,
+    /// Any column by name, for the requirements.
+    pub value: &'a dyn Fn(&str) -> CellValue<'v>,
+}
+
+impl Criterion {
+    /// The case's outcome. An error only when a requirement cannot be
+    /// evaluated on the case's values (a type error).
+    pub fn classify(&self, case: &CaseValues) -> Result<Outcome, RequirementError> {
+        Ok(match case.status {
+            Some("ok") if case.metric.is_finite() => {
+                if !self.allow_saturation && case.saturated.is_some_and(|s| s > 0.0) {
+                    Outcome::Saturation
+                } else if let Some(k) = self.first_failed(case.value)? {
+                    Outcome::Requirement(k)
+                } else if case.metric <= self.threshold {
+                    Outcome::Pass
+                } else {
+                    Outcome::Metric
+                }
+            }
+            Some("diverged") => Outcome::Diverged,
+            _ => Outcome::Error,
+        })
+    }
+
+    /// The first requirement the case fails, if any.
+    fn first_failed<'v>(
+        &self,
+        value: &dyn Fn(&str) -> CellValue<'v>,
+    ) -> Result<Option<u8>, RequirementError> {
+        for (k, r) in self.require.iter().enumerate() {
+            if !r.holds(value)? {
+                return Ok(Some(k.min(u8::MAX as usize) as u8));
+            }
+        }
+        Ok(None)
+    }
+
+    /// The results columns the criterion reads besides `status` and
+    /// `saturated_periods`: the metric, then every requirement's.
+    pub fn columns(&self) -> Vec<String> {
+        let mut out = vec![self.metric.clone()];
+        for r in &self.require {
+            for c in r.columns() {
+                if !out.iter().any(|o| o == c) {
+                    out.push(c.to_string());
+                }
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn precedence_is_error_diverged_saturation_requirement_metric() {
+        let columns = vec!["peak_command_j1".to_string()];
+        let c = Criterion {
+            metric: "msqerr1".into(),
+            threshold: 1e-4,
+            allow_saturation: false,
+            require: vec![Requirement::parse("peak_command_j1 <= 40", &columns).unwrap()],
+        };
+        let case = |status: Option<&'static str>, metric: f64, sat: f64, peak: f64| {
+            let value = move |_: &str| CellValue::Num(peak);
+            let v = CaseValues {
+                status,
+                metric,
+                saturated: Some(sat),
+                value: &value,
+            };
+            c.classify(&v).unwrap()
+        };
+        assert_eq!(case(Some("ok"), 1e-5, 0.0, 10.0), Outcome::Pass);
+        assert_eq!(case(Some("ok"), 1e-3, 0.0, 10.0), Outcome::Metric);
+        assert_eq!(case(Some("ok"), 1e-3, 0.0, 50.0), Outcome::Requirement(0));
+        assert_eq!(case(Some("ok"), 1e-3, 2.0, 50.0), Outcome::Saturation);
+        assert_eq!(
+            case(Some("diverged"), f64::NAN, 0.0, 10.0),
+            Outcome::Diverged
+        );
+        assert_eq!(case(Some("error"), f64::NAN, 0.0, 10.0), Outcome::Error);
+        // An ok case without a metric cannot be shown to pass.
+        assert_eq!(case(Some("ok"), f64::NAN, 0.0, 10.0), Outcome::Error);
+        assert_eq!(case(None, 1e-5, 0.0, 10.0), Outcome::Error);
+        assert!(
+            Outcome::Error > Outcome::Diverged && Outcome::Saturation > Outcome::Requirement(3)
+        );
+        assert_eq!(
+            Outcome::Requirement(0).describe(&c.require),
+            "require peak_command_j1 <= 40"
+        );
+    }
+}

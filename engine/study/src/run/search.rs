@@ -1,0 +1,490 @@
+//! Running a `[search]` round by round (docs/paper.md, "Band search").
+//!
+//! A search's folder holds one ordinary results folder per round,
+//! `DIR/round-RR/` (for a shard, `DIR/shard-IIII-of-NNNN/round-RR/`), each
+//! run, locked, resumed and checked exactly as a grid's folder is. Round 0 is
+//! the coarse points of every cell; round r + 1 is the midpoint of every
+//! bracket whose two ends' outcomes differ in the rounds before it, read back
+//! from their Parquet parts. A round is recomputed from complete rounds only,
+//! so a search interrupted anywhere resumes without repeating a finished
+//! case. A shard owns whole cells (cell `c` is shard `c mod N`'s) and runs
+//! their searches to the end alone, so the shards' union is a single run's
+//! rows. `_search.json` beside the rounds records a finished search.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use arrow::array::{Array, AsArray};
+use arrow::datatypes::{DataType, Float64Type, UInt64Type};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+use super::folder::{classify, Entry};
+use super::{read_manifests, run_cases, Cases, Progress, RunError, RunOptions, RunSummary};
+use crate::file::{CaseValues, CellValue, Criterion, Outcome, Study};
+use crate::results::output::{write_atomically, WriteError};
+use crate::results::{now, Shard};
+
+/// The record of a finished search, beside its rounds.
+pub const SEARCH_FILE: &str = "_search.json";
+
+/// What `_search.json` holds.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct SearchRecord {
+    pub study_name: String,
+    pub study_hash: String,
+    pub shard: Shard,
+    /// Rounds run (the coarse one included).
+    pub rounds: u32,
+    /// Cases evaluated over all rounds.
+    pub cases: u64,
+    /// When the search finished [s since the Unix epoch].
+    pub finished: u64,
+}
+
+/// The folder of round `r`: `round-RR`.
+pub fn round_name(r: u32) -> String {
+    format!("round-{r:02}")
+}
+
+/// The round number of a folder name `round-RR`.
+fn parse_round(name: &str) -> Option<u32> {
+    let digits = name.strip_prefix("round-")?;
+    (digits.len() >= 2 && digits.bytes().all(|b| b.is_ascii_digit()))
+        .then(|| digits.parse().ok())
+        .flatten()
+}
+
+/// The folder a shard's search lives in: `dir` for a whole run,
+/// `dir/shard-IIII-of-NNNN` for a shard.
+pub fn search_root(dir: &Path, shard: Shard) -> PathBuf {
+    if shard.count == 1 {
+        dir.to_path_buf()
+    } else {
+        dir.join(format!("shard-{:04}-of-{:04}", shard.index, shard.count))
+    }
+}
+
+/// The shard a folder name `shard-IIII-of-NNNN` names.
+fn parse_shard(name: &str) -> Option<Shard> {
+    let rest = name.strip_prefix("shard-")?;
+    let (i, n) = rest.split_once("-of-")?;
+    let (index, count) = (i.parse().ok()?, n.parse().ok()?);
+    (index < count).then_some(Shard { index, count })
+}
+
+/// Every search root under `dir`: `dir` itself when it holds rounds, and
+/// each `shard-*` folder; with the shard each belongs to.
+pub fn search_roots(dir: &Path) -> Vec<(Shard, PathBuf)> {
+    let mut out = Vec::new();
+    if !rounds_in(dir).is_empty() || dir.join(SEARCH_FILE).exists() {
+        out.push((Shard::WHOLE, dir.to_path_buf()));
+    }
+    let mut shards: Vec<(Shard, PathBuf)> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .filter_map(|e| parse_shard(&e.file_name().to_string_lossy()).map(|s| (s, e.path())))
+        .collect();
+    shards.sort_by_key(|(s, _)| (s.count, s.index));
+    out.extend(shards);
+    out
+}
+
+/// The round folders of one search root, by round.
+pub fn rounds_in(root: &Path) -> Vec<(u32, PathBuf)> {
+    let mut out: Vec<(u32, PathBuf)> = std::fs::read_dir(root)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().is_dir())
+        .filter_map(|e| parse_round(&e.file_name().to_string_lossy()).map(|r| (r, e.path())))
+        .collect();
+    out.sort();
+    out
+}
+
+/// Every round folder of a search folder (all shards'), in order: the
+/// ordinary results folders whose parts are the search's rows. Empty for a
+/// folder that is not a search's.
+pub fn search_round_folders(dir: &Path) -> Vec<PathBuf> {
+    search_roots(dir)
+        .into_iter()
+        .flat_map(|(_, root)| rounds_in(&root).into_iter().map(|(_, p)| p))
+        .collect()
+}
+
+/// The finished-search record of a root, if the search there finished.
+pub fn search_record(root: &Path) -> Option<SearchRecord> {
+    let text = std::fs::read_to_string(root.join(SEARCH_FILE)).ok()?;
+    serde_json::from_str(&text).ok()
+}
+
+/// Runs `study`'s search into `opts.out_dir` (this shard's cells).
+pub(super) fn run_search(
+    study: &Study,
+    opts: &RunOptions,
+    progress: &dyn Progress,
+) -> Result<RunSummary, RunError> {
+    let search = study.search.as_ref().expect("a search study");
+    let dir = &opts.out_dir;
+    let io = |path: &Path, e: std::io::Error| RunError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    // A grid's results in the folder, or another split of the search.
+    let names: Vec<String> = read_manifests(dir)
+        .iter()
+        .map(|m| m.shard.manifest_file())
+        .collect();
+    if !names.is_empty() {
+        return Err(RunError::NotEmpty {
+            dir: dir.clone(),
+            names,
+        });
+    }
+    if let Some((theirs, _)) = search_roots(dir)
+        .into_iter()
+        .find(|(s, _)| s.count != opts.shard.count)
+    {
+        return Err(RunError::OtherShardCount {
+            dir: dir.clone(),
+            theirs: theirs.count,
+            ours: opts.shard.count,
+        });
+    }
+    let root = search_root(dir, opts.shard);
+    std::fs::create_dir_all(&root).map_err(|e| io(&root, e))?;
+    let existing = rounds_in(&root);
+    if opts.force {
+        if opts.shard.count > 1 {
+            return Err(RunError::ForceWithShard { dir: dir.clone() });
+        }
+        remove_rounds(&root, &existing)?;
+    } else if !opts.resume && (!existing.is_empty() || root.join(SEARCH_FILE).exists()) {
+        return Err(RunError::AlreadyThere { dir: dir.clone() });
+    }
+    if let Some(r) = search_record(&root).filter(|r| r.study_hash != study.hash) {
+        return Err(RunError::ForeignResults {
+            dir: dir.clone(),
+            same_name: r.study_name == study.name,
+            their_name: r.study_name,
+            their_hash: r.study_hash,
+            our_hash: study.hash.clone(),
+            resume: opts.resume,
+        });
+    }
+
+    let points = search.grid.points().expect("checked when loaded");
+    let mut evaluated: BTreeMap<u64, Vec<(u64, Outcome)>> = BTreeMap::new();
+    let mut ids = study.search_coarse_round(|c| opts.shard.owns(c));
+    let mut total = empty_summary();
+    let mut round = 0u32;
+    let mut cases = 0u64;
+    let started = std::time::Instant::now();
+    while !ids.is_empty() {
+        let folder = root.join(round_name(round));
+        let finished = folder.is_dir()
+            && read_manifests(&folder)
+                .iter()
+                .any(|m| m.finished.is_some() && m.total_cases == ids.len() as u64);
+        if finished {
+            total.skipped_done += ids.len() as u64;
+            total.rows += ids.len() as u64;
+        } else {
+            let round_opts = RunOptions {
+                out_dir: folder.clone(),
+                threads: opts.threads,
+                resume: true,
+                force: false,
+                calibrate: opts.calibrate && round == 0,
+                shard: Shard::WHOLE,
+                stop: opts.stop.clone(),
+            };
+            let s = run_cases(study, Cases::List(&ids), Some(round), &round_opts, progress)?;
+            add(&mut total, &s);
+            if s.interrupted {
+                total.interrupted = true;
+                total.wall = started.elapsed();
+                return Ok(total);
+            }
+        }
+        cases += ids.len() as u64;
+        for (id, outcome) in read_outcomes(&folder, &search.criterion)? {
+            evaluated
+                .entry(id / points)
+                .or_default()
+                .push((id % points, outcome));
+        }
+        ids = evaluated
+            .iter()
+            .flat_map(|(cell, seen)| {
+                search
+                    .grid
+                    .refine(seen)
+                    .into_iter()
+                    .map(|j| study.search_case_id(*cell, j))
+            })
+            .collect();
+        round += 1;
+    }
+    let record = SearchRecord {
+        study_name: study.name.clone(),
+        study_hash: study.hash.clone(),
+        shard: opts.shard,
+        rounds: round,
+        cases,
+        finished: now(),
+    };
+    let path = root.join(SEARCH_FILE);
+    let text = serde_json::to_string_pretty(&record).expect("plain data");
+    write_atomically(&path, |f| {
+        use std::io::Write;
+        f.write_all(text.as_bytes())
+            .map_err(|e| WriteError::io(&path, e))
+    })?;
+    total.owned_chunks = total.owned_chunks.max(1);
+    total.wall = started.elapsed();
+    Ok(total)
+}
+
+/// Removes rounds armsweep wrote (for `--force`), refusing a folder that
+/// holds anything else.
+fn remove_rounds(root: &Path, rounds: &[(u32, PathBuf)]) -> Result<(), RunError> {
+    let io = |path: &Path, e: std::io::Error| RunError::Io {
+        path: path.to_path_buf(),
+        source: e,
+    };
+    for (_, folder) in rounds {
+        let entries = super::folder::list(folder).map_err(|e| io(folder, e))?;
+        let foreign: Vec<String> = entries
+            .iter()
+            .filter(|(_, e)| matches!(e, Entry::Foreign | Entry::PartLike))
+            .map(|(n, _)| n.clone())
+            .collect();
+        if !foreign.is_empty() {
+            return Err(RunError::ForeignFiles {
+                dir: folder.clone(),
+                names: foreign,
+            });
+        }
+    }
+    for (_, folder) in rounds {
+        for (name, _) in super::folder::list(folder).map_err(|e| io(folder, e))? {
+            if !matches!(classify(&name), Entry::Foreign | Entry::PartLike) {
+                std::fs::remove_file(folder.join(&name)).map_err(|e| io(folder, e))?;
+            }
+        }
+        std::fs::remove_dir(folder).map_err(|e| io(folder, e))?;
+    }
+    let record = root.join(SEARCH_FILE);
+    if record.exists() {
+        std::fs::remove_file(&record).map_err(|e| io(&record, e))?;
+    }
+    Ok(())
+}
+
+fn empty_summary() -> RunSummary {
+    RunSummary {
+        rows: 0,
+        owned_chunks: 0,
+        total_chunks: 0,
+        ran: 0,
+        skipped_done: 0,
+        counts: Default::default(),
+        amplifying: 0,
+        undersampled: 0,
+        interrupted: false,
+        wall: Default::default(),
+    }
+}
+
+fn add(total: &mut RunSummary, s: &RunSummary) {
+    total.rows += s.rows;
+    total.owned_chunks += s.owned_chunks;
+    total.total_chunks += s.total_chunks;
+    total.ran += s.ran;
+    total.skipped_done += s.skipped_done;
+    total.counts.ok += s.counts.ok;
+    total.counts.diverged += s.counts.diverged;
+    total.counts.error += s.counts.error;
+    total.amplifying += s.amplifying;
+    total.undersampled += s.undersampled;
+}
+
+/// Every case of a complete round folder with its outcome under
+/// `criterion`, read back from the parts (the rule `match` applies).
+pub fn read_outcomes(
+    folder: &Path,
+    criterion: &Criterion,
+) -> Result<Vec<(u64, Outcome)>, RunError> {
+    let mut parts: Vec<PathBuf> = super::folder::list(folder)
+        .map_err(|source| RunError::Io {
+            path: folder.to_path_buf(),
+            source,
+        })?
+        .into_iter()
+        .filter(|(_, e)| matches!(e, Entry::Part(_)))
+        .map(|(n, _)| folder.join(n))
+        .collect();
+    parts.sort();
+    let mut out = Vec::new();
+    for path in parts {
+        let unreadable = |why: String| RunError::BadPart {
+            path: path.clone(),
+            why: format!("cannot be read back for the search's next round: {why}"),
+        };
+        let file = std::fs::File::open(&path).map_err(|source| RunError::Io {
+            path: path.clone(),
+            source,
+        })?;
+        let reader = ParquetRecordBatchReaderBuilder::try_new(file)
+            .and_then(|b| b.build())
+            .map_err(|source| RunError::PartUnreadable {
+                path: path.clone(),
+                source,
+            })?;
+        for batch in reader {
+            let batch = batch.map_err(|e| unreadable(e.to_string()))?;
+            let column =
+                |name: &str, ty: &DataType| -> Result<Option<arrow::array::ArrayRef>, RunError> {
+                    batch
+                        .column_by_name(name)
+                        .map(|a| arrow::compute::cast(a, ty).map_err(|e| unreadable(e.to_string())))
+                        .transpose()
+                };
+            let ids = column("case_id", &DataType::UInt64)?
+                .ok_or_else(|| unreadable("no case_id column".into()))?;
+            let ids = ids.as_primitive::<UInt64Type>();
+            let status = column("status", &DataType::Utf8)?
+                .ok_or_else(|| unreadable("no status column".into()))?;
+            let status = status.as_string::<i32>();
+            let saturated = column("saturated_periods", &DataType::Float64)?;
+            let saturated = saturated.as_ref().map(|a| a.as_primitive::<Float64Type>());
+            let mut values: BTreeMap<String, arrow::array::ArrayRef> = BTreeMap::new();
+            for c in criterion.columns() {
+                let ty = match batch
+                    .schema()
+                    .field_with_name(&c)
+                    .map(|f| f.data_type().clone())
+                {
+                    Ok(DataType::Utf8) | Ok(DataType::Dictionary(_, _)) | Ok(DataType::Boolean) => {
+                        DataType::Utf8
+                    }
+                    _ => DataType::Float64,
+                };
+                if let Some(a) = column(&c, &ty)? {
+                    values.insert(c, a);
+                }
+            }
+            let num = |c: &str, i: usize| -> f64 {
+                match values.get(c) {
+                    Some(a) if a.data_type() == &DataType::Float64 && !a.is_null(i) => {
+                        a.as_primitive::<Float64Type>().value(i)
+                    }
+                    _ => f64::NAN,
+                }
+            };
+            for i in 0..batch.num_rows() {
+                let value = |c: &str| -> CellValue<'_> {
+                    match values.get(c) {
+                        Some(a) if a.data_type() == &DataType::Utf8 => {
+                            let s = a.as_string::<i32>();
+                            CellValue::Text(
+                                (!s.is_null(i) && !s.value(i).is_empty()).then(|| s.value(i)),
+                            )
+                        }
+                        _ => CellValue::Num(num(c, i)),
+                    }
+                };
+                let outcome = criterion
+                    .classify(&CaseValues {
+                        status: (!status.is_null(i)).then(|| status.value(i)),
+                        metric: num(&criterion.metric, i),
+                        saturated: saturated
+                            .map(|s| if s.is_null(i) { f64::NAN } else { s.value(i) }),
+                        value: &value,
+                    })
+                    .map_err(|e| unreadable(e.to_string()))?;
+                out.push((ids.value(i), outcome));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// One round of a search root in `armsweep status`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RoundStatus {
+    pub round: u32,
+    /// The round's folder, checked as any results folder is.
+    pub status: crate::run::status::FolderStatus,
+}
+
+/// One shard's search (the whole run's for a single machine).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchRootStatus {
+    pub shard: Shard,
+    pub rounds: Vec<RoundStatus>,
+    /// `_search.json` is there: every edge of the shard's cells is bracketed.
+    pub finished: bool,
+}
+
+/// A search folder's state: every shard root found and each of its rounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SearchStatus {
+    pub study_name: String,
+    /// The shards the search was split into (1 for a whole run).
+    pub shards: u64,
+    pub roots: Vec<SearchRootStatus>,
+}
+
+impl SearchStatus {
+    /// Every shard's search finished and every round folder complete.
+    pub fn complete(&self) -> bool {
+        self.roots.len() as u64 == self.shards
+            && self
+                .roots
+                .iter()
+                .all(|r| r.finished && r.rounds.iter().all(|x| x.status.complete()))
+    }
+}
+
+/// The state of a search folder (`None` when `dir` is not one); each round
+/// folder is checked part by part as [`crate::folders_status`] checks one.
+pub fn search_status(
+    dir: &Path,
+    quick: bool,
+) -> Option<Result<SearchStatus, crate::run::status::StatusError>> {
+    let roots = search_roots(dir);
+    if roots.is_empty() || !read_manifests(dir).is_empty() {
+        return None;
+    }
+    let shards = roots[0].0.count;
+    let mut out = SearchStatus {
+        study_name: String::new(),
+        shards,
+        roots: Vec::new(),
+    };
+    for (shard, root) in roots {
+        let mut rounds = Vec::new();
+        for (round, folder) in rounds_in(&root) {
+            match crate::run::status::folders_status(&[folder], quick) {
+                Ok(status) => {
+                    out.study_name.clone_from(&status.study_name);
+                    rounds.push(RoundStatus { round, status });
+                }
+                // A round folder made but not yet started holds no manifest.
+                Err(crate::run::status::StatusError::NotResults { .. }) => {}
+                Err(e) => return Some(Err(e)),
+            }
+        }
+        out.roots.push(SearchRootStatus {
+            shard,
+            rounds,
+            finished: search_record(&root).is_some(),
+        });
+    }
+    Some(Ok(out))
+}
