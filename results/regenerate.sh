@@ -31,6 +31,19 @@ for supply in motor.bandwidth bandwidth_loaded_j1; do
     | sed "s|$raw/|results/|g" > "results/bandwidth/$f.txt"
 done
 
+# The band search over the same cells: match needs no flags on its folder
+# (the no-load bandwidth), and --supply gives the loaded one. Its per-group
+# feasibility maps are not kept (the band plot is the search's figure).
+run bandwidth/matching_search matching_search
+for f in search_bands search_bands_loaded; do
+  supply=(); [ "$f" = search_bands_loaded ] && supply=(--supply bandwidth_loaded_j1)
+  "$B" match "$raw/matching_search" "${supply[@]}" \
+      --out "results/bandwidth/$f.csv" --figure "results/bandwidth/$f" \
+    | sed "s|$raw/|results/|g" > "results/bandwidth/$f.txt"
+  rm -f results/bandwidth/"$f"_map_*
+done
+"$B" status "$raw/matching_search" | head -2 > results/bandwidth/search_status.txt
+
 for s in joint tip; do
   run "rrr/$s" "rrr-$s"
   "$B" report "$raw/rrr-$s" --out "results/rrr/$s"

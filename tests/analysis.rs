@@ -214,7 +214,7 @@ fn requirements_fail_cases_and_name_the_first_requirement_failed() {
         (Some(Requirement(0)), Some(Requirement(1)))
     );
     assert_eq!(
-        Requirement(1).describe(&sp),
+        Requirement(1).describe(&sp.require),
         "require motor_bandwidth_j1 <= 16 || payload_error < 0.05"
     );
     assert_eq!(

@@ -161,6 +161,53 @@ fn committed_bands_are_current_and_agree_with_an_independent_computation() {
     }
 }
 
+#[test]
+fn committed_search_bands_are_current_and_agree_with_an_independent_computation() {
+    let d = tmp("matching_search");
+    run("studies/bandwidth/matching_search.toml", &d.join("res"));
+    for (supply, file) in [
+        (None, "search_bands"),
+        (Some("bandwidth_loaded_j1"), "search_bands_loaded"),
+    ] {
+        let out = d.join(format!("{file}.csv"));
+        let dir = d.join("res").to_str().unwrap().to_string();
+        let figure = d.join(file).to_str().unwrap().to_string();
+        let out_s = out.to_str().unwrap().to_string();
+        let mut args: Vec<&str> = vec!["match", &dir, "--out", &out_s, "--figure", &figure];
+        if let Some(s) = supply {
+            args.extend(["--supply", s]);
+        }
+        let o = armsweep(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let committed =
+            std::fs::read_to_string(root().join(format!("results/bandwidth/{file}.csv"))).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            committed,
+            "results/bandwidth/{file}.csv is stale: run `bash results/regenerate.sh`"
+        );
+        check_bands_independently(
+            &d.join("res"),
+            supply.unwrap_or("motor_bandwidth"),
+            &committed,
+        );
+        // Every uncensored edge is bracketed within the study's 1 %.
+        let header: Vec<&str> = committed.lines().next().unwrap().split(',').collect();
+        let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+        let mut brackets = 0;
+        for line in committed.lines().skip(1) {
+            let cells: Vec<&str> = line.split(',').collect();
+            for c in ["low_bracket", "high_bracket"] {
+                if let Ok(w) = cells[col(c)].parse::<f64>() {
+                    assert!(w > 0.0 && w <= 0.01, "{file}: {c} = {w}");
+                    brackets += 1;
+                }
+            }
+        }
+        assert!(brackets >= 100, "{file}: {brackets} brackets");
+    }
+}
+
 /// Recomputes the committed bands from the raw results with the rule of
 /// docs/paper.md ("How `match` decides") written out here, sharing no code
 /// with `match`: per (gear ratio, method, frequency), each tested supply
@@ -268,6 +315,16 @@ fn check_bands_independently(results: &Path, supply: &str, committed: &str) {
                 assert_eq!(
                     (line[col("fail_below")], line[col("fail_above")]),
                     (below, above),
+                    "{ctx}"
+                );
+                // The failing side of each bracket: the neighbour tested.
+                let side = |printed: &str, i: Option<usize>| match i {
+                    None => printed.is_empty(),
+                    Some(i) => same(printed, v[i].0),
+                };
+                assert!(side(line[col("below_band")], a.checked_sub(1)), "{ctx}");
+                assert!(
+                    side(line[col("above_band")], (b + 1 < v.len()).then_some(b + 1)),
                     "{ctx}"
                 );
             }

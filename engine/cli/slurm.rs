@@ -227,6 +227,13 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
         None => None,
     };
     let study = load(&a.file).map_err(|e| CliError::Input(e.to_string()))?;
+    if study.search.is_some() {
+        return Err(CliError::Input(format!(
+            "{}: `armsweep slurm` does not write job arrays for a `[search]` study yet; run its shards as array tasks with `armsweep run {} --shard I/N --resume` (each shard runs its own cells' searches to the end, docs/cluster.md)",
+            a.file.display(),
+            a.file.display()
+        )));
+    }
     let out = absolute(
         &a.out
             .clone()

@@ -567,6 +567,12 @@ pub fn layout(file: &Path, shards: u64) -> Result<(), CliError> {
         ));
     }
     let s = load(file)?;
+    if s.search.is_some() {
+        return Err(CliError::Input(format!(
+            "{}: a `[search]` study has no fixed layout (each round's cases depend on the last); its folder holds round-RR/ folders (shard-IIII-of-NNNN/round-RR/ per shard), and `expand --count` gives round 0 and the most cases",
+            file.display()
+        )));
+    }
     let total = s.total().expect("a loaded study has a size");
     let chunk = armsweep_study::chunk_size(total);
     let parts = total.div_ceil(chunk);
