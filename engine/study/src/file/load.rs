@@ -440,10 +440,7 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
     };
     // The search's plan is there for validation; its metric and
     // requirements are checked once the columns are known.
-    let search_decl = search.map(|d| {
-        study.search = Some(d.search.clone());
-        d
-    });
+    let search_decl = search.inspect(|d| study.search = Some(d.search.clone()));
     if cx.check_files {
         super::expand::validate(&study).map_err(|invalid| {
             let off = match (&invalid.expression, invalid.key) {

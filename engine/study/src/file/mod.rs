@@ -202,7 +202,8 @@ impl Study {
     }
 
     /// The parameters the study sweeps, in file order: grid axes, zipped
-    /// axes, sampled parameters (each once; `[derive]`d ones are not swept).
+    /// axes, sampled parameters, a search's supply (each once; `[derive]`d
+    /// ones are not swept).
     pub fn swept_parameters(&self) -> Vec<&'static ParamSpec> {
         let mut out: Vec<&'static ParamSpec> = Vec::new();
         let specs = self
@@ -214,7 +215,8 @@ impl Study {
                 self.sample
                     .iter()
                     .flat_map(|s| s.params.iter().map(|p| p.spec)),
-            );
+            )
+            .chain(self.search.iter().map(|s| s.supply));
         for spec in specs {
             if !out.iter().any(|o| o.name == spec.name) {
                 out.push(spec);
