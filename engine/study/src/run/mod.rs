@@ -167,7 +167,10 @@ fn run_cases(
     let amplifying = AtomicU64::new(0);
     let undersampled = AtomicU64::new(0);
     let t0 = Instant::now();
-    let (tx, rx) = sync_channel::<(u64, Vec<ResultRow>)>(opts.threads * 2);
+    // One finished chunk waiting per worker: each holds up to 65,536 rows,
+    // so the bound is what keeps a 10-million-case run's memory flat
+    // (docs/studies.md, `run`).
+    let (tx, rx) = sync_channel::<(u64, Vec<ResultRow>)>(opts.threads);
     // Set when a part could not be written (a full disk, say): no new chunk
     // or block starts after it, so the run stops at the first write error.
     let write_failed = AtomicBool::new(false);
