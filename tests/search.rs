@@ -401,3 +401,65 @@ fn bad_searches_are_refused_at_their_line() {
         assert!(err.contains(what), "{body}: {err}");
     }
 }
+
+#[test]
+fn slurm_runs_a_search_as_an_array_of_shards_and_finishes_with_its_bands() {
+    let d = fresh_dir("search", "slurm");
+    let study = d.join("study.toml");
+    let text = search_study("slurm_search", "");
+    std::fs::write(&study, &text).unwrap();
+    let out = d.join("out");
+    let o = armsweep(&[
+        "slurm",
+        study.to_str().unwrap(),
+        "--tasks",
+        "4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("a band search of at most"),
+        "{}",
+        stdout(&o)
+    );
+    // More tasks than cells: the extra ones would have nothing to do.
+    let o = armsweep(&[
+        "slurm",
+        study.to_str().unwrap(),
+        "--tasks",
+        "7",
+        "--out",
+        d.join("x").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("6 cells"), "{}", stderr(&o));
+    // Each array task's line, as Slurm would run it.
+    let array = std::fs::read_to_string(out.join("_slurm/array.sbatch")).unwrap();
+    assert!(array.lines().any(|l| l == "#SBATCH --array=0-3"), "{array}");
+    for task in 0..4 {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_armsweep"))
+            .args([
+                "run",
+                study.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .args(["--shard", "auto", "--resume", "--quiet"])
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "4")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "task {task}: {}", stderr(&o));
+    }
+    let whole = d.join("whole");
+    run(&text, &d, &options(&whole));
+    assert_eq!(rows_of(&out), rows_of(&whole));
+    let finish = std::fs::read_to_string(out.join("_slurm/finish.sbatch")).unwrap();
+    assert!(
+        finish.contains(" status ") && finish.contains(" match "),
+        "{finish}"
+    );
+    let o = armsweep(&["match", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
