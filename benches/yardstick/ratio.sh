@@ -1,12 +1,17 @@
 #!/usr/bin/env bash
-# armsweep's speed as a ratio to the plain C plant loop in plant2r.c, timed
-# in the same run (docs/performance.md, "The yardstick ratio").
+# armsweep's speed as a ratio to a C plant loop timed in the same run
+# (docs/performance.md, "The yardstick ratio").
 #
-#   bash benches/yardstick/ratio.sh [bench arguments, e.g. --mix distinct]
+#   bash benches/yardstick/ratio.sh [--lanes] [bench arguments, e.g. --mix distinct]
 #
-# Builds the yardstick (gcc -O2) and armsweep (release), times the
-# yardstick, runs `armsweep bench --threads 1 ARGS`, times the yardstick
-# again, and prints the ratio: (cases/s) x (yardstick us per case) / 1e6.
+# Without --lanes: the scalar loop plant2r.c (gcc -O2), one case at a time;
+# the ratio is (cases/s) x (yardstick us per case) / 1e6.
+# With --lanes: plant2r_lanes.c, the same plant over 8 cases in lockstep,
+# vectorised by GCC with libmvec under fast-math (-O3 -march=native
+# -mprefer-vector-width=512 -ffast-math -fopenmp), the ceiling for SIMD
+# code; the same product is then the lanes fraction.
+# Times the yardstick, runs `armsweep bench --threads 1 ARGS`, times the
+# yardstick again, and averages the two.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -14,14 +19,23 @@ tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 cc="${CC:-gcc}"
 command -v "$cc" >/dev/null || { echo "ratio.sh: needs a C compiler (\$CC or gcc)" >&2; exit 2; }
-"$cc" -O2 -o "$tmp/plant2r" "$here/plant2r.c" -lm
+lanes=0
+if [ "${1:-}" = "--lanes" ]; then lanes=1; shift; fi
+if [ "$lanes" = 1 ]; then
+  "$cc" -O3 -march=native -mprefer-vector-width=512 -ffast-math -fopenmp \
+    -o "$tmp/plant2r" "$here/plant2r_lanes.c" -lm -lmvec
+  what="lanes yardstick (plant2r_lanes.c, 8 lanes)"; figure="lanes fraction"
+else
+  "$cc" -O2 -o "$tmp/plant2r" "$here/plant2r.c" -lm
+  what="yardstick (plant2r.c)"; figure="ratio"
+fi
 (cd "$root" && cargo build --release --quiet)
 us() { "$tmp/plant2r" | awk '{print $1}'; }
 before="$(us)"
 rate="$("$root/target/release/armsweep" bench --threads 1 "$@" | tail -1 | awk '{print $1}')"
 after="$(us)"
-awk -v r="$rate" -v a="$before" -v b="$after" 'BEGIN {
+awk -v r="$rate" -v a="$before" -v b="$after" -v what="$what" -v figure="$figure" 'BEGIN {
   y = (a + b) / 2
-  printf "armsweep %s cases/s on 1 thread; yardstick %.1f us per case (%.1f before, %.1f after)\n", r, y, a, b
-  printf "ratio %.2f\n", r * y / 1e6
+  printf "armsweep %s cases/s on 1 thread; %s %.1f us per case (%.1f before, %.1f after)\n", r, what, y, a, b
+  printf "%s %.2f\n", figure, r * y / 1e6
 }'

@@ -92,7 +92,8 @@ impl Lane for f64 {
     }
     #[inline(always)]
     fn not_positive_finite(self) -> u32 {
-        u32::from(!(self > 0.0) || !self.is_finite())
+        // 0 < v < ∞ is "positive and finite" (NaN fails both comparisons).
+        u32::from(!(self > 0.0 && self < f64::INFINITY))
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -260,12 +261,18 @@ impl<const W: usize> Lane for Lanes<W> {
     }
     #[inline(always)]
     fn not_positive_finite(self) -> u32 {
-        let mut m = 0;
+        // Two masks of plain comparisons, which vectorise: `is_finite` (or
+        // `v < ∞`, which LLVM turns into the same class test) is integer
+        // arithmetic on the bits and took the lanes apart one by one.
+        // `v · 0 == 0` holds exactly for finite v (∞ · 0 and NaN are NaN).
+        let (mut positive, mut finite) = (0u32, 0u32);
         for l in 0..W {
-            let v = self.0[l];
-            m |= u32::from(!(v > 0.0) || !v.is_finite()) << l;
+            positive |= u32::from(self.0[l] > 0.0) << l;
         }
-        m
+        for l in 0..W {
+            finite |= u32::from(self.0[l] * 0.0 == 0.0) << l;
+        }
+        !(positive & finite) & (u32::MAX >> (32 - W))
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -300,5 +307,46 @@ impl<const W: usize> Lane for Lanes<W> {
             m |= c << l;
         }
         (Lanes(r), m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn not_positive_finite_is_the_scalar_test_on_every_lane() {
+        let values = [
+            1.0,
+            0.0,
+            -0.0,
+            -1.0,
+            f64::MIN_POSITIVE / 4.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            1e-300,
+            -1e300,
+        ];
+        for chunk in values.windows(8).chain(values.windows(4)) {
+            let mut lanes = Lanes::<8>([2.0; 8]);
+            for (l, v) in chunk.iter().enumerate() {
+                lanes.0[l] = *v;
+            }
+            let mut expected = 0;
+            for l in 0..8 {
+                let v = lanes.0[l];
+                expected |= u32::from(!(v > 0.0) || !v.is_finite()) << l;
+                assert_eq!(
+                    v.not_positive_finite(),
+                    u32::from(!(v > 0.0) || !v.is_finite())
+                );
+            }
+            assert_eq!(lanes.not_positive_finite(), expected, "{chunk:?}");
+        }
+        let four = Lanes::<4>([1.0, f64::NAN, 0.0, 3.0]);
+        assert_eq!(four.not_positive_finite(), 0b0110);
     }
 }
