@@ -10,8 +10,10 @@
 # vectorised by GCC with libmvec under fast-math (-O3 -march=native
 # -mprefer-vector-width=512 -ffast-math -fopenmp), the ceiling for SIMD
 # code; the same product is then the lanes fraction.
-# Times the yardstick, runs `armsweep bench --threads 1 ARGS`, times the
-# yardstick again, and averages the two.
+# Times the yardstick three times, runs `armsweep bench --threads 1 ARGS`,
+# times it three times again, and divides by the median of the six (the
+# lanes loop's time on these VMs jumps between two levels, 63 and 98 us on
+# one Intel Xeon; the range is printed beside the figure).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -31,11 +33,13 @@ else
 fi
 (cd "$root" && cargo build --release --quiet)
 us() { "$tmp/plant2r" | awk '{print $1}'; }
-before="$(us)"
+times="$(us) $(us) $(us)"
 rate="$("$root/target/release/armsweep" bench --threads 1 "$@" | tail -1 | awk '{print $1}')"
-after="$(us)"
-awk -v r="$rate" -v a="$before" -v b="$after" -v what="$what" -v figure="$figure" 'BEGIN {
-  y = (a + b) / 2
-  printf "armsweep %s cases/s on 1 thread; %s %.1f us per case (%.1f before, %.1f after)\n", r, what, y, a, b
-  printf "%s %.2f\n", figure, r * y / 1e6
-}'
+times="$times $(us) $(us) $(us)"
+echo "$times" | tr ' ' '\n' | sort -n | awk -v r="$rate" -v what="$what" -v figure="$figure" '
+  { t[NR] = $1 }
+  END {
+    y = (t[3] + t[4]) / 2
+    printf "armsweep %s cases/s on 1 thread; %s %.1f us per case (median of 6, %.1f to %.1f)\n", r, what, y, t[1], t[6]
+    printf "%s %.2f (%.2f to %.2f)\n", figure, r * y / 1e6, r * t[1] / 1e6, r * t[6] / 1e6
+  }'
