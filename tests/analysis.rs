@@ -482,8 +482,8 @@ fn match_and_report_commands_on_a_real_small_study() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("trajectory_omega"));
     // So are requirements over unknown columns, and ones that are no condition.
     for (require, says) in [
-        ("peak_comand_j1 <= 40", "did you mean `peak_command_j1`"),
-        ("peak_command_j1 + 40", "not true or false"),
+        ("peak_voltag_j1 <= 40", "did you mean `peak_voltage_j1`"),
+        ("peak_voltage_j1 + 40", "not true or false"),
     ] {
         let o = armsweep(&[
             "match",
@@ -876,5 +876,55 @@ fn the_default_report_follows_a_sweep_of_four_axes_and_a_derived_one() {
         fig.markdown.contains("Averaged over: payload_error."),
         "{}",
         fig.markdown
+    );
+}
+
+#[test]
+fn numeric_groups_sort_as_numbers() {
+    let d = tmp("numeric-groups");
+    // Groups of payload error 121, 1102 and 1346 (as labels: "121" sorts
+    // after "1102" and before "1346" as text).
+    let mut rows = Vec::new();
+    for (k, e) in [1346.0, 121.0, 1102.0].into_iter().enumerate() {
+        for (m, omega) in [2.0, 1.0].into_iter().enumerate() {
+            let id = (k * 2 + m) as u64;
+            rows.push(row(id, omega, 10.0, e, 1e-5, Status::Ok, 0));
+        }
+    }
+    Results::new(2)
+        .write_part(&d.join("part-00000.parquet"), &rows, &identity(rows.len()))
+        .unwrap();
+    let m = Manifest {
+        armsweep_version: "test".into(),
+        study_name: "groups".into(),
+        study_hash: "0".into(),
+        total_cases: rows.len() as u64,
+        chunk_size: 64,
+        schema_version: 1,
+        parts: vec!["part-00000.parquet".into()],
+        rows: Some(rows.len() as u64),
+        started: 0,
+        finished: Some(0),
+        shard: armsweep_study::Shard::WHOLE,
+        robot_files: Vec::new(),
+        motor_catalogs: Vec::new(),
+    };
+    std::fs::write(d.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
+    let t = ResultsTable::load(&d).unwrap();
+    let order: Vec<(String, f64)> = bands(&t, &spec(&t, false))
+        .unwrap()
+        .into_iter()
+        .map(|r| (r.group[0].clone(), r.demand))
+        .collect();
+    assert_eq!(
+        order,
+        [
+            ("121".to_string(), 1.0),
+            ("121".to_string(), 2.0),
+            ("1102".to_string(), 1.0),
+            ("1102".to_string(), 2.0),
+            ("1346".to_string(), 1.0),
+            ("1346".to_string(), 2.0)
+        ]
     );
 }

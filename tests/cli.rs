@@ -17,7 +17,8 @@ fn simulate_json_has_the_documented_fields() {
         "msqerr1",
         "msqerr2",
         "max_position_error",
-        "peak_command",
+        "peak_voltage",
+        "peak_torque",
         "saturated_periods",
         "bandwidth_electrical",
         "bandwidth_no_load",
@@ -29,7 +30,12 @@ fn simulate_json_has_the_documented_fields() {
     assert_eq!(v["status"], "ok");
     let m1 = v["msqerr1"].as_f64().unwrap();
     assert!((m1 - 2.0821277715e-5).abs() / 2.0821277715e-5 < 1e-6);
-    assert_eq!(v["peak_command"].as_array().unwrap().len(), 2);
+    assert_eq!(v["peak_voltage"].as_array().unwrap().len(), 2);
+    assert!(
+        v["peak_torque"].is_null(),
+        "DC motors: the torque key is null"
+    );
+    assert!(v["message"].is_null(), "an ok case has no message");
     let p = &v["parameters"];
     assert_eq!(p["payload_error"], 0.1);
     assert_eq!(p["control.prediction_step"], 0.05, "defaults to the period");

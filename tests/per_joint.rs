@@ -54,7 +54,7 @@ const PER_JOINT: &[&str] = &[
     "motor_gear_ratio",
     "motor_ki",
     "motor_jm",
-    "peak_command",
+    "peak_voltage",
     "bandwidth_no_load",
     "bandwidth_loaded",
     "bandwidth_electrical",

@@ -291,7 +291,7 @@ fn match_expand_and_status_read_the_search_from_the_study() {
     let out = d.join("out");
     std::fs::write(
         &study,
-        search_study("cli_search", "require = [\"peak_command_j1 <= 48\"]\n"),
+        search_study("cli_search", "require = [\"peak_voltage_j1 <= 48\"]\n"),
     )
     .unwrap();
     let o = armsweep(&["expand", study.to_str().unwrap(), "--count"]);

@@ -323,9 +323,9 @@ fn bad_study_files_are_refused_before_anything_is_written() {
     );
     refused(
         "report-per-joint-metric",
-        &with("[[report.figure]]\nx = \"payload_error\"\ny = \"peak_command_j3\"\n"),
+        &with("[[report.figure]]\nx = \"payload_error\"\ny = \"peak_voltage_j3\"\n"),
         Some(5),
-        "not a column of this study's results; did you mean `peak_command_j1`",
+        "not a column of this study's results; did you mean `peak_voltage_j1`",
     );
     refused(
         "report-row-without-key",
@@ -588,7 +588,8 @@ fn a_failing_case_is_recorded_and_the_study_goes_on() {
         .as_any()
         .downcast_ref::<Float64Array>()
         .unwrap();
-    assert!(m1.value(0).is_nan() && m1.value(1).is_finite() && !m1.is_null(0));
+    // The failed case has no figures: null, not NaN.
+    assert!(m1.is_null(0) && !m1.is_null(1) && m1.value(1).is_finite());
 }
 
 #[test]
@@ -773,4 +774,43 @@ fn an_error_row_keeps_the_parameters_that_caused_it() {
             .label(i)
             .contains("not a whole multiple"));
     }
+    // In the files themselves the figures of a case that did not finish are
+    // null, not NaN, and an ok row's message is null (schemas/results.md).
+    let (mut rows, mut null_errors, mut null_messages, mut nans) = (0, 0, 0, 0);
+    for part in std::fs::read_dir(&out).unwrap().flatten() {
+        let name = part.file_name().to_string_lossy().into_owned();
+        if !name.starts_with("part-") {
+            continue;
+        }
+        let file = std::fs::File::open(part.path()).unwrap();
+        for batch in ParquetRecordBatchReaderBuilder::try_new(file)
+            .unwrap()
+            .build()
+            .unwrap()
+        {
+            let batch = batch.unwrap();
+            rows += batch.num_rows();
+            let m1 = batch
+                .column_by_name("msqerr1")
+                .unwrap()
+                .as_any()
+                .downcast_ref::<Float64Array>()
+                .unwrap();
+            null_errors += m1.null_count();
+            nans += m1.iter().flatten().filter(|x| x.is_nan()).count();
+            null_messages += batch.column_by_name("message").unwrap().null_count();
+        }
+    }
+    assert_eq!(rows, t.rows);
+    assert_eq!(
+        null_errors,
+        errors.len(),
+        "msqerr1 is null exactly where the case did not finish"
+    );
+    assert_eq!(
+        null_messages,
+        t.rows - errors.len(),
+        "message is null exactly on ok rows"
+    );
+    assert_eq!(nans, 0);
 }

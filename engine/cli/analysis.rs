@@ -168,7 +168,7 @@ pub struct MatchArgs {
     #[arg(long)]
     pub allow_saturation: bool,
     /// A condition every passing case also meets, over result columns
-    /// (repeatable): `current_ratio_rms_j1 <= 1`, `peak_command_j2 <= 40`.
+    /// (repeatable): `current_ratio_rms_j1 <= 1`, `peak_voltage_j2 <= 40`.
     /// A null value (no rating, ideal actuators) fails it.
     #[arg(long = "require", value_name = "EXPR")]
     pub require: Vec<String>,
@@ -482,8 +482,11 @@ fn print_table(header: &[String], rows: &[Vec<String>]) {
 }
 
 /// A table with its columns aligned; `notes[k]` (when given) are lines
-/// printed under row `k`.
+/// printed under row `k`. A column of numbers is written one way: when any
+/// of them needs an exponent, all of them get one (never `0.0013` above
+/// `3.5e-5`).
 fn print_table_with_notes(header: &[String], rows: &[Vec<String>], notes: &[Vec<String>]) {
+    let rows = &uniform_numbers(rows);
     let widths: Vec<usize> = (0..header.len())
         .map(|c| {
             rows.iter()
@@ -510,6 +513,50 @@ fn print_table_with_notes(header: &[String], rows: &[Vec<String>], notes: &[Vec<
             println!("{n}");
         }
     }
+}
+
+/// `rows` with each column whose cells are all numbers (or empty, or
+/// `none`) written
+/// in one notation: scientific with 3 significant digits when any cell of
+/// the column is in scientific notation, as it was otherwise.
+fn uniform_numbers(rows: &[Vec<String>]) -> Vec<Vec<String>> {
+    let mut out = rows.to_vec();
+    let columns = rows.first().map_or(0, Vec::len);
+    for c in 0..columns {
+        let cells: Vec<&str> = rows
+            .iter()
+            .filter_map(|r| r.get(c))
+            .map(|s| s.trim())
+            .collect();
+        let numeric = cells
+            .iter()
+            .all(|x| x.is_empty() || *x == "none" || x.parse::<f64>().is_ok_and(f64::is_finite));
+        let scientific = cells
+            .iter()
+            .any(|x| x.contains('e') && x.parse::<f64>().is_ok());
+        if !(numeric && scientific) {
+            continue;
+        }
+        for r in &mut out {
+            if let Some(x) = r.get(c).and_then(|x| x.trim().parse::<f64>().ok()) {
+                r[c] = scientific_number(x);
+            }
+        }
+    }
+    out
+}
+
+/// `x` with 3 significant digits in scientific notation, trailing zeros
+/// dropped (`1.5e-3`, `2e1`).
+fn scientific_number(x: f64) -> String {
+    let s = format!("{x:.2e}");
+    let (m, e) = s.split_once('e').unwrap_or((s.as_str(), "0"));
+    let m = if m.contains('.') {
+        m.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        m
+    };
+    format!("{m}e{e}")
 }
 
 /// `armsweep best`'s arguments (the help is `armsweep best --help`).
@@ -675,4 +722,34 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
         println!("table written to {}", out.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_column_of_numbers_is_written_one_way() {
+        let s = |v: &[&str]| v.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+        let rows = vec![
+            s(&["M-60", "0.0013", "12", "none"]),
+            s(&["M-120", "3.5e-5", "7.5", "0.25"]),
+            s(&["M-250", "", "100", "1e-4"]),
+        ];
+        let out = uniform_numbers(&rows);
+        // Mixed notations: all scientific; text and plain columns untouched.
+        assert_eq!(
+            out.iter().map(|r| r[1].as_str()).collect::<Vec<_>>(),
+            ["1.3e-3", "3.5e-5", ""]
+        );
+        assert_eq!(out[0][0], "M-60");
+        assert_eq!(
+            out.iter().map(|r| r[2].as_str()).collect::<Vec<_>>(),
+            ["12", "7.5", "100"]
+        );
+        assert_eq!(
+            out.iter().map(|r| r[3].as_str()).collect::<Vec<_>>(),
+            ["none", "2.5e-1", "1e-4"]
+        );
+    }
 }

@@ -344,7 +344,7 @@ pub enum Command {
     ///
     /// For each value of --demand (e.g. trajectory.move_time) and each group of --by, the
     /// case with the smallest --minimise (motor.gear_ratio, a catalogue column such as
-    /// motor_price_j1, peak_command_j1, ...) among those that pass: status ok, no saturated
+    /// motor_price_j1, peak_voltage_j1, ...) among those that pass: status ok, no saturated
     /// period (unless --allow-saturation), METRIC <= THRESHOLD when --metric is given, and
     /// every --require condition. Ties go to the lowest case_id. Each case stands alone:
     /// put a condition every design must survive (payload_error) in --by, or use `match`.

@@ -163,8 +163,10 @@ fn print_summary(r: &Resolved, o: &CaseOutcome) {
     if let Some(e) = o.final_position_error {
         println!("final position error    {e:.4e} rad");
     }
+    let ideal = matches!(r.case.plant.actuation(), armsweep_core::Actuation::Ideal);
     println!(
-        "peak command            {} {}",
+        "peak {}            {} {}",
+        if ideal { "torque " } else { "voltage" },
         list(&o.peak_command),
         control_unit(r)
     );

@@ -63,6 +63,24 @@ def main():
     derived = sorted(p.name for p in results.iterdir() if not p.name.startswith("part-"))
     check(any(n.startswith("_report") for n in derived) and any(n.startswith("_frontier") for n in derived),
           f"report and match wrote their defaults into the folder: {derived}")
+    # One meaning and one unit per column; a figure that does not exist is
+    # null, never NaN (schemas/results.md). The quickstart has both actuators.
+    t = table.to_pydict()
+    floats = [f.name for f in table.schema if pa.types.is_floating(f.type)]
+    nans = [c for c in floats if pa.compute.any(pa.compute.is_nan(table[c])).as_py()]
+    check(not nans, f"pyarrow: no NaN in any float column ({len(floats)} columns; NaN in {nans})")
+    check(units["peak_voltage_j1"] == "V" and units["peak_torque_j1"] == "N m", "pyarrow: peak_voltage in V, peak_torque in N m")
+    status = [str(x) for x in t["status"]]
+    check(all(m is None for m, st in zip(t["message"], status) if st == "ok"), "pyarrow: message is null on ok rows")
+    ideal = [a == "ideal" for a in t["actuator"]]
+    check(any(ideal) and not all(ideal), "the quickstart has ideal and DC-motor rows")
+    for col in ["motor_gear_ratio_j1", "motor_vmax_j1", "motor_ra_j1", "bandwidth_loaded_j1", "peak_voltage_j1"]:
+        check(all(v is None for v, i in zip(t[col], ideal) if i), f"pyarrow: {col} is null on ideal-actuator rows")
+        check(all(v is not None for v, i, st in zip(t[col], ideal, status) if not i and st == "ok"), f"pyarrow: {col} is set on DC-motor rows")
+    check(all((v is None) != i for v, i, st in zip(t["peak_torque_j1"], ideal, status) if st == "ok"), "pyarrow: peak_torque_j1 is set exactly on ideal rows")
+    mean = con.execute(f"SELECT avg(msqerr1) FROM '{glob}'").fetchone()[0]
+    check(mean is not None and mean == mean, f"duckdb: avg(msqerr1) = {mean} is a number")
+
     pdf = pd.read_parquet(results)
     check(len(pdf) == rows, f"pandas reads {len(pdf)} rows from the folder")
     dpl = pl.read_parquet(results / "*.parquet")

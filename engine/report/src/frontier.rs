@@ -167,10 +167,22 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
         })?;
         cell.outcome = cell.outcome.max(case);
     }
-    Ok(rows
+    let mut out: Vec<BandRow> = rows
         .into_iter()
         .map(|((group, d), cells)| row(group, d.0, cells.into_values().collect(), spec))
-        .collect())
+        .collect();
+    // Groups in natural order (numbers as numbers: 121 before 1102), then
+    // demand ascending.
+    out.sort_by(|a, b| {
+        a.group
+            .iter()
+            .zip(&b.group)
+            .map(|(x, y)| super::report::label_order(x, y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+            .then(a.demand.total_cmp(&b.demand))
+    });
+    Ok(out)
 }
 
 /// Row `i` of column `c` for a requirement ("" text and NaN are nulls).

@@ -513,12 +513,12 @@ mod wrap_tests {
         assert_eq!(super::wrap("pass", 26), ["pass"]);
         assert_eq!(
             super::wrap(
-                "fails current_ratio_rms_j1 <= 1 && peak_command_j1 <= 40",
+                "fails current_ratio_rms_j1 <= 1 && peak_voltage_j1 <= 40",
                 26
             ),
             [
                 "fails current_ratio_rms_j1",
-                "<= 1 && peak_command_j1 <=",
+                "<= 1 && peak_voltage_j1 <=",
                 "40"
             ]
         );

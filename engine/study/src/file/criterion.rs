@@ -147,12 +147,12 @@ mod tests {
 
     #[test]
     fn precedence_is_error_diverged_saturation_requirement_metric() {
-        let columns = vec!["peak_command_j1".to_string()];
+        let columns = vec!["peak_voltage_j1".to_string()];
         let c = Criterion {
             metric: "msqerr1".into(),
             threshold: 1e-4,
             allow_saturation: false,
-            require: vec![Requirement::parse("peak_command_j1 <= 40", &columns).unwrap()],
+            require: vec![Requirement::parse("peak_voltage_j1 <= 40", &columns).unwrap()],
         };
         let case = |status: Option<&'static str>, metric: f64, sat: f64, peak: f64| {
             let value = move |_: &str| CellValue::Num(peak);
@@ -181,7 +181,7 @@ mod tests {
         );
         assert_eq!(
             Outcome::Requirement(0).describe(&c.require),
-            "require peak_command_j1 <= 40"
+            "require peak_voltage_j1 <= 40"
         );
     }
 }

@@ -445,7 +445,7 @@ pub(super) fn check_names(
 
 /// The JSON Schema of `[report]`.
 pub fn report_schema() -> serde_json::Value {
-    let name = serde_json::json!({ "type": "string", "description": "a parameter name (control.period; per-joint ones mean joint 1) or a results column (peak_command_j2, see schemas/results.md)" });
+    let name = serde_json::json!({ "type": "string", "description": "a parameter name (control.period; per-joint ones mean joint 1) or a results column (peak_voltage_j2, see schemas/results.md)" });
     let names = serde_json::json!({ "anyOf": [name, { "type": "array", "items": name }] });
     let stem = serde_json::json!({ "type": "string", "pattern": "^[A-Za-z0-9_-]+$" });
     serde_json::json!({

@@ -2,7 +2,7 @@
 //! study's expression language (the one `where` and `[derive]` use), over
 //! result columns instead of parameters.
 //!
-//! Names are result columns (`peak_command_j2`) or parameter names that
+//! Names are result columns (`peak_voltage_j2`) or parameter names that
 //! resolve to one (`motor.gear_ratio` → `motor_gear_ratio`, a per-joint
 //! parameter → its `_j1` column), as `report` and `match` keys do.
 //!
@@ -97,7 +97,7 @@ impl Requirement {
             names,
         };
         // A trial with every name at 1 finds what is not a condition
-        // (`peak_command_j1 + 1`, `x <=`) before any case is read; type
+        // (`peak_voltage_j1 + 1`, `x <=`) before any case is read; type
         // errors are left to the rows, where the values are real.
         match r.value(&|_| CellValue::Num(1.0)) {
             Ok(EValue::Boolean(_)) => {}
@@ -160,7 +160,7 @@ impl Requirement {
 }
 
 fn not_a_condition(got: &EValue<DefaultNumericTypes>) -> String {
-    format!("gives {got}, not true or false: write a comparison such as `peak_command_j1 <= 40`")
+    format!("gives {got}, not true or false: write a comparison such as `peak_voltage_j1 <= 40`")
 }
 
 #[cfg(test)]

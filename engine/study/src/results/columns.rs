@@ -17,11 +17,12 @@ use crate::params::{Kind, Value, PARAMS};
 use crate::results::output::WriteError;
 
 /// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 9;
+pub const SCHEMA_VERSION: u32 = 10;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
-    ("peak_command", "V or N m (actuator)"),
+    ("peak_voltage", "V"),
+    ("peak_torque", "N m"),
     ("bandwidth_no_load", "rad/s"),
     ("bandwidth_loaded", "rad/s"),
     ("bandwidth_electrical", "rad/s"),
@@ -45,6 +46,11 @@ pub struct ResultRow {
     /// Whether the trajectory's frequency is above pi/T (not a column: the
     /// run counts these cases for its summary).
     pub undersampled: bool,
+}
+
+/// The row's case has ideal actuators (torque sources: no motor).
+fn is_ideal(row: &HashMap<&'static str, &Value>) -> bool {
+    matches!(row.get("actuator"), Some(Value::Text(a)) if a == "ideal")
 }
 
 /// Column layout for studies of up to `joints` joints.
@@ -150,7 +156,7 @@ impl Results {
             ("msqerr2", "(rad/s)^2"),
             ("max_position_error", "rad"),
         ] {
-            fields.push(with_unit(Field::new(name, DataType::Float64, false), unit));
+            fields.push(with_unit(Field::new(name, DataType::Float64, true), unit));
         }
         for (name, unit) in [("final_tip_error", "m"), ("final_position_error", "rad")] {
             fields.push(with_unit(Field::new(name, DataType::Float64, true), unit));
@@ -179,7 +185,7 @@ impl Results {
             ),
             "-",
         ));
-        fields.push(with_unit(Field::new("message", DataType::Utf8, false), "-"));
+        fields.push(with_unit(Field::new("message", DataType::Utf8, true), "-"));
         fields.push(with_unit(
             Field::new("wall_time_us", DataType::UInt64, false),
             "us",
@@ -266,7 +272,12 @@ impl Results {
             j = if pi == previous { j + 1 } else { 0 };
             previous = pi;
             let spec = &PARAMS[pi];
+            // A motor's parameters play no part with ideal actuators: null.
+            let motor = spec.name.starts_with("motor.") || spec.name.starts_with("plant.motor.");
             let get = |row: &HashMap<&'static str, &'a Value>| -> Option<&'a Value> {
+                if motor && is_ideal(row) {
+                    return None;
+                }
                 row.get(spec.name).copied()
             };
             let col: ArrayRef = match (&ty, spec.kind) {
@@ -313,31 +324,49 @@ impl Results {
             };
             cols.push(col);
         }
-        let f = |g: fn(&CaseOutcome) -> f64| -> ArrayRef {
-            Arc::new(Float64Array::from_iter_values(
-                rows.iter().map(|r| g(&r.outcome)),
+        // A figure that does not exist is null, never NaN: the errors of a
+        // case that did not finish, per-joint figures it lacks.
+        let ok = |r: &ResultRow| r.outcome.status == armsweep_core::Status::Ok;
+        let figure = |g: fn(&CaseOutcome) -> f64| -> ArrayRef {
+            Arc::new(Float64Array::from_iter(
+                rows.iter()
+                    .map(|r| Some(g(&r.outcome)).filter(|x| ok(r) && !x.is_nan())),
             ))
         };
-        cols.push(f(|o| o.msqerr1));
-        cols.push(f(|o| o.msqerr2));
-        cols.push(f(|o| o.max_position_error));
+        cols.push(figure(|o| o.msqerr1));
+        cols.push(figure(|o| o.msqerr2));
+        cols.push(figure(|o| o.max_position_error));
         let optional = |g: fn(&CaseOutcome) -> Option<f64>| -> ArrayRef {
-            Arc::new(Float64Array::from_iter(rows.iter().map(|r| g(&r.outcome))))
+            Arc::new(Float64Array::from_iter(
+                rows.iter().map(|r| g(&r.outcome).filter(|x| !x.is_nan())),
+            ))
         };
         cols.push(optional(|o| o.final_tip_error));
         cols.push(optional(|o| o.final_position_error));
-        let per: [fn(&CaseOutcome) -> &Vec<f64>; 6] = [
-            |o| &o.peak_command,
-            |o| &o.bandwidth_no_load,
-            |o| &o.bandwidth_loaded,
-            |o| &o.bandwidth_electrical,
-            |o| &o.rms_current,
-            |o| &o.peak_current,
+        // The peak command is a voltage with DC motors and a torque with
+        // ideal actuators: one column each, null in the other's rows.
+        type PerJoint = fn(&CaseOutcome) -> &Vec<f64>;
+        let command: PerJoint = |o| &o.peak_command;
+        let per: [(PerJoint, Option<bool>); 7] = [
+            (command, Some(false)),
+            (command, Some(true)),
+            (|o| &o.bandwidth_no_load, Some(false)),
+            (|o| &o.bandwidth_loaded, Some(false)),
+            (|o| &o.bandwidth_electrical, Some(false)),
+            (|o| &o.rms_current, None),
+            (|o| &o.peak_current, None),
         ];
-        for g in per {
+        for (g, only_ideal) in per {
             for j in 0..n {
                 cols.push(Arc::new(Float64Array::from_iter(
-                    rows.iter().map(|r| g(&r.outcome).get(j).copied()),
+                    rows.iter().zip(&lookup).map(|(r, row)| {
+                        if only_ideal.is_some_and(|want| is_ideal(row) != want) {
+                            return None;
+                        }
+                        // Not finite: Ra/La without inductance, a diverged
+                        // case's command; neither is a figure.
+                        g(&r.outcome).get(j).copied().filter(|x| x.is_finite())
+                    }),
                 )));
             }
         }
@@ -371,9 +400,9 @@ impl Results {
                 .map(|r| r.outcome.status.as_str())
                 .collect::<DictionaryArray<Int32Type>>(),
         ));
-        cols.push(Arc::new(StringArray::from_iter_values(
-            rows.iter().map(|r| r.outcome.message.as_str()),
-        )));
+        cols.push(Arc::new(StringArray::from_iter(rows.iter().map(|r| {
+            Some(r.outcome.message.as_str()).filter(|m| !m.is_empty())
+        }))));
         cols.push(Arc::new(UInt64Array::from_iter_values(
             rows.iter().map(|r| r.wall_time_us),
         )));

@@ -26,7 +26,15 @@ pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
     obj.insert("status".into(), json!(o.status.as_str()));
     obj.insert("failure".into(), json!(o.failure.map(|f| f.as_str())));
     obj.insert("joints".into(), json!(r.joint_names));
-    obj.insert("message".into(), json!(o.message));
+    // Null what does not exist (docs/cli.md, `simulate --json`).
+    obj.insert(
+        "message".into(),
+        if o.message.is_empty() {
+            Json::Null
+        } else {
+            json!(o.message)
+        },
+    );
     obj.insert("msqerr1".into(), num(o.msqerr1));
     obj.insert("msqerr2".into(), num(o.msqerr2));
     obj.insert("max_position_error".into(), num(o.max_position_error));
@@ -35,7 +43,12 @@ pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
         "final_position_error".into(),
         optional(o.final_position_error),
     );
-    obj.insert("peak_command".into(), list(&o.peak_command));
+    // The peak command is a voltage with DC motors, a torque with ideal
+    // actuators: one key each, null for the other.
+    let ideal = matches!(r.case.plant.actuation(), armsweep_core::Actuation::Ideal);
+    let only = |yes: bool, v: &[f64]| if yes { list(v) } else { Json::Null };
+    obj.insert("peak_voltage".into(), only(!ideal, &o.peak_command));
+    obj.insert("peak_torque".into(), only(ideal, &o.peak_command));
     // Armature currents [A]: null for ideal actuators.
     let currents = |v: &[f64]| if v.is_empty() { Json::Null } else { list(v) };
     obj.insert("rms_current".into(), currents(&o.rms_current));
@@ -46,9 +59,15 @@ pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
         "prediction_amplification".into(),
         optional(o.prediction_amplification),
     );
-    obj.insert("bandwidth_electrical".into(), list(&o.bandwidth_electrical));
-    obj.insert("bandwidth_no_load".into(), list(&o.bandwidth_no_load));
-    obj.insert("bandwidth_loaded".into(), list(&o.bandwidth_loaded));
+    obj.insert(
+        "bandwidth_electrical".into(),
+        only(!ideal, &o.bandwidth_electrical),
+    );
+    obj.insert(
+        "bandwidth_no_load".into(),
+        only(!ideal, &o.bandwidth_no_load),
+    );
+    obj.insert("bandwidth_loaded".into(), only(!ideal, &o.bandwidth_loaded));
     let params: Map<String, Json> = r
         .values
         .iter()
