@@ -22,13 +22,17 @@ fn rk4_modulus(z: faer::c64) -> f64 {
     r.norm()
 }
 
-/// `max_k |R(λ_max(A_k) T2)|^(T/T2)` from faer's general eigenvalue solver on
-/// A_k re-linearised here, over every period but the last.
+/// `max_k |R(λ_max(A_k) T2)|^(T/T2) / max(1, e^(Re λ_max T))` from faer's
+/// general eigenvalue solver on A_k re-linearised here, over every period but
+/// the last.
 fn amplification_by_faer(c: &CaseModel) -> f64 {
-    let worst = (0..c.periods - 1)
-        .map(|k| rk4_modulus(fastest_mode_by_faer(c, k) * c.control.prediction_step))
-        .fold(0.0, f64::max);
-    worst.powi(c.prediction_steps as i32)
+    (0..c.periods - 1)
+        .map(|k| {
+            let lambda = fastest_mode_by_faer(c, k);
+            let own = (lambda.re * c.control.period).exp().max(1.0);
+            rk4_modulus(lambda * c.control.prediction_step).powi(c.prediction_steps as i32) / own
+        })
+        .fold(0.0, f64::max)
 }
 
 fn amplification(sets: &[&str]) -> (f64, f64) {
@@ -57,6 +61,14 @@ fn amplification_agrees_with_an_independent_eigen_solver_to_1_percent() {
             "{sets:?}: {ours} vs {reference}"
         );
     }
+    // Torque sources leave the arm's own growing mode (it falls under
+    // gravity between commands), which the prediction resolves: measured
+    // against its own growth it does not count as amplified. The motors'
+    // fast mode at T2 = T does.
+    let (ideal, _) = amplification(&["actuator=ideal"]);
+    assert!(ideal < armsweep_core::AMPLIFYING, "{ideal}");
+    let (motors, _) = amplification(&[]);
+    assert!(motors > 10.0, "{motors}");
 }
 
 /// The fastest mode of A_k (largest modulus) by faer's general eigenvalue

@@ -81,7 +81,10 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
             std::f64::consts::PI / c.control.period
         );
     }
-    if let Some(a) = outcome.prediction_amplification.filter(|a| *a > 1.0) {
+    if let Some(a) = outcome
+        .prediction_amplification
+        .filter(|a| *a > armsweep_core::AMPLIFYING)
+    {
         eprintln!(
             "warning: prediction_amplification = {a:.3}: the RK4 prediction (T2 = {} s) amplifies the controller's \
              fastest linearised mode instead of damping it, so the errors may measure the predictor rather than \

@@ -69,7 +69,8 @@ pub use sim::integrate::{Derivative, Rk4};
 pub use sim::metrics::{CaseOutcome, FailureKind, Status};
 pub use sim::{
     bandwidths, batchable, design_failure, prediction_amplification, simulate, simulate_batch,
-    simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, LONG_CASE_PERIODS,
+    simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, AMPLIFYING,
+    LONG_CASE_PERIODS,
 };
 pub use trajectory::{
     planar_tip, quintic, Elbow, JointMove, Sinusoid, TipMove, TipPathError, Trajectory,

@@ -129,18 +129,23 @@ impl Schedule {
         k >= self.first && k < self.first + self.periods
     }
 
-    /// The largest |R(λ_k h2)| over the stored periods `k < before` (the
-    /// case's indices), R the RK4 stability polynomial; NaN if an eigenvalue
-    /// is missing, 0 if no stored period qualifies.
-    pub fn largest_rk4_growth(&self, h2: f64, before: usize) -> f64 {
+    /// The largest growth of the fastest mode over one RK4 prediction of
+    /// `steps` steps of `h2` beyond the mode's own growth,
+    /// `|R(λ_k h2)|^steps / max(1, e^{Re λ_k · steps·h2})`, over the stored
+    /// periods `k < before` (the case's indices), R the RK4 stability
+    /// polynomial; NaN if an eigenvalue is missing, 0 if no stored period
+    /// qualifies. Windows of a long case take the largest of theirs.
+    pub fn largest_prediction_growth(&self, h2: f64, steps: usize, before: usize) -> f64 {
         let end = before.saturating_sub(self.first).min(self.periods);
+        let period = h2 * steps as f64;
         let mut worst: f64 = 0.0;
         for &(re, im) in &self.fastest_mode[..end] {
             let g = rk4_growth(re * h2, im * h2);
             if g.is_nan() {
                 return f64::NAN;
             }
-            worst = worst.max(g);
+            let own = (re * period).exp().max(1.0);
+            worst = worst.max(g.powi(steps as i32) / own);
         }
         worst
     }
@@ -157,19 +162,20 @@ impl Schedule {
 
     /// The largest growth over one period T of the controller's fastest
     /// linearised mode under an RK4 prediction of `steps` steps of `h2`
-    /// (T = steps·h2): `max_k |R(λ_k h2)|^steps` over the periods at which the
-    /// controller predicts (all but the last). Above 1 the prediction
-    /// amplifies that mode. `None` with fewer than two periods; NaN if an
-    /// eigenvalue could not be computed.
+    /// (T = steps·h2), beyond the mode's own growth: `max_k |R(λ_k h2)|^steps
+    /// / max(1, e^{Re λ_k T})` over the periods at which the controller
+    /// predicts (all but the last). Above 1 the prediction amplifies that
+    /// mode more than the model itself does (a decaying or neutral mode is
+    /// divided by 1; a genuinely growing one, an arm falling under gravity
+    /// with torque sources, by its exact growth, so that a well-resolved
+    /// growing mode stays below 1). `None` with fewer than two periods; NaN
+    /// if an eigenvalue could not be computed.
     pub fn prediction_amplification(&self, h2: f64, steps: usize) -> Option<f64> {
         debug_assert_eq!(self.first, 0, "a whole schedule");
         if self.periods < 2 {
             return None;
         }
-        Some(
-            self.largest_rk4_growth(h2, self.periods - 1)
-                .powi(steps as i32),
-        )
+        Some(self.largest_prediction_growth(h2, steps, self.periods - 1))
     }
 
     /// The linear prediction `X_p = Φ_k x + Γ_k u + d_k` for period `k`.

@@ -185,6 +185,10 @@ fn simulate_lanes_on<const W: usize, I: KernelIsa>(
     )
 }
 
+/// Where `prediction_amplification` counts as amplifying: above 1 beyond
+/// rounding (an undamped mode computes to 1 ± 1e-9).
+pub const AMPLIFYING: f64 = 1.0 + 1e-6;
+
 /// The case's `prediction_amplification` (docs/model.md section 6): the
 /// growth of the controller's fastest linearised mode over one RK4 prediction
 /// of T = steps·T2; `None` unless the controller predicts with RK4.

@@ -49,8 +49,7 @@ impl<'a> Windows<'a> {
     /// far (all of them once the loop has run): the largest RK4 growth to
     /// the power of the prediction steps; `None` without RK4 prediction.
     pub(super) fn amplification(&self) -> Option<f64> {
-        let steps = self.case.prediction_steps as i32;
-        (self.case.predicts_with_rk4() && self.case.periods >= 2).then(|| self.growth.powi(steps))
+        (self.case.predicts_with_rk4() && self.case.periods >= 2).then_some(self.growth)
     }
 }
 
@@ -63,9 +62,11 @@ impl Periods for Windows<'_> {
             design(self.case, self.design, &mut self.window)?;
             self.designed = true;
             if self.case.predicts_with_rk4() {
-                let g = self
-                    .window
-                    .largest_rk4_growth(self.case.control.prediction_step, self.case.periods - 1);
+                let g = self.window.largest_prediction_growth(
+                    self.case.control.prediction_step,
+                    self.case.prediction_steps,
+                    self.case.periods - 1,
+                );
                 self.growth = if g.is_nan() || self.growth.is_nan() {
                     f64::NAN
                 } else {

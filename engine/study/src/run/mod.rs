@@ -232,7 +232,7 @@ fn run_cases(
                             if row
                                 .outcome
                                 .prediction_amplification
-                                .is_some_and(|a| a > 1.0)
+                                .is_some_and(|a| a > armsweep_core::AMPLIFYING)
                             {
                                 amplifying.fetch_add(1, Ordering::Relaxed);
                             }

@@ -270,7 +270,7 @@ fn column_meaning(name: &str) -> String {
         "current_ratio_rms" => "rms_current / motor.i_cont: above 1 the motor overheats (null without a rating or a current)",
         "current_ratio_peak" => "peak_current / motor.i_peak: above 1 the motor's peak rating is exceeded (null without a rating or a current)",
         "saturated_periods" => "control periods in which any joint's command was clipped to ±Vmax",
-        "prediction_amplification" => "max over periods of \\|R(λ_max(A_k) T2)\\|^(T/T2), R the RK4 stability polynomial: growth of the controller's fastest linearised mode over one prediction; above 1 the prediction amplifies it (null unless the controller predicts with RK4)",
+        "prediction_amplification" => "max over periods of \\|R(λ_max(A_k) T2)\\|^(T/T2) / max(1, e^(Re λ_max T)), R the RK4 stability polynomial: growth of the controller's fastest linearised mode over one prediction beyond the mode's own; above 1 (beyond rounding) the prediction amplifies it (null unless the controller predicts with RK4; docs/model.md section 6)",
         "status" => "ok, diverged or error",
         "message" => "null when ok; otherwise what happened and when",
         "search_round" => "the `[search]` round that evaluated the case: 0 the coarse round, k the k-th round of bisection (docs/paper.md, \"Band search\"); null outside a search",
