@@ -302,6 +302,8 @@ fn match_expand_and_status_read_the_search_from_the_study() {
         "{}",
         stderr(&o)
     );
+    // And the time it would take, from cases timed across the study.
+    assert!(stderr(&o).contains("estimated at most"), "{}", stderr(&o));
     let o = common::run_study(&study, &std::fs::read_to_string(&study).unwrap(), &out);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = d.join("bands.csv");
@@ -336,6 +338,13 @@ fn match_expand_and_status_read_the_search_from_the_study() {
         &d.join("g"),
     );
     assert!(o.status.success());
+    let o = armsweep(&["expand", grid.to_str().unwrap(), "--count"]);
+    assert_eq!(stdout(&o).trim(), "2", "the count alone on stdout");
+    assert!(
+        stderr(&o).contains("estimated") && stderr(&o).contains(" ± "),
+        "{}",
+        stderr(&o)
+    );
     let o = armsweep(&["match", d.join("g").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--demand is needed"), "{}", stderr(&o));

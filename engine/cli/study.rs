@@ -57,13 +57,16 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
         if count {
             println!("{coarse}");
             eprintln!("{note}");
+            eprintln!("{}", estimate(&s, most, "at most"));
             return Ok(());
         }
         eprintln!("{note}; listing round 0");
     }
     if count && s.filters.is_empty() {
         // Without `where` filters every case of the product is kept.
-        println!("{}", s.total().expect("a loaded study has a size"));
+        let total = s.total().expect("a loaded study has a size");
+        println!("{total}");
+        eprintln!("{}", estimate(&s, total, ""));
         return Ok(());
     }
     if count {
@@ -74,6 +77,7 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
             }
         }
         println!("{kept}");
+        eprintln!("{}", estimate(&s, kept, ""));
         return Ok(());
     }
     if let (Some(p), Some(format)) = (out, format) {
@@ -89,6 +93,22 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
         writeln!(w, "{id},{}", cells.join(",")).map_err(write_err)
     })?;
     w.flush().map_err(write_err)
+}
+
+/// The time `cases` of study `s` would take on this machine's cores, from
+/// cases timed across the study now (as `run` estimates before it starts),
+/// with its uncertainty.
+fn estimate(s: &armsweep_study::Study, cases: u64, qualifier: &str) -> String {
+    let (per_case, relative) = armsweep_study::case_time(s);
+    let threads = crate::app::cores();
+    format!(
+        "estimated {}{} on {threads} thread{} ± {:.0} % ({:.2e} s per case, timed on this machine across the study)",
+        if qualifier.is_empty() { String::new() } else { format!("{qualifier} ") },
+        crate::progress::human_duration(per_case * cases as f64 / threads as f64),
+        if threads == 1 { "" } else { "s" },
+        (100.0 * relative).max(25.0),
+        per_case
+    )
 }
 
 /// Exit code of a run stopped by a signal: "interrupted, resume me".
