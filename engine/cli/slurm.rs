@@ -358,7 +358,7 @@ pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {
         if a.cpus_per_task == 1 { "" } else { "s" },
         if search.is_some() { "at most " } else { "" },
         crate::progress::human_duration(per_task),
-        (100.0 * uncertainty).max(25.0),
+        (100.0 * uncertainty).max(crate::progress::MIN_UNCERTAINTY_PERCENT),
         per_case
     );
     if let Some(limit) = time_limit {

@@ -106,7 +106,7 @@ fn estimate(s: &armsweep_study::Study, cases: u64, qualifier: &str) -> String {
         if qualifier.is_empty() { String::new() } else { format!("{qualifier} ") },
         crate::progress::human_duration(per_case * cases as f64 / threads as f64),
         if threads == 1 { "" } else { "s" },
-        (100.0 * relative).max(25.0),
+        (100.0 * relative).max(crate::progress::MIN_UNCERTAINTY_PERCENT),
         per_case
     )
 }

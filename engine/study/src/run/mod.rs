@@ -313,13 +313,15 @@ fn count_rows(dir: &Path, parts: &[String]) -> Result<u64, RunError> {
     Ok(rows)
 }
 
-/// Windows of consecutive cases timed for the estimate, and their length
-/// (one batch of lanes, so that batching counts as in the run).
-const CALIBRATION_WINDOWS: u64 = 6;
-const WINDOW_CASES: u64 = 8;
+/// Windows of consecutive cases timed for the estimate, and their length:
+/// one block of the run (64 cases), so that lane batching and the block's
+/// shared work count as in the run (windows of one batch of 8 cost 1.8× the
+/// run per case, and the estimate came out about twice the run).
+const CALIBRATION_WINDOWS: u64 = 4;
+const WINDOW_CASES: u64 = BLOCK_CASES as u64;
 
 /// The mean time of one case [s] and its relative standard error, from up
-/// to 6 windows of 8 consecutive cases drawn evenly across the pending
+/// 4 windows of 64 consecutive cases drawn evenly across the pending
 /// chunks (a study's first cases are its first grid values, often much
 /// cheaper or dearer than the rest), each run as the run runs a block
 /// (batched in lanes where the cases share a shape) and timed. The results
@@ -334,6 +336,20 @@ fn calibrate(
 ) -> (f64, f64) {
     let total = cases.len();
     let mut ws = Workspaces::default();
+    // A first, untimed block warms the workspaces and the code (its designs
+    // go to a cache of their own, so the timed windows design theirs as
+    // the run will): without it the first window cost several times the
+    // others and the estimate came out about twice the run.
+    if let Some(&k) = pending.first() {
+        let first = k * chunk;
+        let width = WINDOW_CASES.min(total - first);
+        run_block(
+            study,
+            (first..first + width).map(|p| cases.id(p)),
+            &mut ws,
+            &ScheduleCache::default(),
+        );
+    }
     let windows = CALIBRATION_WINDOWS.min(pending.len() as u64).max(1);
     let mut times = Vec::with_capacity(windows as usize);
     for s in 0..windows {

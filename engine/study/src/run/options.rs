@@ -40,9 +40,9 @@ pub struct RunPlan {
     pub estimate_seconds: Option<f64>,
     /// The estimate's relative standard error (0.3 = ±30 %), from the spread
     /// of the calibration's case times. It leaves out how the threads share
-    /// the processor, and the calibration designs each sampled case's
-    /// controller, which a sweep shares among many cases, so the estimate
-    /// tends to be high (the CLI shows at least ±25 %).
+    /// the processor with the writer and each other, and which schedules a
+    /// sweep shares: measured against whole runs on a 2-core VM it was 12 %
+    /// to 37 % low, so the CLI shows at least ±40 %.
     pub estimate_uncertainty: Option<f64>,
     /// The `[search]` round these cases are (0 the coarse one); `None`
     /// outside a search. A search starts once per round it runs.
