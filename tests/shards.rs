@@ -471,3 +471,43 @@ fn status_takes_the_folders_of_shards_run_apart_together() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["cases_done"], 1280);
 }
+
+#[test]
+fn status_summarises_many_shards_and_lists_them_on_request() {
+    let d = common::fresh_dir("shards", "summary");
+    let f = study(&d);
+    let out = d.join("out");
+    // 1,280 cases in 20 chunks of 64; shards 0 and 2 of 5 run, the rest not.
+    for shard in ["0/5", "2/5"] {
+        run(&[
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--shard",
+            shard,
+            "--quiet",
+        ]);
+    }
+    let o = armsweep(&["status", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "incomplete");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("5 shards: 2 complete, 0 in progress or stopped, 3 not started"),
+        "{text}"
+    );
+    // Shards 1, 3, 4 own chunks k with k mod 5 in {1, 3, 4}: merged ranges.
+    assert!(
+        text.contains("missing chunks: 1, 3-4, 6, 8-9, 11, 13-14, 16, 18-19"),
+        "{text}"
+    );
+    assert!(
+        !text.contains("shard 1/5:"),
+        "no line per shard by default: {text}"
+    );
+    let o = armsweep(&["status", out.to_str().unwrap(), "--shards"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    for i in 0..5 {
+        assert!(text.contains(&format!("shard {i}/5:")), "{text}");
+    }
+}

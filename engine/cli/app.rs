@@ -262,6 +262,10 @@ pub enum Command {
         /// Check footers and the status column only (no checksum, no full decode).
         #[arg(long)]
         quick: bool,
+        /// One line per shard (by default a sharded folder is summarised:
+        /// shards complete, in progress, not started, and the missing chunks).
+        #[arg(long)]
+        shards: bool,
     },
     /// Print the JSON Schema of study files (or, with --results, the results columns).
     ///
@@ -450,7 +454,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Command::Expand {
             file, count, out, ..
         } => study::expand(&file, count, out.as_deref()),
-        Command::Status { dirs, json, quick } => study::status(&dirs, json, quick),
+        Command::Status {
+            dirs,
+            json,
+            quick,
+            shards,
+        } => study::status(&dirs, json, quick, shards),
         Command::Gui { port, open } => crate::gui::serve(port, open),
         Command::Slurm(args) => crate::slurm::slurm(args),
         Command::Run {

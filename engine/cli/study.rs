@@ -374,7 +374,7 @@ pub fn run(
 }
 
 /// `armsweep status DIR [--json]`.
-pub fn status(dirs: &[PathBuf], json: bool, quick: bool) -> Result<(), CliError> {
+pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Result<(), CliError> {
     if let [dir] = dirs {
         if let Some(st) = armsweep_study::search_status(dir, quick) {
             return search_status(&st.map_err(|e| CliError::Input(e.to_string()))?, json);
@@ -441,7 +441,15 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool) -> Result<(), CliError>
             cases,
             if st.complete() { ", complete" } else { "" }
         );
-        for s in &st.shards {
+        // Many shards: a summary, the full table with --shards.
+        if st.shards.len() > 1 && !per_shard {
+            print_shard_summary(&st, &ranges);
+        }
+        for s in st
+            .shards
+            .iter()
+            .filter(|_| st.shards.len() == 1 || per_shard)
+        {
             let name = s.shard.map_or("whole run".to_string(), |x| {
                 format!("shard {}/{}", x.index, x.count)
             });
@@ -486,6 +494,83 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool) -> Result<(), CliError>
     } else {
         Err(CliError::Exit(1))
     }
+}
+
+/// The shards of a sharded folder in a few lines: how many are complete, in
+/// progress, not started, or hold an invalid part, and the missing chunks of
+/// all of them merged into ranges.
+fn print_shard_summary(
+    st: &armsweep_study::FolderStatus,
+    ranges: &dyn Fn(&[(u64, u64)]) -> Vec<String>,
+) {
+    let count = st.shards.len() as u64;
+    // Shards owning an invalid part.
+    let mut invalid: Vec<u64> = st
+        .invalid
+        .iter()
+        .filter_map(|(name, _)| {
+            let file = std::path::Path::new(name)
+                .file_name()?
+                .to_string_lossy()
+                .into_owned();
+            match armsweep_study::folder::classify(&file) {
+                armsweep_study::folder::Entry::Part(k) => Some(k % count),
+                _ => None,
+            }
+        })
+        .collect();
+    invalid.sort_unstable();
+    invalid.dedup();
+    let complete = st
+        .shards
+        .iter()
+        .filter(|s| s.chunks_done == s.chunks)
+        .count();
+    let not_started = st
+        .shards
+        .iter()
+        .filter(|s| !s.started && s.chunks_done == 0 && s.chunks > 0)
+        .count();
+    let in_progress = st.shards.len() - complete - not_started;
+    println!(
+        "  {count} shards: {complete} complete, {in_progress} in progress or stopped, {not_started} not started{}",
+        if invalid.is_empty() {
+            String::new()
+        } else {
+            format!(", {} holding an invalid part", invalid.len())
+        }
+    );
+    let mut missing: Vec<(u64, u64)> = Vec::new();
+    let mut all: Vec<u64> = st
+        .shards
+        .iter()
+        .flat_map(|s| s.missing.iter().flat_map(|(a, b)| *a..=*b))
+        .collect();
+    all.sort_unstable();
+    for k in all {
+        match missing.last_mut() {
+            Some((_, b)) if *b + 1 == k => *b = k,
+            _ => missing.push((k, k)),
+        }
+    }
+    if !missing.is_empty() {
+        let shown = ranges(&missing);
+        println!(
+            "  missing chunks: {}{}",
+            shown
+                .iter()
+                .take(12)
+                .cloned()
+                .collect::<Vec<_>>()
+                .join(", "),
+            if shown.len() > 12 {
+                format!(" and {} more ranges", shown.len() - 12)
+            } else {
+                String::new()
+            }
+        );
+    }
+    println!("  (`armsweep status DIR --shards` lists every shard)");
 }
 
 /// `armsweep status` of a `[search]`'s folder: rounds done per shard.

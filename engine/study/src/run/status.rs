@@ -29,6 +29,8 @@ pub struct ShardStatus {
     pub missing: Vec<(u64, u64)>,
     /// The shard's manifest says its run finished.
     pub finished: bool,
+    /// The shard has a manifest: its run started at some point.
+    pub started: bool,
 }
 
 /// A results folder's state.
@@ -242,6 +244,7 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
                 finished: manifests
                     .iter()
                     .any(|m| m.shard == shard && m.finished.is_some()),
+                started: manifests.iter().any(|m| m.shard == shard),
                 ..Default::default()
             };
             let mut missing = Vec::new();
