@@ -496,13 +496,13 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
     }
 }
 
+/// Inclusive chunk ranges as text (`3`, `5-9`).
+type ShowRanges<'a> = &'a dyn Fn(&[(u64, u64)]) -> Vec<String>;
+
 /// The shards of a sharded folder in a few lines: how many are complete, in
 /// progress, not started, or hold an invalid part, and the missing chunks of
 /// all of them merged into ranges.
-fn print_shard_summary(
-    st: &armsweep_study::FolderStatus,
-    ranges: &dyn Fn(&[(u64, u64)]) -> Vec<String>,
-) {
+fn print_shard_summary(st: &armsweep_study::FolderStatus, ranges: ShowRanges) {
     let count = st.shards.len() as u64;
     // Shards owning an invalid part.
     let mut invalid: Vec<u64> = st
