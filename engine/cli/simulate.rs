@@ -63,35 +63,8 @@ pub fn run(settings: &Settings, as_json: bool, trace_path: Option<&Path>) -> Res
             }
         }
     }
-    if outcome.saturated_periods as usize * 2 > resolved.case.periods {
-        eprintln!(
-            "warning: the command was clipped to the supply in {} of {} periods: the motors cannot follow this \
-             path, and the errors measure the saturation. Raise motor.vmax, change motor.gear_ratio, or slow the \
-             trajectory.",
-            outcome.saturated_periods, resolved.case.periods
-        );
-    }
-    if armsweep_study::params::undersampled(&resolved.case) {
-        let c = &resolved.case;
-        eprintln!(
-            "warning: trajectory.omega = {} rad/s is above pi/T = {:.4} rad/s: the controller samples the path \
-             too coarsely to follow it, so these figures describe aliasing, not tracking. Shorten control.period \
-             or lower the frequency.",
-            c.trajectory.omega().unwrap_or(f64::NAN),
-            std::f64::consts::PI / c.control.period
-        );
-    }
-    if let Some(a) = outcome
-        .prediction_amplification
-        .filter(|a| *a > armsweep_core::AMPLIFYING)
-    {
-        eprintln!(
-            "warning: prediction_amplification = {a:.3}: the RK4 prediction (T2 = {} s) amplifies the controller's \
-             fastest linearised mode instead of damping it, so the errors may measure the predictor rather than \
-             the arm. A smaller control.prediction_step or control.prediction_method = \"linear\" avoids it \
-             (docs/model.md section 6).",
-            resolved.case.control.prediction_step
-        );
+    for w in armsweep_study::case_warnings(&resolved, &outcome) {
+        eprintln!("warning: {w}");
     }
     Ok(())
 }

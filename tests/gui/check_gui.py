@@ -30,7 +30,7 @@ import urllib.request
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.common.by import By
-from selenium.webdriver.support.ui import WebDriverWait
+from selenium.webdriver.support.ui import Select, WebDriverWait
 
 CHECKS = []
 
@@ -155,6 +155,47 @@ def main():
               f"the RMS currents shown equal the CLI's {want['rms_current']}")
         if a.screenshots:
             driver.save_screenshot(os.path.join(a.screenshots, "gui-joint.png"))
+        # A legend names every line of every plot (the joint colours).
+        legends = driver.find_elements(By.CSS_SELECTOR, ".uplot .u-legend")
+        check(len(legends) == 4 and all("joint 1" in l.text for l in legends[:1] + legends[2:]),
+              f"each plot has a legend naming the joints: {[l.text for l in legends]}")
+        # The live readout stays on one line at 1,440 px.
+        height = driver.execute_script("return document.getElementById('live').getBoundingClientRect().height")
+        check(height < 30, f"the live readout is one line ({height} px high)")
+        check(driver.find_element(By.ID, "warnings").is_displayed() is False, "no warning for the default case")
+
+        # The start pose is an input, and the CLI agrees with what it sends.
+        set_input(driver, "start1", 0.3)
+        click_run(driver)
+        check(wait_done(driver) == "done", "a changed start pose runs")
+        sent = driver.execute_script("return settings()")
+        check(sent["trajectory.start"] == [0.3, -1, 0.5], f"the page sends the start pose: {sent}")
+        compare_with_cli(a.binary, driver, "start pose")
+        set_input(driver, "start1", 0.5)
+
+        # T2 = T = 0.05 s: the prediction amplifies; the page shows the CLI's warning.
+        set_input(driver, "period", 0.05)
+        set_input(driver, "prediction-step", 0.05)
+        click_run(driver)
+        check(wait_done(driver) == "done", "T2 = T runs")
+        settings = driver.execute_script("return settings()")
+        cli_warnings = [l for l in cli(a.binary, settings).stderr.splitlines() if l.startswith("warning: ")]
+        shown_warnings = [p.text for p in driver.find_elements(By.CSS_SELECTOR, "#warnings p")]
+        check(cli_warnings and shown_warnings == cli_warnings and driver.find_element(By.ID, "warnings").is_displayed(),
+              f"the page shows the CLI's warnings: {shown_warnings} vs {cli_warnings}")
+        set_input(driver, "period", 0.02)
+        set_input(driver, "prediction-step", 0.005)
+
+        # Ideal actuators: the motor's inputs are disabled, with the reason.
+        Select(driver.find_element(By.ID, "actuator")).select_by_value("ideal")
+        for element_id in ["gear-ratio", "vmax"]:
+            el = driver.find_element(By.ID, element_id)
+            check(not el.is_enabled() and "no motor" in el.get_attribute("title"),
+                  f"{element_id} is disabled with ideal actuators and says why")
+        sent = driver.execute_script("return settings()")
+        check("motor.gear_ratio" not in sent and "motor.vmax" not in sent, f"nor is it sent: {sent}")
+        Select(driver.find_element(By.ID, "actuator")).select_by_value("dc_motor")
+        check(driver.find_element(By.ID, "gear-ratio").is_enabled(), "DC motors enable them again")
 
         # Tip mode.
         driver.find_element(By.ID, "mode-tip").click()
@@ -170,6 +211,21 @@ def main():
         gx, gy = shown(driver, "final-tip")
         check(abs(math.hypot(gx, gy) - 0.55) < 1e-3 and abs(math.atan2(gy, gx) - 2.2) < 1e-2,
               "the tip ends at the radius and angle asked for")
+        # The tool's orientation and the elbow are inputs in tip mode.
+        check(driver.find_element(By.ID, "tool-orientation").is_displayed(), "tip mode shows the tool orientation")
+        set_input(driver, "tool-orientation", 2.0)
+        Select(driver.find_element(By.ID, "elbow")).select_by_value("up")
+        click_run(driver)
+        check(wait_done(driver) == "done", "a tool orientation and an elbow run")
+        sent = driver.execute_script("return settings()")
+        check(sent["trajectory.tool_orientation"] == 2.0 and sent["trajectory.elbow"] == "up",
+              f"the page sends the tool orientation and the elbow: {sent}")
+        compare_with_cli(a.binary, driver, "tool orientation")
+        driver.find_element(By.ID, "tool-orientation").clear()
+        Select(driver.find_element(By.ID, "elbow")).select_by_value("")
+        click_run(driver)
+        check(wait_done(driver) == "done", "tip mode runs with the defaults again")
+        tip = compare_with_cli(a.binary, driver, "tip mode again")
         if a.screenshots:
             driver.save_screenshot(os.path.join(a.screenshots, "gui-tip.png"))
 
@@ -217,6 +273,17 @@ def main():
         message = driver.find_element(By.ID, "error").text
         check("control.period" in message and "integration.step" in message,
               f"the page shows the server's message: {message}")
+        # The figures beside the refused input are the last accepted run's: greyed, and said so.
+        check(driver.find_element(By.TAG_NAME, "body").get_attribute("data-stale") == "yes"
+              and "stale" in driver.find_element(By.ID, "figures").get_attribute("class")
+              and driver.find_element(By.ID, "stale").is_displayed(),
+              "after a refused value the old figures are greyed and marked as the last accepted run's")
+        set_input(driver, "period", 0.02)
+        click_run(driver)
+        check(wait_done(driver) == "done"
+              and driver.find_element(By.TAG_NAME, "body").get_attribute("data-stale") == "no"
+              and not driver.find_element(By.ID, "stale").is_displayed(),
+              "an accepted run makes the figures current again")
         # A link (as `armsweep best` prints) opens a case: the page takes its
         # settings, runs it, and says what it took; a setting with no input
         # here is sent as given.

@@ -21,13 +21,26 @@ for (const range of document.querySelectorAll("input[type=range]")) {
   box.addEventListener("input", () => { range.value = box.value; });
 }
 
+const NO_MOTOR = "Ideal actuators are torque sources: no motor, so the gear ratio and Vmax play no part (choose DC motors to set them)";
+
 function layout() {
   const n = joints();
-  document.querySelector('.slider[data-joint="3"]').hidden = n < 3;
+  for (const el of document.querySelectorAll('.slider[data-joint="3"]')) el.hidden = n < 3;
   for (const el of document.querySelectorAll(".j3")) el.hidden = n < 3;
   $("joint-inputs").hidden = mode() !== "joint";
   $("tip-inputs").hidden = mode() !== "tip";
-  $("vmax").disabled = $("vmax-range").disabled = $("actuator").value === "ideal";
+  // The tool's orientation is a 3-joint arm's; the elbow, any tip move's.
+  $("tool-inputs").hidden = mode() !== "tip";
+  $("tool-orientation-box").hidden = n < 3;
+  const ideal = $("actuator").value === "ideal";
+  for (const box of document.querySelectorAll(".motor-only")) {
+    for (const input of box.querySelectorAll("input")) {
+      input.disabled = ideal;
+      input.title = ideal ? NO_MOTOR : "";
+    }
+    box.title = ideal ? NO_MOTOR : "";
+    if (ideal) box.dataset.off = ""; else delete box.dataset.off;
+  }
 }
 for (const id of ["robot", "mode-joint", "mode-tip", "actuator"]) $(id).addEventListener("change", layout);
 layout();
@@ -58,8 +71,9 @@ function from_link() {
       $("robot").value = value;
     } else if (key === "trajectory.kind" && (value === "joint" || value === "tip")) {
       $("mode-" + value).checked = true;
-    } else if (key === "trajectory.target") {
-      value.replace(/[\[\]]/g, "").split(",").forEach((v, j) => { if ($("theta" + (j + 1))) $("theta" + (j + 1)).value = v.trim(); });
+    } else if (key === "trajectory.target" || key === "trajectory.start") {
+      const stem = key === "trajectory.target" ? "theta" : "start";
+      value.replace(/[\[\]]/g, "").split(",").forEach((v, j) => { if ($(stem + (j + 1))) $(stem + (j + 1)).value = v.trim(); });
     } else {
       const el = document.querySelector('[data-key="' + CSS.escape(key) + '"]');
       if (el) {
@@ -86,8 +100,12 @@ function settings() {
   if (mode() === "joint") {
     set["trajectory.target"] = [1, 2, 3].slice(0, joints()).map((j) => number("theta" + j));
   }
+  set["trajectory.start"] = [1, 2, 3].slice(0, joints()).map((j) => number("start" + j));
   for (const el of document.querySelectorAll("[data-key]")) {
     if (el.id === "robot" || el.disabled || el.closest("[hidden]")) continue;
+    // An empty optional input (tool orientation, elbow) keeps its default.
+    if (el.value.trim() === "" && !el.hasAttribute("value") && el.tagName !== "SELECT") continue;
+    if (el.tagName === "SELECT" && el.value === "") continue;
     set[el.dataset.key] = el.tagName === "SELECT" ? el.value : number(el.id);
   }
   return set;
@@ -119,6 +137,7 @@ async function run(event) {
     const answer = await response.json();
     if (!response.ok) throw new Error(answer.error || response.statusText);
     last = answer;
+    stale(null);
     figures(answer);
     draw_plots(answer);
     animate(answer);
@@ -126,6 +145,7 @@ async function run(event) {
   } catch (e) {
     $("error").textContent = "error: " + e.message;
     $("error").hidden = false;
+    stale(e.message);
     document.body.dataset.state = "error";
   } finally {
     button.disabled = false;
@@ -133,7 +153,24 @@ async function run(event) {
 }
 $("controls").addEventListener("submit", run);
 
+/// After a refused run the figures shown are the last accepted run's: grey
+/// them and say so (`why` null: they are current again).
+function stale(why) {
+  const old = why !== null && last !== null;
+  for (const id of ["figures", "plots", "arm-box", "warnings", "message"]) $(id).classList.toggle("stale", old);
+  $("stale").hidden = !old;
+  $("stale").textContent = old ? "The figures and plots below belong to the last accepted run; the new settings were refused (see the error)." : "";
+  document.body.dataset.stale = old ? "yes" : "no";
+}
+
 function figures(a) {
+  const warnings = $("warnings");
+  warnings.replaceChildren(...(a.warnings || []).map((w) => {
+    const p = document.createElement("p");
+    p.textContent = "warning: " + w;
+    return p;
+  }));
+  warnings.hidden = !(a.warnings || []).length;
   show("status", a.status);
   show("msqerr1", a.msqerr1);
   show("msqerr2", a.msqerr2);
@@ -169,6 +206,8 @@ function draw_plots(a) {
     width, height: 220,
     scales: { x: { time: false } },
     axes: [{ label: "t [s]" }, { label, size: 70, values: tick_labels }],
+    // A legend of every line (joint colours, limits), not only on hover.
+    legend: { show: true, live: false },
     series: [{ label: "t" }].concat(ser),
   });
   const q = series(c, "q", n), qd = series(c, "q_d", n), u = series(c, "u", n);
@@ -177,7 +216,7 @@ function draw_plots(a) {
   const tipErr = t.map((_, i) => Math.hypot(c.x_tip[i] - c.x_tip_d[i], c.y_tip[i] - c.y_tip_d[i]));
   plots.push(new uPlot(opts("m", [{ label: "tip error", stroke: COLOURS[0] }]), [t, tipErr], $("plot-tip")));
   const dc = a.parameters.actuator === "dc_motor";
-  const ser = u.map((_, j) => ({ label: "u" + (j + 1), stroke: COLOURS[j] }));
+  const ser = u.map((_, j) => ({ label: "joint " + (j + 1), stroke: COLOURS[j] }));
   const data = [t].concat(u);
   $("plot-u-title").textContent = dc ? "Voltages u [V] with ±Vmax" : "Torques u [N m]";
   if (dc) {
@@ -192,7 +231,7 @@ function draw_plots(a) {
   const cur = series(c, "current", n);
   $("plot-i-box").hidden = !dc || !cur[0];
   if (dc && cur[0]) {
-    const iser = cur.map((_, j) => ({ label: "i" + (j + 1), stroke: COLOURS[j] }));
+    const iser = cur.map((_, j) => ({ label: "joint " + (j + 1), stroke: COLOURS[j] }));
     const idata = [t].concat(cur);
     const rating = a.parameters["motor.i_cont"];
     if (Array.isArray(rating)) {

@@ -59,5 +59,5 @@ pub use run::{
     case_time, chunk_size, read_manifests, remove_own_temporaries, run, Progress, RunError,
     RunOptions, RunPlan, RunSummary, Silent, StatusCounts,
 };
-pub use view::case_json::{case_json, trace_json};
+pub use view::case_json::{case_json, case_warnings, trace_json};
 pub use view::trace::{Trace, TraceFile, TRACE_CHUNK_ROWS};

@@ -18,12 +18,52 @@ fn num(x: f64) -> Json {
     }
 }
 
+/// What may make a case's figures misleading, in words: the supply clipped
+/// in most periods, a path above the sampling's Nyquist frequency, an RK4
+/// prediction that amplifies the controller's fastest mode. `simulate`
+/// prints each as a warning, its JSON and the GUI show the same text.
+pub fn case_warnings(r: &Resolved, o: &CaseOutcome) -> Vec<String> {
+    let mut out = Vec::new();
+    let c = &r.case;
+    if o.saturated_periods as usize * 2 > c.periods {
+        out.push(format!(
+            "the command was clipped to the supply in {} of {} periods: the motors cannot follow this \
+             path, and the errors measure the saturation. Raise motor.vmax, change motor.gear_ratio, or slow the \
+             trajectory.",
+            o.saturated_periods, c.periods
+        ));
+    }
+    if crate::params::undersampled(c) {
+        out.push(format!(
+            "trajectory.omega = {} rad/s is above pi/T = {:.4} rad/s: the controller samples the path \
+             too coarsely to follow it, so these figures describe aliasing, not tracking. Shorten control.period \
+             or lower the frequency.",
+            c.trajectory.omega().unwrap_or(f64::NAN),
+            std::f64::consts::PI / c.control.period
+        ));
+    }
+    if let Some(a) = o
+        .prediction_amplification
+        .filter(|a| *a > armsweep_core::AMPLIFYING)
+    {
+        out.push(format!(
+            "prediction_amplification = {a:.3}: the RK4 prediction (T2 = {} s) amplifies the controller's \
+             fastest linearised mode instead of damping it, so the errors may measure the predictor rather than \
+             the arm. A smaller control.prediction_step or control.prediction_method = \"linear\" avoids it \
+             (docs/model.md section 6).",
+            c.control.prediction_step
+        ));
+    }
+    out
+}
+
 /// The figures, then every resolved parameter and the resolution notes.
 pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
     let list = |v: &[f64]| Json::Array(v.iter().map(|x| num(*x)).collect());
     let optional = |x: Option<f64>| x.map_or(Json::Null, num);
     let mut obj = Map::new();
     obj.insert("status".into(), json!(o.status.as_str()));
+    obj.insert("warnings".into(), json!(case_warnings(r, o)));
     obj.insert("failure".into(), json!(o.failure.map(|f| f.as_str())));
     obj.insert("joints".into(), json!(r.joint_names));
     // Null what does not exist (docs/cli.md, `simulate --json`).
