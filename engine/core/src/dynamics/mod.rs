@@ -20,7 +20,9 @@ pub use chain::{
 pub use crba::crba;
 pub use kinematics::{body_poses, kinetic_energy, potential_energy, tool_position};
 pub use planar::{bias_and_mass, Planar};
-pub(crate) use planar::{with_joints, Kinematics as PlanarKinematics};
+pub(crate) use planar::{
+    bias_and_mass_two as planar_two_link, with_joints, Kinematics as PlanarKinematics,
+};
 pub use rnea::{rnea, Gravity};
 pub use spatial::{mat_vec, matmul3, transpose3, Mat3, IDENTITY};
 pub(crate) use spatial_kernel::bias_and_mass_lanes as spatial_bias_and_mass;

@@ -310,3 +310,106 @@ pub fn mass(pl: &Planar, q: &[f64], m: &mut [f64]) {
 pub fn bias_and_mass(pl: &Planar, q: &[f64], qd: &[f64], bias: &mut [f64], m: &mut [f64]) {
     with_joints!(pl.dof(), bias_and_mass_n(pl, q, qd, bias, m))
 }
+
+/// `C(q, qd)` (gravity and friction included) and `M(q)` of a 2-joint
+/// planar chain in closed form, on every lane: the Lagrangian terms of the
+/// world-frame formulation above written out for N = 2 (the yardstick's
+/// form), with general origins and centres of mass. With `o` joint 2's
+/// origin in body 1, `k_i` body i's centre of mass and `e = o·R(q2) k_2`:
+/// `M11 = I1 + m1|k1|² + I2 + m2 (|o|² + |k2|² + 2e)`,
+/// `M12 = I2 + m2 (|k2|² + e)`, `M22 = I2 + m2 |k2|²`; with
+/// `D = m2 ∂e/∂q2`, Coriolis `(2D q̇1 q̇2 + D q̇2², −D q̇1²)`; gravity
+/// `G_i = −Σ_k m_k (C_k − p_i) × g`. The same physics as the general kernel
+/// (tests hold them equal to 1e-12) in about half the arithmetic.
+#[inline(always)]
+pub(crate) fn bias_and_mass_two<T: Lane>(
+    pl: &Planar<T>,
+    q: &[T],
+    qd: &[T],
+    bias: &mut [T],
+    m: &mut [T],
+) {
+    let (s1, c1) = q[0].sin_cos();
+    let (s2, c2) = q[1].sin_cos();
+    // Body 2's absolute angle q1 + q2.
+    let (s12, c12) = (s1 * c2 + c1 * s2, c1 * c2 - s1 * s2);
+    let o = pl.origin[1];
+    let (k1, k2) = (pl.com[0], pl.com[1]);
+    let (m1, m2) = (pl.mass[0], pl.mass[1]);
+    let (i1, i2) = (pl.inertia[0], pl.inertia[1]);
+    let k1k1 = k1[0] * k1[0] + k1[1] * k1[1];
+    let k2k2 = k2[0] * k2[0] + k2[1] * k2[1];
+    // o·R(q2) k2 = a cos q2 + b sin q2.
+    let a = k2[0].scale(o[0]) + k2[1].scale(o[1]);
+    let b = k2[0].scale(o[1]) - k2[1].scale(o[0]);
+    let e = a * c2 + b * s2;
+    let d = m2 * (b * c2 - a * s2);
+    let m22 = i2 + m2 * k2k2;
+    let m12 = i2 + m2 * (k2k2 + e);
+    let m11 = i1 + m1 * k1k1 + i2 + m2 * ((k2k2 + T::cst(o[0] * o[0] + o[1] * o[1])) + (e + e));
+    m[0] = m11;
+    m[1] = m12;
+    m[2] = m12;
+    m[3] = m22;
+    // Levers from joint 1 and joint 2 to the centres of mass, in the world.
+    let body1 = [c1 * k1[0] - s1 * k1[1], s1 * k1[0] + c1 * k1[1]];
+    let body2 = [c12 * k2[0] - s12 * k2[1], s12 * k2[0] + c12 * k2[1]];
+    let joint2 = [
+        c1.scale(o[0]) - s1.scale(o[1]),
+        s1.scale(o[0]) + c1.scale(o[1]),
+    ];
+    let g = pl.gravity;
+    let cross_g = |r: [T; 2]| r[0].scale(g[1]) - r[1].scale(g[0]);
+    let g2 = -(m2 * cross_g(body2));
+    let g1 = -(m1 * cross_g(body1)) - m2 * cross_g([joint2[0] + body2[0], joint2[1] + body2[1]]);
+    let (w1, w2) = (qd[0], qd[1]);
+    bias[0] = (d * (w1 * w2 + w1 * w2) + d * (w2 * w2)) + g1 + w1 * pl.friction[0];
+    bias[1] = -(d * (w1 * w1)) + g2 + w2 * pl.friction[1];
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_two_link_closed_form_is_the_general_kernel() {
+        // Off-axis origins and centres of mass, sideways gravity, friction.
+        let mut pl = Planar {
+            n: 2,
+            origin: [[0.0; 2]; MAX_DOF],
+            com: [[0.0; 2]; MAX_DOF],
+            mass: [0.0; MAX_DOF],
+            inertia: [0.0; MAX_DOF],
+            friction: [0.0; MAX_DOF],
+            gravity: [1.3, -9.81],
+        };
+        pl.origin[0] = [0.1, -0.2];
+        pl.origin[1] = [0.5, 0.07];
+        pl.com[0] = [0.25, 0.03];
+        pl.com[1] = [0.2, -0.05];
+        pl.mass[..2].copy_from_slice(&[6.0, 3.5]);
+        pl.inertia[..2].copy_from_slice(&[0.125, 0.04]);
+        pl.friction[..2].copy_from_slice(&[0.3, 0.1]);
+        let mut worst: f64 = 0.0;
+        for k in 0..200 {
+            let x = k as f64 * 0.37;
+            let (q, qd) = (
+                [x.sin() * 3.0, (1.7 * x).cos() * 2.5],
+                [x.cos() * 4.0, -(0.3 * x).sin() * 6.0],
+            );
+            let (mut b0, mut m0) = ([0.0; 2], [0.0; 4]);
+            let kin = Kinematics::<f64, 2>::of(&pl, &q);
+            kin.rnea(&pl, &qd, None, true, &mut b0);
+            kin.mass(&pl, &mut m0);
+            let (mut b1, mut m1) = ([0.0; 2], [0.0; 4]);
+            bias_and_mass_two(&pl, &q, &qd, &mut b1, &mut m1);
+            for (a, b) in b0.iter().chain(&m0).zip(b1.iter().chain(&m1)) {
+                worst = worst.max((a - b).abs() / a.abs().max(1.0));
+            }
+        }
+        assert!(
+            worst < 1e-12,
+            "closed form against the general kernel: {worst:e}"
+        );
+    }
+}

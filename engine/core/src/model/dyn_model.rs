@@ -13,9 +13,9 @@ use crate::dynamics::crba;
 use crate::dynamics::planar_path as planar;
 use crate::dynamics::Chain;
 use crate::dynamics::Planar;
+use crate::dynamics::{planar_two_link, with_joints, PlanarKinematics};
 use crate::dynamics::{rnea, Gravity};
 use crate::dynamics::{spatial_bias_and_mass, Spatial};
-use crate::dynamics::{with_joints, PlanarKinematics};
 use crate::model::actuator::Motor;
 use crate::num::Real;
 use crate::MAX_DOF;
@@ -138,6 +138,12 @@ pub(crate) trait JointTerms<T: Lane, const N: usize> {
 impl<T: Lane, const N: usize> JointTerms<T, N> for Planar<T> {
     #[inline(always)]
     fn bias_and_mass(&self, q: &[T; N], qd: &[T; N], bias: &mut [T; N], m: &mut [T]) {
+        // Two joints (planar2r, the paper's arm) in closed form; N is a
+        // constant, so the branch is resolved at compile time.
+        if N == 2 {
+            planar_two_link(self, q, qd, bias, m);
+            return;
+        }
         let k = PlanarKinematics::<T, N>::of(self, q);
         k.rnea(self, qd, None, true, bias);
         k.mass(self, m);
