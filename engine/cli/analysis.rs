@@ -539,24 +539,11 @@ fn uniform_numbers(rows: &[Vec<String>]) -> Vec<Vec<String>> {
         }
         for r in &mut out {
             if let Some(x) = r.get(c).and_then(|x| x.trim().parse::<f64>().ok()) {
-                r[c] = scientific_number(x);
+                r[c] = armsweep_report::format_scientific(x);
             }
         }
     }
     out
-}
-
-/// `x` with 3 significant digits in scientific notation, trailing zeros
-/// dropped (`1.5e-3`, `2e1`).
-fn scientific_number(x: f64) -> String {
-    let s = format!("{x:.2e}");
-    let (m, e) = s.split_once('e').unwrap_or((s.as_str(), "0"));
-    let m = if m.contains('.') {
-        m.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        m
-    };
-    format!("{m}e{e}")
 }
 
 /// `armsweep best`'s arguments (the help is `armsweep best --help`).

@@ -21,4 +21,4 @@ pub mod report;
 mod table;
 
 pub use error::ReportError;
-pub use table::{format_number, Column, ResultsTable};
+pub use table::{format_column, format_number, format_scientific, Column, ResultsTable};

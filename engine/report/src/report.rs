@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use super::plot::{LinePlot, Panel, Series};
-use super::table::{format_number, ResultsTable};
+use super::table::{format_column, format_number, ResultsTable};
 use crate::ReportError;
 /// What to plot ([`armsweep_study::PlotSpec`]); here its names are
 /// results columns, resolved from the study's names.
@@ -453,17 +453,32 @@ fn panel_table(t: &ResultsTable, spec: &PlotSpec, agg: &Aggregate, lines_name: &
             .join(" | "),
         "---|".repeat(labels.len())
     );
-    for x in &all_x {
-        let cells: Vec<String> = labels
-            .iter()
-            .map(|l| match agg.lines[*l].get(x) {
-                None => "—".into(),
-                Some(v) => match agg.saturated.get(*l).and_then(|m| m.get(x)) {
-                    Some(k) => format!("{} *{k}/{}", format_number(v.0), v.1),
-                    None => format_number(v.0),
-                },
-            })
-            .collect();
+    // Each column's numbers in one notation (format_column).
+    let columns: Vec<Vec<String>> = labels
+        .iter()
+        .map(|l| {
+            let values: Vec<f64> = all_x
+                .iter()
+                .filter_map(|x| agg.lines[*l].get(x).map(|v| v.0))
+                .collect();
+            let mut written = format_column(&values).into_iter();
+            all_x
+                .iter()
+                .map(|x| match agg.lines[*l].get(x) {
+                    None => "—".into(),
+                    Some(v) => {
+                        let number = written.next().expect("one per value");
+                        match agg.saturated.get(*l).and_then(|m| m.get(x)) {
+                            Some(k) => format!("{number} *{k}/{}", v.1),
+                            None => number,
+                        }
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    for (row, x) in all_x.iter().enumerate() {
+        let cells: Vec<String> = columns.iter().map(|c| c[row].clone()).collect();
         md.push_str(&format!(
             "| {} | {} |\n",
             format_number(x.0),
