@@ -88,18 +88,20 @@ fn synthetic(dir: &Path) {
             }
         }
     }
+    write_folder(dir, "synthetic", &rows, id);
+}
+
+/// `rows` as one part of a finished folder of study `name` with `total`
+/// cases, and its manifest.
+fn write_folder(dir: &Path, name: &str, rows: &[ResultRow], total: u64) {
     Results::new(2)
-        .write_part(
-            &dir.join("part-00000.parquet"),
-            &rows,
-            &identity(rows.len()),
-        )
+        .write_part(&dir.join("part-00000.parquet"), rows, &identity(rows.len()))
         .unwrap();
     let m = Manifest {
         armsweep_version: "test".into(),
-        study_name: "synthetic".into(),
+        study_name: name.into(),
         study_hash: "0".into(),
-        total_cases: id,
+        total_cases: total,
         chunk_size: 64,
         schema_version: 1,
         parts: vec!["part-00000.parquet".into()],
@@ -891,25 +893,7 @@ fn numeric_groups_sort_as_numbers() {
             rows.push(row(id, omega, 10.0, e, 1e-5, Status::Ok, 0));
         }
     }
-    Results::new(2)
-        .write_part(&d.join("part-00000.parquet"), &rows, &identity(rows.len()))
-        .unwrap();
-    let m = Manifest {
-        armsweep_version: "test".into(),
-        study_name: "groups".into(),
-        study_hash: "0".into(),
-        total_cases: rows.len() as u64,
-        chunk_size: 64,
-        schema_version: 1,
-        parts: vec!["part-00000.parquet".into()],
-        rows: Some(rows.len() as u64),
-        started: 0,
-        finished: Some(0),
-        shard: armsweep_study::Shard::WHOLE,
-        robot_files: Vec::new(),
-        motor_catalogs: Vec::new(),
-    };
-    std::fs::write(d.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
+    write_folder(&d, "groups", &rows, rows.len() as u64);
     let t = ResultsTable::load(&d).unwrap();
     let order: Vec<(String, f64)> = bands(&t, &spec(&t, false))
         .unwrap()

@@ -149,14 +149,7 @@ fn committed_bands_are_current_and_agree_with_an_independent_computation() {
             "--figure",
             d.join(file).to_str().unwrap(),
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let committed =
-            std::fs::read_to_string(root().join(format!("results/bandwidth/{file}.csv"))).unwrap();
-        assert_eq!(
-            std::fs::read_to_string(&out).unwrap(),
-            committed,
-            "results/bandwidth/{file}.csv is stale: run `bash results/regenerate.sh`"
-        );
+        let committed = committed_bands(&o, &out, file);
         check_bands_independently(&d.join("res"), &supply.replace('.', "_"), &committed);
     }
 }
@@ -178,14 +171,7 @@ fn committed_search_bands_are_current_and_agree_with_an_independent_computation(
             args.extend(["--supply", s]);
         }
         let o = armsweep(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let committed =
-            std::fs::read_to_string(root().join(format!("results/bandwidth/{file}.csv"))).unwrap();
-        assert_eq!(
-            std::fs::read_to_string(&out).unwrap(),
-            committed,
-            "results/bandwidth/{file}.csv is stale: run `bash results/regenerate.sh`"
-        );
+        let committed = committed_bands(&o, &out, file);
         check_bands_independently(
             &d.join("res"),
             supply.unwrap_or("motor_bandwidth"),
@@ -206,6 +192,20 @@ fn committed_search_bands_are_current_and_agree_with_an_independent_computation(
         }
         assert!(brackets >= 100, "{file}: {brackets} brackets");
     }
+}
+
+/// The committed `results/bandwidth/FILE.csv`, after checking that `match`
+/// (its output `o`) succeeded and wrote exactly it to `out`.
+fn committed_bands(o: &std::process::Output, out: &Path, file: &str) -> String {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let committed =
+        std::fs::read_to_string(root().join(format!("results/bandwidth/{file}.csv"))).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(out).unwrap(),
+        committed,
+        "results/bandwidth/{file}.csv is stale: run `bash results/regenerate.sh`"
+    );
+    committed
 }
 
 /// Recomputes the committed bands from the raw results with the rule of
