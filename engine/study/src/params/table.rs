@@ -387,7 +387,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "s",
         D::SameAs("control.period"),
         R::POSITIVE,
-        "T2, RK4 step of the controller's prediction (must divide T)",
+        "T2, RK4 step of the controller's prediction (must divide T); the default T2 = T is the paper's, where one RK4 step can amplify the motors' fast mode (prediction_amplification, docs/model.md section 6): the shipped quickstart predicts with T/10, the GUI starts at T = 0.02 s, T2 = 0.005 s",
     ),
     p(
         "control.delay",
