@@ -472,3 +472,23 @@ fn slurm_runs_a_search_as_an_array_of_shards_and_finishes_with_its_bands() {
     let o = armsweep(&["match", out.to_str().unwrap()]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn a_search_refuses_a_folder_holding_a_grids_results() {
+    let d = fresh_dir("search", "foreign");
+    let out = d.join("out");
+    let o = common::run_study(
+        &d.join("grid.toml"),
+        "[study]\nname = \"g\"\n[grid]\nmotor.bandwidth = [10, 100]\n",
+        &out,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = common::run_study(&d.join("search.toml"), &search_study("s", ""), &out);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("holds results of another study `g`"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.join("round-00").exists(), "nothing was written");
+}

@@ -516,9 +516,7 @@ fn print_table_with_notes(header: &[String], rows: &[Vec<String>], notes: &[Vec<
 }
 
 /// `rows` with each column whose cells are all numbers (or empty, or
-/// `none`) written
-/// in one notation: scientific with 3 significant digits when any cell of
-/// the column is in scientific notation, as it was otherwise.
+/// `none`) written in one notation ([`armsweep_report::format_column`]).
 fn uniform_numbers(rows: &[Vec<String>]) -> Vec<Vec<String>> {
     let mut out = rows.to_vec();
     let columns = rows.first().map_or(0, Vec::len);
@@ -531,15 +529,15 @@ fn uniform_numbers(rows: &[Vec<String>]) -> Vec<Vec<String>> {
         let numeric = cells
             .iter()
             .all(|x| x.is_empty() || *x == "none" || x.parse::<f64>().is_ok_and(f64::is_finite));
-        let scientific = cells
-            .iter()
-            .any(|x| x.contains('e') && x.parse::<f64>().is_ok());
-        if !(numeric && scientific) {
+        if !numeric {
             continue;
         }
+        // The column's numbers written as a report table writes a column.
+        let values: Vec<f64> = cells.iter().filter_map(|x| x.parse::<f64>().ok()).collect();
+        let mut written = armsweep_report::format_column(&values).into_iter();
         for r in &mut out {
-            if let Some(x) = r.get(c).and_then(|x| x.trim().parse::<f64>().ok()) {
-                r[c] = armsweep_report::format_scientific(x);
+            if let Some(cell) = r.get_mut(c).filter(|x| x.trim().parse::<f64>().is_ok()) {
+                *cell = written.next().expect("one per number");
             }
         }
     }

@@ -466,20 +466,7 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
                 if missing.is_empty() {
                     String::new()
                 } else {
-                    let shown: Vec<&String> = missing.iter().take(8).collect();
-                    format!(
-                        "; missing chunks {}{}",
-                        shown
-                            .iter()
-                            .map(|s| s.as_str())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        if missing.len() > 8 {
-                            format!(" and {} more", missing.len() - 8)
-                        } else {
-                            String::new()
-                        }
-                    )
+                    format!("; missing chunks {}", first_of(&missing, 8))
                 }
             );
         }
@@ -498,6 +485,15 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
 
 /// Inclusive chunk ranges as text (`3`, `5-9`).
 type ShowRanges<'a> = &'a dyn Fn(&[(u64, u64)]) -> Vec<String>;
+
+/// The first `n` of `items` joined by commas, and how many more.
+fn first_of(items: &[String], n: usize) -> String {
+    let shown = items[..n.min(items.len())].join(", ");
+    match items.len().saturating_sub(n) {
+        0 => shown,
+        more => format!("{shown} and {more} more"),
+    }
+}
 
 /// The shards of a sharded folder in a few lines: how many are complete, in
 /// progress, not started, or hold an invalid part, and the missing chunks of
@@ -540,35 +536,9 @@ fn print_shard_summary(st: &armsweep_study::FolderStatus, ranges: ShowRanges) {
             format!(", {} holding an invalid part", invalid.len())
         }
     );
-    let mut missing: Vec<(u64, u64)> = Vec::new();
-    let mut all: Vec<u64> = st
-        .shards
-        .iter()
-        .flat_map(|s| s.missing.iter().flat_map(|(a, b)| *a..=*b))
-        .collect();
-    all.sort_unstable();
-    for k in all {
-        match missing.last_mut() {
-            Some((_, b)) if *b + 1 == k => *b = k,
-            _ => missing.push((k, k)),
-        }
-    }
+    let missing = ranges(&st.missing_chunks());
     if !missing.is_empty() {
-        let shown = ranges(&missing);
-        println!(
-            "  missing chunks: {}{}",
-            shown
-                .iter()
-                .take(12)
-                .cloned()
-                .collect::<Vec<_>>()
-                .join(", "),
-            if shown.len() > 12 {
-                format!(" and {} more ranges", shown.len() - 12)
-            } else {
-                String::new()
-            }
-        );
+        println!("  missing chunks: {}", first_of(&missing, 12));
     }
     println!("  (`armsweep status DIR --shards` lists every shard)");
 }

@@ -116,13 +116,15 @@ impl ResultsTable {
     /// Reads every `part-*.parquet` of `dir` (and the manifest's study
     /// name); for a `[search]`'s folder, every round's (all shards').
     pub fn load(dir: &Path) -> Result<Self, ReportError> {
-        let rounds = armsweep_study::search_round_folders(dir);
-        if armsweep_study::read_manifests(dir).is_empty() && !rounds.is_empty() {
-            return Self::load_search(dir, &rounds);
-        }
-        let manifest = dir.join(MANIFEST_FILE);
         // A whole run's manifest, or the shards' (any one names the study).
         let manifests = armsweep_study::read_manifests(dir);
+        if manifests.is_empty() {
+            let rounds = armsweep_study::search_round_folders(dir);
+            if !rounds.is_empty() {
+                return Self::load_search(dir, &rounds);
+            }
+        }
+        let manifest = dir.join(MANIFEST_FILE);
         let m: Manifest = manifests
             .first()
             .cloned()

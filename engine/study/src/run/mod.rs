@@ -316,12 +316,15 @@ fn count_rows(dir: &Path, parts: &[String]) -> Result<u64, RunError> {
 /// Windows of consecutive cases timed for the estimate, and their length:
 /// one block of the run (64 cases), so that lane batching and the block's
 /// shared work count as in the run (windows of one batch of 8 cost 1.8× the
-/// run per case, and the estimate came out about twice the run).
+/// run per case, and the estimate came out about twice the run). A small
+/// study gets shorter windows: the calibration (warm-up included) runs at
+/// most an eighth of the pending cases, whose results it discards.
 const CALIBRATION_WINDOWS: u64 = 4;
 const WINDOW_CASES: u64 = BLOCK_CASES as u64;
+const MIN_WINDOW_CASES: u64 = 8;
 
 /// The mean time of one case [s] and its relative standard error, from up
-/// 4 windows of 64 consecutive cases drawn evenly across the pending
+/// to 4 windows of up to 64 consecutive cases drawn evenly across the pending
 /// chunks (a study's first cases are its first grid values, often much
 /// cheaper or dearer than the rest), each run as the run runs a block
 /// (batched in lanes where the cases share a shape) and timed. The results
@@ -335,6 +338,10 @@ fn calibrate(
     cache: &ScheduleCache,
 ) -> (f64, f64) {
     let total = cases.len();
+    let pending_cases: u64 = pending.iter().map(|k| (total - k * chunk).min(chunk)).sum();
+    let windows = CALIBRATION_WINDOWS.min(pending.len() as u64).max(1);
+    // The warm-up and the windows: at most an eighth of the pending cases.
+    let window_cases = (pending_cases / 8 / (windows + 1)).clamp(MIN_WINDOW_CASES, WINDOW_CASES);
     let mut ws = Workspaces::default();
     // A first, untimed block warms the workspaces and the code (its designs
     // go to a cache of their own, so the timed windows design theirs as
@@ -342,7 +349,7 @@ fn calibrate(
     // others and the estimate came out about twice the run.
     if let Some(&k) = pending.first() {
         let first = k * chunk;
-        let width = WINDOW_CASES.min(total - first);
+        let width = window_cases.min(total - first);
         run_block(
             study,
             (first..first + width).map(|p| cases.id(p)),
@@ -350,7 +357,6 @@ fn calibrate(
             &ScheduleCache::default(),
         );
     }
-    let windows = CALIBRATION_WINDOWS.min(pending.len() as u64).max(1);
     let mut times = Vec::with_capacity(windows as usize);
     for s in 0..windows {
         let Some(&k) = pending.get((s * pending.len() as u64 / windows) as usize) else {
@@ -358,7 +364,7 @@ fn calibrate(
         };
         let first = k * chunk;
         let len = (total - first).min(chunk);
-        let width = WINDOW_CASES.min(len);
+        let width = window_cases.min(len);
         let start = first + (s * 7919 + 13) % (len - width + 1);
         let t0 = Instant::now();
         run_block(

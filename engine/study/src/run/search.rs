@@ -133,15 +133,16 @@ pub(super) fn run_search(
         source: e,
     };
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    // A grid's results in the folder, or another split of the search.
-    let names: Vec<String> = read_manifests(dir)
-        .iter()
-        .map(|m| m.shard.manifest_file())
-        .collect();
-    if !names.is_empty() {
-        return Err(RunError::NotEmpty {
+    // A grid's results in the folder (a search never writes a manifest
+    // there), or another split of the search.
+    if let Some(m) = read_manifests(dir).into_iter().next() {
+        return Err(RunError::ForeignResults {
             dir: dir.clone(),
-            names,
+            same_name: m.study_name == study.name,
+            their_name: m.study_name,
+            their_hash: m.study_hash,
+            our_hash: study.hash.clone(),
+            resume: opts.resume,
         });
     }
     if let Some((theirs, _)) = search_roots(dir)
@@ -185,13 +186,13 @@ pub(super) fn run_search(
     let started = std::time::Instant::now();
     while !ids.is_empty() {
         let folder = root.join(round_name(round));
-        let finished = folder.is_dir()
-            && read_manifests(&folder)
-                .iter()
-                .any(|m| m.finished.is_some() && m.total_cases == ids.len() as u64);
-        if finished {
+        let finished = read_manifests(&folder)
+            .into_iter()
+            .find(|m| m.finished.is_some() && m.total_cases == ids.len() as u64);
+        if let Some(m) = finished {
             total.skipped_done += ids.len() as u64;
-            total.rows += ids.len() as u64;
+            // Rows, not cases: a `where` filter may drop some.
+            total.rows += m.rows.unwrap_or(ids.len() as u64);
         } else {
             let round_opts = RunOptions {
                 out_dir: folder.clone(),

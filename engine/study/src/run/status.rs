@@ -53,6 +53,17 @@ impl FolderStatus {
     pub fn complete(&self) -> bool {
         self.invalid.is_empty() && self.shards.iter().all(|s| s.chunks_done == s.chunks)
     }
+
+    /// Every shard's missing chunks, merged into inclusive ranges.
+    pub fn missing_chunks(&self) -> Vec<(u64, u64)> {
+        let mut all: Vec<u64> = self
+            .shards
+            .iter()
+            .flat_map(|s| s.missing.iter().flat_map(|(a, b)| *a..=*b))
+            .collect();
+        all.sort_unstable();
+        ranges(&all)
+    }
 }
 
 /// Why a folder has no status.
