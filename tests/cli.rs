@@ -29,7 +29,10 @@ fn simulate_json_has_the_documented_fields() {
     }
     assert_eq!(v["status"], "ok");
     let m1 = v["msqerr1"].as_f64().unwrap();
-    assert!((m1 - 2.0821277715e-5).abs() / 2.0821277715e-5 < 1e-6);
+    assert!(
+        (m1 - 1.9922728858e-5).abs() / 1.9922728858e-5 < 1e-6,
+        "{m1}"
+    );
     assert_eq!(v["peak_voltage"].as_array().unwrap().len(), 2);
     assert!(
         v["peak_torque"].is_null(),
@@ -38,7 +41,8 @@ fn simulate_json_has_the_documented_fields() {
     assert!(v["message"].is_null(), "an ok case has no message");
     let p = &v["parameters"];
     assert_eq!(p["payload_error"], 0.1);
-    assert_eq!(p["control.prediction_step"], 0.05, "defaults to the period");
+    let t2 = p["control.prediction_step"].as_f64().unwrap();
+    assert!((t2 - 0.005).abs() < 1e-15, "T2 defaults to T/10: {t2}");
     assert_eq!(p["motor.gear_ratio"], serde_json::json!([30.0, 30.0]));
 }
 
@@ -68,7 +72,11 @@ fn simulate_json_names_the_kind_of_failure() {
     );
     // A 0.2 s RK4 prediction amplifies the fastest mode ~5000-fold.
     assert_eq!(
-        kind(&["control.period=0.2", "trajectory.omega=3"]),
+        kind(&[
+            "control.period=0.2",
+            "control.prediction_step=0.2",
+            "trajectory.omega=3"
+        ]),
         ("diverged".into(), "prediction_diverged".into())
     );
 }
@@ -85,7 +93,10 @@ fn simulate_summary_is_human_readable() {
     assert!(o.status.success());
     let s = stdout(&o);
     assert!(
-        s.contains("ideal actuators") && s.contains("msqerr1") && s.contains("5.341"),
+        s.contains("ideal actuators")
+            && s.contains("(T2 = 0.005 s)")
+            && s.contains("msqerr1")
+            && s.contains("5.3535e-4"),
         "{s}"
     );
 }
@@ -353,7 +364,15 @@ fn bench_prints_its_figure_last() {
 
 #[test]
 fn simulate_warns_when_the_rk4_prediction_amplifies_and_not_otherwise() {
-    let o = armsweep(&["simulate", "--set", "motor.bandwidth=1000", "--json"]);
+    // The paper's T2 = T with light rotors: one RK4 step over T amplifies.
+    let o = armsweep(&[
+        "simulate",
+        "--set",
+        "motor.bandwidth=1000",
+        "--set",
+        "control.prediction_step=0.05",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     let a = v["prediction_amplification"].as_f64().unwrap();
@@ -364,8 +383,11 @@ fn simulate_warns_when_the_rk4_prediction_amplifies_and_not_otherwise() {
         "{}",
         stderr(&o)
     );
+    // The defaults (T2 = T/10), with the default rotors and the light ones,
+    // and the linear prediction are quiet.
     for quiet in [
-        &["simulate", "--set", "control.prediction_step=0.005"][..],
+        &["simulate"][..],
+        &["simulate", "--set", "motor.bandwidth=1000"][..],
         &[
             "simulate",
             "--set",

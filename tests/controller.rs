@@ -243,9 +243,10 @@ fn prediction_beats_a_stale_state_and_no_delay_beats_both() {
         instant.msqerr1,
         predict.msqerr1
     );
-    // A finer prediction step changes the figure (it is really used).
-    let fine = run(&["payload_error=0.1", "control.prediction_step=0.005"]);
-    assert!((fine.msqerr1 - predict.msqerr1).abs() > 1e-3 * predict.msqerr1);
+    // Another prediction step (the paper's T2 = T against the default T/10)
+    // changes the figure (it is really used).
+    let coarse = run(&["payload_error=0.1", "control.prediction_step=0.05"]);
+    assert!((coarse.msqerr1 - predict.msqerr1).abs() > 1e-3 * predict.msqerr1);
 }
 
 #[test]
@@ -306,10 +307,12 @@ fn a_low_supply_voltage_saturates_and_peaks_are_before_clipping() {
 
 #[test]
 fn an_unstable_case_is_reported_as_diverged_not_a_panic() {
-    // A huge period with a grossly wrong payload drives the loop unstable.
+    // A huge period (predicted in one RK4 step) with a grossly wrong payload
+    // drives the loop unstable.
     let o = run(&[
         "actuator=ideal",
         "control.period=0.5",
+        "control.prediction_step=0.5",
         "duration=20",
         "payload_error=30",
         "robot.payload=3",

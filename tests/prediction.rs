@@ -11,6 +11,9 @@ use armsweep_core::{CaseModel, ScheduleCache, Status, TraceSink};
 use faer::linalg::solvers::Solve;
 use faer::Mat;
 
+/// The paper's T2 = T at the default T = 0.05 s (the default T2 is T/10).
+const PAPER_T2: &str = "control.prediction_step=0.05";
+
 /// |R(z)| of the RK4 polynomial, written out term by term in complex
 /// arithmetic (independent of the Horner form in the core).
 fn rk4_modulus(z: faer::c64) -> f64 {
@@ -49,11 +52,12 @@ fn amplification(sets: &[&str]) -> (f64, f64) {
 fn amplification_agrees_with_an_independent_eigen_solver_to_1_percent() {
     for sets in [
         &[][..],
-        &["motor.bandwidth=1000"],
+        &[PAPER_T2],
+        &["motor.bandwidth=1000", PAPER_T2],
         &["control.prediction_step=0.0125"],
-        &["actuator=ideal"],
-        &["robot=planar3r"],
-        &["robot=puma560", "duration=0.5"],
+        &["actuator=ideal", PAPER_T2],
+        &["robot=planar3r", PAPER_T2],
+        &["robot=puma560", "duration=0.5", PAPER_T2],
     ] {
         let (ours, reference) = amplification(sets);
         assert!(
@@ -64,11 +68,13 @@ fn amplification_agrees_with_an_independent_eigen_solver_to_1_percent() {
     // Torque sources leave the arm's own growing mode (it falls under
     // gravity between commands), which the prediction resolves: measured
     // against its own growth it does not count as amplified. The motors'
-    // fast mode at T2 = T does.
-    let (ideal, _) = amplification(&["actuator=ideal"]);
+    // fast mode at T2 = T does; at the default T2 = T/10 it does not.
+    let (ideal, _) = amplification(&["actuator=ideal", PAPER_T2]);
     assert!(ideal < armsweep_core::AMPLIFYING, "{ideal}");
-    let (motors, _) = amplification(&[]);
+    let (motors, _) = amplification(&[PAPER_T2]);
     assert!(motors > 10.0, "{motors}");
+    let (default, _) = amplification(&[]);
+    assert!(default < 1.0, "{default}");
 }
 
 /// The fastest mode of A_k (largest modulus) by faer's general eigenvalue
@@ -102,11 +108,11 @@ fn amplification_tells_the_predictor_apart() {
     // resolve the mode (no amplification). The core's power iteration and
     // faer's QR agree to ~1e-12 on these 4×4 matrices; 1e-9 leaves room for
     // the accumulated rounding of |R|^(T/T2) and nothing more.
-    let (default, default_ref) = amplification(&[]);
-    let (light, light_ref) = amplification(&["motor.bandwidth=1000"]);
+    let (default, default_ref) = amplification(&[PAPER_T2]);
+    let (light, light_ref) = amplification(&["motor.bandwidth=1000", PAPER_T2]);
     let (fine, fine_ref) = amplification(&["control.prediction_step=0.0125"]);
     for (what, ours, reference) in [
-        ("default", default, default_ref),
+        ("the paper's T2 = T", default, default_ref),
         ("light rotors", light, light_ref),
         ("T2 = T/4", fine, fine_ref),
     ] {
@@ -284,6 +290,7 @@ fn linear_prediction_wins_where_rk4_amplifies_and_both_agree_where_it_does_not()
         armsweep_core::run_case(
             &case(&[
                 "motor.bandwidth=1000",
+                PAPER_T2,
                 &format!("control.prediction_method={method}"),
             ]),
             None,

@@ -361,6 +361,8 @@ pub enum Command {
     Best(crate::analysis::BestArgs),
     /// Measure end-to-end throughput: M default-parameter cases on N threads.
     ///
+    /// Every case predicts with the paper's T2 = T (one RK4 step per period, not the
+    /// default T/10), as the figures of docs/performance.md were measured.
     /// The cases vary only payload_error and the plant side, as a real sweep does (so
     /// controller schedules are shared); `--mix distinct` gives every case its own
     /// controller (gear ratio and period vary), the honest worst case. With N > 1 the

@@ -1,4 +1,5 @@
-//! `armsweep bench`: end-to-end throughput of default-parameter cases, through
+//! `armsweep bench`: end-to-end throughput of default-parameter cases (with
+//! the paper's T2 = T), through
 //! the same per-case path as `armsweep run` (resolve, shared schedule cache,
 //! simulate; no file output). The criterion benchmarks include this file
 //! too (`benches/engine.rs`), so both measure the same path.
@@ -44,11 +45,19 @@ pub fn case_settings(robot: &str, mix: Mix, i: usize, m: usize) -> Settings {
             "motor.gear_ratio",
             Value::Float(base_ratio * (0.8 + 0.4 * i as f64 / m.max(1) as f64)),
         );
-        s.insert(
-            "control.period",
-            Value::Float([0.05, 0.04, 0.025, 0.02][i % 4]),
-        );
     }
+    // The paper's T2 = T (one RK4 prediction step per period), as every
+    // round's figures in docs/performance.md were measured, not the
+    // parameter table's default T/10.
+    let period = if mix == Mix::Distinct {
+        [0.05, 0.04, 0.025, 0.02][i % 4]
+    } else {
+        0.05
+    };
+    if mix == Mix::Distinct {
+        s.insert("control.period", Value::Float(period));
+    }
+    s.insert("control.prediction_step", Value::Float(period));
     s
 }
 

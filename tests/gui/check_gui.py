@@ -141,6 +141,23 @@ def main():
         check("armsweep" in driver.title, "the page loads")
         check(driver.execute_script("return typeof uPlot") == "function", "the embedded uPlot loads")
 
+        # The page opens on the parameter table's defaults for its case (planar3r,
+        # a joint move): every input shows what `simulate` resolves when given
+        # only that case, and T2 is left to its default T/10.
+        start = driver.execute_script("return settings()")
+        check("control.prediction_step" not in start
+              and driver.find_element(By.ID, "prediction-step").get_attribute("placeholder") == "= T/10",
+              f"T2 starts at its default, T/10, and is not sent: {start}")
+        resolved = json.loads(cli(a.binary, {"robot": start["robot"], "trajectory.kind": start["trajectory.kind"]},
+                                  "--json").stdout)["parameters"]
+        for key, value in start.items():
+            want = resolved.get(key)
+            check(value == want or (isinstance(want, list) and not isinstance(value, list)
+                                    and all(w == value for w in want)),
+                  f"the page starts {key} at the table's default: {value} vs {want}")
+        check(abs(resolved["control.prediction_step"] - resolved["control.period"] / 10) < 1e-15,
+              f"the default T2 is T/10: {resolved['control.prediction_step']}")
+
         # Joint-angle mode (the default).
         set_input(driver, "theta1", 1.0)
         click_run(driver)
@@ -183,8 +200,7 @@ def main():
         shown_warnings = [p.text for p in driver.find_elements(By.CSS_SELECTOR, "#warnings p")]
         check(cli_warnings and shown_warnings == cli_warnings and driver.find_element(By.ID, "warnings").is_displayed(),
               f"the page shows the CLI's warnings: {shown_warnings} vs {cli_warnings}")
-        set_input(driver, "period", 0.02)
-        set_input(driver, "prediction-step", 0.005)
+        driver.find_element(By.ID, "prediction-step").clear()
 
         # Ideal actuators: the motor's inputs are disabled, with the reason.
         Select(driver.find_element(By.ID, "actuator")).select_by_value("ideal")
@@ -278,7 +294,7 @@ def main():
               and "stale" in driver.find_element(By.ID, "figures").get_attribute("class")
               and driver.find_element(By.ID, "stale").is_displayed(),
               "after a refused value the old figures are greyed and marked as the last accepted run's")
-        set_input(driver, "period", 0.02)
+        set_input(driver, "period", 0.05)
         click_run(driver)
         check(wait_done(driver) == "done"
               and driver.find_element(By.TAG_NAME, "body").get_attribute("data-stale") == "no"

@@ -190,7 +190,7 @@ fn bad_requests_get_4xx_with_the_cli_message_and_the_server_stays_up() {
     let (s, b) = post(addr, r#"{"set": {"duration": 2000}}"#);
     assert_eq!(s, 422);
     assert!(
-        b["error"].as_str().unwrap().contains("2080000 steps"),
+        b["error"].as_str().unwrap().contains("2440000 steps"),
         "{b}"
     );
     // Still up.
@@ -240,7 +240,7 @@ fn the_pool_is_bounded() {
         ..Limits::default()
     });
     // About 0.4 s each in a release build.
-    let slow = r#"{"set": {"robot": "planar3r", "duration": 950}}"#;
+    let slow = r#"{"set": {"robot": "planar3r", "duration": 800}}"#;
     let handles: Vec<_> = (0..3)
         .map(|i| {
             std::thread::sleep(Duration::from_millis(if i == 0 { 0 } else { 40 }));
@@ -361,7 +361,7 @@ fn clients_that_leave_while_waiting_give_their_place_back() {
         ..Limits::default()
     });
     // About 0.4 s of work holds the one worker.
-    let slow = r#"{"set": {"robot": "planar3r", "duration": 950}}"#;
+    let slow = r#"{"set": {"robot": "planar3r", "duration": 800}}"#;
     let busy = std::thread::spawn(move || post(addr, slow).0);
     std::thread::sleep(Duration::from_millis(50));
     // Two clients queue behind it and disconnect before their turn.

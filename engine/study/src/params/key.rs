@@ -201,17 +201,30 @@ const fn index_of(name: &str) -> usize {
     panic!("not a parameter of the table (params/table.rs)")
 }
 
-/// Every "same as" default names a row of the table, of the same kind.
+/// Every "same as" default names a row of the table, of the same kind, and
+/// every "divided from" default a number row, from a number row.
 const _: () = {
     let mut i = 0;
     while i < PARAMS.len() {
-        if let DefaultValue::SameAs(other) = PARAMS[i].default {
-            let j = index_of(other);
-            let same_kind = matches!(
-                (PARAMS[i].kind, PARAMS[j].kind),
-                (Kind::Float, Kind::Float) | (Kind::PerJoint, Kind::PerJoint)
-            );
-            assert!(same_kind, "a \"same as\" default of another kind");
+        match PARAMS[i].default {
+            DefaultValue::SameAs(other) => {
+                let j = index_of(other);
+                let same_kind = matches!(
+                    (PARAMS[i].kind, PARAMS[j].kind),
+                    (Kind::Float, Kind::Float) | (Kind::PerJoint, Kind::PerJoint)
+                );
+                assert!(same_kind, "a \"same as\" default of another kind");
+            }
+            DefaultValue::DividedFrom(other, divisor) => {
+                let j = index_of(other);
+                let numbers =
+                    matches!((PARAMS[i].kind, PARAMS[j].kind), (Kind::Float, Kind::Float));
+                assert!(
+                    numbers && divisor > 0,
+                    "a \"divided from\" default must divide a number by a positive whole number"
+                );
+            }
+            _ => {}
         }
         i += 1;
     }

@@ -112,6 +112,10 @@ impl Resolver<'_> {
             None => match spec.default {
                 DefaultValue::FromRobot(of) => Some(of(&self.robot)),
                 DefaultValue::SameAs(other) => self.value(same_as(other))?,
+                DefaultValue::DividedFrom(other, divisor) => match self.value(same_as(other))? {
+                    Some(Value::Float(x)) => Some(Value::Float(x / f64::from(divisor))),
+                    other => other,
+                },
                 plain => plain.plain(),
             },
         };
@@ -699,6 +703,12 @@ pub fn setting_or_plain_default(settings: &Settings, spec: &'static ParamSpec) -
         }
         match spec.default {
             DefaultValue::SameAs(other) => spec = same_as(other),
+            DefaultValue::DividedFrom(other, divisor) => {
+                return match setting_or_plain_default(settings, same_as(other)) {
+                    Some(Value::Float(x)) => Some(Value::Float(x / f64::from(divisor))),
+                    other => other,
+                }
+            }
             plain => return plain.plain(),
         }
     }

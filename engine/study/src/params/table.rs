@@ -44,6 +44,9 @@ pub enum DefaultValue {
     FromRobot(fn(&RobotDef) -> Value),
     /// The resolved value of another parameter.
     SameAs(&'static str),
+    /// The resolved value of another (number) parameter divided by this
+    /// whole number: `control.prediction_step` is `control.period / 10`.
+    DividedFrom(&'static str, u32),
     /// Unset unless given (the parameter is optional).
     Unset,
 }
@@ -57,7 +60,10 @@ impl DefaultValue {
             DefaultValue::Int(v) => Some(Value::Int(v)),
             DefaultValue::Bool(v) => Some(Value::Bool(v)),
             DefaultValue::Text(v) => Some(Value::Text(v.into())),
-            DefaultValue::FromRobot(_) | DefaultValue::SameAs(_) | DefaultValue::Unset => None,
+            DefaultValue::FromRobot(_)
+            | DefaultValue::SameAs(_)
+            | DefaultValue::DividedFrom(..)
+            | DefaultValue::Unset => None,
         }
     }
 }
@@ -153,6 +159,7 @@ impl ParamSpec {
             DefaultValue::PerJoint(v) => format!("{v} (every joint)"),
             DefaultValue::FromRobot(_) => "robot's own".into(),
             DefaultValue::SameAs(k) => format!("= {k}"),
+            DefaultValue::DividedFrom(k, d) => format!("= {k} / {d}"),
             DefaultValue::Unset => "unset".into(),
         }
     }
@@ -385,9 +392,9 @@ pub static PARAMS: &[ParamSpec] = &[
         "control.prediction_step",
         K::Float,
         "s",
-        D::SameAs("control.period"),
+        D::DividedFrom("control.period", 10),
         R::POSITIVE,
-        "T2, RK4 step of the controller's prediction (must divide T); the default T2 = T is the paper's, where one RK4 step can amplify the motors' fast mode (prediction_amplification, docs/model.md section 6): the shipped quickstart predicts with T/10, the GUI starts at T = 0.02 s, T2 = 0.005 s",
+        "T2, RK4 step of the controller's prediction (must divide T); the default, ten steps per period, keeps the prediction from amplifying the motors' fast mode on the built-in robots (prediction_amplification, docs/model.md section 6); the paper's T2 = T must be set (the shipped paper studies set it)",
     ),
     p(
         "control.delay",
@@ -677,7 +684,7 @@ mod tests {
                     a.range.describe()
                 );
             }
-            if let DefaultValue::SameAs(k) = a.default {
+            if let DefaultValue::SameAs(k) | DefaultValue::DividedFrom(k, _) = a.default {
                 assert!(find(k).is_some(), "{} defaults to unknown {k}", a.name);
             }
         }

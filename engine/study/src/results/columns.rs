@@ -16,8 +16,10 @@ use armsweep_core::CaseOutcome;
 use crate::params::{Kind, Value, PARAMS};
 use crate::results::output::WriteError;
 
-/// Bumped whenever a column is added, removed or changes meaning.
-pub const SCHEMA_VERSION: u32 = 10;
+/// Bumped whenever a column is added, removed or changes meaning, or a
+/// default changes what a study file means (11: control.prediction_step
+/// defaults to control.period / 10).
+pub const SCHEMA_VERSION: u32 = 11;
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
