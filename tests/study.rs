@@ -814,3 +814,42 @@ fn an_error_row_keeps_the_parameters_that_caused_it() {
     );
     assert_eq!(nans, 0);
 }
+
+/// `control.prediction_step` defaults to a tenth of the period it follows,
+/// in a resolved case and in a study's `where` expressions alike; a value
+/// given wins.
+#[test]
+fn the_default_prediction_step_is_a_tenth_of_the_period() {
+    for (sets, t2, steps) in [
+        (&[][..], 0.005, 10),
+        (&["control.period=0.02"][..], 0.002, 10),
+        (
+            &["control.period=0.02", "control.prediction_step=0.02"][..],
+            0.02,
+            1,
+        ),
+    ] {
+        let c = common::case(sets);
+        assert!(
+            (c.control.prediction_step - t2).abs() < 1e-15,
+            "{sets:?}: {}",
+            c.control.prediction_step
+        );
+        assert_eq!(c.prediction_steps, steps, "{sets:?}");
+    }
+    let dir = tmp("default_t2");
+    let count = |text: &str| {
+        let f = write_study(&dir, text);
+        let o = armsweep(&["expand", f.to_str().unwrap(), "--count"]);
+        (o.status.code(), common::stdout(&o))
+    };
+    let study = |rule: &str| {
+        format!(
+            "[study]\nname = \"t2\"\nwhere = [\"{rule}\"]\n[grid]\ncontrol.period = [0.05, 0.02]\n"
+        )
+    };
+    let (code, out) = count(&study("control.prediction_step * 5 < control.period"));
+    assert_eq!((code, out.trim()), (Some(0), "2"), "the filter sees T/10");
+    let (code, _) = count(&study("control.prediction_step * 20 < control.period"));
+    assert_eq!(code, Some(2), "a filter that removes every case is refused");
+}
