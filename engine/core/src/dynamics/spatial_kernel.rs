@@ -4,6 +4,10 @@
 //! the bias forces (RNEA with zero joint accelerations) and the mass matrix
 //! (CRBA), fixed-size arrays at the joint count `N`, and the inertial
 //! parameters in the lane type so that a batch of plants runs in lockstep.
+//! When every joint's fixed rotation is a signed permutation (DH twists of 0
+//! and ±90°, as puma560's and Panda's; [`SignedPerm`]) the joint rotations
+//! are applied as `Rz(q)` and a relabelling of axes rather than as full 3×3
+//! products (puma560 1.38× faster, docs/performance.md).
 //!
 //! Same physics as [`super::rnea`] and [`super::crba`] (tests hold them
 //! equal to 1e-12); the arithmetic is arranged differently, so the last
@@ -30,6 +34,59 @@ pub struct Spatial<T = f64> {
     inertia_origin: [[[T; 3]; 3]; MAX_DOF],
     friction: [T; MAX_DOF],
     gravity: [f64; 3],
+    /// Every joint's fixed rotation as a signed permutation, when all of
+    /// them are one (see [`SignedPerm::of`]): the kernel then rotates by
+    /// `Rz(q)` and a relabelling of axes instead of a full 3×3 product.
+    perm: Option<[SignedPerm; MAX_DOF]>,
+}
+
+/// A rotation whose matrix holds one ±1 per row and column and zeros
+/// elsewhere: row `a` is `sign[a]` times unit vector `col[a]`. Every DH
+/// twist of 0 or ±90° and every URDF `rpy` of multiples of π/2 is one (up to
+/// the rounding of cos(π/2) = 6e-17).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct SignedPerm {
+    col: [usize; 3],
+    sign: [f64; 3],
+}
+
+impl SignedPerm {
+    /// Largest deviation of an entry from 0 or ±1 still taken as exact: far
+    /// below any rotation a robot description means (1e-12 rad), far above
+    /// the rounding of trigonometry at multiples of π/2.
+    const TOLERANCE: f64 = 1e-12;
+
+    /// `f` as a signed permutation, if each of its entries is within
+    /// [`TOLERANCE`](Self::TOLERANCE) of one.
+    pub(crate) fn of(f: &Mat3) -> Option<Self> {
+        let mut out = SignedPerm {
+            col: [0; 3],
+            sign: [0.0; 3],
+        };
+        let mut used = [false; 3];
+        for a in 0..3 {
+            let mut found = None;
+            for b in 0..3 {
+                let v = f[a][b];
+                if (v.abs() - 1.0).abs() <= Self::TOLERANCE {
+                    if found.is_some() {
+                        return None;
+                    }
+                    found = Some((b, v.signum()));
+                } else if v.abs() > Self::TOLERANCE {
+                    return None;
+                }
+            }
+            let (b, sign) = found?;
+            if used[b] {
+                return None;
+            }
+            used[b] = true;
+            out.col[a] = b;
+            out.sign[a] = sign;
+        }
+        Some(out)
+    }
 }
 
 impl<T> Spatial<T> {
@@ -63,7 +120,20 @@ impl Spatial {
             inertia_origin: [[[z; 3]; 3]; MAX_DOF],
             friction: [z; MAX_DOF],
             gravity: first.gravity,
+            perm: None,
         };
+        let mut perm = [SignedPerm {
+            col: [0, 1, 2],
+            sign: [1.0; 3],
+        }; MAX_DOF];
+        let mut all = true;
+        for (p, joint) in perm.iter_mut().zip(&first.joints[..n]) {
+            match SignedPerm::of(&joint.rotation) {
+                Some(found) => *p = found,
+                None => all = false,
+            }
+        }
+        out.perm = all.then_some(perm);
         for i in 0..n {
             out.rotation[i] = first.joints[i].rotation;
             out.origin[i] = first.joints[i].origin;
@@ -142,6 +212,96 @@ fn mat_t_vec<T: Lane>(m: &[[T; 3]; 3], v: V3<T>) -> V3<T> {
     ]
 }
 
+/// The joints' rotations `R_i = F_i Rz(q_i)` (body i's frame in its
+/// parent's, `F_i` the fixed part), as the kernel applies them.
+trait Frames<T: Lane> {
+    /// `R_i v`.
+    fn apply(&self, i: usize, v: V3<T>) -> V3<T>;
+    /// `R_iᵀ v`.
+    fn apply_t(&self, i: usize, v: V3<T>) -> V3<T>;
+}
+
+/// Any fixed rotations: every `R_i` formed in full.
+struct Full<T, const N: usize> {
+    r: [[[T; 3]; 3]; N],
+}
+
+impl<T: Lane, const N: usize> Full<T, N> {
+    #[inline(always)]
+    fn new(sp: &Spatial<T>, q: &[T]) -> Self {
+        let z = T::zero();
+        let mut r = [[[z; 3]; 3]; N];
+        for i in 0..N {
+            let (s, c) = q[i].sin_cos();
+            let f = &sp.rotation[i];
+            for a in 0..3 {
+                r[i][a] = [
+                    c.scale(f[a][0]) + s.scale(f[a][1]),
+                    c.scale(f[a][1]) - s.scale(f[a][0]),
+                    T::cst(f[a][2]),
+                ];
+            }
+        }
+        Full { r }
+    }
+}
+
+impl<T: Lane, const N: usize> Frames<T> for Full<T, N> {
+    #[inline(always)]
+    fn apply(&self, i: usize, v: V3<T>) -> V3<T> {
+        mat_vec(&self.r[i], v)
+    }
+    #[inline(always)]
+    fn apply_t(&self, i: usize, v: V3<T>) -> V3<T> {
+        mat_t_vec(&self.r[i], v)
+    }
+}
+
+/// Fixed rotations that are signed permutations: `Rz(q_i)` (two products
+/// per component) and a relabelling of axes, about a third of the
+/// arithmetic of a full 3×3 product.
+struct Permuted<'a, T, const N: usize> {
+    /// `(sin q_i, cos q_i)`.
+    sin_cos: [(T, T); N],
+    perm: &'a [SignedPerm; MAX_DOF],
+}
+
+impl<'a, T: Lane, const N: usize> Permuted<'a, T, N> {
+    #[inline(always)]
+    fn new(perm: &'a [SignedPerm; MAX_DOF], q: &[T]) -> Self {
+        let z = T::zero();
+        let mut sin_cos = [(z, z); N];
+        for i in 0..N {
+            sin_cos[i] = q[i].sin_cos();
+        }
+        Permuted { sin_cos, perm }
+    }
+}
+
+impl<T: Lane, const N: usize> Frames<T> for Permuted<'_, T, N> {
+    #[inline(always)]
+    fn apply(&self, i: usize, v: V3<T>) -> V3<T> {
+        let (s, c) = self.sin_cos[i];
+        let z = [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
+        let p = &self.perm[i];
+        [
+            z[p.col[0]].scale(p.sign[0]),
+            z[p.col[1]].scale(p.sign[1]),
+            z[p.col[2]].scale(p.sign[2]),
+        ]
+    }
+    #[inline(always)]
+    fn apply_t(&self, i: usize, v: V3<T>) -> V3<T> {
+        let (s, c) = self.sin_cos[i];
+        let p = &self.perm[i];
+        let mut u = [T::zero(); 3];
+        for a in 0..3 {
+            u[p.col[a]] = v[a].scale(p.sign[a]);
+        }
+        [c * u[0] + s * u[1], c * u[1] - s * u[0], u[2]]
+    }
+}
+
 /// `C(q, qd)` (gravity and friction included) and `M(q)` (row-major N×N)
 /// of an `N`-joint chain, on every lane, from one pass of trigonometry.
 #[inline(always)]
@@ -152,21 +312,22 @@ pub(crate) fn bias_and_mass_lanes<T: Lane, const N: usize>(
     bias: &mut [T],
     m: &mut [T],
 ) {
-    let z = T::zero();
-    // R_i = R_fix,i Rz(q_i): body i's frame in its parent's.
-    let mut r = [[[z; 3]; 3]; N];
-    for i in 0..N {
-        let (s, c) = q[i].sin_cos();
-        let f = &sp.rotation[i];
-        for a in 0..3 {
-            r[i][a] = [
-                c.scale(f[a][0]) + s.scale(f[a][1]),
-                c.scale(f[a][1]) - s.scale(f[a][0]),
-                T::cst(f[a][2]),
-            ];
-        }
+    match &sp.perm {
+        Some(perm) => kernel::<T, N, _>(sp, &Permuted::<T, N>::new(perm, q), qd, bias, m),
+        None => kernel::<T, N, _>(sp, &Full::<T, N>::new(sp, q), qd, bias, m),
     }
+}
 
+/// [`bias_and_mass_lanes`] with the joints' rotations `fr`.
+#[inline(always)]
+fn kernel<T: Lane, const N: usize, F: Frames<T>>(
+    sp: &Spatial<T>,
+    fr: &F,
+    qd: &[T],
+    bias: &mut [T],
+    m: &mut [T],
+) {
+    let z = T::zero();
     // RNEA with qdd = 0: body velocities and accelerations in their frames.
     let g = sp.gravity;
     let (mut w, mut wd) = ([z; 3], [z; 3]);
@@ -175,9 +336,9 @@ pub(crate) fn bias_and_mass_lanes<T: Lane, const N: usize>(
     for i in 0..N {
         let p = sp.origin[i];
         let a_origin = add(a, add(cross_c(wd, p), cross(w, cross_c(w, p))));
-        let w_parent = mat_t_vec(&r[i], w);
-        let wd_parent = mat_t_vec(&r[i], wd);
-        a = mat_t_vec(&r[i], a_origin);
+        let w_parent = fr.apply_t(i, w);
+        let wd_parent = fr.apply_t(i, wd);
+        a = fr.apply_t(i, a_origin);
         w = [w_parent[0], w_parent[1], w_parent[2] + qd[i]];
         wd = [
             wd_parent[0] + w_parent[1] * qd[i],
@@ -196,8 +357,8 @@ pub(crate) fn bias_and_mass_lanes<T: Lane, const N: usize>(
         let mut f = force[i];
         let mut n = add(moment[i], cross(sp.com[i], force[i]));
         if i + 1 < N {
-            let fc = mat_vec(&r[i + 1], f_child);
-            let nc = mat_vec(&r[i + 1], n_child);
+            let fc = fr.apply(i + 1, f_child);
+            let nc = fr.apply(i + 1, n_child);
             f = add(f, fc);
             n = add(n, add(nc, c_cross(sp.origin[i + 1], fc)));
         }
@@ -212,23 +373,23 @@ pub(crate) fn bias_and_mass_lanes<T: Lane, const N: usize>(
     for i in (0..N).rev() {
         let (mut mass, mut h, mut io) = (sp.mass[i], sp.first_moment[i], sp.inertia_origin[i]);
         if i + 1 < N {
-            let (rc, p) = (&r[i + 1], sp.origin[i + 1]);
-            let rh = mat_vec(rc, ch[i + 1]);
-            // R I Rᵀ of the child's composite inertia.
-            let mut ri = [[z; 3]; 3];
+            let p = sp.origin[i + 1];
+            let rh = fr.apply(i + 1, ch[i + 1]);
+            // R I Rᵀ of the child's composite inertia: R applied to each
+            // column of I, then to each row of R I.
             let child = &ci[i + 1];
             let mut tmp = [[z; 3]; 3];
-            for a in 0..3 {
-                for b in 0..3 {
-                    tmp[a][b] =
-                        rc[a][0] * child[0][b] + rc[a][1] * child[1][b] + rc[a][2] * child[2][b];
+            for b in 0..3 {
+                let col = fr.apply(i + 1, [child[0][b], child[1][b], child[2][b]]);
+                for a in 0..3 {
+                    tmp[a][b] = col[a];
                 }
             }
-            for a in 0..3 {
-                for b in 0..3 {
-                    ri[a][b] = tmp[a][0] * rc[b][0] + tmp[a][1] * rc[b][1] + tmp[a][2] * rc[b][2];
-                }
-            }
+            let ri = [
+                fr.apply(i + 1, tmp[0]),
+                fr.apply(i + 1, tmp[1]),
+                fr.apply(i + 1, tmp[2]),
+            ];
             let m_child = cm[i + 1];
             let pg = rh[0].scale(p[0]) + rh[1].scale(p[1]) + rh[2].scale(p[2]);
             let pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
@@ -253,13 +414,91 @@ pub(crate) fn bias_and_mass_lanes<T: Lane, const N: usize>(
         m[i * N + i] = mom[2];
         let mut j = i;
         while j > 0 {
-            frc = mat_vec(&r[j], frc);
-            let rm = mat_vec(&r[j], mom);
+            frc = fr.apply(j, frc);
+            let rm = fr.apply(j, mom);
             let pf = c_cross(sp.origin[j], frc);
             mom = add(rm, pf);
             j -= 1;
             m[i * N + j] = mom[2];
             m[j * N + i] = mom[2];
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::chain::{dh_chain, DhConvention, DhLink};
+    use crate::dynamics::spatial::{matmul3, rot_x, rot_z};
+
+    #[test]
+    fn signed_permutations_are_recognised_and_nothing_else() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        // cos(π/2) rounds to 6e-17: still the exact quarter turn.
+        let p = SignedPerm::of(&rot_x(FRAC_PI_2)).unwrap();
+        assert_eq!((p.col, p.sign), ([0, 2, 1], [1.0, -1.0, 1.0]));
+        let p = SignedPerm::of(&matmul3(&rot_z(PI), &rot_x(-FRAC_PI_2))).unwrap();
+        assert_eq!((p.col, p.sign), ([0, 2, 1], [-1.0, -1.0, -1.0]));
+        for not in [
+            rot_x(0.5),
+            // A truncated π/2 (as some URDFs write it) is 5e-12 rad off.
+            rot_x(FRAC_PI_2 - 5e-12),
+            [[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]],
+            [[1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        ] {
+            assert!(SignedPerm::of(&not).is_none(), "{not:?}");
+        }
+    }
+
+    /// A 7-joint DH arm with twists of 0 and ±90° (signed-permutation
+    /// frames; a joint offset other than a quarter turn would not be one)
+    /// and off-axis centres of mass and inertias.
+    fn quarter_turn_arm() -> Chain {
+        use std::f64::consts::FRAC_PI_2;
+        let links: Vec<DhLink> = (0..7)
+            .map(|i| {
+                let x = i as f64;
+                DhLink {
+                    a: [0.0, 0.43, 0.02, 0.0, 0.1, 0.0, 0.05][i],
+                    alpha: [
+                        FRAC_PI_2, 0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2, 0.0,
+                    ][i],
+                    d: [0.67, 0.0, 0.15, 0.43, 0.0, 0.1, 0.08][i],
+                    offset: 0.0,
+                    mass: 5.0 - 0.6 * x,
+                    com: [0.02 * x - 0.05, 0.01 * (x - 3.0), 0.03],
+                    inertia: [
+                        [0.1 + 0.01 * x, 0.002, -0.001],
+                        [0.002, 0.08, 0.003],
+                        [-0.001, 0.003, 0.05],
+                    ],
+                }
+            })
+            .collect();
+        dh_chain(DhConvention::Standard, &links, &[0.1; 7])
+    }
+
+    #[test]
+    fn permuted_frames_give_the_full_rotations_terms() {
+        let chain = quarter_turn_arm();
+        let permuted = Spatial::lanes::<f64>(&[&chain]).unwrap();
+        assert!(permuted.perm.is_some(), "every twist is a quarter turn");
+        let mut full = permuted.clone();
+        full.perm = None;
+        let mut worst: f64 = 0.0;
+        for k in 0..100 {
+            let x = k as f64 * 0.41;
+            let q: [f64; 7] = std::array::from_fn(|j| (x * (1.0 + 0.3 * j as f64)).sin() * 2.5);
+            let qd: [f64; 7] = std::array::from_fn(|j| (x * (0.7 + 0.2 * j as f64)).cos() * 3.0);
+            let (mut b0, mut m0) = ([0.0; 7], [0.0; 49]);
+            let (mut b1, mut m1) = ([0.0; 7], [0.0; 49]);
+            bias_and_mass_lanes::<f64, 7>(&full, &q, &qd, &mut b0, &mut m0);
+            bias_and_mass_lanes::<f64, 7>(&permuted, &q, &qd, &mut b1, &mut m1);
+            for (a, b) in b0.iter().chain(&m0).zip(b1.iter().chain(&m1)) {
+                worst = worst.max((a - b).abs() / a.abs().max(1.0));
+            }
+        }
+        // The frames differ by the rounding of cos(±π/2) = 6e-17 only.
+        assert!(worst < 1e-12, "permuted against full rotations: {worst:e}");
     }
 }
