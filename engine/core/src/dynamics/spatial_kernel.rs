@@ -7,7 +7,8 @@
 //! When every joint's fixed rotation is a signed permutation (DH twists of 0
 //! and ±90°, as puma560's and Panda's; [`SignedPerm`]) the joint rotations
 //! are applied as `Rz(q)` and a relabelling of axes rather than as full 3×3
-//! products (puma560 1.38× faster, docs/performance.md).
+//! products (puma560 1.38× faster, docs/performance.md); with some joints of
+//! each kind (UR5) each joint takes its own way.
 //!
 //! Same physics as [`super::rnea`] and [`super::crba`] (tests hold them
 //! equal to 1e-12); the arithmetic is arranged differently, so the last
@@ -38,6 +39,9 @@ pub struct Spatial<T = f64> {
     /// them are one (see [`SignedPerm::of`]): the kernel then rotates by
     /// `Rz(q)` and a relabelling of axes instead of a full 3×3 product.
     perm: Option<[SignedPerm; MAX_DOF]>,
+    /// Each joint's, when some but not all are one (those joints take the
+    /// relabelling, the others the full product).
+    some_perm: Option<[Option<SignedPerm>; MAX_DOF]>,
 }
 
 /// A rotation whose matrix holds one ±1 per row and column and zeros
@@ -121,19 +125,23 @@ impl Spatial {
             friction: [z; MAX_DOF],
             gravity: first.gravity,
             perm: None,
+            some_perm: None,
         };
-        let mut perm = [SignedPerm {
-            col: [0, 1, 2],
-            sign: [1.0; 3],
-        }; MAX_DOF];
-        let mut all = true;
-        for (p, joint) in perm.iter_mut().zip(&first.joints[..n]) {
-            match SignedPerm::of(&joint.rotation) {
-                Some(found) => *p = found,
-                None => all = false,
-            }
+        let mut each = [None; MAX_DOF];
+        for (p, joint) in each.iter_mut().zip(&first.joints[..n]) {
+            *p = SignedPerm::of(&joint.rotation);
         }
-        out.perm = all.then_some(perm);
+        let found = each[..n].iter().filter(|p| p.is_some()).count();
+        if found == n {
+            out.perm = Some(each.map(|p| {
+                p.unwrap_or(SignedPerm {
+                    col: [0, 1, 2],
+                    sign: [1.0; 3],
+                })
+            }));
+        } else if found > 0 {
+            out.some_perm = Some(each);
+        }
         for i in 0..n {
             out.rotation[i] = first.joints[i].rotation;
             out.origin[i] = first.joints[i].origin;
@@ -232,17 +240,23 @@ impl<T: Lane, const N: usize> Full<T, N> {
         let z = T::zero();
         let mut r = [[[z; 3]; 3]; N];
         for i in 0..N {
-            let (s, c) = q[i].sin_cos();
-            let f = &sp.rotation[i];
-            for a in 0..3 {
-                r[i][a] = [
-                    c.scale(f[a][0]) + s.scale(f[a][1]),
-                    c.scale(f[a][1]) - s.scale(f[a][0]),
-                    T::cst(f[a][2]),
-                ];
-            }
+            r[i] = Self::rotation(sp, i, q[i].sin_cos());
         }
         Full { r }
+    }
+
+    /// `R_i = F_i Rz(q_i)` in full, from `(sin q_i, cos q_i)`.
+    #[inline(always)]
+    fn rotation(sp: &Spatial<T>, i: usize, (s, c): (T, T)) -> [[T; 3]; 3] {
+        let f = &sp.rotation[i];
+        let row = |a: usize| {
+            [
+                c.scale(f[a][0]) + s.scale(f[a][1]),
+                c.scale(f[a][1]) - s.scale(f[a][0]),
+                T::cst(f[a][2]),
+            ]
+        };
+        [row(0), row(1), row(2)]
     }
 }
 
@@ -281,24 +295,79 @@ impl<'a, T: Lane, const N: usize> Permuted<'a, T, N> {
 impl<T: Lane, const N: usize> Frames<T> for Permuted<'_, T, N> {
     #[inline(always)]
     fn apply(&self, i: usize, v: V3<T>) -> V3<T> {
-        let (s, c) = self.sin_cos[i];
-        let z = [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
-        let p = &self.perm[i];
-        [
-            z[p.col[0]].scale(p.sign[0]),
-            z[p.col[1]].scale(p.sign[1]),
-            z[p.col[2]].scale(p.sign[2]),
-        ]
+        perm_apply(&self.perm[i], self.sin_cos[i], v)
     }
     #[inline(always)]
     fn apply_t(&self, i: usize, v: V3<T>) -> V3<T> {
-        let (s, c) = self.sin_cos[i];
-        let p = &self.perm[i];
-        let mut u = [T::zero(); 3];
-        for a in 0..3 {
-            u[p.col[a]] = v[a].scale(p.sign[a]);
+        perm_apply_t(&self.perm[i], self.sin_cos[i], v)
+    }
+}
+
+/// `F Rz(q) v` for a signed permutation `F`, from `(sin q, cos q)`.
+#[inline(always)]
+fn perm_apply<T: Lane>(p: &SignedPerm, (s, c): (T, T), v: V3<T>) -> V3<T> {
+    let z = [c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]];
+    [
+        z[p.col[0]].scale(p.sign[0]),
+        z[p.col[1]].scale(p.sign[1]),
+        z[p.col[2]].scale(p.sign[2]),
+    ]
+}
+
+/// `(F Rz(q))ᵀ v` for a signed permutation `F`, from `(sin q, cos q)`.
+#[inline(always)]
+fn perm_apply_t<T: Lane>(p: &SignedPerm, (s, c): (T, T), v: V3<T>) -> V3<T> {
+    let mut u = [T::zero(); 3];
+    for a in 0..3 {
+        u[p.col[a]] = v[a].scale(p.sign[a]);
+    }
+    [c * u[0] + s * u[1], c * u[1] - s * u[0], u[2]]
+}
+
+/// Some fixed rotations signed permutations, the others not: each joint
+/// takes its own way (a branch per joint, the same every call).
+struct Mixed<'a, T, const N: usize> {
+    full: Full<T, N>,
+    sin_cos: [(T, T); N],
+    perm: &'a [Option<SignedPerm>; MAX_DOF],
+}
+
+impl<'a, T: Lane, const N: usize> Mixed<'a, T, N> {
+    #[inline(always)]
+    fn new(sp: &Spatial<T>, perm: &'a [Option<SignedPerm>; MAX_DOF], q: &[T]) -> Self {
+        let z = T::zero();
+        let mut sin_cos = [(z, z); N];
+        let mut full = Full {
+            r: [[[z; 3]; 3]; N],
+        };
+        for i in 0..N {
+            sin_cos[i] = q[i].sin_cos();
+            if perm[i].is_none() {
+                full.r[i] = Full::<T, N>::rotation(sp, i, sin_cos[i]);
+            }
         }
-        [c * u[0] + s * u[1], c * u[1] - s * u[0], u[2]]
+        Mixed {
+            full,
+            sin_cos,
+            perm,
+        }
+    }
+}
+
+impl<T: Lane, const N: usize> Frames<T> for Mixed<'_, T, N> {
+    #[inline(always)]
+    fn apply(&self, i: usize, v: V3<T>) -> V3<T> {
+        match &self.perm[i] {
+            Some(p) => perm_apply(p, self.sin_cos[i], v),
+            None => self.full.apply(i, v),
+        }
+    }
+    #[inline(always)]
+    fn apply_t(&self, i: usize, v: V3<T>) -> V3<T> {
+        match &self.perm[i] {
+            Some(p) => perm_apply_t(p, self.sin_cos[i], v),
+            None => self.full.apply_t(i, v),
+        }
     }
 }
 
@@ -312,9 +381,10 @@ pub(crate) fn bias_and_mass_lanes<T: Lane, const N: usize>(
     bias: &mut [T],
     m: &mut [T],
 ) {
-    match &sp.perm {
-        Some(perm) => kernel::<T, N, _>(sp, &Permuted::<T, N>::new(perm, q), qd, bias, m),
-        None => kernel::<T, N, _>(sp, &Full::<T, N>::new(sp, q), qd, bias, m),
+    match (&sp.perm, &sp.some_perm) {
+        (Some(perm), _) => kernel::<T, N, _>(sp, &Permuted::<T, N>::new(perm, q), qd, bias, m),
+        (None, Some(each)) => kernel::<T, N, _>(sp, &Mixed::<T, N>::new(sp, each, q), qd, bias, m),
+        (None, None) => kernel::<T, N, _>(sp, &Full::<T, N>::new(sp, q), qd, bias, m),
     }
 }
 
@@ -452,17 +522,23 @@ mod tests {
 
     /// A 7-joint DH arm with twists of 0 and ±90° (signed-permutation
     /// frames; a joint offset other than a quarter turn would not be one)
-    /// and off-axis centres of mass and inertias.
-    fn quarter_turn_arm() -> Chain {
+    /// and off-axis centres of mass and inertias; with `skew`, DH rows 2
+    /// and 4 are twisted by 0.3 rad instead (joints 3 and 5 then have
+    /// frames that are not).
+    fn quarter_turn_arm(skew: bool) -> Chain {
         use std::f64::consts::FRAC_PI_2;
         let links: Vec<DhLink> = (0..7)
             .map(|i| {
                 let x = i as f64;
                 DhLink {
                     a: [0.0, 0.43, 0.02, 0.0, 0.1, 0.0, 0.05][i],
-                    alpha: [
-                        FRAC_PI_2, 0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2, 0.0,
-                    ][i],
+                    alpha: if skew && (i == 2 || i == 4) {
+                        0.3
+                    } else {
+                        [
+                            FRAC_PI_2, 0.0, -FRAC_PI_2, FRAC_PI_2, -FRAC_PI_2, FRAC_PI_2, 0.0,
+                        ][i]
+                    },
                     d: [0.67, 0.0, 0.15, 0.43, 0.0, 0.1, 0.08][i],
                     offset: 0.0,
                     mass: 5.0 - 0.6 * x,
@@ -480,25 +556,41 @@ mod tests {
 
     #[test]
     fn permuted_frames_give_the_full_rotations_terms() {
-        let chain = quarter_turn_arm();
-        let permuted = Spatial::lanes::<f64>(&[&chain]).unwrap();
-        assert!(permuted.perm.is_some(), "every twist is a quarter turn");
-        let mut full = permuted.clone();
-        full.perm = None;
-        let mut worst: f64 = 0.0;
-        for k in 0..100 {
-            let x = k as f64 * 0.41;
-            let q: [f64; 7] = std::array::from_fn(|j| (x * (1.0 + 0.3 * j as f64)).sin() * 2.5);
-            let qd: [f64; 7] = std::array::from_fn(|j| (x * (0.7 + 0.2 * j as f64)).cos() * 3.0);
-            let (mut b0, mut m0) = ([0.0; 7], [0.0; 49]);
-            let (mut b1, mut m1) = ([0.0; 7], [0.0; 49]);
-            bias_and_mass_lanes::<f64, 7>(&full, &q, &qd, &mut b0, &mut m0);
-            bias_and_mass_lanes::<f64, 7>(&permuted, &q, &qd, &mut b1, &mut m1);
-            for (a, b) in b0.iter().chain(&m0).zip(b1.iter().chain(&m1)) {
-                worst = worst.max((a - b).abs() / a.abs().max(1.0));
+        for skew in [false, true] {
+            let chain = quarter_turn_arm(skew);
+            let fast = Spatial::lanes::<f64>(&[&chain]).unwrap();
+            // Every twist a quarter turn: all joints relabel; two skewed
+            // twists: the joints they lead to take the full product, the
+            // others relabel.
+            assert_eq!(
+                (fast.perm.is_some(), fast.some_perm.is_some()),
+                (!skew, skew)
+            );
+            if let Some(each) = &fast.some_perm {
+                let full_joints: Vec<usize> = (0..7).filter(|&i| each[i].is_none()).collect();
+                assert_eq!(full_joints, [3, 5], "a DH twist is the next joint's frame");
             }
+            let mut full = fast.clone();
+            (full.perm, full.some_perm) = (None, None);
+            let mut worst: f64 = 0.0;
+            for k in 0..100 {
+                let x = k as f64 * 0.41;
+                let q: [f64; 7] = std::array::from_fn(|j| (x * (1.0 + 0.3 * j as f64)).sin() * 2.5);
+                let qd: [f64; 7] =
+                    std::array::from_fn(|j| (x * (0.7 + 0.2 * j as f64)).cos() * 3.0);
+                let (mut b0, mut m0) = ([0.0; 7], [0.0; 49]);
+                let (mut b1, mut m1) = ([0.0; 7], [0.0; 49]);
+                bias_and_mass_lanes::<f64, 7>(&full, &q, &qd, &mut b0, &mut m0);
+                bias_and_mass_lanes::<f64, 7>(&fast, &q, &qd, &mut b1, &mut m1);
+                for (a, b) in b0.iter().chain(&m0).zip(b1.iter().chain(&m1)) {
+                    worst = worst.max((a - b).abs() / a.abs().max(1.0));
+                }
+            }
+            // The frames differ by the rounding of cos(±π/2) = 6e-17 only.
+            assert!(
+                worst < 1e-12,
+                "skew {skew}: relabelled against full rotations: {worst:e}"
+            );
         }
-        // The frames differ by the rounding of cos(±π/2) = 6e-17 only.
-        assert!(worst < 1e-12, "permuted against full rotations: {worst:e}");
     }
 }
