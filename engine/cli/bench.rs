@@ -34,6 +34,12 @@ pub fn case_settings(robot: &str, mix: Mix, i: usize, m: usize) -> Settings {
     if i % 3 == 2 {
         s.insert("plant.friction", Value::Float(0.05));
     }
+    // The table's default period, or in the distinct mix one of four.
+    let mut period =
+        match armsweep_study::params::find("control.period").and_then(|p| p.default.plain()) {
+            Some(Value::Float(t)) => t,
+            _ => unreachable!("control.period has a number default (params/table.rs)"),
+        };
     if mix == Mix::Distinct {
         let def = if armsweep_study::robots::is_urdf(robot) {
             armsweep_study::robots::urdf_robot(std::path::Path::new(robot), None).ok()
@@ -45,18 +51,12 @@ pub fn case_settings(robot: &str, mix: Mix, i: usize, m: usize) -> Settings {
             "motor.gear_ratio",
             Value::Float(base_ratio * (0.8 + 0.4 * i as f64 / m.max(1) as f64)),
         );
+        period = [0.05, 0.04, 0.025, 0.02][i % 4];
+        s.insert("control.period", Value::Float(period));
     }
     // The paper's T2 = T (one RK4 prediction step per period), as every
     // round's figures in docs/performance.md were measured, not the
     // parameter table's default T/10.
-    let period = if mix == Mix::Distinct {
-        [0.05, 0.04, 0.025, 0.02][i % 4]
-    } else {
-        0.05
-    };
-    if mix == Mix::Distinct {
-        s.insert("control.period", Value::Float(period));
-    }
     s.insert("control.prediction_step", Value::Float(period));
     s
 }
