@@ -131,3 +131,21 @@ pub fn run(robot: &str, mix: Mix, cases: usize, threads: usize) -> Result<BenchR
         cache: cache.stats(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every benchmark case predicts in one RK4 step per period (the
+    /// paper's T2 = T), whatever the mix, so figures compare across rounds.
+    #[test]
+    fn benchmark_cases_keep_the_papers_prediction_step() {
+        for mix in [Mix::Shared, Mix::Distinct] {
+            for i in 0..8 {
+                let c = resolve(&case_settings("planar2r", mix, i, 8)).unwrap().case;
+                assert_eq!(c.control.prediction_step, c.control.period, "{mix:?} {i}");
+                assert_eq!(c.prediction_steps, 1);
+            }
+        }
+    }
+}
