@@ -134,15 +134,18 @@ pub fn run(robot: &str, mix: Mix, cases: usize, threads: usize) -> Result<BenchR
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    // Full paths, no `use`: benches/engine.rs includes this file, and its
+    // harness-free build drops the test but would keep (unused) imports.
 
     /// Every benchmark case predicts in one RK4 step per period (the
     /// paper's T2 = T), whatever the mix, so figures compare across rounds.
     #[test]
     fn benchmark_cases_keep_the_papers_prediction_step() {
-        for mix in [Mix::Shared, Mix::Distinct] {
+        for mix in [super::Mix::Shared, super::Mix::Distinct] {
             for i in 0..8 {
-                let c = resolve(&case_settings("planar2r", mix, i, 8)).unwrap().case;
+                let c = super::resolve(&super::case_settings("planar2r", mix, i, 8))
+                    .unwrap()
+                    .case;
                 assert_eq!(c.control.prediction_step, c.control.period, "{mix:?} {i}");
                 assert_eq!(c.prediction_steps, 1);
             }
