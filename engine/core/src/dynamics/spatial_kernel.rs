@@ -35,13 +35,21 @@ pub struct Spatial<T = f64> {
     inertia_origin: [[[T; 3]; 3]; MAX_DOF],
     friction: [T; MAX_DOF],
     gravity: [f64; 3],
-    /// Every joint's fixed rotation as a signed permutation, when all of
-    /// them are one (see [`SignedPerm::of`]): the kernel then rotates by
-    /// `Rz(q)` and a relabelling of axes instead of a full 3×3 product.
-    perm: Option<[SignedPerm; MAX_DOF]>,
-    /// Each joint's, when some but not all are one (those joints take the
-    /// relabelling, the others the full product).
-    some_perm: Option<[Option<SignedPerm>; MAX_DOF]>,
+    /// Which joints' fixed rotations are signed permutations.
+    frames: FrameKinds,
+}
+
+/// Which joints' fixed rotations are signed permutations ([`SignedPerm::of`]):
+/// those the kernel rotates by `Rz(q)` and a relabelling of axes, the
+/// others by a full 3×3 product.
+#[derive(Clone, Debug, PartialEq)]
+enum FrameKinds {
+    /// None of them.
+    Full,
+    /// All of them.
+    Permuted([SignedPerm; MAX_DOF]),
+    /// Some, joint by joint.
+    Mixed([Option<SignedPerm>; MAX_DOF]),
 }
 
 /// A rotation whose matrix holds one ±1 per row and column and zeros
@@ -55,6 +63,11 @@ pub(crate) struct SignedPerm {
 }
 
 impl SignedPerm {
+    const IDENTITY: SignedPerm = SignedPerm {
+        col: [0, 1, 2],
+        sign: [1.0; 3],
+    };
+
     /// Largest deviation of an entry from 0 or ±1 still taken as exact: far
     /// below any rotation a robot description means (1e-12 rad), far above
     /// the rounding of trigonometry at multiples of π/2.
@@ -124,24 +137,20 @@ impl Spatial {
             inertia_origin: [[[z; 3]; 3]; MAX_DOF],
             friction: [z; MAX_DOF],
             gravity: first.gravity,
-            perm: None,
-            some_perm: None,
+            frames: FrameKinds::Full,
         };
         let mut each = [None; MAX_DOF];
         for (p, joint) in each.iter_mut().zip(&first.joints[..n]) {
             *p = SignedPerm::of(&joint.rotation);
         }
         let found = each[..n].iter().filter(|p| p.is_some()).count();
-        if found == n {
-            out.perm = Some(each.map(|p| {
-                p.unwrap_or(SignedPerm {
-                    col: [0, 1, 2],
-                    sign: [1.0; 3],
-                })
-            }));
+        out.frames = if found == n {
+            FrameKinds::Permuted(each.map(|p| p.unwrap_or(SignedPerm::IDENTITY)))
         } else if found > 0 {
-            out.some_perm = Some(each);
-        }
+            FrameKinds::Mixed(each)
+        } else {
+            FrameKinds::Full
+        };
         for i in 0..n {
             out.rotation[i] = first.joints[i].rotation;
             out.origin[i] = first.joints[i].origin;
@@ -381,10 +390,14 @@ pub(crate) fn bias_and_mass_lanes<T: Lane, const N: usize>(
     bias: &mut [T],
     m: &mut [T],
 ) {
-    match (&sp.perm, &sp.some_perm) {
-        (Some(perm), _) => kernel::<T, N, _>(sp, &Permuted::<T, N>::new(perm, q), qd, bias, m),
-        (None, Some(each)) => kernel::<T, N, _>(sp, &Mixed::<T, N>::new(sp, each, q), qd, bias, m),
-        (None, None) => kernel::<T, N, _>(sp, &Full::<T, N>::new(sp, q), qd, bias, m),
+    match &sp.frames {
+        FrameKinds::Permuted(perm) => {
+            kernel::<T, N, _>(sp, &Permuted::<T, N>::new(perm, q), qd, bias, m)
+        }
+        FrameKinds::Mixed(each) => {
+            kernel::<T, N, _>(sp, &Mixed::<T, N>::new(sp, each, q), qd, bias, m)
+        }
+        FrameKinds::Full => kernel::<T, N, _>(sp, &Full::<T, N>::new(sp, q), qd, bias, m),
     }
 }
 
@@ -563,15 +576,18 @@ mod tests {
             // twists: the joints they lead to take the full product, the
             // others relabel.
             assert_eq!(
-                (fast.perm.is_some(), fast.some_perm.is_some()),
+                (
+                    matches!(fast.frames, FrameKinds::Permuted(_)),
+                    matches!(fast.frames, FrameKinds::Mixed(_))
+                ),
                 (!skew, skew)
             );
-            if let Some(each) = &fast.some_perm {
+            if let FrameKinds::Mixed(each) = &fast.frames {
                 let full_joints: Vec<usize> = (0..7).filter(|&i| each[i].is_none()).collect();
                 assert_eq!(full_joints, [3, 5], "a DH twist is the next joint's frame");
             }
             let mut full = fast.clone();
-            (full.perm, full.some_perm) = (None, None);
+            full.frames = FrameKinds::Full;
             let mut worst: f64 = 0.0;
             for k in 0..100 {
                 let x = k as f64 * 0.41;

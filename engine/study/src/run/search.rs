@@ -79,13 +79,7 @@ pub fn search_roots(dir: &Path) -> Vec<(Shard, PathBuf)> {
     if !rounds_in(dir).is_empty() || dir.join(SEARCH_FILE).exists() {
         out.push((Shard::WHOLE, dir.to_path_buf()));
     }
-    let mut shards: Vec<(Shard, PathBuf)> = std::fs::read_dir(dir)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter(|e| e.path().is_dir())
-        .filter_map(|e| parse_shard(&e.file_name().to_string_lossy()).map(|s| (s, e.path())))
-        .collect();
+    let mut shards = subfolders(dir, parse_shard);
     shards.sort_by_key(|(s, _)| (s.count, s.index));
     out.extend(shards);
     out
@@ -93,15 +87,21 @@ pub fn search_roots(dir: &Path) -> Vec<(Shard, PathBuf)> {
 
 /// The round folders of one search root, by round.
 pub fn rounds_in(root: &Path) -> Vec<(u32, PathBuf)> {
-    let mut out: Vec<(u32, PathBuf)> = std::fs::read_dir(root)
+    let mut out = subfolders(root, parse_round);
+    out.sort();
+    out
+}
+
+/// The folders directly in `dir` whose names `parse` reads, with what it
+/// read (unordered; an unreadable `dir` has none).
+fn subfolders<K>(dir: &Path, parse: impl Fn(&str) -> Option<K>) -> Vec<(K, PathBuf)> {
+    std::fs::read_dir(dir)
         .into_iter()
         .flatten()
         .flatten()
         .filter(|e| e.path().is_dir())
-        .filter_map(|e| parse_round(&e.file_name().to_string_lossy()).map(|r| (r, e.path())))
-        .collect();
-    out.sort();
-    out
+        .filter_map(|e| parse(&e.file_name().to_string_lossy()).map(|k| (k, e.path())))
+        .collect()
 }
 
 /// Every round folder of a search folder (all shards'), in order: the
