@@ -61,6 +61,14 @@ pub enum RunError {
         path: PathBuf,
         source: parquet::errors::ParquetError,
     },
+    #[error("{}: {why}; the round's parts do not match the search: delete the round folder (it runs again when resumed)", dir.display())]
+    RoundMismatch { dir: PathBuf, why: String },
+    #[error("{}: the search still has {pending} case(s) to evaluate after its {rounds} rounds (the coarse one and one per halving); this is a defect in armsweep, please report it with the study file", dir.display())]
+    SearchUnbounded {
+        dir: PathBuf,
+        rounds: u32,
+        pending: u64,
+    },
     #[error("cannot start {threads} worker threads: {source}")]
     Threads {
         threads: usize,
@@ -84,6 +92,7 @@ impl RunError {
                 | RunError::BadPart { .. }
                 | RunError::BadManifest { .. }
                 | RunError::Locked { .. }
+                | RunError::RoundMismatch { .. }
         )
     }
 }

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use crate::file::Study;
 use crate::results::output::{write_atomically, TemporaryName, WriteError};
-use crate::results::part::{check_identity, read_footer, PartProblem};
+use crate::results::part::{check_identity, read_footer, verify_data, PartProblem};
 use crate::results::{is_manifest_file, Manifest, SCHEMA_VERSION};
 use crate::run::folder::{self, classify, Entry, FolderLock, LockError};
 
@@ -168,8 +168,7 @@ pub(super) fn prepare(
             });
         }
     }
-    let filtered = !study.filters.is_empty();
-    let mut done = BTreeSet::new();
+    let mut owned_parts = Vec::new();
     for (name, kind) in &entries {
         let path = dir.join(name);
         match *kind {
@@ -184,23 +183,39 @@ pub(super) fn prepare(
                     why: format!("is chunk {k}, beyond this study's {total_chunks} chunks"),
                 })
             }
-            Entry::Part(k) if opts.shard.owns(k) => {
-                let footer = read_footer(&path).map_err(|p| RunError::BadPart {
-                    path: path.clone(),
-                    why: p.to_string(),
-                })?;
-                check_identity(&footer, &study.hash, k, chunk, total, filtered).map_err(|p| {
-                    RunError::BadPart {
-                        path: path.clone(),
-                        why: p.to_string(),
-                    }
-                })?;
-                done.insert(k);
-            }
+            Entry::Part(k) if opts.shard.owns(k) => owned_parts.push((k, path)),
             _ => {}
         }
     }
+    let done = check_parts(study, &owned_parts, chunk, total)?;
     Ok((chunk, done, lock))
+}
+
+/// Checks every part this run would keep as `status` checks it (identity,
+/// row count, checksum, every page decoded), in parallel, and returns their
+/// chunks; the first bad part (by name) is the error.
+fn check_parts(
+    study: &Study,
+    parts: &[(u64, std::path::PathBuf)],
+    chunk: u64,
+    total: u64,
+) -> Result<BTreeSet<u64>, RunError> {
+    use rayon::prelude::*;
+    let filtered = !study.filters.is_empty();
+    let checked: Vec<Result<u64, RunError>> = parts
+        .par_iter()
+        .map(|(k, path)| {
+            let bad = |p: PartProblem| RunError::BadPart {
+                path: path.clone(),
+                why: p.to_string(),
+            };
+            let footer = read_footer(path).map_err(bad)?;
+            check_identity(&footer, &study.hash, *k, chunk, total, filtered).map_err(bad)?;
+            verify_data(path, &footer).map_err(bad)?;
+            Ok(*k)
+        })
+        .collect();
+    checked.into_iter().collect()
 }
 
 /// Removes this process's temporary part files from `dir` (chunks abandoned

@@ -178,45 +178,49 @@ pub(super) fn run_search(
     }
 
     let points = search.grid.points().expect("checked when loaded");
-    let mut evaluated: BTreeMap<u64, Vec<(u64, Outcome)>> = BTreeMap::new();
+    let mut evaluated: BTreeMap<u64, Vec<(u64, Seen)>> = BTreeMap::new();
     let mut ids = study.search_coarse_round(|c| opts.shard.owns(c));
     let mut total = empty_summary();
     let mut round = 0u32;
     let mut cases = 0u64;
     let started = std::time::Instant::now();
     while !ids.is_empty() {
+        // The coarse round and one per halving: bisection cannot ask for
+        // more, so a round beyond them is a defect, not a longer search.
+        if round > search.grid.rounds() {
+            return Err(RunError::SearchUnbounded {
+                dir: root.clone(),
+                rounds: search.grid.rounds() + 1,
+                pending: ids.len() as u64,
+            });
+        }
         let folder = root.join(round_name(round));
-        let finished = read_manifests(&folder)
-            .into_iter()
-            .find(|m| m.finished.is_some() && m.total_cases == ids.len() as u64);
-        if let Some(m) = finished {
-            total.skipped_done += ids.len() as u64;
-            // Rows, not cases: a `where` filter may drop some.
-            total.rows += m.rows.unwrap_or(ids.len() as u64);
-        } else {
-            let round_opts = RunOptions {
-                out_dir: folder.clone(),
-                threads: opts.threads,
-                resume: true,
-                force: false,
-                calibrate: opts.calibrate && round == 0,
-                shard: Shard::WHOLE,
-                stop: opts.stop.clone(),
-            };
-            let s = run_cases(study, Cases::List(&ids), Some(round), &round_opts, progress)?;
-            add(&mut total, &s);
-            if s.interrupted {
-                total.interrupted = true;
-                total.wall = started.elapsed();
-                return Ok(total);
-            }
+        // Every round, finished or not, is opened as a resumed grid folder
+        // is: its manifests and every part checked against this study
+        // (an edited study is refused at any round), and a chunk whose part
+        // was deleted run again, so the round ends with each case once.
+        let round_opts = RunOptions {
+            out_dir: folder.clone(),
+            threads: opts.threads,
+            resume: true,
+            force: false,
+            calibrate: opts.calibrate && round == 0,
+            shard: Shard::WHOLE,
+            stop: opts.stop.clone(),
+        };
+        let s = run_cases(study, Cases::List(&ids), Some(round), &round_opts, progress)?;
+        add(&mut total, &s);
+        if s.interrupted {
+            total.interrupted = true;
+            total.wall = started.elapsed();
+            return Ok(total);
         }
         cases += ids.len() as u64;
-        for (id, outcome) in read_outcomes(&folder, &search.criterion)? {
+        for (id, seen) in round_outcomes(study, &folder, &ids, &search.criterion)? {
             evaluated
                 .entry(id / points)
                 .or_default()
-                .push((id % points, outcome));
+                .push((id % points, seen));
         }
         ids = evaluated
             .iter()
@@ -248,6 +252,57 @@ pub(super) fn run_search(
     total.owned_chunks = total.owned_chunks.max(1);
     total.wall = started.elapsed();
     Ok(total)
+}
+
+/// What a search learnt of one fine-grid point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Seen {
+    /// It ran: its outcome under the study's criterion.
+    Ran(Outcome),
+    /// A `where` filter removes it: no row. An outcome of its own, so
+    /// bisection brackets where the excluded points begin and end as it
+    /// brackets a band's edge, and never asks for such a point again.
+    Excluded,
+}
+
+/// The outcome of every case of round `ids` from its complete folder: a
+/// row's outcome, or [`Seen::Excluded`] for an id the study's `where`
+/// filters remove. A row that is not one of `ids`, an id twice, or an id
+/// that should have a row and has none is refused.
+fn round_outcomes(
+    study: &Study,
+    folder: &Path,
+    ids: &[u64],
+    criterion: &Criterion,
+) -> Result<Vec<(u64, Seen)>, RunError> {
+    let wanted: std::collections::HashSet<u64> = ids.iter().copied().collect();
+    let mut seen: BTreeMap<u64, Seen> = BTreeMap::new();
+    let mismatch = |why: String| RunError::RoundMismatch {
+        dir: folder.to_path_buf(),
+        why,
+    };
+    for (id, outcome) in read_outcomes(folder, criterion)? {
+        if !wanted.contains(&id) {
+            return Err(mismatch(format!(
+                "it holds case {id}, which this round does not evaluate"
+            )));
+        }
+        if seen.insert(id, Seen::Ran(outcome)).is_some() {
+            return Err(mismatch(format!("it holds case {id} twice")));
+        }
+    }
+    for &id in ids {
+        if seen.contains_key(&id) {
+            continue;
+        }
+        match study.case(id) {
+            Ok(None) => {
+                seen.insert(id, Seen::Excluded);
+            }
+            _ => return Err(mismatch(format!("case {id} has no row"))),
+        }
+    }
+    Ok(seen.into_iter().collect())
 }
 
 /// Removes rounds armsweep wrote (for `--force`), refusing a folder that
@@ -439,12 +494,19 @@ pub struct SearchStatus {
     /// The shards the search was split into (1 for a whole run).
     pub shards: u64,
     pub roots: Vec<SearchRootStatus>,
+    /// Files that the documented reader glob `DIR/**/part-*.parquet` would
+    /// read but that are no checked part of a round (a copy of a round, a
+    /// part under `_old/` or at the top), with why: each makes the folder
+    /// incomplete, since readers would see its rows beside the search's.
+    pub strays: Vec<(String, String)>,
 }
 
 impl SearchStatus {
-    /// Every shard's search finished and every round folder complete.
+    /// Every shard's search finished, every round folder complete, and no
+    /// stray part anywhere a reader's glob would find it.
     pub fn complete(&self) -> bool {
-        self.roots.len() as u64 == self.shards
+        self.strays.is_empty()
+            && self.roots.len() as u64 == self.shards
             && self
                 .roots
                 .iter()
@@ -467,13 +529,32 @@ pub fn search_status(
         study_name: String::new(),
         shards,
         roots: Vec::new(),
+        strays: Vec::new(),
     };
+    let mut checked: std::collections::HashSet<PathBuf> = Default::default();
+    let mut hash: Option<(String, String)> = None;
     for (shard, root) in roots {
         let mut rounds = Vec::new();
         for (round, folder) in rounds_in(&root) {
+            for (name, kind) in super::folder::list(&folder).unwrap_or_default() {
+                if matches!(kind, Entry::Part(_)) {
+                    checked.insert(folder.join(name));
+                }
+            }
             match crate::run::status::folders_status(&[folder], quick) {
                 Ok(status) => {
                     out.study_name.clone_from(&status.study_name);
+                    // Every round of every shard is one version of one study.
+                    match &hash {
+                        Some((h, name)) if *h != status.study_hash => {
+                            return Some(Err(crate::run::status::StatusError::Mixed {
+                                first: name.clone(),
+                                other: format!("{} in {}", status.study_name, round_name(round)),
+                            }))
+                        }
+                        Some(_) => {}
+                        None => hash = Some((status.study_hash.clone(), status.study_name.clone())),
+                    }
                     rounds.push(RoundStatus { round, status });
                 }
                 // A round folder made but not yet started holds no manifest.
@@ -484,8 +565,51 @@ pub fn search_status(
         out.roots.push(SearchRootStatus {
             shard,
             rounds,
-            finished: search_record(&root).is_some(),
+            finished: search_record(&root)
+                .is_some_and(|r| hash.as_ref().is_none_or(|(h, _)| *h == r.study_hash)),
         });
     }
+    out.strays = stray_parts(dir, &checked);
     Some(Ok(out))
+}
+
+/// Deepest folder level [`stray_parts`] descends to; deeper folders are
+/// reported rather than read.
+const MAX_WALK_DEPTH: usize = 16;
+
+/// Every file under `dir` (at any depth, hidden and `_` folders included,
+/// symbolic links reported and not followed) that the glob
+/// `DIR/**/part-*.parquet` would read and that is not in `checked`, with why.
+fn stray_parts(dir: &Path, checked: &std::collections::HashSet<PathBuf>) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    let mut stack = vec![(dir.to_path_buf(), 0usize)];
+    while let Some((folder, depth)) = stack.pop() {
+        let Ok(entries) = std::fs::read_dir(&folder) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let path = e.path();
+            let shown = path
+                .strip_prefix(dir)
+                .unwrap_or(&path)
+                .display()
+                .to_string();
+            let Ok(meta) = std::fs::symlink_metadata(&path) else {
+                continue;
+            };
+            let name = e.file_name().to_string_lossy().into_owned();
+            let globbed = name.starts_with("part-") && name.ends_with(".parquet");
+            if meta.is_dir() {
+                if depth + 1 >= MAX_WALK_DEPTH {
+                    out.push((shown, format!("is a folder {MAX_WALK_DEPTH} levels deep, below which status does not look: move it out of the results folder")));
+                } else {
+                    stack.push((path, depth + 1));
+                }
+            } else if globbed && !checked.contains(&path) {
+                out.push((shown, "is read by the glob `DIR/**/part-*.parquet` but is no part of a round of this search (a copy, or a file put there): readers would see its rows twice or another study's; delete it or move it out of the results folder".into()));
+            }
+        }
+    }
+    out.sort();
+    out
 }

@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::results::part::{add_status_counts, check_identity, read_footer, verify_data};
-use crate::results::{Manifest, Shard, STUDY_COPY_FILE};
+use crate::results::{Manifest, Shard, SCHEMA_VERSION, STUDY_COPY_FILE};
 use crate::run::folder::{self, read_checked_manifests, Entry};
 
 /// One shard's progress (the whole study for a single-machine run).
@@ -37,6 +37,8 @@ pub struct ShardStatus {
 #[derive(Clone, Debug, PartialEq)]
 pub struct FolderStatus {
     pub study_name: String,
+    /// The study's hash, as its manifests record it.
+    pub study_hash: String,
     pub total_cases: u64,
     pub chunk_size: u64,
     pub chunks: u64,
@@ -75,6 +77,18 @@ pub enum StatusError {
     Mixed { first: String, other: String },
     #[error("{}: {why}", path.display())]
     BadManifest { path: PathBuf, why: String },
+    #[error("{}: its results are in column layout {theirs}; this armsweep reads and resumes layout {ours} only (`run --resume` refuses it too): rerun the study into a new folder, or read the folder with the armsweep that wrote it", path.display())]
+    OtherSchema {
+        path: PathBuf,
+        theirs: u32,
+        ours: u32,
+    },
+    #[error("{}: it counts {theirs} cases, but the study copy beside it ({STUDY_COPY_FILE}) has {ours}: the manifest was edited (`run --resume` refuses it too)", path.display())]
+    OtherTotal {
+        path: PathBuf,
+        theirs: u64,
+        ours: u64,
+    },
     #[error("these folders were run with different shard counts ({first} and {other}): they are not one study's shards")]
     MixedLayouts { first: u64, other: u64 },
     #[error("{}: {source}", dir.display())]
@@ -165,6 +179,14 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
         if found.is_empty() {
             return Err(StatusError::NotResults { dir: d.clone() });
         }
+        // What `run --resume` refuses, status does not call complete.
+        if let Some(m) = found.iter().find(|m| m.schema_version != SCHEMA_VERSION) {
+            return Err(StatusError::OtherSchema {
+                path: d.join(m.shard.manifest_file()),
+                theirs: m.schema_version,
+                ours: SCHEMA_VERSION,
+            });
+        }
         manifests.extend(found);
     }
     let dir = &dirs[0];
@@ -179,10 +201,24 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
     }
     let (total, chunk) = (first.total_cases, first.chunk_size.max(1));
     let chunks = total.div_ceil(chunk);
-    let filtered = std::fs::read_to_string(dir.join(STUDY_COPY_FILE))
+    let copy = std::fs::read_to_string(dir.join(STUDY_COPY_FILE))
         .ok()
-        .and_then(|t| crate::file::parse_copy(&dir.join(STUDY_COPY_FILE), &t).ok())
-        .is_none_or(|s| !s.filters.is_empty());
+        .and_then(|t| crate::file::parse_copy(&dir.join(STUDY_COPY_FILE), &t).ok());
+    // (A search round's folder holds a list of the study's cases, not all.)
+    if let Some(ours) = copy
+        .as_ref()
+        .filter(|s| s.search.is_none())
+        .and_then(|s| s.total())
+    {
+        if let Some(m) = manifests.iter().find(|m| m.total_cases != ours) {
+            return Err(StatusError::OtherTotal {
+                path: dir.join(m.shard.manifest_file()),
+                theirs: m.total_cases,
+                ours,
+            });
+        }
+    }
+    let filtered = copy.is_none_or(|s| !s.filters.is_empty());
     let count = first.shard.count;
     if let Some(m) = manifests.iter().find(|m| m.shard.count != count) {
         return Err(StatusError::MixedLayouts {
@@ -277,6 +313,7 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
         .collect();
     Ok(FolderStatus {
         study_name: first.study_name.clone(),
+        study_hash: first.study_hash.clone(),
         total_cases: total,
         chunk_size: chunk,
         chunks,

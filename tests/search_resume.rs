@@ -1,0 +1,276 @@
+//! Hardening, round 3 (issue 33): searches that end, resumes that end with
+//! every case exactly once (or say why not), and `status` that checks what
+//! `--resume` and the documented reader glob see.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{armsweep, fresh_dir, stderr, stdout};
+
+/// Two cells (trajectory frequencies) × the motors' no-load bandwidth,
+/// searched from 0.05 to 10,000 rad/s; `extra` goes in `[study]`.
+fn search_study(name: &str, extra: &str) -> String {
+    format!(
+        "[study]\nname = \"{name}\"\n{extra}\n[base]\npayload_error = 0.1\nduration = 2.0\n[grid]\ntrajectory.omega = [0.8, 3.0]\n[search]\nsupply = \"motor.bandwidth\"\nrange = {{ min = 0.05, max = 10000.0, scale = \"log\" }}\nmetric = \"msqerr1\"\nthreshold = 1e-4\ntolerance = 0.2\ninitial = 6\n"
+    )
+}
+
+fn write(dir: &Path, text: &str) -> PathBuf {
+    let f = dir.join("study.toml");
+    std::fs::write(&f, text).unwrap();
+    f
+}
+
+/// `armsweep run STUDY --out OUT --quiet [--resume]`: (exit code, stderr).
+fn run(study: &Path, out: &Path, resume: bool) -> (Option<i32>, String) {
+    let mut args = vec![
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    if resume {
+        args.push("--resume");
+    }
+    let o = armsweep(&args);
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    (o.status.code(), stderr(&o))
+}
+
+fn status(out: &Path) -> (Option<i32>, String) {
+    let o = armsweep(&["status", out.to_str().unwrap()]);
+    (o.status.code(), format!("{}{}", stdout(&o), stderr(&o)))
+}
+
+/// Every row's case id and its figures (wall time left out), sorted: what
+/// a reader of `DIR/**/part-*.parquet` sees.
+fn rows_of(dir: &Path) -> Vec<(u64, String)> {
+    let t = armsweep_report::ResultsTable::load(dir).unwrap();
+    let ids = t.num("case_id").unwrap().to_vec();
+    let mut out: Vec<(u64, String)> = (0..t.rows)
+        .map(|i| {
+            let cells: Vec<String> = t
+                .names
+                .iter()
+                .filter(|n| *n != "wall_time_us")
+                .map(|n| format!("{n}={}", t.columns[n].label(i)))
+                .collect();
+            (ids[i] as u64, cells.join(" "))
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+fn rounds(out: &Path) -> Vec<PathBuf> {
+    let mut r: Vec<PathBuf> = std::fs::read_dir(out)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_dir())
+        .collect();
+    r.sort();
+    r
+}
+
+fn parts(folder: &Path) -> Vec<PathBuf> {
+    let mut p: Vec<PathBuf> = std::fs::read_dir(folder)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "parquet"))
+        .collect();
+    p.sort();
+    p
+}
+
+#[test]
+fn a_where_filter_that_removes_fine_points_ends_within_the_rounds_bound() {
+    let d = fresh_dir("search-resume", "where");
+    // Removes a band of supply values in the middle of the range: the
+    // bisection would ask for those points again and again.
+    let text = search_study(
+        "where_search",
+        "where = [\"motor.bandwidth < 3 || motor.bandwidth > 300\"]",
+    );
+    let f = write(&d, &text);
+    let out = d.join("out");
+    let (code, err) = run(&f, &out, false);
+    assert_eq!(code, Some(0), "{err}");
+    let study = armsweep_study::load(&f).unwrap();
+    let grid = study.search.as_ref().unwrap().grid;
+    let made = rounds(&out);
+    assert!(
+        made.len() as u32 <= grid.rounds() + 1,
+        "{} rounds for a bound of {}",
+        made.len(),
+        grid.rounds() + 1
+    );
+    // No row is a removed point, and the excluded points' edges are
+    // bracketed: some rows lie just outside them.
+    let rows = rows_of(&out);
+    assert!(!rows.is_empty());
+    let t = armsweep_report::ResultsTable::load(&out).unwrap();
+    let supply = t.num("motor_bandwidth_j1").unwrap();
+    assert!(supply.iter().all(|b| *b < 3.0 || *b > 300.0), "{supply:?}");
+    assert!(supply.iter().any(|b| (2.0..3.0).contains(b)), "{supply:?}");
+    assert!(
+        supply.iter().any(|b| (300.0..450.0).contains(b)),
+        "{supply:?}"
+    );
+    // A resume over the finished search runs nothing and changes nothing.
+    let (code, err) = run(&f, &out, true);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(rows_of(&out), rows);
+    assert_eq!(status(&out).0, Some(0), "{}", status(&out).1);
+}
+
+#[test]
+fn a_study_edited_between_rounds_is_refused_at_the_finished_round() {
+    let d = fresh_dir("search-resume", "edited");
+    let f = write(&d, &search_study("edited_search", ""));
+    let out = d.join("out");
+    assert_eq!(run(&f, &out, false).0, Some(0));
+    // As if killed after round 0: the later rounds and the record gone.
+    for r in rounds(&out).into_iter().skip(1) {
+        std::fs::remove_dir_all(r).unwrap();
+    }
+    std::fs::remove_file(out.join("_search.json")).unwrap();
+    // The study changes meaning (a tighter threshold) before the resume.
+    let edited = search_study("edited_search", "").replace("threshold = 1e-4", "threshold = 5e-5");
+    std::fs::write(&f, edited).unwrap();
+    let (code, err) = run(&f, &out, true);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("round-00") && err.contains("changed study file"),
+        "{err}"
+    );
+    assert_eq!(
+        rounds(&out).len(),
+        1,
+        "no round of the edited study was run"
+    );
+}
+
+#[test]
+fn a_deleted_or_flipped_part_of_a_finished_round_is_run_again_or_refused() {
+    let d = fresh_dir("search-resume", "deleted");
+    let f = write(&d, &search_study("deleted_search", ""));
+    let out = d.join("out");
+    assert_eq!(run(&f, &out, false).0, Some(0));
+    let reference = rows_of(&out);
+
+    // A part with flipped data bytes: refused by the resume as by status.
+    let round0 = &rounds(&out)[0];
+    let part = parts(round0)[0].clone();
+    let good = std::fs::read(&part).unwrap();
+    let mut bad = good.clone();
+    bad[40] ^= 0xff;
+    std::fs::write(&part, &bad).unwrap();
+    assert_ne!(status(&out).0, Some(0));
+    let (code, err) = run(&f, &out, true);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("checksum") && err.contains("delete it"),
+        "{err}"
+    );
+
+    // Deleted as the message advises: the resume runs its cases again and
+    // the search ends as the uninterrupted one, every case once.
+    std::fs::remove_file(&part).unwrap();
+    let (code, err) = run(&f, &out, true);
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(rows_of(&out), reference);
+    let (code, text) = status(&out);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("complete"), "{text}");
+
+    // The same for a grid folder: a flipped part is refused on resume.
+    let grid = d.join("grid.toml");
+    std::fs::write(
+        &grid,
+        "[study]\nname = \"flipped_grid\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 200 }\n",
+    )
+    .unwrap();
+    let gout = d.join("grid");
+    assert_eq!(run(&grid, &gout, false).0, Some(0));
+    let part = parts(&gout)[1].clone();
+    let mut bad = std::fs::read(&part).unwrap();
+    bad[40] ^= 0x01;
+    std::fs::write(&part, &bad).unwrap();
+    let (code, err) = run(&grid, &gout, true);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("part-00001.parquet") && err.contains("checksum"),
+        "{err}"
+    );
+}
+
+#[test]
+fn status_of_a_search_sees_every_part_the_reader_glob_reads() {
+    let d = fresh_dir("search-resume", "strays");
+    let f = write(&d, &search_study("stray_search", ""));
+    let out = d.join("out");
+    assert_eq!(run(&f, &out, false).0, Some(0));
+    assert_eq!(status(&out).0, Some(0));
+    let round0 = rounds(&out)[0].clone();
+    let part = parts(&round0)[0].clone();
+    let copies = [
+        out.join("round-00.bak"),
+        out.join("_old").join("round-00"),
+        out.join(".snapshot"),
+    ];
+    for c in &copies {
+        std::fs::create_dir_all(c).unwrap();
+        std::fs::copy(&part, c.join("part-00000.parquet")).unwrap();
+        let (code, text) = status(&out);
+        assert_eq!(code, Some(1), "{text}");
+        let shown = c.strip_prefix(&out).unwrap().join("part-00000.parquet");
+        assert!(
+            text.contains(&format!("stray file {}", shown.display())),
+            "{text}"
+        );
+        std::fs::remove_dir_all(c).unwrap();
+    }
+    std::fs::copy(&part, out.join("part-00000.parquet")).unwrap();
+    let (code, text) = status(&out);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("stray file part-00000.parquet"), "{text}");
+    std::fs::remove_file(out.join("part-00000.parquet")).unwrap();
+    assert_eq!(status(&out).0, Some(0));
+}
+
+#[test]
+fn status_and_resume_agree_on_an_edited_manifest() {
+    let d = fresh_dir("search-resume", "manifest");
+    let grid = d.join("grid.toml");
+    std::fs::write(
+        &grid,
+        "[study]\nname = \"edited_manifest\"\n[base]\nduration = 0.2\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 100 }\n",
+    )
+    .unwrap();
+    let out = d.join("out");
+    assert_eq!(run(&grid, &out, false).0, Some(0));
+    let manifest = out.join("_manifest.json");
+    let good = std::fs::read_to_string(&manifest).unwrap();
+    for (from, to) in [
+        ("\"schema_version\": ", "\"schema_version\": 1"),
+        ("\"total_cases\": 100", "\"total_cases\": 64"),
+    ] {
+        let edited = good.replacen(from, to, 1);
+        assert_ne!(edited, good);
+        std::fs::write(&manifest, &edited).unwrap();
+        let (scode, stext) = status(&out);
+        let (rcode, rtext) = run(&grid, &out, true);
+        assert_eq!(rcode, Some(2), "{rtext}");
+        assert_eq!(
+            scode,
+            Some(2),
+            "status must refuse what --resume refuses: {stext}"
+        );
+        std::fs::write(&manifest, &good).unwrap();
+    }
+    assert_eq!(status(&out).0, Some(0));
+}
