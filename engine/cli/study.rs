@@ -579,6 +579,7 @@ fn search_status(st: &armsweep_study::SearchStatus, json: bool) -> Result<(), Cl
                 "shards_started": st.roots.len(),
                 "complete": st.complete(),
                 "roots": roots,
+                "stray_parts": st.strays.iter().map(|(n, w)| serde_json::json!({"path": n, "why": w})).collect::<Vec<_>>(),
             }))
             .expect("JSON of plain data")
         );
@@ -614,6 +615,9 @@ fn search_status(st: &armsweep_study::SearchStatus, json: bool) -> Result<(), Cl
                     println!("  invalid part round-{:02}/{n}: {why}", x.round);
                 }
             }
+        }
+        for (n, why) in &st.strays {
+            println!("  stray file {n}: {why}");
         }
         if (st.roots.len() as u64) < st.shards {
             println!(
