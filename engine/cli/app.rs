@@ -228,7 +228,8 @@ pub enum Command {
     #[command(after_help = "Examples:
   armsweep gui                # prints http://127.0.0.1:8765/
   armsweep gui --port 0 --open
-  curl -s -X POST http://127.0.0.1:8765/api/simulate -d '{\"set\": {\"robot\": \"planar3r\", \"trajectory.kind\": \"tip\"}}'")]
+  armsweep gui --root ~/arms   # requests may name robot=ur5/ur5.urdf below ~/arms only
+  curl -s -X POST http://127.0.0.1:8765/api/simulate -H 'Content-Type: application/json' -d '{\"set\": {\"robot\": \"planar3r\", \"trajectory.kind\": \"tip\"}}'")]
     Gui {
         /// Port on 127.0.0.1; 0 picks a free one (the URL printed says which).
         #[arg(long, default_value_t = 8765)]
@@ -236,6 +237,10 @@ pub enum Command {
         /// Also open the page in the desktop's browser (xdg-open or open).
         #[arg(long)]
         open: bool,
+        /// The folder whose URDF and catalogue files requests may name (relative paths are
+        /// relative to it); any path outside it is refused. Default: the working folder.
+        #[arg(long, value_name = "DIR")]
+        root: Option<std::path::PathBuf>,
     },
     /// How far a results folder is: cases done per shard, status counts, missing chunks.
     ///
@@ -462,7 +467,7 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             quick,
             shards,
         } => study::status(&dirs, json, quick, shards),
-        Command::Gui { port, open } => crate::gui::serve(port, open),
+        Command::Gui { port, open, root } => crate::gui::serve(port, open, root),
         Command::Slurm(args) => crate::slurm::slurm(args),
         Command::Run {
             file,

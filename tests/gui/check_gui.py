@@ -10,7 +10,12 @@ chromium-driver) through Selenium, as a user would:
    `armsweep simulate --json` / `--trace` for the same settings;
 5. sends malformed, unknown, oversized and too-long requests to the API
    (each must get a 4xx JSON error with the CLI's message), then checks that
-   the page still runs a case and shows a bad value's error.
+   the page still runs a case and shows a bad value's error;
+6. opens links: one setting only the form's inputs runs at once, one also
+   naming a catalogue waits for Run, one naming a file outside the server's
+   folder gets the same refusal whether the file exists or not;
+7. frames the page from another origin (it must not display) and checks
+   that the page raised no Content-Security-Policy violation.
 
 Usage: check_gui.py BINARY [--screenshots DIR]
 Prints "N passed, 0 failed" and exits 0 when every check holds.
@@ -24,8 +29,11 @@ import signal
 import subprocess
 import sys
 import tempfile
+import threading
 import urllib.error
+import urllib.parse
 import urllib.request
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
@@ -119,6 +127,34 @@ def compare_with_cli(binary, driver, label):
     return want
 
 
+class FramingPage:
+    """Another origin (127.0.0.1 on another port) serving a page that frames `target`."""
+
+    def __init__(self, target):
+        page = (f'<!doctype html><title>framing</title><iframe id="victim" src="{target}" '
+                'onload="this.dataset.loaded=\'yes\'" width="800" height="600"></iframe>').encode()
+
+        class Handler(BaseHTTPRequestHandler):
+            def do_GET(self):
+                self.send_response(200)
+                self.send_header("Content-Type", "text/html; charset=utf-8")
+                self.send_header("Content-Length", str(len(page)))
+                self.end_headers()
+                self.wfile.write(page)
+
+            def log_message(self, *args):
+                pass
+
+        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.url = f"http://127.0.0.1:{self.server.server_address[1]}/"
+        self.thread = threading.Thread(target=self.server.serve_forever, daemon=True)
+        self.thread.start()
+
+    def close(self):
+        self.server.shutdown()
+        self.server.server_close()
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("binary")
@@ -132,6 +168,7 @@ def main():
 
     options = webdriver.ChromeOptions()
     options.binary_location = "/usr/bin/chromium"
+    options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     for arg in ["--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1440,1000",
                 "--disable-gpu", "--hide-scrollbars"]:
         options.add_argument(arg)
@@ -300,23 +337,88 @@ def main():
               and driver.find_element(By.TAG_NAME, "body").get_attribute("data-stale") == "no"
               and not driver.find_element(By.ID, "stale").is_displayed(),
               "an accepted run makes the figures current again")
-        # A link (as `armsweep best` prints) opens a case: the page takes its
-        # settings, runs it, and says what it took; a setting with no input
-        # here is sent as given.
+        # A link (as `armsweep best` prints) that sets only the page's own
+        # inputs opens its case and runs it at once.
         link = (url + "?set=robot=planar2r&set=trajectory.kind=joint&set=trajectory.target=0.8,-0.4"
-                "&set=motor.gear_ratio=50&set=trajectory.move_time=0.8&set=trajectory.settle_time=0.3")
+                "&set=motor.gear_ratio=50&set=trajectory.move_time=0.8")
         driver.execute_script("document.body.dataset.state = ''; document.body.dataset.animation = '';")
         driver.get(link)
-        check(wait_done(driver) == "done", "a link's case runs when the page opens")
+        check(wait_done(driver) == "done", "a link setting only the form's inputs runs when the page opens")
         sent = driver.execute_script("return settings()")
         check(sent["robot"] == "planar2r" and sent["trajectory.target"] == [0.8, -0.4]
-              and sent["motor.gear_ratio"] == 50 and sent["trajectory.move_time"] == 0.8
-              and sent["trajectory.settle_time"] == "0.3",
+              and sent["motor.gear_ratio"] == 50 and sent["trajectory.move_time"] == 0.8,
               f"the page takes the link's settings: {sent}")
-        note = driver.find_element(By.ID, "from-link")
-        check(note.is_displayed() and "trajectory.settle_time" in note.text,
-              f"the page says what the link set: {note.text}")
         compare_with_cli(a.binary, driver, "a linked case")
+        # A link that also sets what no input shows (a catalogue, a settle
+        # time) fills the form, says what it sets, and waits for Run: the
+        # page loads without a request (run() marks the state at once).
+        link = (url + "?set=robot=planar2r&set=trajectory.kind=joint&set=trajectory.target=0.8,-0.4"
+                "&set=motor.catalog=motors%2Fillustrative.csv&set=motor.model=M-120"
+                "&set=trajectory.move_time=0.8&set=trajectory.settle_time=0.3")
+        driver.get(link)
+        body = driver.find_element(By.TAG_NAME, "body")
+        check(body.get_attribute("data-state") == "waiting" and body.get_attribute("data-animation") in (None, ""),
+              f"a link with a catalogue does not run before Run (state {body.get_attribute('data-state')!r})")
+        check(driver.execute_script("return performance.getEntriesByType('resource')"
+                                    ".filter((e) => e.name.includes('api/simulate')).length") == 0,
+              "nor does it send any request to the API")
+        note = driver.find_element(By.ID, "from-link")
+        check(note.is_displayed() and "motor.catalog=motors/illustrative.csv" in note.text
+              and "trajectory.settle_time" in note.text and "press Run" in note.text,
+              f"the page says what the link sets and waits for Run: {note.text}")
+        click_run(driver)
+        check(wait_done(driver) == "done", "Run then runs the linked case")
+        sent = driver.execute_script("return settings()")
+        check(sent["motor.catalog"] == "motors/illustrative.csv" and sent["motor.model"] == "M-120"
+              and sent["trajectory.settle_time"] == "0.3",
+              f"the settings with no input are sent as given: {sent}")
+        compare_with_cli(a.binary, driver, "a held linked case")
+        # A catalogue outside the folder the server was started in: one refusal,
+        # whether the file exists or not.
+        with tempfile.TemporaryDirectory() as d:
+            outside = os.path.join(d, "secret.csv")
+            with open(outside, "w") as f:
+                f.write("name,SECRET\nM,1\n")
+            refusals = []
+            for exists in (True, False):
+                if not exists:
+                    os.remove(outside)
+                driver.get(url + "?set=motor.catalog=" + urllib.parse.quote(outside, safe="") + "&set=motor.model=M")
+                check(driver.find_element(By.TAG_NAME, "body").get_attribute("data-state") == "waiting",
+                      "a link naming a file outside the root waits for Run")
+                click_run(driver)
+                check(wait_done(driver) == "error", "Run then shows an error")
+                refusals.append(driver.find_element(By.ID, "error").text)
+            check(refusals[0] == refusals[1] and "below" in refusals[0] and "SECRET" not in refusals[0]
+                  and "secret.csv" not in refusals[0],
+                  f"a catalogue outside the root gets one refusal, file there or not: {refusals}")
+
+        # The browser reported no Content-Security-Policy violation in all the
+        # runs above: the policy allows everything the page uses.
+        violations = [e["message"] for e in driver.get_log("browser") if "Content Security Policy" in e["message"]]
+        check(not violations, f"no CSP violation on the app's pages: {violations}")
+
+        # Another origin cannot frame the page (CSP frame-ancestors 'none' and
+        # X-Frame-Options: DENY): a page on another port frames a link that
+        # would run a case; the frame shows Chromium's error page, not the app.
+        framing = FramingPage(url + "?set=control.period=0.001&set=control.prediction_step=0.0001")
+        try:
+            driver.get(framing.url)
+            WebDriverWait(driver, 20).until(lambda d: d.execute_script(
+                "return document.getElementById('victim').dataset.loaded === 'yes'"))
+            driver.switch_to.frame(driver.find_element(By.ID, "victim"))
+            try:
+                inner = driver.execute_script(
+                    "return [location.href, document.title, !!document.getElementById('run'), document.body.dataset.state || '']")
+            except Exception as e:  # Chromium's error page may refuse scripts
+                inner = [f"no script: {type(e).__name__}", "", False, ""]
+            driver.switch_to.default_content()
+            check(inner[2] is False and "armsweep" not in inner[1] and inner[3] == "",
+                  f"a page of another origin cannot frame the app: the frame holds {inner}")
+            refused = [e["message"] for e in driver.get_log("browser") if "frame-ancestors" in e["message"]]
+            check(refused, "Chromium says it refused the frame for frame-ancestors 'none'")
+        finally:
+            framing.close()
     finally:
         driver.quit()
         server.send_signal(signal.SIGINT)

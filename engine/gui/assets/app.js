@@ -54,21 +54,26 @@ function number(id) {
 
 // Settings a link gave (`?set=KEY=VALUE&set=…`, as `armsweep best` prints)
 // that no input on the page holds: sent with every run, as given.
-let linked = {};
+let linked = Object.create(null);
 
-/// Fills the form from the page's query string and says what it took;
-/// returns whether the link named any setting.
+/// Fills the form from the page's query string and says what it took.
+/// Returns "none" (the link set nothing), "form" (only the page's own
+/// inputs: the case runs at once) or "held" (it also sets what no input
+/// shows, a catalogue, a duration, a URDF: nothing runs until Run is
+/// pressed, so that a link cannot make the page read a file or run a case
+/// the form does not show).
 function from_link() {
   const sets = new URLSearchParams(location.search).getAll("set");
-  if (!sets.length) return false;
+  if (!sets.length) return "none";
   const taken = [];
   for (const s of sets) {
     const at = s.indexOf("=");
     if (at < 1) continue;
     const key = s.slice(0, at), value = s.slice(at + 1);
     taken.push(key + "=" + value);
-    if (key === "robot" && [...$("robot").options].some((o) => o.value === value)) {
-      $("robot").value = value;
+    if (key === "robot") {
+      if ([...$("robot").options].some((o) => o.value === value)) $("robot").value = value;
+      else linked[key] = value;
     } else if (key === "trajectory.kind" && (value === "joint" || value === "tip")) {
       $("mode-" + value).checked = true;
     } else if (key === "trajectory.target" || key === "trajectory.start") {
@@ -76,33 +81,38 @@ function from_link() {
       value.replace(/[\[\]]/g, "").split(",").forEach((v, j) => { if ($(stem + (j + 1))) $(stem + (j + 1)).value = v.trim(); });
     } else {
       const el = document.querySelector('[data-key="' + CSS.escape(key) + '"]');
-      if (el) {
+      if (el && el.tagName !== "SELECT") {
         el.value = value;
         const range = $(el.id + "-range");
         if (range) range.value = value;
+      } else if (el && [...el.options].some((o) => o.value === value)) {
+        el.value = value;
       } else {
         linked[key] = value;
       }
     }
   }
   for (const range of document.querySelectorAll("input[type=range]")) range.value = $(range.id.replace(/-range$/, "")).value;
+  const held = Object.keys(linked);
   const note = $("from-link");
   note.textContent = "Settings from the link: " + taken.join(", ") +
-    (Object.keys(linked).length ? " (" + Object.keys(linked).join(", ") + " have no input here and are sent as given)" : "");
+    (held.length ? ". " + held.join(", ") + " have no input here and are sent as given: check them, then press Run." : "");
   note.dataset.linked = JSON.stringify(linked);
+  note.dataset.held = held.length ? "yes" : "no";
   note.hidden = false;
-  return true;
+  return held.length ? "held" : "form";
 }
 
 /// The request's settings, keyed as `--set` keys them.
 function settings() {
-  const set = Object.assign({}, linked, { "robot": $("robot").value, "trajectory.kind": mode() });
+  // A linked value no input holds (a URDF path, another kind) is sent as given.
+  const set = Object.assign({ "robot": $("robot").value, "trajectory.kind": mode() }, linked);
   if (mode() === "joint") {
     set["trajectory.target"] = [1, 2, 3].slice(0, joints()).map((j) => number("theta" + j));
   }
   set["trajectory.start"] = [1, 2, 3].slice(0, joints()).map((j) => number("start" + j));
   for (const el of document.querySelectorAll("[data-key]")) {
-    if (el.id === "robot" || el.disabled || el.closest("[hidden]")) continue;
+    if (el.id === "robot" || el.dataset.key in linked || el.disabled || el.closest("[hidden]")) continue;
     // An empty optional input (tool orientation, elbow) keeps its default.
     if (el.value.trim() === "" && !el.hasAttribute("value") && el.tagName !== "SELECT") continue;
     if (el.tagName === "SELECT" && el.value === "") continue;
@@ -322,4 +332,7 @@ function animate(a) {
   frame = requestAnimationFrame(step);
 }
 $("replay").addEventListener("click", () => last && animate(last));
-if (from_link()) { layout(); run(); }
+const link = from_link();
+if (link !== "none") layout();
+if (link === "form") run();
+else if (link === "held") document.body.dataset.state = "waiting";

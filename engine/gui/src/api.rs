@@ -38,6 +38,10 @@ pub struct Limits {
     pub max_waiting: usize,
     /// Trace samples returned (every k-th step, and the last).
     pub trace_points: usize,
+    /// The folder whose files (URDF, catalogue) a request may name
+    /// ([`crate::files`]); a relative path is relative to it. By default
+    /// the working folder.
+    pub root: std::path::PathBuf,
 }
 
 impl Default for Limits {
@@ -50,6 +54,7 @@ impl Default for Limits {
             workers: std::thread::available_parallelism().map_or(2, |n| n.get()),
             max_waiting: 32,
             trace_points: 2_000,
+            root: std::env::current_dir().unwrap_or_else(|_| ".".into()),
         }
     }
 }
@@ -209,7 +214,8 @@ pub fn simulate_cancellable(
     limits: &Limits,
     cancel: Arc<AtomicBool>,
 ) -> Result<Json, ApiError> {
-    let settings = settings_from_json(body)?;
+    let mut settings = settings_from_json(body)?;
+    let given = crate::files::admit(&mut settings, &limits.root)?;
     let resolved = resolve(&settings).map_err(|e| {
         // The work bound is a refusal of what was asked, as the CLI's exit 2.
         let status = if e.too_much_work {
@@ -241,6 +247,14 @@ pub fn simulate_cancellable(
     let outcome = armsweep_core::run_case(case, Some(&mut trace));
     trace.finish();
     let mut out = case_json(&resolved, &outcome);
+    // A file's path as the request named it, not as it was read (a URDF
+    // robot is shown by its name, as `simulate` shows it).
+    for named in given {
+        let shown = &mut out["parameters"][named.key];
+        if shown.as_str() == Some(named.read_at.as_str()) {
+            *shown = Json::String(named.given);
+        }
+    }
     out["trace"] = trace_json(&trace, resolved.planar_lengths.as_deref());
     Ok(out)
 }

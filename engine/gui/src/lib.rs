@@ -6,6 +6,12 @@
 //!   names and validation as `--set`, bounded work and a bounded pool.
 //! - [`guard`]: what every request must carry (a loopback `Host`, and for
 //!   the API a JSON body), so that other web pages cannot drive it.
+//! - [`headers`]: what every response carries (a Content-Security-Policy
+//!   with `frame-ancestors 'none'`, `X-Frame-Options: DENY`, …), so that
+//!   other web pages cannot frame it or read it.
+//! - [`files`]: the files a request may name (a URDF, a catalogue) must lie
+//!   below the server's root folder ([`Limits::root`]); any other path gets
+//!   one refusal that says nothing about it.
 //! - [`assets`]: the page, its script and the vendored uPlot, embedded in
 //!   the binary; nothing else is served and nothing is read from disk.
 //! - [`Gui`]: binds 127.0.0.1 only and serves until told to stop.
@@ -16,7 +22,9 @@
 
 pub mod api;
 pub mod assets;
+pub mod files;
 pub mod guard;
+pub mod headers;
 
 use std::net::{Ipv4Addr, SocketAddr};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -39,6 +47,11 @@ pub enum GuiError {
     Bind { port: u16, source: std::io::Error },
     #[error("the server failed: {0}")]
     Serve(std::io::Error),
+    #[error("cannot serve files below `{dir}`: {source}")]
+    Root {
+        dir: std::path::PathBuf,
+        source: std::io::Error,
+    },
 }
 
 /// A bound, not yet serving, web app.
@@ -49,8 +62,21 @@ pub struct Gui {
 }
 
 impl Gui {
-    /// Binds `127.0.0.1:port` (0 picks a free port).
-    pub fn bind(port: u16, limits: Limits) -> Result<Gui, GuiError> {
+    /// Binds `127.0.0.1:port` (0 picks a free port). `limits.root` must be
+    /// a folder; it is kept as its canonical path.
+    pub fn bind(port: u16, mut limits: Limits) -> Result<Gui, GuiError> {
+        let root_error = |source| GuiError::Root {
+            dir: limits.root.clone(),
+            source,
+        };
+        let root = std::fs::canonicalize(&limits.root).map_err(root_error)?;
+        if !root.is_dir() {
+            return Err(root_error(std::io::Error::new(
+                std::io::ErrorKind::NotADirectory,
+                "not a folder",
+            )));
+        }
+        limits.root = root;
         let runtime = tokio::runtime::Builder::new_multi_thread()
             .worker_threads(2)
             .enable_all()
@@ -71,6 +97,11 @@ impl Gui {
         self.listener
             .local_addr()
             .expect("a bound listener has an address")
+    }
+
+    /// The folder whose files requests may name (canonical).
+    pub fn root(&self) -> &std::path::Path {
+        &self.limits.root
     }
 
     /// Serves until `stop` is set (checked every 100 ms), then stops
@@ -150,7 +181,8 @@ async fn serve(
 
 /// The routes: the embedded assets and the API; everything else is a 404.
 /// Every request must name the server by a loopback `Host` with `port`
-/// ([`guard::loopback_host`]).
+/// ([`guard::loopback_host`]); every response, refusals included, carries
+/// [`headers::SECURITY_HEADERS`].
 pub fn router(limits: Limits, port: u16) -> Router {
     let state = Arc::new(api::Pool::new(limits));
     Router::new()
@@ -162,4 +194,5 @@ pub fn router(limits: Limits, port: u16) -> Router {
         .layer(axum::middleware::from_fn(move |req, next| {
             guard::loopback_host(port, req, next)
         }))
+        .layer(axum::middleware::from_fn(headers::secure))
 }

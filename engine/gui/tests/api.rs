@@ -4,6 +4,7 @@
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -11,6 +12,11 @@ use std::time::{Duration, Instant};
 use armsweep_gui::{Gui, Limits};
 use armsweep_study::params::{parse_assignment, resolve, Settings};
 use serde_json::Value;
+
+/// The repository's folder.
+fn repo() -> PathBuf {
+    std::fs::canonicalize(concat!(env!("CARGO_MANIFEST_DIR"), "/../..")).unwrap()
+}
 
 /// Starts a server on a free port in a background thread.
 fn server(limits: Limits) -> SocketAddr {
@@ -51,6 +57,19 @@ fn http_with(
     headers: &str,
     body: &[u8],
 ) -> (u16, Vec<u8>) {
+    let (status, _, body) = http_full(addr, method, path, headers, body);
+    (status, body)
+}
+
+/// [`http_with`], also returning the response's header lines (lower-cased
+/// names, `name: value` each).
+fn http_full(
+    addr: SocketAddr,
+    method: &str,
+    path: &str,
+    headers: &str,
+    body: &[u8],
+) -> (u16, Vec<String>, Vec<u8>) {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(120))).unwrap();
     let head = format!(
@@ -65,7 +84,17 @@ fn http_with(
     let text = String::from_utf8_lossy(&raw);
     let status = text[9..12].parse().unwrap();
     let split = raw.windows(4).position(|w| w == b"\r\n\r\n").unwrap() + 4;
-    (status, raw[split..].to_vec())
+    let head = String::from_utf8_lossy(&raw[..split]);
+    let lines = head
+        .lines()
+        .skip(1)
+        .filter(|l| !l.is_empty())
+        .map(|l| match l.split_once(':') {
+            Some((n, v)) => format!("{}: {}", n.to_ascii_lowercase(), v.trim()),
+            None => l.to_string(),
+        })
+        .collect();
+    (status, lines, raw[split..].to_vec())
 }
 
 fn post(addr: SocketAddr, body: &str) -> (u16, Value) {
@@ -125,7 +154,10 @@ fn answers_equal_simulate_json_and_carry_a_bounded_trace() {
 /// answers with its joints named.
 #[test]
 fn a_urdf_arm_is_simulated_as_the_cli_does() {
-    let addr = server(Limits::default());
+    let addr = server(Limits {
+        root: repo(),
+        ..Limits::default()
+    });
     let ur5 = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/ur5/ur5.urdf");
     let body = serde_json::json!({ "set": { "robot": ur5, "duration": 0.5 } }).to_string();
     let (status, mut got) = post(addr, &body);
@@ -437,4 +469,293 @@ fn shutdown_completes_while_workers_are_busy_and_a_request_is_half_sent() {
         t0.elapsed()
     );
     assert!(TcpStream::connect(addr).is_err(), "no longer listening");
+}
+
+/// Every answer, page, API result or refusal, forbids framing and pins the
+/// page to its own files (issue 33).
+#[test]
+fn every_response_carries_the_security_headers() {
+    let addr = server(Limits {
+        max_body: 1024,
+        ..Limits::default()
+    });
+    let port = addr.port();
+    let host = format!("Host: 127.0.0.1:{port}\r\n");
+    let json = format!("{host}Content-Type: application/json\r\n");
+    let big = vec![b' '; 4096];
+    let cases: Vec<(&str, &str, String, &[u8], u16)> = vec![
+        ("GET", "/", host.clone(), b"", 200),
+        ("GET", "/app.js", host.clone(), b"", 200),
+        ("GET", "/vendor/uPlot.min.css", host.clone(), b"", 200),
+        ("GET", "/nowhere", host.clone(), b"", 404),
+        ("GET", "/api/simulate", host.clone(), b"", 405),
+        (
+            "POST",
+            "/api/simulate",
+            json.clone(),
+            br#"{"set": {}}"#,
+            200,
+        ),
+        (
+            "POST",
+            "/api/simulate",
+            json.clone(),
+            br#"{"set": {"x": 1}}"#,
+            400,
+        ),
+        ("POST", "/api/simulate", json.clone(), &big, 413),
+        (
+            "POST",
+            "/api/simulate",
+            host.clone(),
+            br#"{"set": {}}"#,
+            415,
+        ),
+        ("GET", "/", "Host: evil.example\r\n".into(), b"", 403),
+    ];
+    for (method, path, headers, body, want) in cases {
+        let (status, head, _) = http_full(addr, method, path, &headers, body);
+        assert_eq!(status, want, "{method} {path}");
+        let has = |line: &str| head.iter().any(|h| h == line);
+        let csp = head
+            .iter()
+            .find_map(|h| h.strip_prefix("content-security-policy: "))
+            .unwrap_or_else(|| panic!("{method} {path} ({status}): no CSP in {head:?}"));
+        for directive in [
+            "frame-ancestors 'none'",
+            "default-src 'self'",
+            "script-src 'self'",
+            "object-src 'none'",
+            "base-uri 'none'",
+        ] {
+            assert!(
+                csp.split(';').any(|d| d.trim() == directive),
+                "{method} {path}: `{directive}` in {csp}"
+            );
+        }
+        assert!(!csp.contains("unsafe"), "nothing inline or eval: {csp}");
+        for line in [
+            "x-frame-options: DENY",
+            "x-content-type-options: nosniff",
+            "referrer-policy: no-referrer",
+            "cross-origin-opener-policy: same-origin",
+            "cross-origin-resource-policy: same-origin",
+        ] {
+            assert!(
+                has(line),
+                "{method} {path} ({status}): `{line}` in {head:?}"
+            );
+        }
+    }
+    // The page needs nothing the policy forbids: no inline script, style
+    // or handler, and no file from elsewhere.
+    let page = String::from_utf8(http(addr, "GET", "/", b"").1).unwrap();
+    for inline in [
+        "<script>",
+        "<style",
+        " style=",
+        " onload=",
+        " onclick=",
+        "javascript:",
+    ] {
+        assert!(!page.contains(inline), "the page holds `{inline}`");
+    }
+    assert_eq!(
+        page.matches("<script").count(),
+        page.matches("<script src=").count()
+    );
+}
+
+/// A scratch folder holding `root/` (the server's) and files beside it.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("armsweep-gui-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("root")).unwrap();
+    std::fs::canonicalize(dir).unwrap()
+}
+
+/// The request `{"set": {key: path, ...}}` for a URDF or a catalogue.
+fn naming(key: &str, path: &str) -> String {
+    let set = if key == "robot" {
+        serde_json::json!({ "robot": path, "duration": 0.2 })
+    } else {
+        serde_json::json!({ "motor.catalog": path, "motor.model": "M-120" })
+    };
+    serde_json::json!({ "set": set }).to_string()
+}
+
+/// A path outside the root gets one text, whether the file exists or not,
+/// whatever it holds, however it is spelled: nothing tells what is there.
+#[test]
+fn a_file_outside_the_root_gets_one_refusal_whether_or_not_it_exists() {
+    let base = scratch("outside");
+    let root = base.join("root");
+    let addr = server(Limits {
+        root: root.clone(),
+        ..Limits::default()
+    });
+    for (key, name, content) in [
+        (
+            "robot",
+            "secret.urdf",
+            "<robot name=\"SECRET-ROBOT\"><link name=\"SECRET\"/></robot>",
+        ),
+        (
+            "motor.catalog",
+            "secret.csv",
+            "name,SECRET-COLUMN\nSECRET,1\n",
+        ),
+    ] {
+        let file = base.join(name);
+        let spellings = [
+            file.to_str().unwrap().to_string(),
+            format!("../{name}"),
+            format!("./sub/../../{name}"),
+            format!("{}/../{name}", root.display()),
+        ];
+        let mut answers = Vec::new();
+        for present in [true, false] {
+            if present {
+                std::fs::write(&file, content).unwrap();
+            } else {
+                std::fs::remove_file(&file).unwrap();
+            }
+            for path in &spellings {
+                answers.push(post(addr, &naming(key, path)));
+            }
+        }
+        answers.push(post(addr, &naming(key, &format!("/no/such/folder/{name}"))));
+        let (status, first) = &answers[0];
+        let text = first["error"].as_str().unwrap();
+        assert_eq!(*status, 403, "{first}");
+        assert!(
+            text.contains(&format!("`{key}`")) && text.contains("below"),
+            "{text}"
+        );
+        assert!(
+            !text.contains("SECRET") && !text.contains(name),
+            "tells nothing: {text}"
+        );
+        for (i, answer) in answers.iter().enumerate() {
+            assert_eq!(answer, &answers[0], "{key}, answer {i}: the same refusal");
+        }
+    }
+    let _ = std::fs::remove_dir_all(base);
+}
+
+/// Below the root a file is read (a relative path relative to the root,
+/// not the server's working folder), and a missing one says so.
+#[test]
+fn a_file_below_the_root_is_read_relative_to_the_root() {
+    let root = repo();
+    let addr = server(Limits {
+        root: root.clone(),
+        ..Limits::default()
+    });
+    // The test runs in engine/gui: these paths are the repository's.
+    assert!(!Path::new("robots/ur5/ur5.urdf").exists());
+    let (status, mut got) = post(addr, &naming("robot", "robots/ur5/ur5.urdf"));
+    assert_eq!(status, 200, "{got}");
+    got.as_object_mut().unwrap().remove("trace");
+    let ur5 = root.join("robots/ur5/ur5.urdf");
+    let want = cli_json(&[&format!("robot={}", ur5.display()), "duration=0.2"]);
+    assert_eq!(got, want, "simulate's answer for the file below the root");
+    let (status, got) = post(addr, &naming("motor.catalog", "motors/illustrative.csv"));
+    assert_eq!(status, 200, "{got}");
+    assert_eq!(
+        got["parameters"]["motor.catalog"],
+        "motors/illustrative.csv"
+    );
+    assert_eq!(got["parameters"]["motor.ra"][0], 1.6, "M-120's Ra: {got}");
+    let (status, got) = post(
+        addr,
+        &naming("motor.catalog", "motors/../motors/illustrative.csv"),
+    );
+    assert_eq!(status, 200, "`..` that stays below the root: {got}");
+    for (key, missing) in [
+        ("robot", "robots/none.urdf"),
+        ("motor.catalog", "motors/none.csv"),
+    ] {
+        let (status, got) = post(addr, &naming(key, missing));
+        let text = got["error"].as_str().unwrap();
+        assert_eq!(status, 400, "{got}");
+        assert!(
+            text.contains("none.") && !text.contains("reads only files below"),
+            "{text}"
+        );
+    }
+}
+
+/// A symlink below the root is followed before the check: out of the root
+/// it is refused like any outside path; within the root it is read.
+#[cfg(unix)]
+#[test]
+fn a_symlink_out_of_the_root_is_refused() {
+    use std::os::unix::fs::symlink;
+    let base = scratch("symlink");
+    let root = base.join("root");
+    let ur5 = repo().join("robots/ur5/ur5.urdf");
+    let catalogue = repo().join("motors/illustrative.csv");
+    std::fs::copy(&ur5, root.join("ur5.urdf")).unwrap();
+    symlink(&ur5, root.join("out.urdf")).unwrap();
+    symlink(&catalogue, root.join("out.csv")).unwrap();
+    symlink(base.join("gone.csv"), root.join("dangling.csv")).unwrap();
+    symlink(repo().join("motors"), root.join("motors")).unwrap();
+    symlink(root.join("ur5.urdf"), root.join("in.urdf")).unwrap();
+    std::fs::create_dir(root.join("folder.csv")).unwrap();
+    let addr = server(Limits {
+        root: root.clone(),
+        ..Limits::default()
+    });
+    let (_, refused_robot) = post(addr, &naming("robot", "nowhere/../../x.urdf"));
+    let (_, refused_catalog) = post(addr, &naming("motor.catalog", "../x.csv"));
+    for (key, path, refused) in [
+        ("robot", "out.urdf", &refused_robot),
+        ("motor.catalog", "out.csv", &refused_catalog),
+        ("motor.catalog", "dangling.csv", &refused_catalog),
+        ("motor.catalog", "motors/illustrative.csv", &refused_catalog),
+        ("motor.catalog", "motors/none.csv", &refused_catalog),
+    ] {
+        let (status, got) = post(addr, &naming(key, path));
+        assert_eq!((status, &got), (403, refused), "{path}");
+    }
+    for path in ["ur5.urdf", "in.urdf", "./in.urdf"] {
+        let (status, got) = post(addr, &naming("robot", path));
+        assert_eq!(status, 200, "{path}: {got}");
+        assert_eq!(got["joints"][0], "shoulder_pan_joint");
+    }
+    let (status, got) = post(addr, &naming("motor.catalog", "folder.csv"));
+    assert_eq!(status, 400, "{got}");
+    assert!(
+        got["error"]
+            .as_str()
+            .unwrap()
+            .contains("not a regular file"),
+        "{got}"
+    );
+    let _ = std::fs::remove_dir_all(base);
+}
+
+/// `Gui::bind` refuses a root that is not a folder.
+#[test]
+fn the_root_must_be_a_folder() {
+    let base = scratch("root-file");
+    std::fs::write(base.join("f"), "x").unwrap();
+    for dir in [base.join("f"), base.join("none")] {
+        let e = Gui::bind(
+            0,
+            Limits {
+                root: dir.clone(),
+                ..Limits::default()
+            },
+        )
+        .err();
+        assert!(
+            matches!(&e, Some(armsweep_gui::GuiError::Root { .. })),
+            "{}: {:?}",
+            dir.display(),
+            e.map(|e| e.to_string())
+        );
+    }
+    let _ = std::fs::remove_dir_all(base);
 }
