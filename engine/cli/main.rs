@@ -3,6 +3,18 @@
 //! library crates: armsweep-core (one case), armsweep-study (parameters,
 //! study files, runner, Parquet) and armsweep-report (report and match).
 
+/// `eprintln!` for every module below: a diagnostic that cannot be written
+/// (standard error on a full disk, `2>/dev/full`) is dropped instead of
+/// panicking, so that a run is not killed by its log (the exit code still
+/// says how the command ended). It shadows the standard macro by being
+/// defined before the modules.
+macro_rules! eprintln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
 mod analysis;
 mod app;
 mod bench;
@@ -16,6 +28,8 @@ mod study;
 
 pub(crate) use app::{threads_or_all, CliError};
 
+use std::io::Write;
+
 use clap::Parser;
 
 fn main() {
@@ -28,7 +42,10 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    let parsed = app::Cli::parse();
+    let parsed = match app::Cli::try_parse() {
+        Ok(parsed) => parsed,
+        Err(e) => exit_for_clap(&e),
+    };
     // `println!` panics when stdout cannot be written (`> /dev/full`): that
     // is an I/O failure of the command, reported as one (exit 1), not a crash.
     let default_hook = std::panic::take_hook();
@@ -47,11 +64,39 @@ fn main() {
             None => std::panic::resume_unwind(payload),
         },
     };
+    // What is still buffered is part of the output: a failure to write it
+    // fails the command as a failed `println!` would.
+    let result = result.and_then(|()| {
+        std::io::stdout()
+            .flush()
+            .map_err(|why| CliError::Runtime(format!("cannot write to standard output: {why}")))
+    });
     if let Err(e) = result {
         if !e.message().is_empty() {
             eprintln!("error: {}", e.message());
         }
         std::process::exit(e.exit_code());
+    }
+}
+
+/// Ends the process for what clap returned instead of arguments: `--help`
+/// and `--version` print on stdout and exit 0, usage errors print on stderr
+/// and exit 2; a help text that cannot be written (`--help > /dev/full`) is
+/// an I/O failure (exit 1), as for every other command.
+fn exit_for_clap(e: &clap::Error) -> ! {
+    let printed = e.print().and_then(|()| {
+        if e.use_stderr() {
+            Ok(())
+        } else {
+            std::io::stdout().flush()
+        }
+    });
+    match printed {
+        Err(why) if !e.use_stderr() => {
+            eprintln!("error: cannot write to standard output: {why}");
+            std::process::exit(1)
+        }
+        _ => std::process::exit(e.exit_code()),
     }
 }
 

@@ -23,7 +23,7 @@ fn write_err(e: std::io::Error) -> CliError {
     if e.kind() == std::io::ErrorKind::BrokenPipe {
         CliError::Quiet
     } else {
-        CliError::Runtime(e.to_string())
+        CliError::Runtime(format!("cannot write to standard output: {e}"))
     }
 }
 
@@ -44,7 +44,7 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
     if let Some(search) = &s.search {
         // The coarse round is known now; the rounds after it depend on its
         // outcomes, so only their largest size is.
-        let coarse = s.search_coarse_round(|_| true).len() as u64;
+        let coarse = s.cells().saturating_mul(search.grid.initial);
         let most = s.cells() * search.grid.max_cases(2);
         let note = format!(
             "search over {}: {} cells × {} coarse points = {coarse} cases in round 0, then at most {} rounds of bisection; \
@@ -657,17 +657,27 @@ pub fn layout(file: &Path, shards: u64) -> Result<(), CliError> {
     let parts = total.div_ceil(chunk);
     let last = total - (parts - 1) * chunk;
     println!("study `{}`: {total} cases", s.name);
-    println!(
-        "parts: {parts} files part-00000.parquet ... part-{:05}.parquet, {chunk} cases each (the last {last})",
-        parts - 1
-    );
-    if shards > 1 {
-        let per = |i: u64| (0..parts).filter(|k| k % shards == i).count();
+    if parts == 1 {
+        println!("parts: 1 file part-00000.parquet, {total} cases");
+    } else {
         println!(
-            "shards: {shards}, each with {} or {} parts; shard 0 writes part-00000, part-{:05}, ...",
+            "parts: {parts} files part-00000.parquet ... part-{:05}.parquet, {chunk} cases each (the last {last})",
+            parts - 1
+        );
+    }
+    if shards > 1 {
+        // Parts k with k mod shards = i, counted (a sample of 10^18 cases
+        // has 10^13 parts).
+        let per = |i: u64| parts / shards + u64::from(i < parts % shards);
+        let writes = if parts > shards {
+            format!("part-00000, part-{shards:05}, ...")
+        } else {
+            "part-00000".to_string()
+        };
+        println!(
+            "shards: {shards}, each with {} or {} parts; shard 0 writes {writes}",
             per(shards - 1),
             per(0),
-            shards.min(parts.saturating_sub(1))
         );
     }
     println!(

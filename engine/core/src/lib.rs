@@ -64,7 +64,7 @@ pub use linalg::expm_augmented::{
 pub use model::actuator::Motor;
 pub use model::case::{CaseModel, ControlSettings, PredictionMethod, Strategy};
 pub use model::dyn_model::{Actuation, DynModel, SingularMass};
-pub use num::{Isa, Lane, Lanes, LANES};
+pub use num::{rounded, shown, Isa, Lane, Lanes, LANES};
 pub use sim::integrate::{Derivative, Rk4};
 pub use sim::metrics::{CaseOutcome, FailureKind, Status};
 pub use sim::{

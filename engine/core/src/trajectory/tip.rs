@@ -10,6 +10,7 @@ use std::f64::consts::TAU;
 use super::planar_ik::{planar_tip, wrap, Elbow, PlanarArm};
 use super::quintic::quintic;
 use crate::num::trig::sin_cos;
+use crate::num::{rounded, shown};
 
 /// Poses with `|sin q_2|` below this are treated as singular: the Jacobian's
 /// determinant is `l_1 l_2 sin q_2`, and joint rates grow as its inverse.
@@ -23,13 +24,13 @@ const CHECKS: usize = 2000;
 pub enum TipPathError {
     #[error("tip paths need a planar arm of 2 or 3 joints; this arm has {0}")]
     Arm(usize),
-    #[error("link {link} has length {length} m: a tip path needs every link of positive, finite length (the inverse kinematics divides by them)")]
+    #[error("link {link} has length {} m: a tip path needs every link of positive, finite length (the inverse kinematics divides by them)", shown(*length))]
     DegenerateLink { link: usize, length: f64 },
-    #[error("the start pose is singular: q2 = {q2} rad (sin q2 = {:.2e}) leaves the arm straight or folded, where the inverse kinematics has no unique branch; start with the elbow bent (|sin q2| >= {SINGULAR_SIN})", q2.sin())]
+    #[error("the start pose is singular: q2 = {} rad (sin q2 = {:.2e}) leaves the arm straight or folded, where the inverse kinematics has no unique branch; start with the elbow bent (|sin q2| >= {SINGULAR_SIN})", shown(*q2), q2.sin())]
     StartSingular { q2: f64 },
-    #[error("the start pose has its elbow {} (q2 = {q2} rad) but the elbow asked for is {}: the path would jump at t = 0; start from an elbow-{} pose or leave trajectory.elbow unset", start.as_str(), asked.as_str(), asked.as_str())]
+    #[error("the start pose has its elbow {} (q2 = {} rad) but the elbow asked for is {}: the path would jump at t = 0; start from an elbow-{} pose or leave trajectory.elbow unset", start.as_str(), shown(*q2), asked.as_str(), asked.as_str())]
     Elbow { start: Elbow, asked: Elbow, q2: f64 },
-    #[error("the target (radius {radius} m, angle {angle} rad{}) is outside the workspace: its wrist would be {distance:.4} m from the shoulder, and links 1-2 reach strictly between {:.4} and {:.4} m{} (at either bound the arm is straight or folded, a singularity, so the bounds themselves are excluded)", orientation.map_or(String::new(), |o| format!(", tool orientation {o} rad")), reach.0, reach.1, tip_reach.map_or(String::new(), |(a, b)| format!("; with the tool pointing outward the tip reaches radii strictly between {a:.4} and {b:.4} m")))]
+    #[error("the target (radius {} m, angle {} rad{}) is outside the workspace: its wrist would be {} m from the shoulder, and links 1-2 reach strictly between {} and {} m{} (at either bound the arm is straight or folded, a singularity, so the bounds themselves are excluded)", shown(*radius), shown(*angle), orientation.map_or(String::new(), |o| format!(", tool orientation {} rad", shown(o))), rounded(*distance), rounded(reach.0), rounded(reach.1), tip_reach.map_or(String::new(), |(a, b)| format!("; with the tool pointing outward the tip reaches radii strictly between {} and {} m", rounded(a), rounded(b))))]
     TargetOutside {
         radius: f64,
         angle: f64,
@@ -38,7 +39,7 @@ pub enum TipPathError {
         reach: (f64, f64),
         tip_reach: Option<(f64, f64)>,
     },
-    #[error("the path leaves the workspace at t = {t:.4} s: the wrist would be {distance:.4} m from the shoulder, and links 1-2 reach between {:.4} and {:.4} m; choose a target or tool orientation that keeps the wrist in reach", reach.0, reach.1)]
+    #[error("the path leaves the workspace at t = {} s: the wrist would be {} m from the shoulder, and links 1-2 reach between {} and {} m; choose a target or tool orientation that keeps the wrist in reach", rounded(*t), rounded(*distance), rounded(reach.0), rounded(reach.1))]
     LeavesWorkspace {
         t: f64,
         distance: f64,

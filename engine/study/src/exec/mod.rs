@@ -19,6 +19,9 @@ use armsweep_core::{
 use crate::file::Study;
 use crate::results::ResultRow;
 
+mod timing;
+pub use timing::time_block;
+
 /// Per-thread buffers, one set per joint count.
 #[derive(Default)]
 pub struct Workspaces {

@@ -51,14 +51,24 @@ impl Study {
     /// The coarse round of a search for the cells `owns` keeps, ascending
     /// (empty without `[search]`).
     pub fn search_coarse_round(&self, owns: impl Fn(u64) -> bool) -> Vec<u64> {
-        let Some(s) = &self.search else {
-            return Vec::new();
-        };
-        let coarse = s.grid.coarse();
-        (0..self.cells())
-            .filter(|c| owns(*c))
-            .flat_map(|c| coarse.iter().map(move |j| self.search_case_id(c, *j)))
-            .collect()
+        self.search_coarse_cases(owns).collect()
+    }
+
+    /// The case ids of [`search_coarse_round`](Self::search_coarse_round)
+    /// one by one, in constant memory (a raised `max_cases` lets the round
+    /// outgrow memory).
+    pub fn search_coarse_cases<'a>(
+        &'a self,
+        owns: impl Fn(u64) -> bool + 'a,
+    ) -> impl Iterator<Item = u64> + 'a {
+        let (initial, levels) = self
+            .search
+            .as_ref()
+            .map_or((0, 0), |s| (s.grid.initial, s.grid.levels));
+        let cells = if initial == 0 { 0 } else { self.cells() };
+        (0..cells)
+            .filter(move |c| owns(*c))
+            .flat_map(move |c| (0..initial).map(move |k| self.search_case_id(c, k << levels)))
     }
 
     /// Cases in the full product (before `where`); `None` on overflow.
@@ -130,7 +140,7 @@ impl Study {
                     return Err(CaseError::DeriveNotAValue {
                         name: dv.spec.name,
                         expression: dv.expression.clone(),
-                        got: other.to_string(),
+                        got: shown_value(&other),
                     })
                 }
             };
@@ -148,7 +158,7 @@ impl Study {
                 Ok(other) => {
                     return Err(CaseError::FilterNotBool {
                         expression: f.expression.clone(),
-                        got: other.to_string(),
+                        got: shown_value(&other),
                     })
                 }
                 Err(e) => {
@@ -160,6 +170,15 @@ impl Study {
             }
         }
         Ok(Some(settings))
+    }
+}
+
+/// An expression's value as a message shows it (a float as
+/// [`crate::names::shown`] does: `1e300`, not 301 digits).
+fn shown_value(v: &EValue) -> String {
+    match v {
+        EValue::Float(f) => crate::names::shown(*f),
+        other => other.to_string(),
     }
 }
 
@@ -279,7 +298,7 @@ pub(super) fn validate(study: &Study) -> Result<(), Invalid> {
     let mut survivors = 0u64;
     // A search's cases to check are its coarse round's.
     let ids: Box<dyn Iterator<Item = u64>> = if study.search.is_some() {
-        Box::new(study.search_coarse_round(|_| true).into_iter())
+        Box::new(study.search_coarse_cases(|_| true))
     } else {
         Box::new(0..total)
     };

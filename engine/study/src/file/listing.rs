@@ -58,7 +58,7 @@ impl Study {
     ) -> Result<(), E> {
         let names = self.varying();
         let ids: Box<dyn Iterator<Item = u64>> = match self.search {
-            Some(_) => Box::new(self.search_coarse_round(|_| true).into_iter()),
+            Some(_) => Box::new(self.search_coarse_cases(|_| true)),
             None => Box::new(0..self.total().expect("a loaded study has a size")),
         };
         for id in ids {
@@ -106,9 +106,12 @@ impl Study {
     }
 }
 
-/// A value as a listing cell: per-joint lists as `"a;b"`.
+/// A value as a listing cell: numbers in plain decimal notation (shortest
+/// round-trip digits, as every armsweep CSV writes them, not as messages
+/// show them), per-joint lists as `"a;b"`.
 pub fn listing_cell(v: &Value) -> String {
     match v {
+        Value::Float(x) => x.to_string(),
         Value::List(l) => format!(
             "\"{}\"",
             l.iter()

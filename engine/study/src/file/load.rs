@@ -11,6 +11,7 @@ use super::{
     fnv1a_hex, sampling, Axis, Derived, Filter, Sample, SampleMethod, SampledParam, Study,
     StudyError, DEFAULT_MAX_CASES,
 };
+use crate::names::shown;
 use crate::params::{
     check, closest_among, did_you_mean, hint_among, Kind, ParamSpec, Settings, Value, PARAMS,
 };
@@ -330,7 +331,12 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
                     "`[sample]` and `[search]` do not go together: a search bisects one supply value per cell of the grid; put the sampled parameters on [grid] axes, or run the sample as its own study",
                 ));
             }
-            Some(super::search_table::parse(&cx, v, &mut taken)?)
+            let axes: Vec<&'static str> = grid
+                .iter()
+                .chain(zips.iter().flatten())
+                .map(|a| a.spec.name)
+                .collect();
+            Some(super::search_table::parse(&cx, v, &mut taken, &axes)?)
         }
     };
 
@@ -520,6 +526,12 @@ pub(super) fn non_negative_int(
 ) -> Result<u64, StudyError> {
     match convert(cx, v)? {
         Value::Int(i) if i >= 0 => Ok(i as u64),
+        // TOML's `5e9` is a float: say so, or "got 5000000000" reads as an
+        // integer refused.
+        Value::Float(f) if f >= 0.0 && f.fract() == 0.0 && f < i64::MAX as f64 => Err(cx.err(
+            v.span().start,
+            format!("`{what}` must be a non-negative integer, got {}, a float: write it as an integer, e.g. {}", shown(f), crate::names::grouped(f as u64)),
+        )),
         other => Err(cx.err(
             v.span().start,
             format!("`{what}` must be a non-negative integer, got {other}"),
@@ -659,6 +671,12 @@ fn axis_values(
                 return Err(cx.err(
                     v.span().start,
                     format!("axis `{}` is empty: give at least one value", spec.name),
+                ));
+            }
+            if a.len() as u64 > MAX_AXIS_VALUES {
+                return Err(cx.err(
+                    v.span().start,
+                    format!("axis `{}` has {} values, more than the {MAX_AXIS_VALUES} one axis takes: cross two axes, or sample the parameter in `[sample]`", spec.name, a.len()),
                 ));
             }
             a.iter()
@@ -828,10 +846,15 @@ pub(super) fn number_field(
     }
 }
 
+/// The most values one axis takes: its values are held in memory for the
+/// whole run (about 150 bytes each while the study loads). Studies denser
+/// than this cross several axes or sample (`[sample]`).
+pub const MAX_AXIS_VALUES: u64 = 10_000_000;
+
 /// `{ start, stop, num [, scale = "log"] }` or `{ start, stop, step }`.
 /// A range's values, counted before any is made: a range longer than the
 /// budget the axes before it leave (`limit` = (budget, the study's
-/// max_cases)) is refused in constant memory.
+/// max_cases)), or than [`MAX_AXIS_VALUES`], is refused in constant memory.
 fn range(
     cx: &Ctx,
     spec: &ParamSpec,
@@ -843,8 +866,19 @@ fn range(
         cx.err(
             at,
             format!(
-                "the range for `{}` has {count:.0} values: alone or with the axes before it, the study would have more than max_cases = {max_cases} cases; shrink the range or raise `[study] max_cases`",
-                spec.name
+                "the range for `{}` has {} values: alone or with the axes before it, the study would have more than max_cases = {max_cases} cases; shrink the range or raise `[study] max_cases`",
+                spec.name,
+                shown(count.round())
+            ),
+        )
+    };
+    let too_long = |count: f64| {
+        cx.err(
+            at,
+            format!(
+                "the range for `{}` has {} values, more than the {MAX_AXIS_VALUES} one axis takes (an axis's values are held in memory): use a coarser range, cross two axes, or sample the parameter in `[sample]` (method = \"random\" holds no table)",
+                spec.name,
+                shown(count.round())
             ),
         )
     };
@@ -876,16 +910,26 @@ fn range(
     ) {
         (Some(num), None) => {
             if num < 1.0 || num.fract() != 0.0 {
-                return Err(cx.err(at, format!("`num` must be a positive integer, got {num}")));
+                return Err(cx.err(
+                    at,
+                    format!("`num` must be a positive integer, got {}", shown(num)),
+                ));
             }
             if num > budget as f64 {
                 return Err(too_many(num));
+            }
+            if num > MAX_AXIS_VALUES as f64 {
+                return Err(too_long(num));
             }
             let num = num as usize;
             if log && (start <= 0.0 || stop <= 0.0) {
                 return Err(cx.err(
                     at,
-                    format!("a log range needs start > 0 and stop > 0, got {start} and {stop}"),
+                    format!(
+                        "a log range needs start > 0 and stop > 0, got {} and {}",
+                        shown(start),
+                        shown(stop)
+                    ),
                 ));
             }
             Ok((0..num)
@@ -910,12 +954,20 @@ fn range(
             if step == 0.0 || (stop - start) * step < 0.0 {
                 return Err(cx.err(
                     at,
-                    format!("`step` = {step} never reaches stop = {stop} from start = {start}"),
+                    format!(
+                        "`step` = {} never reaches stop = {} from start = {}",
+                        shown(step),
+                        shown(stop),
+                        shown(start)
+                    ),
                 ));
             }
             let count = ((stop - start) / step + 1e-9).floor() + 1.0;
             if count.is_nan() || count > budget as f64 {
                 return Err(too_many(count));
+            }
+            if count > MAX_AXIS_VALUES as f64 {
+                return Err(too_long(count));
             }
             Ok((0..count as usize)
                 .map(|i| start + step * i as f64)
@@ -1007,9 +1059,11 @@ fn sample(
             return Err(cx.err(
                 v.span().start,
                 format!(
-                    "sampled `{}` needs min < max{}, got {min} and {max}",
+                    "sampled `{}` needs min < max{}, got {} and {}",
                     spec.name,
-                    if log { " and min > 0 (log scale)" } else { "" }
+                    if log { " and min > 0 (log scale)" } else { "" },
+                    shown(min),
+                    shown(max)
                 ),
             ));
         }
@@ -1024,7 +1078,25 @@ fn sample(
         });
     }
     let lhs = if method == SampleMethod::LatinHypercube {
-        sampling::latin_hypercube(seed, params.len(), count as usize)
+        // The table is held for the whole run: bounded before it is made.
+        let count_at = t.get("count").unwrap().span().start;
+        let bytes = sampling::lhs_bytes(params.len(), count);
+        let gib = |b: u64| b as f64 / (1u64 << 30) as f64;
+        if bytes > sampling::MAX_LHS_BYTES {
+            return Err(cx.err(count_at, format!(
+                "`[sample] count = {count}` with {} sampled parameter{} needs a Latin hypercube table of {:.1} GiB (count × parameters × 8 bytes), more than the {:.0} GiB armsweep holds: lower the count, or use method = \"random\", which holds no table",
+                params.len(),
+                if params.len() == 1 { "" } else { "s" },
+                gib(bytes),
+                gib(sampling::MAX_LHS_BYTES)
+            )));
+        }
+        sampling::latin_hypercube(seed, params.len(), count as usize).map_err(|e| {
+            cx.err(count_at, format!(
+                "`[sample] count = {count}`: the Latin hypercube table of {:.1} GiB cannot be had ({e}): lower the count, or use method = \"random\", which holds no table",
+                gib(bytes)
+            ))
+        })?
     } else {
         Vec::new()
     };

@@ -28,6 +28,7 @@ use toml::Spanned;
 
 use super::load::{convert, Ctx};
 use super::StudyError;
+use crate::names::shown;
 use crate::params::Value;
 use crate::robots::{Kinematics, RobotDef, BUILTIN_ROBOTS};
 use armsweep_core::dynamics::{DhConvention, DhLink, PlanarLink, MAX_DOF};
@@ -56,8 +57,9 @@ fn number(
         return Err(cx.err(
             v.span().start,
             format!(
-                "`{what}` must be a finite{} number, got {x}",
-                if non_negative { ", non-negative" } else { "" }
+                "`{what}` must be a finite{} number, got {}",
+                if non_negative { ", non-negative" } else { "" },
+                shown(x)
             ),
         ));
     }
@@ -359,8 +361,9 @@ pub(super) fn parse(
             return Err(cx.err(
                 v.span().start,
                 format!(
-                    "`{key}` must be finite and {}, got {x}",
-                    if positive { "> 0" } else { ">= 0" }
+                    "`{key}` must be finite and {}, got {}",
+                    if positive { "> 0" } else { ">= 0" },
+                    shown(*x)
                 ),
             ));
         }

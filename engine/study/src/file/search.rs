@@ -19,6 +19,8 @@
 //! points with the same outcome is not seen: bisection only refines where
 //! the outcome changes. A larger `initial` is the remedy.
 
+use crate::names::shown;
+
 /// One cell's fine grid of supply values.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SupplyGrid {
@@ -41,6 +43,10 @@ pub struct GridError(pub String);
 /// any tolerance a double resolves, and keeps case ids within u64.
 pub const MAX_LEVELS: u32 = 40;
 
+/// Most coarse points per cell: a cell's points are held in memory while it
+/// is searched, and a band search needs a handful (the default is 16).
+pub const MAX_INITIAL: u64 = 1_000_000;
+
 impl SupplyGrid {
     /// The grid for `[min, max]` with `initial` coarse points, fine enough
     /// that neighbouring fine points are within `tolerance`: relative
@@ -56,22 +62,31 @@ impl SupplyGrid {
         let err = |m: String| Err(GridError(m));
         if !(min.is_finite() && max.is_finite() && min < max) {
             return err(format!(
-                "the range min = {min}, max = {max} must be finite with min < max"
+                "the range min = {}, max = {} must be finite with min < max",
+                shown(min),
+                shown(max)
             ));
         }
         if log && min <= 0.0 {
             return err(format!(
-                "a log scale needs a positive range: min = {min}; give min > 0 or scale = \"linear\""
+                "a log scale needs a positive range: min = {}; give min > 0 or scale = \"linear\"",
+                shown(min)
             ));
         }
         if !(tolerance.is_finite() && tolerance > 0.0) {
             return err(format!(
-                "tolerance = {tolerance}: give a positive number (relative on a log scale, e.g. 0.01; in the supply's unit on a linear one)"
+                "tolerance = {}: give a positive number (relative on a log scale, e.g. 0.01; in the supply's unit on a linear one)",
+                shown(tolerance)
             ));
         }
         if initial < 2 {
             return err(format!(
                 "initial = {initial}: the coarse round needs at least 2 points"
+            ));
+        }
+        if initial > MAX_INITIAL {
+            return err(format!(
+                "initial = {initial}: at most {MAX_INITIAL} coarse points per cell (they are held in memory); a band needs a handful, and bisection refines where the outcome changes"
             ));
         }
         // The coarse spacing, in the scale's own measure, against the
@@ -87,7 +102,8 @@ impl SupplyGrid {
             levels += 1;
             if levels > MAX_LEVELS {
                 return err(format!(
-                    "tolerance = {tolerance} needs more than {MAX_LEVELS} halvings of the coarse spacing: give a larger tolerance or more initial points"
+                    "tolerance = {} needs more than {MAX_LEVELS} halvings of the coarse spacing: give a larger tolerance or more initial points",
+                    shown(tolerance)
                 ));
             }
         }
@@ -254,5 +270,12 @@ mod tests {
         assert!(e.0.contains("halvings"), "{e}");
         // A coarse grid already finer than the tolerance needs no halving.
         assert_eq!(SupplyGrid::new(1.0, 2.0, false, 11, 0.5).unwrap().levels, 0);
+        let e = SupplyGrid::new(1.0, 10.0, true, MAX_INITIAL + 1, 0.01).unwrap_err();
+        assert!(e.0.contains("at most 1000000 coarse points"), "{e}");
+        // Numbers as written, not in 309 digits.
+        let e = SupplyGrid::new(1e308, -1e308, false, 16, 0.1).unwrap_err();
+        assert!(e.0.contains("min = 1e308, max = -1e308"), "{e}");
+        let e = SupplyGrid::new(1.0, 10.0, true, 2, 1e-300).unwrap_err();
+        assert!(e.0.contains("tolerance = 1e-300 needs"), "{e}");
     }
 }

@@ -62,11 +62,13 @@ pub(super) struct SearchDecl {
 }
 
 /// Reads `[search]`. `taken` claims the supply parameter (so that it is on
-/// no axis, in no `[base]` and not derived).
+/// no axis, in no `[base]` and not derived); `axes` are the study's `[grid]`
+/// and `[[zip]]` axes, one of which a `demand` must be.
 pub(super) fn parse(
     cx: &Ctx,
     v: &Spanned<DeValue>,
     taken: &mut impl FnMut(&Ctx, &'static ParamSpec, usize, &str) -> Result<(), StudyError>,
+    axes: &[&'static str],
 ) -> Result<SearchDecl, StudyError> {
     let t = table(cx, v, "[search]")?;
     let at = v.span().start;
@@ -104,7 +106,10 @@ pub(super) fn parse(
         ));
     };
     taken(cx, supply, supply_at, "[search] supply")?;
-    let demand = param("demand")?.map(|(s, _)| s);
+    let demand = match param("demand")? {
+        Some((spec, off)) => Some(demand_axis(cx, spec, off, axes)?),
+        None => None,
+    };
 
     let Some(range_v) = t.get("range") else {
         return Err(cx.err(
@@ -219,6 +224,38 @@ pub(super) fn parse(
         metric,
         require,
     })
+}
+
+/// A `demand` checked: `match` reads the bands against it and groups them
+/// by the other axes, so it must be one of the cells' axes.
+fn demand_axis(
+    cx: &Ctx,
+    spec: &'static ParamSpec,
+    off: usize,
+    axes: &[&'static str],
+) -> Result<&'static ParamSpec, StudyError> {
+    if axes.contains(&spec.name) {
+        return Ok(spec);
+    }
+    let why = if axes.is_empty() {
+        "this study has no [grid] or [[zip]] axis, so one cell and no demand to read bands against: put the demand on a [grid] axis, or remove `demand`".to_string()
+    } else {
+        format!(
+            "the demand is one of the cells' axes ([grid] or [[zip]]): {}{}",
+            axes.iter()
+                .map(|a| format!("`{a}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            hint_among(spec.name, axes.iter().copied())
+        )
+    };
+    Err(cx.err(
+        off,
+        format!(
+            "[search] demand = \"{}\" is not an axis of this study; {why}",
+            spec.name
+        ),
+    ))
 }
 
 /// The search with its metric and requirements resolved to the results'

@@ -1,5 +1,10 @@
 //! Spelling suggestions for unknown names (parameters, robots, links,
-//! catalogue motors): the bottom layer, used by every other.
+//! catalogue motors), and how messages spell numbers ([`shown`]): the
+//! bottom layer, used by every other.
+
+mod number;
+
+pub use number::{grouped, shown};
 
 /// `; did you mean `c`?` for the one of `candidates` closest to `word`
 /// (empty if none is close): the hint every "unknown name" error ends with.

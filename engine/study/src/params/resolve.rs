@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use super::key::{FromValue, Key};
 use super::table::{find, DefaultValue, Kind, ParamSpec, PARAMS};
 use super::value::{ParamError, Value};
+use crate::names::shown;
 use crate::robots::{self, RobotDef};
 use armsweep_core::Motor;
 use armsweep_core::{Actuation, DynModel};
@@ -398,10 +399,10 @@ pub fn resolve_with(
     let delay = r.get(CONTROL_DELAY)?;
     let prediction = r.get(CONTROL_PREDICTION)?;
     let steps_per_period = integer_ratio(period, step).ok_or_else(|| {
-        ParamError::new(CONTROL_PERIOD.name(), format!("T = {period} s is not a whole multiple of integration.step T1 = {step} s (T / T1 = {})", period / step))
+        ParamError::new(CONTROL_PERIOD.name(), format!("T = {period} s is not a whole multiple of integration.step T1 = {step} s (T / T1 = {})", shown(period / step), period = shown(period), step = shown(step)))
     })?;
     let prediction_steps = integer_ratio(period, prediction_step).ok_or_else(|| {
-        ParamError::new(CONTROL_PREDICTION_STEP.name(), format!("T2 = {prediction_step} s does not divide control.period T = {period} s (T / T2 = {})", period / prediction_step))
+        ParamError::new(CONTROL_PREDICTION_STEP.name(), format!("T2 = {prediction_step} s does not divide control.period T = {period} s (T / T2 = {})", shown(period / prediction_step), prediction_step = shown(prediction_step), period = shown(period)))
     })?;
     let max_steps = r.get(INTEGRATION_MAX_STEPS)? as f64;
     let prediction_method = named(
@@ -435,12 +436,12 @@ pub fn resolve_with(
         };
         return Err(ParamError::too_much_work(
             key,
-            format!("this case takes {steps:.3e} steps ({plant_steps:.3e} plant RK4 steps of T1 = {step} s, {prediction_total:.3e} prediction RK4 steps of T2 = {prediction_step} s and {periods_f:.3e} control periods of T = {period} s over t_f = {duration} s), more than integration.max_steps = {max_steps:.0}: {fix}, or raise integration.max_steps"),
+            format!("this case takes {steps:.3e} steps ({plant_steps:.3e} plant RK4 steps of T1 = {step} s, {prediction_total:.3e} prediction RK4 steps of T2 = {prediction_step} s and {periods_f:.3e} control periods of T = {period} s over t_f = {duration} s), more than integration.max_steps = {max_steps:.0}: {fix}, or raise integration.max_steps", step = shown(step), prediction_step = shown(prediction_step), period = shown(period), duration = shown(duration)),
         ));
     }
     let periods = (duration / period).round() as usize;
     if periods < 1 {
-        return Err(ParamError::new(DURATION.name(), format!("t_f = {duration} s is shorter than half a control period (T = {period} s): no period to run")));
+        return Err(ParamError::new(DURATION.name(), format!("t_f = {duration} s is shorter than half a control period (T = {period} s): no period to run", duration = shown(duration), period = shown(period))));
     }
 
     let trajectory = trajectory(&mut r, &kind, step, duration)?;
@@ -582,7 +583,7 @@ fn trajectory(
         if trajectory.omega > std::f64::consts::PI / step {
             return Err(ParamError::new(
                 TRAJECTORY_OMEGA.name(),
-                format!("w = {} rad/s is above pi/T1 = {:.4} rad/s: the plant's integration step cannot resolve the trajectory, so no figure would mean anything; lower the frequency or integration.step", trajectory.omega, std::f64::consts::PI / step),
+                format!("w = {} rad/s is above pi/T1 = {} rad/s: the plant's integration step cannot resolve the trajectory, so no figure would mean anything; lower the frequency or integration.step", shown(trajectory.omega), shown(std::f64::consts::PI / step)),
             ));
         }
         return Ok(Trajectory::Sinusoid(trajectory));
@@ -592,7 +593,7 @@ fn trajectory(
     if duration < move_time {
         return Err(ParamError::new(
             DURATION.name(),
-            format!("t_f = {duration} s ends before the move does (trajectory.move_time = {move_time} s): lengthen the duration or leave it unset (move time plus trajectory.settle_time)"),
+            format!("t_f = {duration} s ends before the move does (trajectory.move_time = {move_time} s): lengthen the duration or leave it unset (move time plus trajectory.settle_time)", duration = shown(duration), move_time = shown(move_time)),
         ));
     }
     if kind == "joint" {

@@ -2,6 +2,7 @@
 //! against the table.
 
 use super::table::{self, Kind, ParamSpec};
+use crate::names::shown;
 
 /// A parameter's value.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -20,11 +21,11 @@ impl std::fmt::Display for Value {
         match self {
             Value::Bool(b) => write!(f, "{b}"),
             Value::Int(i) => write!(f, "{i}"),
-            Value::Float(x) => write!(f, "{x}"),
+            Value::Float(x) => write!(f, "{}", shown(*x)),
             Value::List(v) => {
                 write!(f, "[")?;
                 for (i, x) in v.iter().enumerate() {
-                    write!(f, "{}{x}", if i > 0 { ", " } else { "" })?;
+                    write!(f, "{}{}", if i > 0 { ", " } else { "" }, shown(*x))?;
                 }
                 write!(f, "]")
             }
@@ -158,11 +159,11 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
         |v: &Value| ParamError::new(spec.name, format!("got {v}; expected {}", spec.kind_text()));
     match (spec.kind, value) {
         (Kind::Float, Value::Int(i)) => Ok(Value::Float(finite(spec, &i.to_string(), i as f64)?)),
-        (Kind::Float, Value::Float(x)) => Ok(Value::Float(finite(spec, &x.to_string(), x)?)),
+        (Kind::Float, Value::Float(x)) => Ok(Value::Float(finite(spec, &shown(x), x)?)),
         (Kind::PerJoint, Value::Int(i)) => {
             Ok(Value::Float(finite(spec, &i.to_string(), i as f64)?))
         }
-        (Kind::PerJoint, Value::Float(x)) => Ok(Value::Float(finite(spec, &x.to_string(), x)?)),
+        (Kind::PerJoint, Value::Float(x)) => Ok(Value::Float(finite(spec, &shown(x), x)?)),
         (Kind::PerJoint, Value::List(v)) => {
             if v.is_empty() {
                 return Err(ParamError::new(
@@ -171,7 +172,7 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
                 ));
             }
             for x in &v {
-                finite(spec, &x.to_string(), *x)?;
+                finite(spec, &shown(*x), *x)?;
             }
             Ok(Value::List(v))
         }

@@ -495,7 +495,7 @@ impl<'r> Tree<'r> {
             // Mass 0 is a massless frame (panda_link8); a moving body must
             // still have mass, checked below.
             if !m.is_finite() || m < 0.0 {
-                return Err(src.err_of("link", &link.name, format!("link `{}` has mass {m}: a link's <mass value> must be positive (0 for a massless frame)", link.name)));
+                return Err(src.err_of("link", &link.name, format!("link `{}` has mass {}: a link's <mass value> must be positive (0 for a massless frame)", link.name, armsweep_core::shown(m))));
             }
             if m == 0.0 {
                 continue;
@@ -548,7 +548,7 @@ impl<'r> Tree<'r> {
                 continue;
             }
             if values.iter().any(|v| !v.is_finite()) || l.lower > l.upper {
-                return Err(src.err_of("joint", &j.name, format!("joint `{}` has <limit lower=\"{}\" upper=\"{}\">: give finite limits with lower <= upper", j.name, l.lower, l.upper)));
+                return Err(src.err_of("joint", &j.name, format!("joint `{}` has <limit lower=\"{}\" upper=\"{}\">: give finite limits with lower <= upper", j.name, armsweep_core::shown(l.lower), armsweep_core::shown(l.upper))));
             }
             limits.push(Some(JointLimit {
                 lower: l.lower,

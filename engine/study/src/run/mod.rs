@@ -16,7 +16,7 @@ mod prepare;
 pub mod search;
 pub(crate) mod status;
 
-use crate::exec::{run_block, Workspaces, BLOCK_CASES};
+use crate::exec::{run_block, time_block, Workspaces, BLOCK_CASES};
 pub use error::RunError;
 pub use options::{Progress, RunOptions, RunPlan, RunSummary, Silent, StatusCounts};
 use prepare::{prepare, write_manifest};
@@ -327,9 +327,10 @@ const MIN_WINDOW_CASES: u64 = 8;
 /// to 4 windows of up to 64 consecutive cases drawn evenly across the pending
 /// chunks (a study's first cases are its first grid values, often much
 /// cheaper or dearer than the rest), each run as the run runs a block
-/// (batched in lanes where the cases share a shape) and timed. The results
-/// are discarded and the cases run again in order (their designs stay in
-/// `cache`).
+/// (batched in lanes where the cases share a shape) and timed, a long case
+/// over its first periods only ([`time_block`]: the calibration takes a
+/// bounded time however long the cases are). The results are discarded and
+/// the cases run again in order (their designs stay in `cache`).
 fn calibrate(
     study: &Study,
     cases: Cases,
@@ -350,7 +351,7 @@ fn calibrate(
     if let Some(&k) = pending.first() {
         let first = k * chunk;
         let width = window_cases.min(total - first);
-        run_block(
+        time_block(
             study,
             (first..first + width).map(|p| cases.id(p)),
             &mut ws,
@@ -366,14 +367,13 @@ fn calibrate(
         let len = (total - first).min(chunk);
         let width = window_cases.min(len);
         let start = first + (s * 7919 + 13) % (len - width + 1);
-        let t0 = Instant::now();
-        run_block(
+        let seconds = time_block(
             study,
             (start..start + width).map(|p| cases.id(p)),
             &mut ws,
             cache,
         );
-        times.push(t0.elapsed().as_secs_f64() / width as f64);
+        times.push(seconds / width as f64);
     }
     let count = times.len().max(1) as f64;
     let mean = times.iter().sum::<f64>() / count;
@@ -386,18 +386,32 @@ fn calibrate(
     (mean, relative)
 }
 
+/// The most cells of a search whose coarse round [`case_time`] draws from,
+/// and the most chunks it lists.
+const TIMED_CELLS: u64 = 4096;
+
 /// The mean time of one of `study`'s cases on this machine [s] and its
 /// relative standard error, from cases drawn evenly across the whole study
 /// (as [`run`] estimates before it starts; `armsweep slurm` sizes its tasks
 /// with it).
-/// A search's cases are drawn from its coarse round.
+/// A search's cases are drawn from its coarse round, in at most
+/// [`TIMED_CELLS`] cells spread evenly across the study (a raised
+/// `max_cases` lets the whole round outgrow memory).
 pub fn case_time(study: &Study) -> (f64, f64) {
-    let coarse = study.search_coarse_round(|_| true);
+    let every = study.cells().div_ceil(TIMED_CELLS).max(1);
+    let coarse: Vec<u64> = study.search_coarse_cases(|c| c % every == 0).collect();
     let cases = match study.search {
         Some(_) => Cases::List(&coarse),
         None => Cases::All(study.total().expect("a loaded study has a size")),
     };
     let chunk = chunk_size(cases.len());
-    let chunks: Vec<u64> = (0..cases.len().div_ceil(chunk)).collect();
+    // The windows come from chunks spread evenly across the study: at most
+    // TIMED_CELLS of them are listed (a sample of 10^18 has 10^13).
+    let n = cases.len().div_ceil(chunk);
+    let chunks: Vec<u64> = if n <= TIMED_CELLS {
+        (0..n).collect()
+    } else {
+        (0..TIMED_CELLS).map(|i| i * n / TIMED_CELLS).collect()
+    };
     calibrate(study, cases, &chunks, chunk, &ScheduleCache::default())
 }
