@@ -7,6 +7,7 @@ use armsweep_report::bandplot::{band_plot, feasibility_map, Labels};
 use armsweep_report::frontier::{bands, bands_batch, BandRow, MatchSpec, Outcome};
 use armsweep_report::report::{default_specs, figure, write_report, PlotSpec};
 use armsweep_report::{format_number, ReportError, ResultsTable};
+use armsweep_study::text::{file_name_part, visible};
 use armsweep_study::TableFormat;
 
 impl From<ReportError> for CliError {
@@ -24,7 +25,7 @@ fn load(dir: &Path) -> Result<ResultsTable, CliError> {
     if let Some(note) = &t.incomplete {
         eprintln!(
             "warning: {note}; finish the run with `armsweep run STUDY --out {} --resume`",
-            dir.display()
+            armsweep_study::text::shell_word(&dir.display().to_string())
         );
     }
     if t.rows == 0 {
@@ -134,7 +135,7 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
     let written = write_report(&t, &figures, &out).map_err(CliError::from)?;
     println!(
         "report of `{}` ({} cases) in {}: {}",
-        t.study_name,
+        visible(&t.study_name),
         t.rows,
         out.display(),
         written.join(", ")
@@ -235,7 +236,7 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
             format!(
                 ", {} fails `{}`",
                 Outcome::Requirement(k.min(255) as u8).symbol(),
-                r.text
+                visible(&r.text)
             )
         })
         .collect();
@@ -298,7 +299,7 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
         .unwrap_or_default();
     let mut maps = Vec::new();
     for (label, rows) in &groups {
-        let map = stem.with_file_name(format!("{stem_name}_map_{}", file_safe(label)));
+        let map = stem.with_file_name(format!("{stem_name}_map_{}", file_name_part(label)));
         feasibility_map(
             rows,
             &labels(format!("{}: outcome per cell ({label})", t.study_name)),
@@ -306,8 +307,9 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
         )
         .map_err(CliError::from)?;
         maps.push(format!(
-            "  {} ({label})",
-            armsweep_report::plot::with_suffix(&map, "svg").display()
+            "  {} ({})",
+            armsweep_report::plot::with_suffix(&map, "svg").display(),
+            visible(label)
         ));
     }
     println!(
@@ -316,27 +318,6 @@ pub fn matching(a: MatchArgs) -> Result<(), CliError> {
     );
     println!("feasibility maps (each also as .png):\n{}", maps.join("\n"));
     Ok(())
-}
-
-/// `label` as a file name, whole and one-to-one: letters, digits, `-` and
-/// `.` kept, `_` doubled, every other byte `_XX` (hex), so two groups never
-/// share a file.
-pub fn file_safe(label: &str) -> String {
-    let mut out = String::new();
-    for c in label.chars() {
-        match c {
-            c if c.is_ascii_alphanumeric() || c == '-' || c == '.' => out.push(c),
-            '_' => out.push_str("__"),
-            ' ' => out.push_str("_20"),
-            c => {
-                let mut buf = [0u8; 4];
-                for b in c.encode_utf8(&mut buf).bytes() {
-                    out.push_str(&format!("_{b:02X}"));
-                }
-            }
-        }
-    }
-    out
 }
 
 fn unit_label(t: &ResultsTable, c: &str) -> String {
@@ -484,9 +465,15 @@ fn print_table(header: &[String], rows: &[Vec<String>]) {
 /// A table with its columns aligned; `notes[k]` (when given) are lines
 /// printed under row `k`. A column of numbers is written one way: when any
 /// of them needs an exponent, all of them get one (never `0.0013` above
-/// `3.5e-5`).
+/// `3.5e-5`). Every cell and note is printed as [`visible`] shows it (text
+/// from a results folder sends no escape sequence to the terminal).
 fn print_table_with_notes(header: &[String], rows: &[Vec<String>], notes: &[Vec<String>]) {
-    let rows = &uniform_numbers(rows);
+    let shown = |cells: &[String]| -> Vec<String> {
+        cells.iter().map(|c| visible(c).into_owned()).collect()
+    };
+    let header = &shown(header);
+    let rows: Vec<Vec<String>> = uniform_numbers(rows).iter().map(|r| shown(r)).collect();
+    let rows = &rows;
     let widths: Vec<usize> = (0..header.len())
         .map(|c| {
             rows.iter()
@@ -510,7 +497,7 @@ fn print_table_with_notes(header: &[String], rows: &[Vec<String>], notes: &[Vec<
     for (k, r) in rows.iter().enumerate() {
         println!("{}", line(r));
         for n in notes.get(k).into_iter().flatten() {
-            println!("{n}");
+            println!("{}", visible(n));
         }
     }
 }
@@ -699,7 +686,7 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
     println!(
         "best: {answered} of {} rows have a passing case; the smallest {} is chosen, ties to the lowest case_id",
         rows.len(),
-        spec.minimise.join(", then ")
+        visible(&spec.minimise.join(", then "))
     );
     if let (Some(out), Some(format)) = (&a.out, out_format) {
         armsweep_study::write_table(out, &best_batch(&t, &rows, &spec, &commands, &urls), format)

@@ -73,7 +73,9 @@ fn main() {
     });
     if let Err(e) = result {
         if !e.message().is_empty() {
-            eprintln!("error: {}", e.message());
+            // Text from an input in the message (a name, a path, a file's
+            // line) sends no escape sequence or reordering to the terminal.
+            eprintln!("error: {}", armsweep_study::text::terminal(e.message()));
         }
         std::process::exit(e.exit_code());
     }

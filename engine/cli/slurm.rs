@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use crate::CliError;
 use armsweep_study::load;
+use armsweep_study::text::{describe, forbidden_char, is_forbidden, shell_quoted};
 
 #[derive(clap::Args, Debug)]
 pub struct SlurmArgs {
@@ -85,12 +86,14 @@ fn parse_time(t: &str) -> Option<u64> {
 
 /// A value written into a batch script must stay on its line and in its
 /// word: control characters (a newline would start a shell line and end
-/// the `#SBATCH` header), spaces, quotes, `#`, `\` and `$` are refused in
-/// names such as `--partition`, `--account` and `--mem`.
+/// the `#SBATCH` header), invisible formatting characters (a
+/// bidirectional override would show the script otherwise than it runs),
+/// spaces, quotes, `#`, `\` and `$` are refused in names such as
+/// `--partition`, `--account` and `--mem`.
 fn script_word(flag: &str, value: &str) -> Result<(), CliError> {
     let bad = value
         .chars()
-        .find(|c| c.is_control() || c.is_whitespace() || "'\"`$#\\;&|<>(){}".contains(*c));
+        .find(|c| is_forbidden(*c) || c.is_whitespace() || "'\"`$#\\;&|<>(){}".contains(*c));
     match bad {
         _ if value.is_empty() => Err(CliError::Input(format!("{flag}: give a value"))),
         Some(c) => Err(CliError::Input(format!(
@@ -102,7 +105,9 @@ fn script_word(flag: &str, value: &str) -> Result<(), CliError> {
 }
 
 /// A path written into a batch script: anything but control characters
-/// (they would break the script's lines); quoting takes care of the rest.
+/// (they would break the script's lines) and invisible formatting
+/// characters (the script would not read as it runs); quoting takes care
+/// of the rest.
 fn script_path(flag: &str, path: &Path) -> Result<(), CliError> {
     let text = path.to_str().ok_or_else(|| {
         CliError::Input(format!(
@@ -110,23 +115,12 @@ fn script_path(flag: &str, path: &Path) -> Result<(), CliError> {
             path.display()
         ))
     })?;
-    match text.chars().find(|c| c.is_control()) {
+    match forbidden_char(text) {
         Some(c) => Err(CliError::Input(format!(
-            "{flag} {text:?}: {} in a path would break the batch script's lines; rename the folder",
+            "{flag} {text:?}: {} in a path has no place in a batch script (it would break its lines, or show it otherwise than it runs); rename the folder",
             describe(c)
         ))),
         None => Ok(()),
-    }
-}
-
-fn describe(c: char) -> String {
-    match c {
-        '\n' => "a newline".into(),
-        '\r' => "a carriage return".into(),
-        '\t' => "a tab".into(),
-        ' ' => "a space".into(),
-        c if c.is_control() => format!("the control character U+{:04X}", c as u32),
-        c => format!("`{c}`"),
     }
 }
 
@@ -170,7 +164,7 @@ fn absolute(p: &Path) -> PathBuf {
 }
 
 fn quote(p: &Path) -> String {
-    format!("'{}'", p.display().to_string().replace('\'', "'\\''"))
+    shell_quoted(&p.display().to_string())
 }
 
 pub fn slurm(a: SlurmArgs) -> Result<(), CliError> {

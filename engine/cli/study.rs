@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use crate::progress::human_duration;
 use crate::progress::Shown;
 use crate::CliError;
+use armsweep_study::text::{csv_field, shell_word};
 use armsweep_study::{CaseError, RunError, RunOptions, Shard, Study, TableFormat};
 
 fn load(file: &Path) -> Result<Study, CliError> {
@@ -87,10 +88,19 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
         eprintln!("{n} cases written to {}", p.display());
         return Ok(());
     }
+    // The same CSV fields as `--out` writes (quoted where needed, formulas
+    // neutralised: docs/results.md).
+    let line = |cells: &[String]| -> String {
+        cells
+            .iter()
+            .map(|c| csv_field(c, true))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
     let mut w = std::io::BufWriter::new(std::io::stdout().lock());
-    writeln!(w, "{}", s.listing_header().join(",")).map_err(write_err)?;
+    writeln!(w, "{}", line(&s.listing_header())).map_err(write_err)?;
     s.for_each_listed::<CliError>(|id, cells| {
-        writeln!(w, "{id},{}", cells.join(",")).map_err(write_err)
+        writeln!(w, "{id},{}", line(&cells)).map_err(write_err)
     })?;
     w.flush().map_err(write_err)
 }
@@ -259,8 +269,8 @@ pub fn run(
     writable_folder(&out_dir)?;
     let resume_text = format!(
         "armsweep run {} --out {}{} --resume",
-        file.display(),
-        out_dir.display(),
+        shell_word(&file.display().to_string()),
+        shell_word(&out_dir.display().to_string()),
         if shard.count > 1 {
             format!(" --shard {}/{}", shard.index, shard.count)
         } else {
@@ -346,10 +356,20 @@ pub fn run(
                 summary.rows,
                 root.display(),
                 armsweep_study::search_record(&root).map_or(String::new(), |r| format!("{} rounds", r.rounds)),
-                out_dir.display()
+                shell_word(&out_dir.display().to_string())
             );
-            eprintln!("read them: python -c \"import polars as pl; print(pl.read_parquet('{}/**/part-*.parquet'))\"", out_dir.display());
-            eprintln!("       or: duckdb -c \"SELECT search_round, count(*) FROM '{}/**/part-*.parquet' GROUP BY search_round\"", out_dir.display());
+            eprintln!(
+                "read them: {}",
+                in_folder(&out_dir, |d| {
+                    format!("python -c \"import polars as pl; print(pl.read_parquet('{d}/**/part-*.parquet'))\"")
+                })
+            );
+            eprintln!(
+                "       or: {}",
+                in_folder(&out_dir, |d| {
+                    format!("duckdb -c \"SELECT search_round, count(*) FROM '{d}/**/part-*.parquet' GROUP BY search_round\"")
+                })
+            );
             return Ok(());
         }
         if shard.count > 1 {
@@ -358,7 +378,7 @@ pub fn run(
                 summary.owned_chunks,
                 summary.rows,
                 out_dir.display(),
-                out_dir.display()
+                shell_word(&out_dir.display().to_string())
             );
         } else {
             eprintln!(
@@ -367,10 +387,33 @@ pub fn run(
                 out_dir.display()
             );
         }
-        eprintln!("read them: duckdb -c \"SELECT status, count(*), avg(msqerr1) FROM '{}/part-*.parquet' GROUP BY status\"", out_dir.display());
-        eprintln!("       or: python -c \"import polars as pl; print(pl.read_parquet('{}/part-*.parquet'))\"", out_dir.display());
+        eprintln!(
+            "read them: {}",
+            in_folder(&out_dir, |d| {
+                format!("duckdb -c \"SELECT status, count(*), avg(msqerr1) FROM '{d}/part-*.parquet' GROUP BY status\"")
+            })
+        );
+        eprintln!(
+            "       or: {}",
+            in_folder(&out_dir, |d| format!(
+                "python -c \"import polars as pl; print(pl.read_parquet('{d}/part-*.parquet'))\""
+            ))
+        );
     }
     Ok(())
+}
+
+/// A printed command that reads the folder `dir` (`command(d)` names it as
+/// `d` inside its quotes): with the path in place when it is a plain shell
+/// word, else run in the folder (`cd 'DIR' && …`), so that pasting it runs
+/// what it says whatever the folder's name holds (quotes, `$`, spaces).
+fn in_folder(dir: &Path, command: impl Fn(&str) -> String) -> String {
+    let d = dir.display().to_string();
+    if shell_word(&d) == d {
+        command(&d)
+    } else {
+        format!("cd {} && {}", shell_word(&d), command("."))
+    }
 }
 
 /// `armsweep status DIR [--json]`.

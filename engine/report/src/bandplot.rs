@@ -19,6 +19,7 @@ use super::plot::{log_ticks, wrap, write_figure, DrawResult, COLOURS};
 use super::report::wants_log;
 use super::table::format_number;
 use crate::ReportError;
+use armsweep_study::text::visible;
 
 /// Axis labels (with units) of both figures.
 pub struct Labels {
@@ -28,6 +29,22 @@ pub struct Labels {
     pub legend_title: String,
     /// The `--require` expressions, in order (each failure has its colour).
     pub requirements: Vec<String>,
+}
+
+impl Labels {
+    /// Every label as [`visible`] shows it: text from the inputs draws no
+    /// control or invisible formatting character (plotters escapes `<`,
+    /// `&` and quotes in the SVG itself).
+    fn visible(&self) -> Labels {
+        let v = |s: &str| visible(s).into_owned();
+        Labels {
+            title: v(&self.title),
+            supply: v(&self.supply),
+            demand: v(&self.demand),
+            legend_title: v(&self.legend_title),
+            requirements: self.requirements.iter().map(|r| v(r)).collect(),
+        }
+    }
 }
 
 fn outcome_colour(o: Outcome) -> RGBColor {
@@ -78,6 +95,7 @@ fn distinct(mut v: Vec<f64>) -> Vec<f64> {
 
 /// Writes the feasibility map of one group's rows to `stem.svg|png`.
 pub fn feasibility_map(rows: &[&BandRow], labels: &Labels, stem: &Path) -> Result<(), ReportError> {
+    let labels = &labels.visible();
     write_figure(stem, &|area| map_on(area, rows, labels), &|area| {
         map_on(area, rows, labels)
     })
@@ -233,6 +251,11 @@ pub fn band_plot(
     labels: &Labels,
     stem: &Path,
 ) -> Result<(), ReportError> {
+    let labels = &labels.visible();
+    let groups: &[(String, Vec<&BandRow>)] = &groups
+        .iter()
+        .map(|(label, rows)| (visible(label).into_owned(), rows.clone()))
+        .collect::<Vec<_>>();
     write_figure(stem, &|area| bands_on(area, groups, labels), &|area| {
         bands_on(area, groups, labels)
     })

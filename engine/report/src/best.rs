@@ -20,6 +20,7 @@ use super::report::{label_order, Key};
 use super::table::{Column, ResultsTable};
 use crate::ReportError;
 use armsweep_study::params::{Kind, Settings, Value, PARAMS};
+use armsweep_study::text::shell_word;
 use armsweep_study::{Requirement, Study};
 
 /// What `best` looks for (column names, already resolved).
@@ -306,7 +307,8 @@ pub fn setting_text(v: &Value) -> String {
 }
 
 /// `armsweep simulate --set K=V …` for `settings`, each word quoted for a
-/// POSIX shell where it needs to be.
+/// POSIX shell where it needs to be ([`shell_word`]: a control character
+/// keeps the command on one line, exactly).
 pub fn rerun_command(settings: &Settings) -> String {
     let mut cmd = String::from("armsweep simulate");
     for (k, v) in settings {
@@ -329,40 +331,6 @@ pub fn gui_url(settings: &Settings, port: u16) -> String {
         })
         .collect();
     format!("http://127.0.0.1:{port}/?{}", query.join("&"))
-}
-
-/// `w` as one POSIX shell word: bare when it holds only safe characters,
-/// else single-quoted; a control character (a newline in a path) makes it
-/// an ANSI-C `$'…'` word with `\xNN` escapes, so that the printed command
-/// stays on one line and means exactly `w`.
-fn shell_word(w: &str) -> String {
-    let plain = w
-        .chars()
-        .all(|c| c.is_ascii_alphanumeric() || "=._-,/:+@%".contains(c));
-    if plain && !w.is_empty() {
-        w.to_string()
-    } else if w.chars().any(char::is_control) {
-        let mut out = String::from("$'");
-        for c in w.chars() {
-            match c {
-                '\\' | '\'' => {
-                    out.push('\\');
-                    out.push(c);
-                }
-                c if c.is_control() => {
-                    let mut buf = [0u8; 4];
-                    for b in c.encode_utf8(&mut buf).bytes() {
-                        out.push_str(&format!("\\x{b:02x}"));
-                    }
-                }
-                c => out.push(c),
-            }
-        }
-        out.push('\'');
-        out
-    } else {
-        format!("'{}'", w.replace('\'', "'\\''"))
-    }
 }
 
 /// Percent-encoding of a query value: unreserved characters (RFC 3986)

@@ -37,6 +37,8 @@ pub enum ReportError {
     NotNumeric { column: String, role: &'static str },
     #[error("no case with status ok and a finite `{column}` to plot")]
     NothingToPlot { column: String },
+    #[error("`{name}` cannot name a file of the report (letters, digits, - and _ only): give the figure a `name`")]
+    FileStem { name: String },
     #[error("{}: drawing failed: {message}", path.display())]
     Draw { path: PathBuf, message: String },
     #[error("the study copy beside the results cannot be read: {0}")]
@@ -58,6 +60,7 @@ impl ReportError {
                 | ReportError::NoColumn { .. }
                 | ReportError::NotNumeric { .. }
                 | ReportError::NothingToPlot { .. }
+                | ReportError::FileStem { .. }
                 | ReportError::Parquet { .. }
                 | ReportError::Arrow { .. }
                 | ReportError::Column { .. }

@@ -14,6 +14,7 @@ use plotters::prelude::*;
 
 use super::table::format_number;
 use crate::ReportError;
+use armsweep_study::text::visible;
 use armsweep_study::{persist, temporary_sibling_keeping_extension};
 
 /// One line.
@@ -257,7 +258,43 @@ impl LinePlot {
             let cols = cols as u32;
             (280 + 380 * cols, 50 + 300 * rows)
         };
-        write_figure_sized(stem, size, &|area| self.draw(area), &|area| self.draw(area))
+        let shown = self.with_visible_text();
+        write_figure_sized(stem, size, &|area| shown.draw(area), &|area| {
+            shown.draw(area)
+        })
+    }
+
+    /// The plot with every piece of text as [`visible`] shows it: a label
+    /// from the inputs draws no control or invisible formatting character
+    /// (most have no place in the SVG's XML; plotters escapes `<`, `&` and
+    /// quotes itself).
+    fn with_visible_text(&self) -> LinePlot {
+        let v = |s: &str| visible(s).into_owned();
+        let series = |list: &[Series]| -> Vec<Series> {
+            list.iter()
+                .map(|s| Series {
+                    label: v(&s.label),
+                    ..s.clone()
+                })
+                .collect()
+        };
+        LinePlot {
+            title: v(&self.title),
+            x_label: v(&self.x_label),
+            y_label: v(&self.y_label),
+            log_x: self.log_x,
+            log_y: self.log_y,
+            legend_title: v(&self.legend_title),
+            series: series(&self.series),
+            panels: self
+                .panels
+                .iter()
+                .map(|p| Panel {
+                    title: v(&p.title),
+                    series: series(&p.series),
+                })
+                .collect(),
+        }
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult {

@@ -11,6 +11,7 @@ use std::path::Path;
 use super::plot::{LinePlot, Panel, Series};
 use super::table::{format_column, format_number, ResultsTable};
 use crate::ReportError;
+use armsweep_study::text::markdown;
 /// What to plot ([`armsweep_study::PlotSpec`]); here its names are
 /// results columns, resolved from the study's names.
 pub use armsweep_study::PlotSpec;
@@ -215,6 +216,17 @@ fn axis_label(t: &ResultsTable, col: &str) -> String {
     }
 }
 
+/// [`axis_label`] as Markdown: the column and its unit (text from the
+/// inputs) escaped, the brackets around the unit kept.
+fn axis_label_md(t: &ResultsTable, col: &str) -> String {
+    let unit = t.unit(col);
+    if unit.is_empty() {
+        markdown(col)
+    } else {
+        format!("{} [{}]", markdown(col), markdown(unit))
+    }
+}
+
 /// A finished figure: the plot and its markdown table.
 pub struct Figure {
     pub name: String,
@@ -271,15 +283,19 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
         .collect();
     let log_x = spec.log_x.unwrap_or_else(|| wants_log(xs.iter().copied()));
     let log_y = spec.log_y.unwrap_or_else(|| wants_log(ys.iter().copied()));
-    let legend_title = spec
-        .by
-        .iter()
-        .map(|b| match t.unit(b) {
-            "" => short(b).to_string(),
-            u => format!("{} [{u}]", short(b)),
-        })
-        .collect::<Vec<_>>()
-        .join(", ");
+    // Each piece of text from the inputs (names, units, values) as the
+    // figure draws it, and escaped for the Markdown.
+    let legend = |esc: &dyn Fn(&str) -> String| {
+        spec.by
+            .iter()
+            .map(|b| match t.unit(b) {
+                "" => esc(short(b)),
+                u => format!("{} [{}]", esc(short(b)), esc(u)),
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let (legend_title, legend_md) = (legend(&|s| s.to_string()), legend(&markdown));
     let facet_name = spec
         .facet
         .iter()
@@ -296,9 +312,14 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
     for (facet, agg) in &aggs {
         let series = panel_series(agg);
         if !spec.facet.is_empty() {
-            md.push_str(&format!("**{facet_name} = {facet}{facet_unit}**\n\n"));
+            md.push_str(&format!(
+                "**{} = {}{}**\n\n",
+                markdown(&facet_name),
+                markdown(facet),
+                markdown(&facet_unit)
+            ));
         }
-        md.push_str(&panel_table(t, spec, agg, &legend_title));
+        md.push_str(&panel_table(t, spec, agg, &legend_md));
         md.push('\n');
         panels.push(Panel {
             title: if spec.facet.is_empty() {
@@ -360,7 +381,7 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
     };
     md.push_str(&format!(
         "Values: {} (mean over cases with status ok).",
-        axis_label(t, &spec.y)
+        axis_label_md(t, &spec.y)
     ));
     let mut averaged: Vec<String> = Vec::new();
     for (_, a) in &aggs {
@@ -371,7 +392,8 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
         }
     }
     if !averaged.is_empty() {
-        md.push_str(&format!(" Averaged over: {}.", averaged.join(", ")));
+        let names: Vec<String> = averaged.iter().map(|c| markdown(c)).collect();
+        md.push_str(&format!(" Averaged over: {}.", names.join(", ")));
     }
     let skipped: usize = aggs.iter().map(|(_, a)| a.skipped).sum();
     if skipped > 0 {
@@ -392,11 +414,12 @@ pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, R
     }
     if let Some(label) = identical {
         md.push_str(&format!(
-            " Some lines coincide exactly ({label}); the legend says which."
+            " Some lines coincide exactly ({}); the legend says which.",
+            markdown(&label)
         ));
     }
     if let Some(note) = &t.incomplete {
-        md.push_str(&format!(" Warning: {note}."));
+        md.push_str(&format!(" Warning: {}.", markdown(note)));
     }
     md.push('\n');
     Ok(Figure {
@@ -432,7 +455,8 @@ fn panel_series(agg: &Aggregate) -> Vec<Series> {
 }
 
 /// One panel's markdown table: one row per x, one column per line; the
-/// corner cell names both (`x ↓ · lines →`).
+/// corner cell names both (`x ↓ · lines →`). `lines_name` is Markdown
+/// already; the line labels are escaped here.
 fn panel_table(t: &ResultsTable, spec: &PlotSpec, agg: &Aggregate, lines_name: &str) -> String {
     let mut labels: Vec<&String> = agg.lines.keys().collect();
     labels.sort_by(|a, b| label_order(a, b));
@@ -440,15 +464,15 @@ fn panel_table(t: &ResultsTable, spec: &PlotSpec, agg: &Aggregate, lines_name: &
     all_x.sort();
     all_x.dedup();
     let corner = if lines_name.is_empty() {
-        axis_label(t, &spec.x)
+        axis_label_md(t, &spec.x)
     } else {
-        format!("{} ↓ · {lines_name} →", axis_label(t, &spec.x))
+        format!("{} ↓ · {lines_name} →", axis_label_md(t, &spec.x))
     };
     let mut md = format!(
         "| {corner} | {} |\n|---|{}\n",
         labels
             .iter()
-            .map(|l| l.as_str())
+            .map(|l| markdown(l))
             .collect::<Vec<_>>()
             .join(" | "),
         "---|".repeat(labels.len())
@@ -647,14 +671,15 @@ pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<Strin
         (!cases.is_empty())
             .then(|| cases.iter().map(|&i| metrics[m][i]).sum::<f64>() / cases.len() as f64)
     };
-    let mut header: Vec<String> = c.keys.clone();
+    let mut header: Vec<String> = c.keys.iter().map(|k| markdown(k)).collect();
     for m in &c.metrics {
-        header.push(format!("{m} {}", c.reference));
+        let m = markdown(m);
+        header.push(format!("{m} {}", markdown(&c.reference)));
         for b in &by_values {
             header.push(if b.is_empty() {
                 format!("{m} ours")
             } else {
-                format!("{m} ours ({b})")
+                format!("{m} ours ({})", markdown(b))
             });
         }
     }
@@ -684,13 +709,31 @@ pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<Strin
     }
     md.push_str("\nOurs: the case with status ok and the row's values");
     if !averaged.is_empty() {
+        let names: Vec<String> = averaged.iter().map(|c| markdown(c)).collect();
         md.push_str(&format!(
             " (the mean of several, which differ in {})",
-            averaged.join(", ")
+            names.join(", ")
         ));
     }
     md.push_str("; — where none.\n");
     Ok(md)
+}
+
+/// `name` when it can be a file stem inside the report's folder (letters,
+/// digits, `-` and `_`, as a study file's figure names are): a name from a
+/// results folder's copy or columns never writes elsewhere.
+fn file_stem(name: &str) -> Result<&str, ReportError> {
+    let plain = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if plain {
+        Ok(name)
+    } else {
+        Err(ReportError::FileStem {
+            name: armsweep_study::text::visible(name).into_owned(),
+        })
+    }
 }
 
 /// Writes every figure (SVG, PNG) and a `report.md` indexing them into `out`.
@@ -706,36 +749,53 @@ pub fn write_report(
     let mut written = Vec::new();
     let mut index = format!(
         "# Report: {}\n\n{} cases. Generated by `armsweep report`.\n",
-        t.study_name, t.rows
+        markdown(&t.study_name),
+        t.rows
     );
     if let Some(note) = &t.incomplete {
-        index.push_str(&format!("\n**Warning: {note}.**\n"));
+        index.push_str(&format!("\n**Warning: {}.**\n", markdown(note)));
     }
     if let Some(c) = t.report.as_ref().and_then(|r| r.comparison.as_ref()) {
         let md = comparison_markdown(t, c)?;
+        // The note is prose: each of its lines escaped, the lines kept.
         let note = if c.note.is_empty() {
             String::new()
         } else {
-            format!("\n{}\n", c.note.trim_end())
+            let lines: Vec<String> = c.note.trim_end().lines().map(markdown).collect();
+            format!("\n{}\n", lines.join("\n"))
         };
-        index.push_str(&format!("\n## {}\n\n{md}{note}", c.title));
-        let file = format!("{}.md", c.name);
-        write_text(&out.join(&file), &format!("# {}\n\n{md}{note}", c.title))?;
+        let title = markdown(&c.title);
+        index.push_str(&format!("\n## {title}\n\n{md}{note}"));
+        let file = format!("{}.md", file_stem(&c.name)?);
+        write_text(&out.join(&file), &format!("# {title}\n\n{md}{note}"))?;
         written.push(file);
     }
     for f in figures {
-        let stem = out.join(&f.name);
-        f.plot.write(&stem)?;
-        written.push(format!("{}.svg", f.name));
-        written.push(format!("{}.png", f.name));
+        let name = file_stem(&f.name)?;
+        f.plot.write(&out.join(name))?;
+        written.push(format!("{name}.svg"));
+        written.push(format!("{name}.png"));
+        let title = markdown(&f.plot.title);
         index.push_str(&format!(
-            "\n## {}\n\n![{}]({}.svg)\n\n{}",
-            f.plot.title, f.plot.title, f.name, f.markdown
+            "\n## {title}\n\n![{title}]({name}.svg)\n\n{}",
+            f.markdown
         ));
     }
     write_text(&out.join("report.md"), &index)?;
     written.push("report.md".into());
     Ok(written)
+}
+
+#[cfg(test)]
+mod stem_tests {
+    #[test]
+    fn a_report_file_is_named_by_a_plain_stem_only() {
+        assert_eq!(super::file_stem("msqerr1").unwrap(), "msqerr1");
+        assert_eq!(super::file_stem("by-omega_2").unwrap(), "by-omega_2");
+        for bad in ["", "../up", "a/b", ".hidden", "a b", "x\u{1b}"] {
+            assert!(super::file_stem(bad).is_err(), "{bad:?}");
+        }
+    }
 }
 
 #[cfg(test)]

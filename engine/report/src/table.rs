@@ -169,7 +169,7 @@ impl ResultsTable {
             format!(
                 "incomplete results: the search has finished in {finished} of {shards} shard{} (resume it with `armsweep run STUDY --out {} --resume`)",
                 if shards == 1 { "" } else { "s" },
-                dir.display()
+                armsweep_study::text::shell_word(&dir.display().to_string())
             )
         });
         Self::read(&rounds[0], &study_name, &parts, incomplete)

@@ -30,6 +30,7 @@ pub mod robots;
 mod run;
 mod view;
 
+pub use names::text;
 pub use run::folder;
 pub use view::schema;
 

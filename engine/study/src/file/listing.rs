@@ -108,17 +108,16 @@ impl Study {
 
 /// A value as a listing cell: numbers in plain decimal notation (shortest
 /// round-trip digits, as every armsweep CSV writes them, not as messages
-/// show them), per-joint lists as `"a;b"`.
+/// show them), per-joint lists as `a;b` (the CSV writer quotes a cell
+/// where it needs quotes).
 pub fn listing_cell(v: &Value) -> String {
     match v {
         Value::Float(x) => x.to_string(),
-        Value::List(l) => format!(
-            "\"{}\"",
-            l.iter()
-                .map(|x| x.to_string())
-                .collect::<Vec<_>>()
-                .join(";")
-        ),
+        Value::List(l) => l
+            .iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(";"),
         other => other.to_string(),
     }
 }

@@ -719,10 +719,11 @@ fn urdf_value(cx: &Ctx, spec: &ParamSpec, off: usize, v: Value) -> Result<Value,
             } else {
                 cx.file.parent().unwrap_or(Path::new("")).join(path)
             };
+            let recorded = recorded_path(cx, off, "robot", p, &full)?;
             cx.urdf_files
                 .borrow_mut()
                 .push((off, p.clone(), full.clone()));
-            Ok(Value::Text(full.to_string_lossy().into_owned()))
+            Ok(Value::Text(recorded))
         }
         // A motor catalogue: relative to the study file, read now.
         (Kind::Catalog, Value::Text(p)) => {
@@ -738,9 +739,45 @@ fn urdf_value(cx: &Ctx, spec: &ParamSpec, off: usize, v: Value) -> Result<Value,
             }
             // The absolute path where the file is there to resolve it.
             let full = std::fs::canonicalize(&full).unwrap_or(full);
-            Ok(Value::Text(full.to_string_lossy().into_owned()))
+            Ok(Value::Text(recorded_path(
+                cx,
+                off,
+                "motor.catalog",
+                p,
+                &full,
+            )?))
         }
         _ => Ok(v),
+    }
+}
+
+/// The text the results record for the file `written` (`key = "written"`
+/// at `off`) resolves to, `full`: refused when it is not UTF-8 or holds a
+/// control or invisible formatting character (the study's folder may), as
+/// `--set` refuses such a path, so that every recorded path reruns its case
+/// (`armsweep best`'s `rerun:` commands name it).
+fn recorded_path(
+    cx: &Ctx,
+    off: usize,
+    key: &str,
+    written: &str,
+    full: &Path,
+) -> Result<String, StudyError> {
+    let text = full.to_str().ok_or_else(|| {
+        cx.err(
+            off,
+            format!("`{key} = \"{written}\"` resolves to {}, which is not valid UTF-8: the results record the path as text; move the file or the study to a folder whose name is UTF-8", full.display()),
+        )
+    })?;
+    match crate::names::text::forbidden_char(text) {
+        Some(c) => Err(cx.err(
+            off,
+            format!(
+                "`{key} = \"{written}\"` resolves to {text:?}, which holds {}: a path armsweep records has no control characters or invisible formatting characters; rename the folder",
+                crate::names::text::describe(c)
+            ),
+        )),
+        None => Ok(text.to_string()),
     }
 }
 
@@ -1141,10 +1178,25 @@ fn expression_tree(
             ));
         }
     }
+    if let Some(c) = crate::names::text::forbidden_char(expression) {
+        return Err(cx.err(
+            at,
+            format!(
+                "the expression holds {}: an expression has no control characters or invisible formatting characters",
+                crate::names::text::describe(c)
+            ),
+        ));
+    }
     let tree = build_operator_tree::<DefaultNumericTypes>(expression).map_err(|e| {
         cx.err(
             at,
             format!("cannot read the expression `{expression}`: {}", explain(&e)),
+        )
+    })?;
+    one_expression(&tree).map_err(|m| {
+        cx.err(
+            at,
+            format!("`{expression}`: {m} (one `where` entry per condition, or conditions joined with &&)"),
         )
     })?;
     let mut stack = vec![(&tree, 1usize)];
@@ -1184,6 +1236,45 @@ fn expression_tree(
         }
     }
     Ok(tree)
+}
+
+/// Refuses what makes an expression more than one expression: `;`, which
+/// chains expressions of which only the last counts (`a; b` would apply
+/// `b` alone), an assignment (`=`, `+=`, ...: a comparison is `==`), and a
+/// tuple (`a, b`) anywhere but as a function's arguments.
+pub(super) fn one_expression(tree: &evalexpr::Node<DefaultNumericTypes>) -> Result<(), String> {
+    use evalexpr::Operator as O;
+    // (node, whether it is a function's argument list: the child of a
+    // function, through parentheses).
+    let mut stack = vec![(tree, false)];
+    while let Some((node, arguments)) = stack.pop() {
+        let refusal = match node.operator() {
+            O::Chain => Some("`;` chains expressions and only the last would count"),
+            O::Assign => Some("`=` assigns a value (a comparison is `==`)"),
+            O::AddAssign
+            | O::SubAssign
+            | O::MulAssign
+            | O::DivAssign
+            | O::ModAssign
+            | O::ExpAssign
+            | O::AndAssign
+            | O::OrAssign => Some("an assignment (`+=`, `-=`, ...) is not an expression"),
+            O::Tuple if !arguments => {
+                Some("`,` outside a function's arguments makes a list of expressions")
+            }
+            _ => None,
+        };
+        if let Some(r) = refusal {
+            return Err(format!("{r}: write one expression"));
+        }
+        let passes = match node.operator() {
+            O::FunctionIdentifier { .. } => true,
+            O::RootNode => arguments,
+            _ => false,
+        };
+        stack.extend(node.children().iter().map(|c| (c, passes)));
+    }
+    Ok(())
 }
 
 /// Whether an evaluation error says the expression itself is malformed (an

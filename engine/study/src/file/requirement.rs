@@ -15,7 +15,9 @@ use evalexpr::{
     Value as EValue,
 };
 
-use super::load::{explain, is_malformed, MAX_EXPRESSION_CHARS, MAX_EXPRESSION_DEPTH};
+use super::load::{
+    explain, is_malformed, one_expression, MAX_EXPRESSION_CHARS, MAX_EXPRESSION_DEPTH,
+};
 use super::report::resolve_column;
 use crate::names::hint_among;
 
@@ -64,8 +66,19 @@ impl Requirement {
                 "empty: write a condition such as `current_ratio_rms_j1 <= 1`".into(),
             ));
         }
+        if let Some(c) = crate::names::text::forbidden_char(text) {
+            return Err(refuse(format!(
+                "it holds {}: a requirement has no control characters or invisible formatting characters",
+                crate::names::text::describe(c)
+            )));
+        }
         let tree = build_operator_tree::<DefaultNumericTypes>(text)
             .map_err(|e| refuse(format!("cannot read it: {}", explain(&e))))?;
+        one_expression(&tree).map_err(|m| {
+            refuse(format!(
+                "{m} (one condition per requirement: give several, or join them with &&)"
+            ))
+        })?;
         let mut stack = vec![(&tree, 1usize)];
         while let Some((node, depth)) = stack.pop() {
             if depth > MAX_EXPRESSION_DEPTH {
@@ -210,5 +223,39 @@ mod tests {
         let e = Requirement::parse("current_ratio_rms_j1 <=", &columns()).unwrap_err();
         assert!(e.message.contains("operand"), "{e}");
         assert!(Requirement::parse("  ", &columns()).is_err());
+    }
+
+    #[test]
+    fn a_requirement_is_one_expression() {
+        let refusal = |text: &str| Requirement::parse(text, &columns()).unwrap_err().message;
+        // `a; b` would apply `b` alone.
+        let e = refusal("current_ratio_rms_j1 > 1e9; current_ratio_rms_j1 >= 0");
+        assert!(e.contains("`;` chains expressions"), "{e}");
+        let e = refusal("current_ratio_rms_j1 <= 1;");
+        assert!(e.contains("`;`"), "{e}");
+        let e = refusal("current_ratio_rms_j1 = 1");
+        assert!(e.contains("comparison is `==`"), "{e}");
+        let e = refusal("current_ratio_rms_j1 += 1");
+        assert!(e.contains("assignment"), "{e}");
+        let e = refusal("current_ratio_rms_j1 <= 1, motor_gear_ratio < 40");
+        assert!(e.contains("`,` outside a function"), "{e}");
+        let e = refusal("(current_ratio_rms_j1 <= 1, true)");
+        assert!(e.contains("`,` outside a function"), "{e}");
+        let e = refusal("current_ratio_rms_j1 <= 1 && motor_model_j1 == \"M\u{202e}06\"");
+        assert!(
+            e.contains("bidirectional formatting character U+202E"),
+            "{e}"
+        );
+        // A function's arguments are a tuple, and stay allowed.
+        let r = Requirement::parse(
+            "math::pow(current_ratio_rms_j1, 2) <= 1 && if(motor_gear_ratio > 30, true, false)",
+            &columns(),
+        )
+        .unwrap();
+        let row = |c: &str| match c {
+            "current_ratio_rms_j1" => CellValue::Num(0.5),
+            _ => CellValue::Num(40.0),
+        };
+        assert!(r.holds(&row).unwrap());
     }
 }

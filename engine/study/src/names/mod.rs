@@ -1,8 +1,10 @@
 //! Spelling suggestions for unknown names (parameters, robots, links,
-//! catalogue motors), and how messages spell numbers ([`shown`]): the
-//! bottom layer, used by every other.
+//! catalogue motors), and [`text`]: the characters text from an input may
+//! not hold and how it is escaped where it lands, and how messages spell
+//! numbers ([`shown`]). The bottom layer, used by every other.
 
 mod number;
+pub mod text;
 
 pub use number::{grouped, shown};
 

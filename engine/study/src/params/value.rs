@@ -3,6 +3,7 @@
 
 use super::table::{self, Kind, ParamSpec};
 use crate::names::shown;
+use crate::names::text::{describe, forbidden_char};
 
 /// A parameter's value.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -198,10 +199,13 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
                 ))
             }
         }
-        (Kind::Robot(_), Value::Text(s)) if s.chars().any(char::is_control) => {
+        (Kind::Robot(_), Value::Text(s)) if forbidden_char(&s).is_some() => {
             Err(ParamError::new(
                 spec.name,
-                format!("got {s:?}; a robot's name or path has no control characters"),
+                format!(
+                    "got {s:?}, which holds {}; a robot's name or path has no control characters or invisible formatting characters",
+                    describe(forbidden_char(&s).expect("just found"))
+                ),
             ))
         }
         (Kind::Robot(names), Value::Text(s)) => {
@@ -216,12 +220,15 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
             }
         }
         (Kind::Catalog | Kind::MotorModel, Value::Text(s))
-            if s.trim().is_empty() || s.chars().any(char::is_control) =>
+            if s.trim().is_empty() || forbidden_char(&s).is_some() =>
         {
+            let holds = forbidden_char(&s)
+                .map(|c| format!(", which holds {}", describe(c)))
+                .unwrap_or_default();
             Err(ParamError::new(
                 spec.name,
                 format!(
-                    "got {s:?}; expected {} (not empty, no control characters)",
+                    "got {s:?}{holds}; expected {} (not empty, no control characters or invisible formatting characters)",
                     spec.kind_text()
                 ),
             ))
@@ -249,10 +256,10 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
             }
         }
         (Kind::Link, Value::Text(s)) => {
-            if s.is_empty() || s.chars().any(char::is_control) {
+            if s.is_empty() || forbidden_char(&s).is_some() {
                 Err(ParamError::new(
                     spec.name,
-                    format!("got {s:?}; expected a link's name from the URDF file (not empty, no control characters)"),
+                    format!("got {s:?}; expected a link's name from the URDF file (not empty, no control characters or invisible formatting characters)"),
                 ))
             } else {
                 Ok(Value::Text(s))

@@ -189,9 +189,9 @@ pub fn write_atomically(
     result
 }
 
-/// Writes `batch` to `path` as CSV (a header line, then one line per row) or
-/// as zstd Parquet with page statistics, keeping the schema's metadata
-/// (units travel in it), atomically.
+/// Writes `batch` to `path` as CSV ([`CsvWriter`]: a header line, then one
+/// line per row) or as zstd Parquet with page statistics, keeping the
+/// schema's metadata (units travel in it), atomically.
 pub fn write_table(
     path: &Path,
     batch: &RecordBatch,
@@ -199,14 +199,9 @@ pub fn write_table(
 ) -> Result<(), WriteError> {
     write_atomically(path, |file| match format {
         TableFormat::Csv => {
-            let mut w = arrow::csv::WriterBuilder::new()
-                .with_header(true)
-                .build(&mut *file);
-            w.write(&plain_decimals(batch))
-                .map_err(|source| WriteError::Arrow {
-                    path: path.to_path_buf(),
-                    source,
-                })
+            let mut w = CsvWriter::new(&mut *file);
+            w.write(batch).map_err(|e| WriteError::io(path, e))?;
+            w.finish().map_err(|e| WriteError::io(path, e))
         }
         TableFormat::Parquet => {
             let parquet_err = |source| WriteError::Parquet {
@@ -226,30 +221,144 @@ pub fn write_table(
     })
 }
 
-/// `batch` with every Float64 column as text in plain decimal notation
+/// The one CSV writer of armsweep's tables, batch by batch: the header
+/// (the first batch's column names) once, then one line per row, every
+/// field as [`text::csv_field`](crate::names::text::csv_field) writes it
+/// (quoted where needed; a text cell a spreadsheet would run as a formula
+/// neutralised). Float64 cells are written in plain decimal notation
 /// (`0.001`, `0`, shortest round-trip digits), which every CSV reader and
-/// spreadsheet parses alike; arrow's own writer prints `1e-3` and `0e0`.
-pub(crate) fn plain_decimals(batch: &RecordBatch) -> RecordBatch {
-    use arrow::array::{Array, ArrayRef, Float64Array, StringArray};
-    use arrow::datatypes::{DataType, Field, Schema};
-    use std::sync::Arc;
-    let schema = batch.schema();
-    let mut fields = Vec::with_capacity(schema.fields().len());
-    let mut columns: Vec<ArrayRef> = Vec::with_capacity(batch.num_columns());
-    for (f, c) in schema.fields().iter().zip(batch.columns()) {
-        match c.as_any().downcast_ref::<Float64Array>() {
-            Some(a) => {
-                let text: StringArray = (0..a.len())
-                    .map(|i| (!a.is_null(i)).then(|| a.value(i).to_string()))
-                    .collect();
-                fields.push(Field::new(f.name(), DataType::Utf8, f.is_nullable()));
-                columns.push(Arc::new(text));
-            }
-            None => {
-                fields.push(f.as_ref().clone());
-                columns.push(c.clone());
-            }
+/// spreadsheet parses alike (arrow's own writer prints `1e-3` and `0e0`);
+/// other cells as arrow displays them; nulls as empty fields.
+pub(crate) struct CsvWriter<W: std::io::Write> {
+    out: std::io::BufWriter<W>,
+    header: bool,
+}
+
+impl<W: std::io::Write> CsvWriter<W> {
+    pub(crate) fn new(out: W) -> Self {
+        CsvWriter {
+            out: std::io::BufWriter::new(out),
+            header: false,
         }
     }
-    RecordBatch::try_new(Arc::new(Schema::new(fields)), columns).expect("same rows, same names")
+
+    /// Appends `batch`'s rows (and, on the first call, the header), and
+    /// flushes them to the file.
+    pub(crate) fn write(&mut self, batch: &RecordBatch) -> std::io::Result<()> {
+        use crate::names::text::csv_field;
+        use arrow::array::{Array, AsArray};
+        use arrow::datatypes::{DataType, Float64Type};
+        use arrow::util::display::{ArrayFormatter, FormatOptions};
+        use std::io::Write;
+        let schema = batch.schema();
+        if !self.header {
+            let names: Vec<_> = schema
+                .fields()
+                .iter()
+                .map(|f| csv_field(f.name(), true))
+                .collect();
+            writeln!(self.out, "{}", names.join(","))?;
+            self.header = true;
+        }
+        let invalid = |e: arrow::error::ArrowError| std::io::Error::other(e.to_string());
+        let options = FormatOptions::default().with_null("");
+        // Each column's cells as text, and whether they are text cells.
+        let mut columns: Vec<(Vec<Option<String>>, bool)> = Vec::new();
+        for (f, c) in schema.fields().iter().zip(batch.columns()) {
+            let cells: Vec<Option<String>> = match f.data_type() {
+                DataType::Float64 => {
+                    let a = c.as_primitive::<Float64Type>();
+                    (0..a.len())
+                        .map(|i| (!a.is_null(i)).then(|| a.value(i).to_string()))
+                        .collect()
+                }
+                DataType::Utf8 => {
+                    let a = c.as_string::<i32>();
+                    (0..a.len())
+                        .map(|i| (!a.is_null(i)).then(|| a.value(i).to_string()))
+                        .collect()
+                }
+                _ => {
+                    let fmt = ArrayFormatter::try_new(c.as_ref(), &options).map_err(invalid)?;
+                    (0..c.len())
+                        .map(|i| (!c.is_null(i)).then(|| fmt.value(i).to_string()))
+                        .collect()
+                }
+            };
+            let text = matches!(
+                f.data_type(),
+                DataType::Utf8
+                    | DataType::LargeUtf8
+                    | DataType::Utf8View
+                    | DataType::Dictionary(_, _)
+            );
+            columns.push((cells, text));
+        }
+        let mut line = String::new();
+        for row in 0..batch.num_rows() {
+            line.clear();
+            for (k, (cells, text)) in columns.iter().enumerate() {
+                if k > 0 {
+                    line.push(',');
+                }
+                if let Some(cell) = &cells[row] {
+                    line.push_str(&csv_field(cell, *text));
+                }
+            }
+            line.push('\n');
+            self.out.write_all(line.as_bytes())?;
+        }
+        // A full disk shows at the batch that met it.
+        self.out.flush()
+    }
+
+    /// Writes out what is buffered; the error, if the file cannot take it.
+    pub(crate) fn finish(mut self) -> std::io::Result<()> {
+        std::io::Write::flush(&mut self.out)
+    }
+}
+
+#[cfg(test)]
+mod csv_tests {
+    use super::CsvWriter;
+    use arrow::array::{ArrayRef, BooleanArray, Float64Array, StringArray, UInt64Array};
+    use arrow::datatypes::{DataType, Field, Schema};
+    use arrow::record_batch::RecordBatch;
+    use std::sync::Arc;
+
+    #[test]
+    fn text_cells_that_would_run_as_formulas_are_neutralised_and_numbers_are_not() {
+        let schema = Schema::new(vec![
+            Field::new("motor", DataType::Utf8, true),
+            Field::new("x", DataType::Float64, true),
+            Field::new("n", DataType::UInt64, false),
+            Field::new("ok", DataType::Boolean, false),
+        ]);
+        let columns: Vec<ArrayRef> = vec![
+            Arc::new(StringArray::from(vec![
+                Some("=cmd|' /C calc'!A0"),
+                Some("-0.5"),
+                None,
+                Some("a,\"b\""),
+            ])),
+            Arc::new(Float64Array::from(vec![
+                Some(-0.5),
+                Some(1e-3),
+                None,
+                Some(0.0),
+            ])),
+            Arc::new(UInt64Array::from(vec![1, 2, 3, 4])),
+            Arc::new(BooleanArray::from(vec![true, false, true, false])),
+        ];
+        let batch = RecordBatch::try_new(Arc::new(schema), columns).unwrap();
+        let mut out = Vec::new();
+        let mut w = CsvWriter::new(&mut out);
+        w.write(&batch).unwrap();
+        w.write(&batch.slice(0, 1)).unwrap();
+        w.finish().unwrap();
+        assert_eq!(
+            String::from_utf8(out).unwrap(),
+            "motor,x,n,ok\n\"'=cmd|' /C calc'!A0\",-0.5,1,true\n-0.5,0.001,2,false\n,,3,true\n\"a,\"\"b\"\"\",0,4,false\n\"'=cmd|' /C calc'!A0\",-0.5,1,true\n"
+        );
+    }
 }

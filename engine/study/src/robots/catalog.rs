@@ -146,6 +146,7 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         ));
     };
     let raw_header = fields(header).map_err(|m| err(Some(header_line), m))?;
+    visible_text(&raw_header).map_err(|m| err(Some(header_line), m))?;
     let header: Vec<String> = raw_header
         .iter()
         .map(|h| {
@@ -216,6 +217,7 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
     let mut motors: Vec<CatalogMotor> = Vec::new();
     for (line, row) in rows {
         let cells = fields(row).map_err(|m| err(Some(line), m))?;
+        visible_text(&cells).map_err(|m| err(Some(line), m))?;
         if cells.len() != header.len() {
             return Err(err(
                 Some(line),
@@ -329,6 +331,22 @@ const RESERVED: &[&str] = &[
     "motor_i_cont",
     "motor_i_peak",
 ];
+
+/// Refuses a field holding a control or invisible formatting character
+/// ([`crate::names::text::forbidden_char`]): catalogue text reaches the
+/// results, reports and terminals.
+fn visible_text(cells: &[String]) -> Result<(), String> {
+    for (i, cell) in cells.iter().enumerate() {
+        if let Some(c) = crate::names::text::forbidden_char(cell) {
+            return Err(format!(
+                "field {} holds {}: a catalogue's names and fields have no control characters or invisible formatting characters",
+                i + 1,
+                crate::names::text::describe(c)
+            ));
+        }
+    }
+    Ok(())
+}
 
 fn names() -> String {
     COLUMNS.map(|(c, _, _)| c).join(", ")

@@ -258,6 +258,23 @@ fn moving(j: &urdf_rs::Joint) -> bool {
 
 impl<'r> Tree<'r> {
     fn new(robot: &'r urdf_rs::Robot, source: &'r Source<'r>) -> Result<Self, UrdfError> {
+        // The names reach the results, a trace's columns, reports and
+        // terminals: no control or invisible formatting character.
+        let names = std::iter::once(("robot", &robot.name))
+            .chain(robot.links.iter().map(|l| ("link", &l.name)))
+            .chain(robot.joints.iter().map(|j| ("joint", &j.name)));
+        for (tag, name) in names {
+            if let Some(c) = crate::names::text::forbidden_char(name) {
+                return Err(source.err_of(
+                    tag,
+                    name,
+                    format!(
+                        "the {tag} name {name:?} holds {}: a URDF's names have no control characters or invisible formatting characters",
+                        crate::names::text::describe(c)
+                    ),
+                ));
+            }
+        }
         let mut link = HashMap::new();
         for (i, l) in robot.links.iter().enumerate() {
             if link.insert(l.name.as_str(), i).is_some() {

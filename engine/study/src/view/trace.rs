@@ -251,8 +251,9 @@ pub const TRACE_CHUNK_ROWS: usize = 8_192;
 
 /// Where a [`TraceFile`]'s rows go.
 enum TraceOut {
-    Parquet(parquet::arrow::ArrowWriter<std::fs::File>),
-    Csv(arrow::csv::Writer<std::fs::File>),
+    // (Boxed: a Parquet writer is ten times a CSV writer's size.)
+    Parquet(Box<parquet::arrow::ArrowWriter<std::fs::File>>),
+    Csv(crate::results::output::CsvWriter<std::fs::File>),
 }
 
 /// A trace streamed to a file as it is produced (`simulate --trace`):
@@ -306,18 +307,14 @@ impl TraceFile {
                     source,
                 });
                 match w {
-                    Ok(w) => TraceOut::Parquet(w),
+                    Ok(w) => TraceOut::Parquet(Box::new(w)),
                     Err(e) => {
                         let _ = std::fs::remove_file(&tmp);
                         return Err(e);
                     }
                 }
             }
-            TableFormat::Csv => TraceOut::Csv(
-                arrow::csv::WriterBuilder::new()
-                    .with_header(true)
-                    .build(file),
-            ),
+            TableFormat::Csv => TraceOut::Csv(crate::results::output::CsvWriter::new(file)),
         };
         Ok(TraceFile {
             trace,
@@ -345,9 +342,7 @@ impl TraceFile {
             Some(TraceOut::Parquet(w)) => w
                 .write(&batch)
                 .map_err(|source| WriteError::Parquet { path, source }),
-            Some(TraceOut::Csv(w)) => w
-                .write(&crate::results::output::plain_decimals(&batch))
-                .map_err(|source| WriteError::Arrow { path, source }),
+            Some(TraceOut::Csv(w)) => w.write(&batch).map_err(|e| WriteError::io(&path, e)),
             None => Ok(()),
         };
         match result {
@@ -370,10 +365,7 @@ impl TraceFile {
                     source,
                 })
             }
-            Some(TraceOut::Csv(w)) => {
-                drop(w);
-                Ok(())
-            }
+            Some(TraceOut::Csv(w)) => w.finish().map_err(|e| WriteError::io(&self.path, e)),
             None => Ok(()),
         };
         if let Err(e) = closed {
