@@ -605,3 +605,27 @@ fn printed_commands_name_odd_folders_as_one_shell_word() {
     );
     assert!(!canary.exists(), "the hint ran a command substitution");
 }
+
+#[test]
+fn status_shows_a_hostile_file_name_as_text() {
+    let d = fresh_dir("hardening-text", "status");
+    let f = d.join("study.toml");
+    let res = d.join("res");
+    let o = common::run_study(
+        &f,
+        "[study]\nname = \"st\"\n[base]\nduration = 0.1\n[grid]\npayload_error = [0, 0.1]\n",
+        &res,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(res.join("part-00000\u{1b}[2J\u{1b}[31m.parquet"), "x").unwrap();
+    let o = armsweep(&["status", res.to_str().unwrap()]);
+    let out = stdout(&o);
+    assert!(
+        !out.contains('\u{1b}'),
+        "a raw escape on the terminal: {out:?}"
+    );
+    assert!(
+        out.contains("part-00000\\u{1b}[2J\\u{1b}[31m.parquet"),
+        "{out}"
+    );
+}

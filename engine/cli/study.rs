@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use crate::progress::human_duration;
 use crate::progress::Shown;
 use crate::CliError;
-use armsweep_study::text::{csv_field, shell_word};
+use armsweep_study::text::{csv_field, shell_word, visible};
 use armsweep_study::{CaseError, RunError, RunOptions, Shard, Study, TableFormat};
 
 fn load(file: &Path) -> Result<Study, CliError> {
@@ -475,7 +475,7 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
     } else {
         println!(
             "study `{}`: {} cases in {} chunks of {}; {} of {} chunks done ({} cases){}",
-            st.study_name,
+            visible(&st.study_name),
             st.total_cases,
             st.chunks,
             st.chunk_size,
@@ -514,7 +514,7 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
             );
         }
         for (name, why) in &st.invalid {
-            println!("  invalid part {name}: {why}");
+            println!("  invalid part {}: {}", visible(name), visible(why));
         }
         let age = armsweep_study::now().saturating_sub(st.newest_activity);
         println!("newest activity {} ago", human_duration(age as f64));
@@ -630,7 +630,7 @@ fn search_status(st: &armsweep_study::SearchStatus, json: bool) -> Result<(), Cl
         let finished = st.roots.iter().filter(|r| r.finished).count();
         println!(
             "study `{}` (band search): {finished} of {} shard{} finished, {} cases evaluated{}",
-            st.study_name,
+            visible(&st.study_name),
             st.shards,
             if st.shards == 1 { "" } else { "s" },
             st.roots.iter().map(cases).sum::<u64>(),
@@ -655,12 +655,17 @@ fn search_status(st: &armsweep_study::SearchStatus, json: bool) -> Result<(), Cl
             );
             for x in &r.rounds {
                 for (n, why) in &x.status.invalid {
-                    println!("  invalid part round-{:02}/{n}: {why}", x.round);
+                    println!(
+                        "  invalid part round-{:02}/{}: {}",
+                        x.round,
+                        visible(n),
+                        visible(why)
+                    );
                 }
             }
         }
         for (n, why) in &st.strays {
-            println!("  stray file {n}: {why}");
+            println!("  stray file {}: {}", visible(n), visible(why));
         }
         if (st.roots.len() as u64) < st.shards {
             println!(
