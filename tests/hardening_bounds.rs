@@ -190,23 +190,31 @@ fn numbers_in_a_study_size_nothing_beyond_a_stated_bound() {
     let o = limited(&["expand", f.to_str().unwrap(), "--count"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(stdout(&o).trim(), "5000000000");
-    // Nor does its estimate list the 10^13 chunks of 10^18 samples.
-    let f = study(
-        &d,
-        "huge.toml",
-        "[study]\nname = \"s\"\nmax_cases = 1_000_000_000_000_000_000\n[base]\nduration = 0.2\n[sample]\nmethod = \"random\"\ncount = 1_000_000_000_000_000_000\npayload_error = { min = 0, max = 1 }\n",
-    );
+    // The largest study: its estimate and layout list no part by part
+    // (10^12 cases are 15 million parts).
+    let largest = "[study]\nname = \"s\"\nmax_cases = 1_000_000_000_000\n[base]\nduration = 0.2\n[sample]\nmethod = \"random\"\ncount = 1_000_000_000_000\npayload_error = { min = 0, max = 1 }\n";
+    let f = study(&d, "largest.toml", largest);
     let o = limited(&["expand", f.to_str().unwrap(), "--count"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert_eq!(stdout(&o).trim(), "1000000000000000000");
-    // Its layout over shards is counted, not listed part by part.
+    assert_eq!(stdout(&o).trim(), "1000000000000");
     let o = limited(&["expand", f.to_str().unwrap(), "--layout", "3"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(
-        stdout(&o).contains("15258789062500 files")
-            && stdout(&o).contains("each with 5086263020833 or 5086263020834 parts"),
+        stdout(&o).contains("15258790 files")
+            && stdout(&o).contains("each with 5086263 or 5086264 parts"),
         "{}",
         stdout(&o)
+    );
+    // Beyond it, `max_cases` itself is refused (a run of 10^18 samples
+    // aborted listing its 10^13 parts).
+    refused_at(
+        &d,
+        &largest.replace(
+            "max_cases = 1_000_000_000_000",
+            "max_cases = 1_000_000_000_001",
+        ),
+        3,
+        "at most 1_000_000_000_000 (10^12) cases make one study",
     );
     // A search over many cells lists its coarse round without holding it.
     let f = study(
@@ -354,4 +362,66 @@ fn errors_show_numbers_as_written_not_in_309_digits() {
         assert!(stderr(&o).contains(want), "{text}: {}", stderr(&o));
         assert!(!long_digits(&stderr(&o), 20), "{text}: {}", stderr(&o));
     }
+}
+
+#[test]
+fn a_listing_streams_to_its_file() {
+    let d = common::fresh_dir("bounds", "listing");
+    // Ten million cases: held whole, their cells alone took over 600 MB.
+    let f = study(
+        &d,
+        "ten.toml",
+        "[study]\nname = \"ten\"\n[sample]\nmethod = \"random\"\ncount = 10_000_000\npayload_error = { min = 0, max = 1e-5 }\n",
+    );
+    let out = d.join("ten.parquet");
+    let o = limited_to(
+        500_000,
+        &[
+            "expand",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    {
+        use parquet::file::reader::FileReader;
+        let r = parquet::file::serialized_reader::SerializedFileReader::new(
+            std::fs::File::open(&out).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(r.metadata().file_metadata().num_rows(), 10_000_000);
+    }
+    std::fs::remove_file(&out).unwrap();
+    // Over several batches, every case once and in order, in plain decimals.
+    let f = study(
+        &d,
+        "some.toml",
+        "[study]\nname = \"some\"\n[grid]\npayload_error = { start = 0, stop = 1e-5, num = 1000 }\nmotor.gear_ratio = { start = 10, stop = 60, num = 150 }\n",
+    );
+    let out = d.join("some.csv");
+    let o = armsweep(&[
+        "expand",
+        f.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("case_id,payload_error,motor_gear_ratio"));
+    let ids: Vec<u64> = lines
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(ids, (0..150_000).collect::<Vec<u64>>());
+    assert!(
+        text.contains("\n150,0.00000001001001001001001,10\n"),
+        "plain decimals"
+    );
+    let left: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert_eq!(left.len(), 3, "no temporary left: {left:?}");
 }

@@ -1,16 +1,20 @@
 //! `armsweep expand`: a study's cases as a table (case_id and every varying
 //! parameter), without running them.
 
+use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
 
 use arrow::array::{ArrayRef, StringArray, UInt64Array};
 use arrow::datatypes::{DataType, Field, Schema};
 use arrow::record_batch::RecordBatch;
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::properties::{EnabledStatistics, WriterProperties};
 
 use super::{CaseError, Study};
 use crate::params::Value;
-use crate::results::output::{write_table, TableFormat, WriteError};
+use crate::results::output::{persist, temporary_sibling, CsvWriter, TableFormat, WriteError};
 
 /// Why a listing could not be written.
 #[derive(Debug, thiserror::Error)]
@@ -75,34 +79,114 @@ impl Study {
     }
 
     /// Writes the listing to `path` (CSV or Parquet) atomically; returns the
-    /// number of cases listed.
+    /// number of cases listed. The rows are written [`LISTING_BATCH_ROWS`]
+    /// at a time, so memory does not grow with the study (a raised
+    /// `max_cases` lets it hold billions of cases).
     pub fn write_listing(&self, path: &Path, format: TableFormat) -> Result<u64, ListingError> {
         let header = self.listing_header();
-        let mut ids = Vec::new();
-        let mut cols: Vec<Vec<String>> = vec![Vec::new(); header.len() - 1];
-        self.for_each_listed::<ListingError>(|id, cells| {
-            ids.push(id);
-            for (c, v) in cols.iter_mut().zip(cells) {
-                c.push(v);
-            }
-            Ok(())
-        })?;
         let mut fields = vec![Field::new("case_id", DataType::UInt64, false)];
         fields.extend(
             header[1..]
                 .iter()
                 .map(|h| Field::new(h, DataType::Utf8, false)),
         );
-        let n = ids.len() as u64;
-        let mut arrays: Vec<ArrayRef> = vec![Arc::new(UInt64Array::from(ids))];
-        arrays.extend(
-            cols.into_iter()
-                .map(|c| Arc::new(StringArray::from(c)) as ArrayRef),
-        );
-        let batch = RecordBatch::try_new(Arc::new(Schema::new(fields)), arrays)
-            .expect("one column per field");
-        write_table(path, &batch, format)?;
-        Ok(n)
+        let schema = Arc::new(Schema::new(fields));
+        let tmp = temporary_sibling(path);
+        let written = (|| {
+            let file = File::create(&tmp).map_err(|e| WriteError::io(path, e))?;
+            let mut out = ListingOut::new(file, &schema, format, path)?;
+            let mut ids: Vec<u64> = Vec::new();
+            let mut cols: Vec<Vec<String>> = vec![Vec::new(); header.len() - 1];
+            let batch = |ids: &mut Vec<u64>, cols: &mut Vec<Vec<String>>| {
+                let mut arrays: Vec<ArrayRef> =
+                    vec![Arc::new(UInt64Array::from(std::mem::take(ids)))];
+                arrays.extend(
+                    cols.iter_mut()
+                        .map(|c| Arc::new(StringArray::from(std::mem::take(c))) as ArrayRef),
+                );
+                RecordBatch::try_new(schema.clone(), arrays).expect("one column per field")
+            };
+            let mut n = 0u64;
+            self.for_each_listed::<ListingError>(|id, cells| {
+                ids.push(id);
+                for (c, v) in cols.iter_mut().zip(cells) {
+                    c.push(v);
+                }
+                n += 1;
+                if ids.len() >= LISTING_BATCH_ROWS {
+                    out.write(&batch(&mut ids, &mut cols), path)?;
+                }
+                Ok(())
+            })?;
+            // The last rows (for CSV, at least the header).
+            out.write(&batch(&mut ids, &mut cols), path)?;
+            out.finish(path)?;
+            Ok::<u64, ListingError>(n)
+        })();
+        match written {
+            Ok(n) => {
+                persist(&tmp, path)?;
+                Ok(n)
+            }
+            Err(e) => {
+                let _ = std::fs::remove_file(&tmp);
+                Err(e)
+            }
+        }
+    }
+}
+
+/// Rows a listing holds before it writes them.
+pub const LISTING_BATCH_ROWS: usize = 65_536;
+
+/// A listing's file as it is written: zstd Parquet with page statistics, or
+/// CSV as every armsweep table ([`CsvWriter`]).
+enum ListingOut {
+    Parquet(Box<ArrowWriter<File>>),
+    Csv(CsvWriter<File>),
+}
+
+impl ListingOut {
+    fn new(
+        file: File,
+        schema: &Arc<Schema>,
+        format: TableFormat,
+        path: &Path,
+    ) -> Result<Self, WriteError> {
+        Ok(match format {
+            TableFormat::Csv => ListingOut::Csv(CsvWriter::new(file)),
+            TableFormat::Parquet => {
+                let props = WriterProperties::builder()
+                    .set_compression(Compression::ZSTD(ZstdLevel::default()))
+                    .set_statistics_enabled(EnabledStatistics::Page)
+                    .build();
+                ListingOut::Parquet(Box::new(
+                    ArrowWriter::try_new(file, schema.clone(), Some(props))
+                        .map_err(|source| parquet_error(path, source))?,
+                ))
+            }
+        })
+    }
+
+    fn write(&mut self, batch: &RecordBatch, path: &Path) -> Result<(), WriteError> {
+        match self {
+            ListingOut::Parquet(w) => w.write(batch).map_err(|e| parquet_error(path, e)),
+            ListingOut::Csv(w) => w.write(batch).map_err(|e| WriteError::io(path, e)),
+        }
+    }
+
+    fn finish(self, path: &Path) -> Result<(), WriteError> {
+        match self {
+            ListingOut::Parquet(w) => w.close().map(|_| ()).map_err(|e| parquet_error(path, e)),
+            ListingOut::Csv(w) => w.finish().map_err(|e| WriteError::io(path, e)),
+        }
+    }
+}
+
+fn parquet_error(path: &Path, source: parquet::errors::ParquetError) -> WriteError {
+    WriteError::Parquet {
+        path: path.to_path_buf(),
+        source,
     }
 }
 

@@ -182,7 +182,13 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         None => 0,
     };
     let max_cases = match study_t.get("max_cases") {
-        Some(v) => non_negative_int(&cx, v, "[study] max_cases")?.max(1),
+        Some(v) => {
+            let n = non_negative_int(&cx, v, "[study] max_cases")?.max(1);
+            if n > MAX_STUDY_CASES {
+                return Err(cx.err(v.span().start, format!("[study] max_cases = {n}: at most {} (10^12) cases make one study: `run` writes its cases as parts of at most 65,536 into one folder, and 10^12 of them are 15 million files; split the study into several", crate::names::grouped(MAX_STUDY_CASES))));
+            }
+            n
+        }
         None => DEFAULT_MAX_CASES,
     };
 
@@ -882,6 +888,11 @@ pub(super) fn number_field(
         },
     }
 }
+
+/// The most cases a study may have, whatever its `max_cases`: its folder
+/// holds them as parts of at most 65,536 cases, and the run lists its parts
+/// (10^12 cases are 15 million parts).
+pub const MAX_STUDY_CASES: u64 = 1_000_000_000_000;
 
 /// The most values one axis takes: its values are held in memory for the
 /// whole run (about 150 bytes each while the study loads). Studies denser
