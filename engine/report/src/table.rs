@@ -183,10 +183,12 @@ impl ResultsTable {
         incomplete: Option<String>,
     ) -> Result<Self, ReportError> {
         let copy = copy_dir.join(armsweep_study::STUDY_COPY_FILE);
-        let study = match std::fs::read_to_string(&copy) {
-            Ok(text) => Some(armsweep_study::parse_copy(&copy, &text)?),
-            Err(_) => None,
-        };
+        let study =
+            match armsweep_study::input::read_text(&copy, armsweep_study::input::MAX_STUDY_BYTES) {
+                Ok(text) => Some(armsweep_study::parse_copy(&copy, &text)?),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
+                Err(source) => return Err(ReportError::Io { path: copy, source }),
+            };
         let report = study.as_ref().and_then(|s| s.report.clone());
         let study_name = study_name.to_string();
         let mut t = ResultsTable {
@@ -197,10 +199,11 @@ impl ResultsTable {
             ..Default::default()
         };
         for p in parts {
-            let file = std::fs::File::open(p).map_err(|source| ReportError::Io {
-                path: p.clone(),
-                source,
-            })?;
+            let file =
+                armsweep_study::input::open_regular(p).map_err(|source| ReportError::Io {
+                    path: p.clone(),
+                    source,
+                })?;
             let parquet_err = |source| ReportError::Parquet {
                 path: p.clone(),
                 source,

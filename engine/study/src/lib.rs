@@ -4,6 +4,8 @@
 //! The folders are the layers, bottom to top (docs/architecture.md); each
 //! imports only those before it:
 //!
+//! - [`input`]: reading an input file (study, URDF, catalogue): regular
+//!   files only, bounded in size, never blocking.
 //! - [`robots`]: the built-in benchmark arms as data.
 //! - [`params`]: the one table of case parameters, their values, and
 //!   resolution of settings into an [`armsweep_core::CaseModel`].
@@ -23,6 +25,7 @@
 
 mod exec;
 mod file;
+pub mod input;
 mod names;
 pub mod params;
 mod results;

@@ -40,10 +40,11 @@ impl Ctx<'_> {
     }
 }
 
-/// Reads and checks the study at `path`.
+/// Reads and checks the study at `path`: a regular file of at most
+/// [`crate::input::MAX_STUDY_BYTES`].
 pub fn load(path: &Path) -> Result<Study, StudyError> {
     let at0 = Location { line: 1, column: 1 };
-    let bytes = std::fs::read(path)
+    let bytes = crate::input::read_bounded(path, crate::input::MAX_STUDY_BYTES)
         .map_err(|e| StudyError::new(path, at0, format!("cannot read the study file: {e}")))?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let off = e.utf8_error().valid_up_to();

@@ -236,7 +236,7 @@ impl Study {
             .collect();
         crate::results::Results::with_catalog_columns(
             self.joint_count(),
-            crate::results::CatalogColumn::of(&catalogs),
+            crate::results::CatalogColumn::of(catalogs.iter().map(|c| &**c)),
         )
     }
 

@@ -80,8 +80,13 @@ pub struct CatalogColumn {
 
 impl CatalogColumn {
     /// The extra columns of `catalogs`, in order of first appearance, each
-    /// once (a column numeric in one catalogue and text in another is text).
-    pub fn of(catalogs: &[crate::robots::catalog::Catalog]) -> Vec<CatalogColumn> {
+    /// results column once: headers of two catalogues that make one stem
+    /// (`part number`, `Part-Number`) are one column (a column numeric in
+    /// one catalogue and text in another is text). A catalogue's own
+    /// headers make distinct stems: it is refused otherwise.
+    pub fn of<'c>(
+        catalogs: impl IntoIterator<Item = &'c crate::robots::catalog::Catalog>,
+    ) -> Vec<CatalogColumn> {
         let mut out: Vec<CatalogColumn> = Vec::new();
         for cat in catalogs {
             for (k, header) in cat.extra_columns.iter().enumerate() {
@@ -92,7 +97,8 @@ impl CatalogColumn {
                     "" => "-".to_string(),
                     u => u.to_string(),
                 };
-                match out.iter_mut().find(|c| c.header == *header) {
+                let stem = crate::robots::catalog::Catalog::extra_column_stem(header);
+                match out.iter_mut().find(|c| c.stem == stem) {
                     Some(c) => {
                         c.numeric &= numeric;
                         if c.unit == "-" {
@@ -101,7 +107,7 @@ impl CatalogColumn {
                     }
                     None => out.push(CatalogColumn {
                         header: header.clone(),
-                        stem: crate::robots::catalog::Catalog::extra_column_stem(header),
+                        stem,
                         unit,
                         numeric,
                     }),
@@ -227,6 +233,11 @@ impl Results {
                 env!("CARGO_PKG_VERSION").to_string(),
             ),
         ]);
+        debug_assert_eq!(
+            duplicate_name(fields.iter().map(|f| f.name().as_str())),
+            None,
+            "a results column is named twice"
+        );
         Results {
             joints,
             catalog_columns,
@@ -426,7 +437,7 @@ impl Results {
         cols: &mut Vec<ArrayRef>,
     ) {
         use crate::robots::catalog::{cached, Catalog};
-        let mut catalogs: HashMap<&str, Option<Catalog>> = HashMap::new();
+        let mut catalogs: HashMap<&str, Option<Arc<Catalog>>> = HashMap::new();
         // Per row: the catalogue and each joint's motor row index.
         let motors: Vec<Option<(&str, Vec<usize>)>> = lookup
             .iter()
@@ -452,18 +463,30 @@ impl Results {
                         } else {
                             j.min(names.len() - 1)
                         }];
-                        cat.motors.iter().position(|m| m.name == name)
+                        cat.position(name)
                     })
                     .collect::<Option<Vec<usize>>>()?;
                 Some((path.as_str(), index))
             })
             .collect();
         for c in &self.catalog_columns {
+            // Per catalogue, its column of this stem, if it has one.
+            let column: HashMap<&str, usize> = catalogs
+                .iter()
+                .filter_map(|(path, cat)| {
+                    let cat = cat.as_ref()?;
+                    let k = cat
+                        .extra_columns
+                        .iter()
+                        .position(|h| Catalog::extra_column_stem(h) == c.stem)?;
+                    Some((*path, k))
+                })
+                .collect();
             for j in 0..self.joints {
                 let value = |m: &Option<(&str, Vec<usize>)>| -> Option<String> {
                     let (path, index) = m.as_ref()?;
                     let cat = catalogs.get(path)?.as_ref()?;
-                    let k = cat.extra_columns.iter().position(|h| *h == c.header)?;
+                    let k = *column.get(path)?;
                     let v = cat.motors[*index.get(j)?].extra[k].trim();
                     (!v.is_empty()).then(|| v.to_string())
                 };
@@ -492,6 +515,78 @@ impl Results {
     }
 }
 
+/// The first name two of `fields` share: Parquet readers (polars, pandas,
+/// pyarrow) refuse a file that has one.
+fn duplicate_name<'f>(names: impl IntoIterator<Item = &'f str>) -> Option<&'f str> {
+    let mut seen = std::collections::HashSet::new();
+    names.into_iter().find(|name| !seen.insert(*name))
+}
+
 fn with_unit(f: Field, unit: &str) -> Field {
     f.with_metadata(HashMap::from([("unit".to_string(), unit.to_string())]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robots::catalog::parse;
+
+    const HEAD: &str = "name,ra,la,ki,kb,jm";
+
+    fn names(r: &Results) -> impl Iterator<Item = &str> {
+        r.schema().fields().iter().map(|f| f.name().as_str())
+    }
+    const ROW: &str = "A,1,0,0.1,0.1,1e-5";
+
+    #[test]
+    fn no_layout_names_a_column_twice() {
+        for joints in 1..=armsweep_core::dynamics::MAX_DOF {
+            let r = Results::new(joints);
+            assert_eq!(duplicate_name(names(&r)), None, "{joints} joints");
+        }
+        assert_eq!(duplicate_name(["a", "b", "a"]), Some("a"));
+    }
+
+    #[test]
+    fn a_catalogue_column_cannot_take_a_column_armsweep_writes() {
+        // Every `motor_*` column of the fixed layout, as a catalogue's extra
+        // header ("ra." is not the known `ra`, and makes `motor_ra`).
+        let fixed = Results::new(2);
+        let mut stems: Vec<String> = fixed
+            .schema()
+            .fields()
+            .iter()
+            .filter_map(|f| f.name().strip_prefix("motor_"))
+            .map(|n| n.strip_suffix("_j1").or(n.strip_suffix("_j2")).unwrap_or(n))
+            .map(str::to_string)
+            .collect();
+        stems.dedup();
+        assert!(stems.len() > 5, "{stems:?}");
+        for stem in stems {
+            let text = format!("{HEAD},{stem}.\n{ROW},1\n");
+            let e = parse(&text, "m.csv").unwrap_err().to_string();
+            assert!(e.contains("armsweep writes itself"), "{stem}: {e}");
+        }
+    }
+
+    #[test]
+    fn headers_that_normalise_alike_are_one_column() {
+        let text = format!("{HEAD},a b,a-b\n{ROW},1,2\n");
+        let e = parse(&text, "m.csv").unwrap_err().to_string();
+        assert!(
+            e.starts_with("m.csv:1: columns 7 `a b` and 8 `a-b` would both be the results column `motor_a_b_jN`"),
+            "{e}"
+        );
+        // Across two catalogues: one column, numeric only if both are.
+        let one = parse(&format!("{HEAD},Part Number\n{ROW},12\n"), "1.csv").unwrap();
+        let two = parse(&format!("{HEAD},part-number\n{ROW},X-1\n"), "2.csv").unwrap();
+        let columns = CatalogColumn::of([&one, &two]);
+        assert_eq!(columns.len(), 1, "{columns:?}");
+        assert_eq!(
+            (columns[0].stem.as_str(), columns[0].numeric),
+            ("motor_part_number", false)
+        );
+        let layout = Results::with_catalog_columns(3, columns);
+        assert_eq!(duplicate_name(names(&layout)), None);
+    }
 }

@@ -165,7 +165,7 @@ pub struct PartFooter {
 
 /// Reads `path`'s footer: its identity and row count.
 pub fn read_footer(path: &Path) -> Result<PartFooter, PartProblem> {
-    let f = File::open(path).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
+    let f = crate::input::open_regular(path).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
     let reader =
         SerializedFileReader::new(f).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
     let meta = reader.metadata().file_metadata();
@@ -243,7 +243,8 @@ pub fn check_identity(
 /// Reads every byte before the footer against the checksum, then decodes
 /// every page: counts of `ok`, `diverged` and `error` rows.
 pub fn verify_data(path: &Path, footer: &PartFooter) -> Result<[u64; 3], PartProblem> {
-    let mut f = File::open(path).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
+    let mut f =
+        crate::input::open_regular(path).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
     let mut hash = Fnv::new();
     let mut left = footer.data_bytes;
     let mut buf = vec![0u8; 1 << 16];
@@ -272,7 +273,7 @@ pub fn verify_data(path: &Path, footer: &PartFooter) -> Result<[u64; 3], PartPro
 /// Decodes every column of every page: the status counts.
 fn decode_all(path: &Path) -> Result<[u64; 3], PartProblem> {
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-    let f = File::open(path).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
+    let f = crate::input::open_regular(path).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
     let reader = ParquetRecordBatchReaderBuilder::try_new(f)
         .and_then(|b| b.build())
         .map_err(|e| PartProblem::Corrupt(e.to_string()))?;

@@ -16,7 +16,9 @@
 //! motor, and their units; the results carry them as `motor_<column>_jN`
 //! ([`Catalog::extra_column_stem`]). Fields may be double-quoted (`"a, b"`, `""` for a quote).
 
+use std::collections::HashMap;
 use std::path::Path;
+use std::sync::Arc;
 
 /// One catalogue motor.
 #[derive(Clone, Debug, PartialEq)]
@@ -54,6 +56,8 @@ pub struct Catalog {
     pub extra_columns: Vec<String>,
     /// Their units (the text in brackets, "" when none), same order.
     pub extra_units: Vec<String>,
+    /// Motor name → its index in `motors`.
+    by_name: HashMap<String, usize>,
 }
 
 /// Why a catalogue cannot be used: where, and what would be right.
@@ -80,13 +84,23 @@ const COLUMNS: [(&str, bool, bool); 9] = [
     ("i_peak", false, true),
 ];
 
-/// Reads the catalogue at `path`.
+/// The most motors (rows) a catalogue holds.
+pub const MAX_MOTORS: usize = 100_000;
+/// The most columns a catalogue has.
+pub const MAX_COLUMNS: usize = 100;
+/// The longest field [bytes of UTF-8].
+pub const MAX_FIELD_BYTES: usize = 1_000;
+
+/// Reads the catalogue at `path`: a regular file of at most
+/// [`crate::input::MAX_CATALOG_BYTES`].
 pub fn load(path: &Path) -> Result<Catalog, CatalogError> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|e| CatalogError {
-        file: file.clone(),
-        line: None,
-        message: format!("cannot read the motor catalogue: {e}"),
+    let bytes = crate::input::read_bounded(path, crate::input::MAX_CATALOG_BYTES).map_err(|e| {
+        CatalogError {
+            file: file.clone(),
+            line: None,
+            message: format!("cannot read the motor catalogue: {e}"),
+        }
     })?;
     let text = String::from_utf8(bytes).map_err(|_| CatalogError {
         file: file.clone(),
@@ -131,6 +145,8 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         line,
         message,
     };
+    // A byte-order mark, as spreadsheet programs write one, is no part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut rows = text
         .lines()
         .enumerate()
@@ -146,6 +162,16 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         ));
     };
     let raw_header = fields(header).map_err(|m| err(Some(header_line), m))?;
+    if raw_header.len() > MAX_COLUMNS {
+        return Err(err(
+            Some(header_line),
+            format!(
+                "the header has {} columns, more than the {MAX_COLUMNS} a catalogue may have",
+                raw_header.len()
+            ),
+        ));
+    }
+    within_field_limit(&raw_header).map_err(|m| err(Some(header_line), m))?;
     visible_text(&raw_header).map_err(|m| err(Some(header_line), m))?;
     let header: Vec<String> = raw_header
         .iter()
@@ -171,6 +197,7 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
             None => {}
         }
     }
+    let mut seen: HashMap<&str, usize> = HashMap::with_capacity(header.len());
     for (i, h) in header.iter().enumerate() {
         if h.is_empty() {
             return Err(err(
@@ -178,7 +205,7 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
                 format!("column {} has no name in the header", i + 1),
             ));
         }
-        if let Some(j) = header[..i].iter().position(|g| g == h) {
+        if let Some(j) = seen.insert(h, i) {
             return Err(err(
                 Some(header_line),
                 format!(
@@ -202,8 +229,21 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
                 .unwrap_or_default()
         })
         .collect();
+    let mut stems: HashMap<String, usize> = HashMap::with_capacity(extra.len());
     for (&i, c) in extra.iter().zip(&extra_columns) {
         let stem = Catalog::extra_column_stem(c);
+        if let Some(j) = stems.insert(stem.clone(), i) {
+            return Err(err(
+                Some(header_line),
+                format!(
+                    "columns {} `{}` and {} `{}` would both be the results column `{stem}_jN` (a column's name keeps its letters and digits): rename one",
+                    j + 1,
+                    raw_header[j],
+                    i + 1,
+                    raw_header[i]
+                ),
+            ));
+        }
         if RESERVED.contains(&stem.as_str()) || stem == "motor_" {
             return Err(err(
                 Some(header_line),
@@ -215,8 +255,16 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         }
     }
     let mut motors: Vec<CatalogMotor> = Vec::new();
+    let mut by_name: HashMap<String, usize> = HashMap::new();
     for (line, row) in rows {
+        if motors.len() == MAX_MOTORS {
+            return Err(err(
+                Some(line),
+                format!("more than {MAX_MOTORS} motors, the most a catalogue holds: split it into several catalogues"),
+            ));
+        }
         let cells = fields(row).map_err(|m| err(Some(line), m))?;
+        within_field_limit(&cells).map_err(|m| err(Some(line), m))?;
         visible_text(&cells).map_err(|m| err(Some(line), m))?;
         if cells.len() != header.len() {
             return Err(err(
@@ -239,15 +287,16 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
                 format!("motor name `{name}` holds a comma or a control character: motor.model lists names separated by commas, so a name cannot hold one"),
             ));
         }
-        if let Some(first) = motors.iter().find(|m| m.name == name) {
+        if let Some(&first) = by_name.get(&name) {
             return Err(err(
                 Some(line),
                 format!(
                     "motor `{name}` is listed twice (also at line {}): give each name once",
-                    first.line
+                    motors[first].line
                 ),
             ));
         }
+        by_name.insert(name.clone(), motors.len());
         let mut value = [None; COLUMNS.len()];
         for (k, (col, required, positive)) in COLUMNS.iter().enumerate().skip(1) {
             let text = cell(k).unwrap_or_default();
@@ -294,10 +343,7 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
             bm: at(6),
             i_cont: value[7],
             i_peak: value[8],
-            extra: extra_columns
-                .iter()
-                .map(|c| cells[header.iter().position(|h| h == c).expect("a header")].clone())
-                .collect(),
+            extra: extra.iter().map(|&i| cells[i].clone()).collect(),
         });
     }
     if motors.is_empty() {
@@ -311,7 +357,20 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         motors,
         extra_columns,
         extra_units,
+        by_name,
     })
+}
+
+/// Refuses a field longer than [`MAX_FIELD_BYTES`].
+fn within_field_limit(cells: &[String]) -> Result<(), String> {
+    match cells.iter().position(|c| c.len() > MAX_FIELD_BYTES) {
+        Some(i) => Err(format!(
+            "field {} is {} bytes long, more than the {MAX_FIELD_BYTES} a catalogue's field may be",
+            i + 1,
+            cells[i].len()
+        )),
+        None => Ok(()),
+    }
 }
 
 /// The `motor_*` result columns armsweep writes itself (parameters and
@@ -371,9 +430,14 @@ impl Catalog {
         stem
     }
 
+    /// The index in `motors` of the motor called `name`.
+    pub fn position(&self, name: &str) -> Option<usize> {
+        self.by_name.get(name).copied()
+    }
+
     /// The motor called `name`, or an error with the nearest names.
     pub fn motor(&self, name: &str) -> Result<&CatalogMotor, CatalogError> {
-        self.motors.iter().find(|m| m.name == name).ok_or_else(|| {
+        self.position(name).map(|i| &self.motors[i]).ok_or_else(|| {
             let hint = crate::names::hint_among(name, self.motors.iter().map(|m| m.name.as_str()));
             CatalogError {
                 file: self.file.clone(),
@@ -385,11 +449,12 @@ impl Catalog {
 }
 
 /// The catalogue at `path`, read once per process (every case of a sweep
-/// sees the same file, even if it changes on disk during the run).
-pub fn cached(path: &Path) -> Result<Catalog, CatalogError> {
-    static CACHE: super::FileCache<std::path::PathBuf, Result<Catalog, CatalogError>> =
+/// sees the same file, even if it changes on disk during the run), shared:
+/// a case takes its motors without copying the catalogue.
+pub fn cached(path: &Path) -> Result<Arc<Catalog>, CatalogError> {
+    static CACHE: super::FileCache<std::path::PathBuf, Result<Arc<Catalog>, CatalogError>> =
         super::FileCache::new();
-    CACHE.get_or_load(super::canonical(path), || load(path))
+    CACHE.get_or_load(super::canonical(path), || load(path).map(Arc::new))
 }
 
 #[cfg(test)]
@@ -449,5 +514,64 @@ mod tests {
         assert!(e.contains("did you mean `B big`"), "{e}");
         let e = refusal("name,ra,ki,kb,jm\n\"A,B\",1,1,1,1\n");
         assert!(e.contains("holds a comma"), "{e}");
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_no_part_of_the_header() {
+        let c = parse(&format!("\u{feff}{GOOD}"), "m.csv").unwrap();
+        assert_eq!(c.motors.len(), 2);
+        let c = parse("\u{feff}name,ra,ki,kb,jm\nA,1,1,1,1\n", "m.csv").unwrap();
+        assert_eq!(c.motor("A").unwrap().line, 2);
+    }
+
+    #[test]
+    fn rows_columns_and_fields_are_bounded() {
+        let refusal = |text: &str| parse(text, "m.csv").unwrap_err().to_string();
+        let mut big = String::from("name,ra,ki,kb,jm\n");
+        for i in 0..MAX_MOTORS {
+            big.push_str(&format!("M{i},1,1,1,1\n"));
+        }
+        let c = parse(&big, "m.csv").unwrap();
+        assert_eq!(
+            c.position(&format!("M{}", MAX_MOTORS - 1)),
+            Some(MAX_MOTORS - 1)
+        );
+        // A repeat is found by the index, at its line.
+        let last = big.rfind("M99999,").unwrap();
+        let e = refusal(&format!("{}M7,1,1,1,1\n", &big[..last]));
+        assert!(
+            e.starts_with(&format!(
+                "m.csv:{}: motor `M7` is listed twice (also at line 9)",
+                MAX_MOTORS + 1
+            )),
+            "{e}"
+        );
+        big.push_str("extra,1,1,1,1\n");
+        let e = refusal(&big);
+        assert!(
+            e.starts_with(&format!(
+                "m.csv:{}: more than 100000 motors",
+                MAX_MOTORS + 2
+            )),
+            "{e}"
+        );
+        let wide: Vec<String> = (0..MAX_COLUMNS - 4).map(|i| format!("c{i}")).collect();
+        let e = refusal(&format!("name,ra,ki,kb,jm,{}\n", wide.join(",")));
+        assert!(
+            e.starts_with("m.csv:1: the header has 101 columns, more than the 100"),
+            "{e}"
+        );
+        let long = "x".repeat(MAX_FIELD_BYTES + 1);
+        let e = refusal(&format!("name,ra,ki,kb,jm,note\nA,1,1,1,1,{long}\n"));
+        assert!(
+            e.starts_with("m.csv:2: field 6 is 1001 bytes long, more than the 1000"),
+            "{e}"
+        );
+        let fits = "x".repeat(MAX_FIELD_BYTES);
+        assert!(parse(
+            &format!("name,ra,ki,kb,jm,note\nA,1,1,1,1,{fits}\n"),
+            "m.csv"
+        )
+        .is_ok());
     }
 }

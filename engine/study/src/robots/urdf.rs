@@ -73,13 +73,34 @@ pub struct UrdfError {
     pub message: String,
 }
 
-/// Reads and reduces the URDF file at `path`.
+/// The deepest element nesting read: a URDF nests a few levels (`robot`,
+/// `link`, `inertial`, `origin`; `gazebo` extensions a few more), and
+/// deeper files would exhaust the stack of the tree urdf-rs builds.
+pub const MAX_DEPTH: usize = 100;
+
+/// The most elements read: an arm has tens of links and joints, each a
+/// handful of elements.
+pub const MAX_ELEMENTS: usize = 100_000;
+
+/// Reads and reduces the URDF file at `path`: a regular file of at most
+/// [`crate::input::MAX_URDF_BYTES`].
 pub fn load(path: &Path, tip_link: Option<&str>) -> Result<UrdfArm, UrdfError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
+    let cannot = |message: String| UrdfError {
         file: file.clone(),
         line: None,
-        message: format!("cannot read the URDF file: {e}"),
+        message,
+    };
+    let bytes = crate::input::read_bounded(path, crate::input::MAX_URDF_BYTES)
+        .map_err(|e| cannot(format!("cannot read the URDF file: {e}")))?;
+    let text = String::from_utf8(bytes).map_err(|e| UrdfError {
+        line: Some(
+            1 + e.as_bytes()[..e.utf8_error().valid_up_to()]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count(),
+        ),
+        ..cannot("not a text file (invalid UTF-8): a URDF file is XML text in UTF-8".into())
     })?;
     parse(&text, &file, tip_link)
 }
@@ -99,10 +120,7 @@ pub fn parse_with(
     tip_link: Option<&str>,
     triangle: bool,
 ) -> Result<UrdfArm, UrdfError> {
-    let source = Source::new(text, file);
-    if let Some(at) = source.text.find("<xacro:") {
-        return Err(source.err_at(at, "this is a xacro file, not URDF: expand it first (`xacro arm.urdf.xacro > arm.urdf`) and give the .urdf"));
-    }
+    let source = Source::new(text, file)?;
     // (A <transmission>'s `<joint name>` has no type: it is not a joint.)
     for (at, attrs) in source.tags("joint") {
         let Some(kind) = attr(attrs, "type") else {
@@ -137,48 +155,81 @@ const KNOWN_TYPES: &[&str] = &[
     "spherical",
 ];
 
-/// The text with comments blanked (lines kept), for finding elements.
+/// The file's elements, found in one pass of a streaming XML reader
+/// (comments, CDATA and declarations are not elements), and where its
+/// lines start, for located errors. Building it refuses what is not
+/// well-formed XML, a xacro file, and a file nested deeper than
+/// [`MAX_DEPTH`] or with more than [`MAX_ELEMENTS`] elements, before
+/// urdf-rs builds a tree of it.
 struct Source<'a> {
     file: &'a str,
-    text: String,
+    /// The byte offset at which each line starts.
+    line_starts: Vec<usize>,
+    /// Every element in file order: the offset of its `<`, its name and
+    /// its attribute text (up to the `>`).
+    elements: Vec<(usize, &'a str, &'a str)>,
 }
 
 impl<'a> Source<'a> {
-    fn new(text: &str, file: &'a str) -> Self {
-        let mut out = String::with_capacity(text.len());
-        let mut rest = text;
-        while let Some(start) = rest.find("<!--") {
-            out.push_str(&rest[..start]);
-            let end = rest[start..]
-                .find("-->")
-                .map_or(rest.len(), |e| start + e + 3);
-            out.extend(
-                rest[start..end]
-                    .chars()
-                    .map(|c| if c == '\n' { '\n' } else { ' ' }),
-            );
-            rest = &rest[end..];
+    fn new(text: &'a str, file: &'a str) -> Result<Self, UrdfError> {
+        use quick_xml::events::Event;
+        let mut source = Source {
+            file,
+            line_starts: std::iter::once(0)
+                .chain(text.match_indices('\n').map(|(i, _)| i + 1))
+                .collect(),
+            elements: Vec::new(),
+        };
+        let mut reader = quick_xml::Reader::from_str(text);
+        let mut depth = 0usize;
+        loop {
+            let before = reader.buffer_position() as usize;
+            let event = match reader.read_event() {
+                Ok(event) => event,
+                Err(e) => {
+                    let at = reader.error_position() as usize;
+                    return Err(source.err_at(at, format!("not well-formed XML: {e}")));
+                }
+            };
+            let (e, opens) = match &event {
+                Event::Start(e) => (e, true),
+                Event::Empty(e) => (e, false),
+                Event::End(_) => {
+                    depth = depth.saturating_sub(1);
+                    continue;
+                }
+                Event::Eof => break,
+                _ => continue,
+            };
+            let end = reader.buffer_position() as usize;
+            let at = before + text.get(before..end).and_then(|t| t.find('<')).unwrap_or(0);
+            let name_end = at + 1 + e.name().as_ref().len();
+            let name = text.get(at + 1..name_end).unwrap_or("");
+            let attrs = text.get(name_end..end.saturating_sub(1)).unwrap_or("");
+            if name.starts_with("xacro:") {
+                return Err(source.err_at(at, "this is a xacro file, not URDF: expand it first (`xacro arm.urdf.xacro > arm.urdf`) and give the .urdf"));
+            }
+            if source.elements.len() == MAX_ELEMENTS {
+                return Err(source.err_at(at, format!("the file has more than {MAX_ELEMENTS} elements, the most armsweep reads (an arm's URDF has tens of links and joints, a few elements each)")));
+            }
+            source.elements.push((at, name, attrs));
+            if opens {
+                depth += 1;
+                if depth > MAX_DEPTH {
+                    return Err(source.err_at(at, format!("elements nest more than {MAX_DEPTH} deep here, the most armsweep reads (a URDF nests a few levels: robot, link, inertial, origin)")));
+                }
+            }
         }
-        out.push_str(rest);
-        Source { file, text: out }
+        Ok(source)
     }
 
-    /// Every `<tag …>` opening: its offset and its attribute text.
-    fn tags(&self, tag: &str) -> Vec<(usize, &str)> {
-        let open = format!("<{tag}");
-        let mut out = Vec::new();
-        let mut from = 0;
-        while let Some(i) = self.text[from..].find(&open) {
-            let at = from + i;
-            let after = &self.text[at + open.len()..];
-            from = at + open.len();
-            if !after.starts_with(|c: char| c.is_whitespace() || c == '>' || c == '/') {
-                continue;
-            }
-            let end = after.find('>').unwrap_or(after.len());
-            out.push((at, &after[..end]));
-        }
-        out
+    /// Every `<tag …>` element: its offset and its attribute text.
+    fn tags(&self, tag: &str) -> Vec<(usize, &'a str)> {
+        self.elements
+            .iter()
+            .filter(|(_, name, _)| *name == tag)
+            .map(|&(at, _, attrs)| (at, attrs))
+            .collect()
     }
 
     /// The offset of `<tag name="NAME"` (for joints, the one with a type:
@@ -193,11 +244,9 @@ impl<'a> Source<'a> {
             .map(|(at, _)| at)
     }
 
+    /// The 1-based line of byte `offset`.
     fn line(&self, offset: usize) -> usize {
-        self.text[..offset.min(self.text.len())]
-            .matches('\n')
-            .count()
-            + 1
+        self.line_starts.partition_point(|&start| start <= offset)
     }
 
     fn err(&self, line: Option<usize>, message: impl Into<String>) -> UrdfError {
@@ -338,10 +387,8 @@ impl<'r> Tree<'r> {
             root,
         };
         let reached = tree.below(root);
-        if reached.len() < robot.links.len() {
-            let lost: Vec<usize> = (0..robot.links.len())
-                .filter(|i| !reached.contains(i))
-                .collect();
+        if reached.contains(&false) {
+            let lost: Vec<usize> = (0..robot.links.len()).filter(|&i| !reached[i]).collect();
             return Err(source.err(
                 None,
                 format!(
@@ -353,20 +400,34 @@ impl<'r> Tree<'r> {
         Ok(tree)
     }
 
-    /// Links at and below `link`, depth first.
-    fn below(&self, link: usize) -> Vec<usize> {
-        let mut out = Vec::new();
+    /// Per link, whether it is at or below `link`.
+    fn below(&self, link: usize) -> Vec<bool> {
+        let mut reached = vec![false; self.robot.links.len()];
         let mut stack = vec![link];
         while let Some(l) = stack.pop() {
-            if out.contains(&l) {
+            if std::mem::replace(&mut reached[l], true) {
                 continue;
             }
-            out.push(l);
-            for &j in self.child_joints[l].iter().rev() {
+            for &j in &self.child_joints[l] {
                 stack.push(self.child_of(j));
             }
         }
-        out
+        reached
+    }
+
+    /// Per link, how many moving joints lie between the root and it (one
+    /// pass down the tree: a file may have tens of thousands of links).
+    fn moving_above(&self) -> Vec<usize> {
+        let mut count = vec![0; self.robot.links.len()];
+        let mut stack = vec![self.root];
+        while let Some(l) = stack.pop() {
+            for &j in &self.child_joints[l] {
+                let c = self.child_of(j);
+                count[c] = count[l] + usize::from(moving(&self.robot.joints[j]));
+                stack.push(c);
+            }
+        }
+        count
     }
 
     fn child_of(&self, joint: usize) -> usize {
@@ -413,14 +474,14 @@ impl<'r> Tree<'r> {
                 .collect();
             return Ok((chain, l));
         }
-        let all: Vec<usize> = (0..robot.joints.len())
-            .filter(|&j| moving(&robot.joints[j]))
-            .collect();
+        let all = robot.joints.iter().filter(|j| moving(j)).count();
+        let above = self.moving_above();
         let last = |chain: &[usize]| chain.last().map(|&j| self.child_of(j));
+        // The leaf whose path holds every moving joint (as many as there are).
         for leaf in self.leaves() {
-            let path = self.path_to(leaf);
-            if all.iter().all(|j| path.contains(j)) {
-                let chain: Vec<usize> = path
+            if above[leaf] == all {
+                let chain: Vec<usize> = self
+                    .path_to(leaf)
                     .into_iter()
                     .filter(|&j| moving(&robot.joints[j]))
                     .collect();
@@ -431,7 +492,7 @@ impl<'r> Tree<'r> {
         let branches: Vec<String> = self
             .leaves()
             .into_iter()
-            .filter(|&leaf| self.path_to(leaf).iter().any(|&j| moving(&robot.joints[j])))
+            .filter(|&leaf| above[leaf] > 0)
             .map(|leaf| format!("`{}`", robot.links[leaf].name))
             .collect();
         Err(self.source.err(None, format!("the moving (revolute and continuous) joints do not form one serial chain from the root: they branch to the leaves {}; choose one with robot.tip_link = \"LINK\" (the joints off that chain are then locked at 0)", branches.join(", "))))
@@ -475,6 +536,9 @@ impl<'r> Tree<'r> {
             let (body, pose) = placed[l].expect("placed before its children");
             for &ji in self.child_joints[l].iter().rev() {
                 let j = &robot.joints[ji];
+                if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) {
+                    return Err(src.err_of("joint", &j.name, format!("joint `{}` has a non-finite <origin>: give finite xyz [m] and rpy [rad]", j.name)));
+                }
                 let origin = (rpy(j.origin.rpy.0), j.origin.xyz.0);
                 let at_origin = compose(&pose, &origin);
                 let c = self.child_of(ji);
@@ -530,6 +594,9 @@ impl<'r> Tree<'r> {
                     format!("link `{}`'s inertia {why}", link.name),
                 )
             })?;
+            if !finite(&inertial.origin.xyz.0) || !finite(&inertial.origin.rpy.0) {
+                return Err(src.err_of("link", &link.name, format!("link `{}` has a non-finite <inertial><origin>: give finite xyz [m] and rpy [rad]", link.name)));
+            }
             let frame = compose(&pose, &(rpy(inertial.origin.rpy.0), inertial.origin.xyz.0));
             let rotated = matmul3(&matmul3(&frame.0, &tensor), &transpose3(&frame.0));
             sums[body].add(m, frame.1, &rotated);
@@ -537,6 +604,11 @@ impl<'r> Tree<'r> {
         let mut bodies = Vec::with_capacity(n);
         for (i, sum) in sums.iter().enumerate().skip(1) {
             let body = sum.body();
+            let values = body.com.iter().chain(body.inertia.iter().flatten());
+            if !body.mass.is_finite() || !values.copied().all(f64::is_finite) {
+                let link = &robot.links[self.child_of(chain[i - 1])].name;
+                return Err(src.err_of("link", link, format!("link `{link}`, with the links fixed to it, has a mass, centre of mass or inertia too large to compute (not finite): check their <mass> and the <origin> values between them")));
+            }
             if body.mass <= 0.0 {
                 let link = &robot.links[self.child_of(chain[i - 1])].name;
                 return Err(src.err_of("link", link, format!("link `{link}`, moved by joint `{}`, has no mass (no <inertial> on it or on the links fixed to it): add <inertial> with <origin xyz rpy/>, <mass value/> and <inertia ixx ixy ixz iyy iyz izz/>", robot.joints[chain[i - 1]].name)));
@@ -544,6 +616,9 @@ impl<'r> Tree<'r> {
             bodies.push(body);
         }
         let (tip_body, tip_pose) = placed[tip].expect("the tip is reached");
+        if !joints.iter().all(|f| finite(&f.origin)) || !finite(&tip_pose.1) {
+            return Err(src.err(None, "the joints' <origin> values add up to a position too large to compute (not finite): give origins in metres"));
+        }
         if tip_body != n {
             return Err(src.err_of(
                 "link",
@@ -622,6 +697,10 @@ fn rpy([r, p, y]: [f64; 3]) -> Mat3 {
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
         [-sp, cp * sr, cp * cr],
     ]
+}
+
+fn finite(v: &[f64; 3]) -> bool {
+    v.iter().all(|x| x.is_finite())
 }
 
 fn unit_axis(a: [f64; 3]) -> Option<[f64; 3]> {
@@ -784,9 +863,71 @@ mod tests {
     fn attributes_and_lines_are_found_outside_comments() {
         let text =
             "<robot name=\"r\">\n<!-- <link name=\"a\"/> -->\n<link name=\"a\">\n</link>\n</robot>";
-        let s = Source::new(text, "t.urdf");
+        let s = Source::new(text, "t.urdf").unwrap();
         assert_eq!(s.find("link", "a").map(|at| s.line(at)), Some(3));
+        assert_eq!((s.line(0), s.line(16), s.line(17)), (1, 1, 2));
         assert_eq!(attr(" name='x' type=\"fixed\"", "type"), Some("fixed"));
         assert_eq!(attr(" xname=\"x\" name=\"y\"", "name"), Some("y"));
+    }
+
+    fn refusal(text: &str) -> String {
+        parse(text, "t.urdf", None).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn nesting_and_element_count_are_bounded_before_a_tree_is_built() {
+        let deep = format!(
+            "<robot name=\"r\">\n{}{}</robot>",
+            "<a>".repeat(20_000),
+            "</a>".repeat(20_000)
+        );
+        let e = refusal(&deep);
+        assert!(
+            e.starts_with("t.urdf:2: elements nest more than 100 deep"),
+            "{e}"
+        );
+        // At the bound, urdf-rs reads it on a small stack (a GUI worker's
+        // is 2 MiB) and the file is refused for what it lacks.
+        let at_bound = format!(
+            "<robot name=\"r\">{}{}</robot>",
+            "<a>".repeat(MAX_DEPTH - 1),
+            "</a>".repeat(MAX_DEPTH - 1)
+        );
+        let e = std::thread::Builder::new()
+            .stack_size(512 << 10)
+            .spawn(move || refusal(&at_bound))
+            .unwrap()
+            .join()
+            .unwrap();
+        assert!(e.contains("has no <link>"), "{e}");
+        let many = format!(
+            "<robot name=\"r\">\n{}</robot>",
+            "<a/>\n".repeat(MAX_ELEMENTS)
+        );
+        let e = refusal(&many);
+        assert!(
+            e.starts_with(&format!(
+                "t.urdf:{}: the file has more than 100000 elements",
+                MAX_ELEMENTS + 1
+            )),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn what_is_not_well_formed_xml_is_refused_at_its_line() {
+        // 500,000 unclosed openings: one pass, refused at the first.
+        let unclosed = format!("<robot name=\"r\">\n{}", "<joint \n".repeat(500_000));
+        let e = refusal(&unclosed);
+        assert!(e.starts_with("t.urdf:2: not well-formed XML"), "{e}");
+        let e = refusal("<robot name=\"r\">\n<link name=\"a\">\n</robot>");
+        assert!(e.starts_with("t.urdf:3: not well-formed XML"), "{e}");
+        // A xacro element is named at its line; one in a comment is no element.
+        let e = refusal(
+            "<robot name=\"r\">\n<!-- <xacro:x/> -->\n<xacro:include filename=\"a\"/>\n</robot>",
+        );
+        assert!(e.starts_with("t.urdf:3: this is a xacro file"), "{e}");
+        let e = refusal("<robot name=\"r\">\n<!-- <xacro:x/> -->\n</robot>");
+        assert!(e.contains("has no <link>"), "{e}");
     }
 }

@@ -109,7 +109,8 @@ pub fn read_checked_manifests(dir: &Path) -> Result<Vec<Manifest>, (PathBuf, Str
         }
         let path = dir.join(&name);
         let bad = |why: String| (path.clone(), why);
-        let text = std::fs::read_to_string(&path).map_err(|e| bad(e.to_string()))?;
+        let text = crate::input::read_text(&path, crate::input::MAX_MANIFEST_BYTES)
+            .map_err(|e| bad(e.to_string()))?;
         let m: Manifest = serde_json::from_str(&text)
             .map_err(|e| bad(format!("not an armsweep manifest ({e})")))?;
         let rule = crate::run::chunk_size(m.total_cases);
@@ -171,13 +172,37 @@ pub enum LockError {
     Io(std::io::Error),
 }
 
+/// Opens (or makes) the lock file at `path`: a regular file, never
+/// through a symlink (the pid written into it would overwrite the
+/// symlink's target) and without blocking on a FIFO.
 fn open_lock(path: &Path) -> std::io::Result<File> {
-    std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(false)
-        .open(path)
+    let mut options = std::fs::OpenOptions::new();
+    options.read(true).write(true).create(true).truncate(false);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK | libc::O_NOCTTY);
+    }
+    let refused = |what: &str| {
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "{} is {what}, not the lock file armsweep makes (a regular file): remove it",
+                path.display()
+            ),
+        )
+    };
+    let file = options.open(path).map_err(|e| {
+        #[cfg(unix)]
+        if e.raw_os_error() == Some(libc::ELOOP) {
+            return refused("a symbolic link");
+        }
+        e
+    })?;
+    if !file.metadata()?.is_file() {
+        return Err(refused("not a regular file"));
+    }
+    Ok(file)
 }
 
 fn holder(f: &mut File) -> Option<u32> {

@@ -302,7 +302,7 @@ fn count_rows(dir: &Path, parts: &[String]) -> Result<u64, RunError> {
     let mut rows = 0u64;
     for p in parts {
         let path = dir.join(p);
-        let f = std::fs::File::open(&path).map_err(|source| RunError::Io {
+        let f = crate::input::open_regular(&path).map_err(|source| RunError::Io {
             path: path.clone(),
             source,
         })?;

@@ -23,9 +23,10 @@ pub fn read_manifests(dir: &Path) -> Vec<Manifest> {
             .collect();
         names.sort();
         for n in names {
-            if let Some(m) = std::fs::read_to_string(dir.join(&n))
-                .ok()
-                .and_then(|t| serde_json::from_str::<Manifest>(&t).ok())
+            if let Some(m) =
+                crate::input::read_text(&dir.join(&n), crate::input::MAX_MANIFEST_BYTES)
+                    .ok()
+                    .and_then(|t| serde_json::from_str::<Manifest>(&t).ok())
             {
                 out.push(m);
             }

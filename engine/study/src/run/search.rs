@@ -116,7 +116,8 @@ pub fn search_round_folders(dir: &Path) -> Vec<PathBuf> {
 
 /// The finished-search record of a root, if the search there finished.
 pub fn search_record(root: &Path) -> Option<SearchRecord> {
-    let text = std::fs::read_to_string(root.join(SEARCH_FILE)).ok()?;
+    let text =
+        crate::input::read_text(&root.join(SEARCH_FILE), crate::input::MAX_RECORD_BYTES).ok()?;
     serde_json::from_str(&text).ok()
 }
 
@@ -391,7 +392,7 @@ pub fn read_outcomes(
             path: path.clone(),
             why: format!("cannot be read back for the search's next round: {why}"),
         };
-        let file = std::fs::File::open(&path).map_err(|source| RunError::Io {
+        let file = crate::input::open_regular(&path).map_err(|source| RunError::Io {
             path: path.clone(),
             source,
         })?;

@@ -113,7 +113,7 @@ fn ranges(ids: &[u64]) -> Vec<(u64, u64)> {
 fn status_counts(path: &Path) -> Result<[u64; 3], String> {
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     use parquet::arrow::ProjectionMask;
-    let f = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let f = crate::input::open_regular(path).map_err(|e| e.to_string())?;
     let builder = ParquetRecordBatchReaderBuilder::try_new(f)
         .map_err(|e| format!("unreadable footer: {e}"))?;
     let schema = builder.parquet_schema();
@@ -201,7 +201,7 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
     }
     let (total, chunk) = (first.total_cases, first.chunk_size.max(1));
     let chunks = total.div_ceil(chunk);
-    let copy = std::fs::read_to_string(dir.join(STUDY_COPY_FILE))
+    let copy = crate::input::read_text(&dir.join(STUDY_COPY_FILE), crate::input::MAX_STUDY_BYTES)
         .ok()
         .and_then(|t| crate::file::parse_copy(&dir.join(STUDY_COPY_FILE), &t).ok());
     // (A search round's folder holds a list of the study's cases, not all.)
