@@ -314,6 +314,8 @@ fn large_catalogues_load_or_are_refused_with_their_limits() {
         "duration=0.2",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // (57 MB of catalogues: not left behind.)
+    let _ = std::fs::remove_dir_all(&d);
 }
 
 /// Two extra columns whose names normalise alike wrote two Parquet fields
