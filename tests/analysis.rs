@@ -111,6 +111,7 @@ fn write_folder(dir: &Path, name: &str, rows: &[ResultRow], total: u64) {
         shard: armsweep_study::Shard::WHOLE,
         robot_files: Vec::new(),
         motor_catalogs: Vec::new(),
+        input_hashes: Default::default(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }
@@ -168,6 +169,7 @@ fn drawn(dir: &Path, rows: &[(f64, &str)]) {
         shard: armsweep_study::Shard::WHOLE,
         robot_files: Vec::new(),
         motor_catalogs: Vec::new(),
+        input_hashes: Default::default(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }

@@ -274,3 +274,76 @@ fn status_and_resume_agree_on_an_edited_manifest() {
     }
     assert_eq!(status(&out).0, Some(0));
 }
+
+/// Deletes every second part of a complete grid folder, as a killed run
+/// leaves it (the manifest unfinished).
+fn interrupt(out: &Path) {
+    for p in parts(out).into_iter().step_by(2) {
+        std::fs::remove_file(p).unwrap();
+    }
+}
+
+#[test]
+fn a_study_whose_urdf_or_catalogue_changed_is_not_resumed() {
+    let d = fresh_dir("search-resume", "inputs");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let catalogue = d.join("motors.csv");
+    std::fs::copy(root.join("motors/illustrative.csv"), &catalogue).unwrap();
+    let arm = d.join("ur5.urdf");
+    std::fs::copy(root.join("robots/ur5/ur5.urdf"), &arm).unwrap();
+    let studies = [
+        (
+            "[study]\nname = \"catalogue_edit\"\n[base]\nduration = 0.3\nmotor.catalog = \"motors.csv\"\n[grid]\nmotor.model = [\"M-60\", \"M-120\", \"M-250\"]\nmotor.gear_ratio = { start = 10, stop = 60, num = 50 }\n",
+            catalogue.clone(),
+        ),
+        (
+            "[study]\nname = \"urdf_edit\"\n[base]\nrobot = \"ur5.urdf\"\nduration = 0.05\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 130 }\n",
+            arm.clone(),
+        ),
+    ];
+    for (text, input) in studies {
+        let f = write(&d, text);
+        let out = d.join(input.file_stem().unwrap());
+        assert_eq!(run(&f, &out, false).0, Some(0));
+        let manifest = std::fs::read_to_string(out.join("_manifest.json")).unwrap();
+        assert!(manifest.contains("\"input_hashes\""), "{manifest}");
+        interrupt(&out);
+        let reference = std::fs::read(&input).unwrap();
+        // One value of the file changes: a resistance, a link's mass.
+        let edited = String::from_utf8(reference.clone())
+            .unwrap()
+            .replacen("M-60,3.0", "M-60,1.5", 1)
+            .replacen("<mass value=\"3.7\"/>", "<mass value=\"3.9\"/>", 1);
+        assert_ne!(edited.as_bytes(), reference.as_slice(), "the edit applies");
+        std::fs::write(&input, &edited).unwrap();
+        let before = parts(&out).len();
+        let (code, err) = run(&f, &out, true);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(
+            err.contains("another version of")
+                && err.contains(input.file_name().unwrap().to_str().unwrap()),
+            "{err}"
+        );
+        assert_eq!(parts(&out).len(), before, "nothing ran");
+        let (code, text) = status(&out);
+        assert_eq!(code, Some(1), "{text}");
+        assert!(text.contains("changed since the run read it"), "{text}");
+        // Restored, the folder resumes and completes.
+        std::fs::write(&input, &reference).unwrap();
+        let (code, err) = run(&f, &out, true);
+        assert_eq!(code, Some(0), "{err}");
+        let (code, text) = status(&out);
+        assert_eq!(code, Some(0), "{text}");
+        assert!(!text.contains("changed since"), "{text}");
+    }
+}
+
+#[test]
+fn a_study_of_built_in_robots_keeps_the_hash_of_its_text() {
+    let text = "[study]\nname = \"plain\"\n[grid]\npayload_error = [0.0, 0.1]\n";
+    let s = armsweep_study::parse(Path::new("plain.toml"), text).unwrap();
+    assert!(s.inputs.is_empty());
+    let spaced = "# a comment\n[study]\nname   = \"plain\"\n[grid]\npayload_error = [0.0, 0.10]\n";
+    let t = armsweep_study::parse(Path::new("plain.toml"), spaced).unwrap();
+    assert_eq!(s.hash, t.hash, "comments and spelling do not count");
+}

@@ -469,6 +469,7 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
                 "shards": shards,
                 "invalid_parts": st.invalid.iter().map(|(n, w)| serde_json::json!({"part": n, "why": w})).collect::<Vec<_>>(),
                 "newest_activity_unix": st.newest_activity,
+                "changed_inputs": st.changed_inputs.iter().map(|(f, w)| serde_json::json!({"file": f, "why": w})).collect::<Vec<_>>(),
             }))
             .expect("JSON of plain data")
         );
@@ -516,6 +517,7 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
         for (name, why) in &st.invalid {
             println!("  invalid part {}: {}", visible(name), visible(why));
         }
+        print_changed_inputs(&st.changed_inputs);
         let age = armsweep_study::now().saturating_sub(st.newest_activity);
         println!("newest activity {} ago", human_duration(age as f64));
     }
@@ -523,6 +525,17 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
         Ok(())
     } else {
         Err(CliError::Exit(1))
+    }
+}
+
+/// The input files that changed since a folder's run read them: its rows
+/// stay one version's, and `--resume` refuses to continue it.
+fn print_changed_inputs(changed: &[(String, String)]) {
+    for (file, why) in changed {
+        println!(
+            "  input file {} {why}: `run --resume` refuses to continue this folder with it",
+            visible(file)
+        );
     }
 }
 
@@ -667,6 +680,9 @@ fn search_status(st: &armsweep_study::SearchStatus, json: bool) -> Result<(), Cl
         for (n, why) in &st.strays {
             println!("  stray file {}: {}", visible(n), visible(why));
         }
+        if let Some(first) = st.roots.iter().flat_map(|r| &r.rounds).next() {
+            print_changed_inputs(&first.status.changed_inputs);
+        }
         if (st.roots.len() as u64) < st.shards {
             println!(
                 "  {} shard{} not started",
@@ -749,6 +765,7 @@ fn run_hint(e: &RunError) -> Option<String> {
         RunError::ForeignResults { .. } => {
             "use --force to overwrite them or --out for another folder".into()
         }
+        RunError::InputChanged { .. } => "or start afresh with --force".into(),
         RunError::AlreadyThere { .. } => {
             "add --resume to continue them, or --force to start again".into()
         }

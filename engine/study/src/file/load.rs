@@ -450,7 +450,11 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         filters,
         text: text.to_string(),
         hash: fnv1a_hex(canonical(text).as_bytes()),
+        inputs: Vec::new(),
     };
+    if cx.check_files {
+        pin_inputs(&mut study, text);
+    }
     // The search's plan is there for validation; its metric and
     // requirements are checked once the columns are known.
     let search_decl = search.inspect(|d| study.search = Some(d.search.clone()));
@@ -481,6 +485,36 @@ fn parse_checked(file: &Path, text: &str, check_files: bool) -> Result<Study, St
         }
     }
     Ok(study)
+}
+
+/// Records the input files `study` read (its URDF arms and catalogues, as
+/// this process read them: [`crate::robots::pinned`]) and folds their
+/// hashes into the study's: a results folder written with one version of a
+/// file is another study's to a run with another version. A study that
+/// reads no file keeps the hash of its text alone.
+fn pin_inputs(study: &mut Study, text: &str) {
+    use crate::input::{MAX_CATALOG_BYTES, MAX_URDF_BYTES};
+    let urdf = study.robot_files().into_iter().map(|p| (p, MAX_URDF_BYTES));
+    let catalogs = study
+        .motor_catalogs()
+        .into_iter()
+        .map(|p| (p, MAX_CATALOG_BYTES));
+    // (A file that cannot be read is refused where the study names it.)
+    study.inputs = urdf
+        .chain(catalogs)
+        .filter_map(|(p, limit)| {
+            let hash = crate::robots::pinned::read(Path::new(&p), limit).ok()?.hash;
+            Some((p, hash))
+        })
+        .collect();
+    if !study.inputs.is_empty() {
+        let mut identity = canonical(text);
+        for (_, hash) in &study.inputs {
+            identity.push('\n');
+            identity.push_str(hash);
+        }
+        study.hash = fnv1a_hex(identity.as_bytes());
+    }
 }
 
 /// The study's content without comments, spacing or number spelling: the

@@ -100,10 +100,17 @@ pub struct Study {
     pub report: Option<ReportDecl>,
     /// The study's own robot (`[robot]` + `[motors]`), used when `robot` is unset.
     pub robot: Option<crate::robots::RobotDef>,
-    /// The file's text, and the FNV-1a 64 hash (hex) of its parsed content
-    /// (comments and spacing do not count), for the manifest.
+    /// The file's text, and the study's identity for the manifest and
+    /// every part: the FNV-1a 64 hash (hex) of its parsed content (comments
+    /// and spacing do not count) and, when it reads input files, of their
+    /// bytes ([`Study::inputs`]), so an edited URDF or catalogue is an
+    /// edited study.
     pub text: String,
     pub hash: String,
+    /// The input files the study reads (URDF arms, motor catalogues), each
+    /// as (absolute path, FNV-1a 64 of the bytes this process read), in the
+    /// order the study names them; empty for a results folder's copy.
+    pub inputs: Vec<(String, String)>,
 }
 
 /// The default limit on a study's size (raise it with `[study] max_cases`).

@@ -79,6 +79,12 @@ pub struct Manifest {
     /// run read them (absent when it names none).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub motor_catalogs: Vec<String>,
+    /// Every input file the run read (URDF arms, motor catalogues): absolute
+    /// path → FNV-1a 64 of its bytes, part of the study's hash (absent when
+    /// it read none). `--resume` names the file that changed; `status` says
+    /// when one has.
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub input_hashes: std::collections::BTreeMap<String, String>,
 }
 
 pub fn now() -> u64 {

@@ -95,13 +95,13 @@ pub const MAX_FIELD_BYTES: usize = 1_000;
 /// [`crate::input::MAX_CATALOG_BYTES`].
 pub fn load(path: &Path) -> Result<Catalog, CatalogError> {
     let file = path.display().to_string();
-    let bytes = crate::input::read_bounded(path, crate::input::MAX_CATALOG_BYTES).map_err(|e| {
-        CatalogError {
+    let bytes = super::pinned::read(path, crate::input::MAX_CATALOG_BYTES)
+        .map(|p| p.bytes.to_vec())
+        .map_err(|e| CatalogError {
             file: file.clone(),
             line: None,
             message: format!("cannot read the motor catalogue: {e}"),
-        }
-    })?;
+        })?;
     let text = String::from_utf8(bytes).map_err(|_| CatalogError {
         file: file.clone(),
         line: None,
@@ -452,7 +452,7 @@ impl Catalog {
 /// sees the same file, even if it changes on disk during the run), shared:
 /// a case takes its motors without copying the catalogue.
 pub fn cached(path: &Path) -> Result<Arc<Catalog>, CatalogError> {
-    static CACHE: super::FileCache<std::path::PathBuf, Result<Arc<Catalog>, CatalogError>> =
+    static CACHE: super::FileCache<std::path::PathBuf, Arc<Catalog>, CatalogError> =
         super::FileCache::new();
     CACHE.get_or_load(super::canonical(path), || load(path).map(Arc::new))
 }

@@ -3,6 +3,7 @@
 //! and `puma560.md`.
 
 pub mod catalog;
+pub mod pinned;
 pub mod urdf;
 
 use std::f64::consts::FRAC_PI_2;
@@ -219,7 +220,7 @@ pub fn urdf_robot(
     tip_link: Option<&str>,
 ) -> Result<RobotDef, urdf::UrdfError> {
     type Key = (std::path::PathBuf, Option<String>);
-    static CACHE: FileCache<Key, Result<RobotDef, urdf::UrdfError>> = FileCache::new();
+    static CACHE: FileCache<Key, RobotDef, urdf::UrdfError> = FileCache::new();
     let key = (canonical(path), tip_link.map(str::to_string));
     CACHE.get_or_load(key, || urdf::load(path, tip_link).map(RobotDef::from_urdf))
 }
@@ -230,29 +231,33 @@ pub(crate) fn canonical(path: &std::path::Path) -> std::path::PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
 }
 
-/// What a process read from its input files (URDF arms, motor
-/// catalogues), each read once: every case of a sweep sees one version of
-/// a file even if it changes on disk during the run.
-pub(crate) struct FileCache<K, V>(
-    std::sync::OnceLock<std::sync::Mutex<std::collections::HashMap<K, V>>>,
+/// What a process made of its input files (URDF arms, motor catalogues),
+/// each made once from the bytes [`pinned`] keeps: every case of a sweep
+/// sees one version of a file even if it changes on disk during the run.
+/// A failure is not kept, so a file fixed after a refusal is read again.
+pub(crate) struct FileCache<K, T, E>(
+    std::sync::OnceLock<std::sync::Mutex<std::collections::HashMap<K, T>>>,
+    std::marker::PhantomData<fn() -> E>,
 );
 
-impl<K: std::hash::Hash + Eq, V: Clone> FileCache<K, V> {
+impl<K: std::hash::Hash + Eq, T: Clone, E> FileCache<K, T, E> {
     pub(crate) const fn new() -> Self {
-        FileCache(std::sync::OnceLock::new())
+        FileCache(std::sync::OnceLock::new(), std::marker::PhantomData)
     }
 
-    /// The value stored for `key`, or `load()`'s, stored.
-    pub(crate) fn get_or_load(&self, key: K, load: impl FnOnce() -> V) -> V {
+    /// The value stored for `key`, or `load()`'s, stored if it is `Ok`.
+    pub(crate) fn get_or_load(&self, key: K, load: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
         let map = self.0.get_or_init(Default::default);
         if let Some(hit) = map.lock().unwrap_or_else(|p| p.into_inner()).get(&key) {
-            return hit.clone();
+            return Ok(hit.clone());
         }
-        let loaded = load();
-        map.lock()
+        let loaded = load()?;
+        Ok(map
+            .lock()
             .unwrap_or_else(|p| p.into_inner())
-            .insert(key, loaded.clone());
-        loaded
+            .entry(key)
+            .or_insert(loaded)
+            .clone())
     }
 }
 

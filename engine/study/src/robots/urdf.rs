@@ -91,7 +91,8 @@ pub fn load(path: &Path, tip_link: Option<&str>) -> Result<UrdfArm, UrdfError> {
         line: None,
         message,
     };
-    let bytes = crate::input::read_bounded(path, crate::input::MAX_URDF_BYTES)
+    let bytes = super::pinned::read(path, crate::input::MAX_URDF_BYTES)
+        .map(|p| p.bytes.to_vec())
         .map_err(|e| cannot(format!("cannot read the URDF file: {e}")))?;
     let text = String::from_utf8(bytes).map_err(|e| UrdfError {
         line: Some(

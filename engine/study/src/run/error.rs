@@ -19,6 +19,14 @@ pub enum RunError {
         same_name: bool,
         resume: bool,
     },
+    #[error("{} holds results of study `{name}` read with another version of {file} (hash {theirs}, now {ours}); they cannot be continued with a changed input file: restore the file, or run into a new folder", dir.display())]
+    InputChanged {
+        dir: PathBuf,
+        name: String,
+        file: String,
+        theirs: String,
+        ours: String,
+    },
     #[error("{} already holds results of this study", dir.display())]
     AlreadyThere { dir: PathBuf },
     #[error("{} holds shards of a run split {theirs} ways; this run is {}, and chunks would be owned twice", dir.display(), if *ours == 1 { "not split".to_string() } else { format!("split {ours} ways") })]
@@ -83,6 +91,7 @@ impl RunError {
         matches!(
             self,
             RunError::ForeignResults { .. }
+                | RunError::InputChanged { .. }
                 | RunError::AlreadyThere { .. }
                 | RunError::NotEmpty { .. }
                 | RunError::OtherSchema { .. }

@@ -123,6 +123,7 @@ fn run_cases(
         shard: opts.shard,
         robot_files: study.robot_files(),
         motor_catalogs: study.motor_catalogs(),
+        input_hashes: study.inputs.iter().cloned().collect(),
     };
     write_manifest(&opts.out_dir, &manifest)?;
     let copy = opts.out_dir.join(STUDY_COPY_FILE);
@@ -140,8 +141,7 @@ fn run_cases(
             threads: opts.threads,
             source,
         })?;
-    let calibration = opts
-        .calibrate
+    let calibration = (opts.calibrate && !pending.is_empty())
         .then(|| calibrate(study, cases, &pending, chunk, &cache));
     let estimate_seconds =
         calibration.map(|(per_case, _)| per_case * pending_cases as f64 / opts.threads as f64);

@@ -122,6 +122,15 @@ pub(super) fn prepare(
         }
     } else {
         if let Some(m) = manifests.iter().find(|m| m.study_hash != study.hash) {
+            if let Some((file, theirs, ours)) = changed_input(m, study) {
+                return Err(RunError::InputChanged {
+                    dir: dir.clone(),
+                    name: study.name.clone(),
+                    file,
+                    theirs,
+                    ours,
+                });
+            }
             return Err(RunError::ForeignResults {
                 dir: dir.clone(),
                 same_name: m.study_name == study.name,
@@ -190,6 +199,18 @@ pub(super) fn prepare(
     }
     let done = check_parts(study, &owned_parts, chunk, total)?;
     Ok((chunk, done, lock))
+}
+
+/// The first input file that `manifest`'s run read with other bytes than
+/// `study` was: (path, the run's hash, this study's).
+pub(crate) fn changed_input(
+    manifest: &Manifest,
+    study: &Study,
+) -> Option<(String, String, String)> {
+    manifest.input_hashes.iter().find_map(|(path, theirs)| {
+        let (_, ours) = study.inputs.iter().find(|(p, _)| p == path)?;
+        (ours != theirs).then(|| (path.clone(), theirs.clone(), ours.clone()))
+    })
 }
 
 /// Checks every part this run would keep as `status` checks it (identity,

@@ -48,6 +48,10 @@ pub struct FolderStatus {
     pub invalid: Vec<(String, String)>,
     /// Newest modification time of a part or manifest [Unix s].
     pub newest_activity: u64,
+    /// Input files the run read (URDF arms, catalogues) whose bytes on
+    /// disk are no longer those it read, with what changed: `--resume`
+    /// refuses to continue the folder with them. The rows are one version's.
+    pub changed_inputs: Vec<(String, String)>,
 }
 
 impl FolderStatus {
@@ -312,6 +316,7 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
         })
         .collect();
     Ok(FolderStatus {
+        changed_inputs: changed_inputs(first),
         study_name: first.study_name.clone(),
         study_hash: first.study_hash.clone(),
         total_cases: total,
@@ -321,4 +326,28 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
         invalid,
         newest_activity: newest,
     })
+}
+
+/// The input files `manifest`'s run read whose bytes on disk differ from
+/// those it read (or that can no longer be read), with what is wrong.
+fn changed_inputs(manifest: &Manifest) -> Vec<(String, String)> {
+    use crate::input::{read_bounded, MAX_CATALOG_BYTES, MAX_URDF_BYTES};
+    manifest
+        .input_hashes
+        .iter()
+        .filter_map(|(path, theirs)| {
+            match read_bounded(Path::new(path), MAX_URDF_BYTES.max(MAX_CATALOG_BYTES)) {
+                Ok(bytes) => {
+                    let now = crate::file::fnv1a_hex(&bytes);
+                    (now != *theirs).then(|| {
+                        (
+                            path.clone(),
+                            format!("changed since the run read it (hash {theirs}, now {now})"),
+                        )
+                    })
+                }
+                Err(e) => Some((path.clone(), format!("can no longer be read: {e}"))),
+            }
+        })
+        .collect()
 }
