@@ -116,15 +116,7 @@ pub struct Study {
 /// The default limit on a study's size (raise it with `[study] max_cases`).
 pub const DEFAULT_MAX_CASES: u64 = 10_000_000;
 
-/// FNV-1a 64-bit hash, as 16 hex digits.
-pub fn fnv1a_hex(bytes: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in bytes {
-        h ^= *b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    format!("{h:016x}")
-}
+pub use crate::input::fnv1a_hex;
 
 impl Study {
     /// The most joints any case can have, asked of the robots the study

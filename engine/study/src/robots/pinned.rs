@@ -40,7 +40,7 @@ pub fn read(path: &Path, limit: u64) -> Result<Pinned, InputError> {
     }
     let bytes = read_bounded(path, limit)?;
     let fresh = Pinned {
-        hash: crate::file::fnv1a_hex(&bytes),
+        hash: crate::input::fnv1a_hex(&bytes),
         bytes: bytes.into(),
     };
     Ok(pinned().entry(key).or_insert(fresh).clone())
@@ -68,7 +68,7 @@ mod tests {
         std::fs::write(&f, b"first").unwrap();
         let first = read(&f, 100).unwrap();
         assert_eq!(&*first.bytes, b"first");
-        assert_eq!(first.hash, crate::file::fnv1a_hex(b"first"));
+        assert_eq!(first.hash, crate::input::fnv1a_hex(b"first"));
         std::fs::write(&f, b"second").unwrap();
         let again = read(&f, 100).unwrap();
         assert_eq!(&*again.bytes, b"first", "the process keeps its version");

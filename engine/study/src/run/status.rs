@@ -338,7 +338,7 @@ fn changed_inputs(manifest: &Manifest) -> Vec<(String, String)> {
         .filter_map(|(path, theirs)| {
             match read_bounded(Path::new(path), MAX_URDF_BYTES.max(MAX_CATALOG_BYTES)) {
                 Ok(bytes) => {
-                    let now = crate::file::fnv1a_hex(&bytes);
+                    let now = crate::input::fnv1a_hex(&bytes);
                     (now != *theirs).then(|| {
                         (
                             path.clone(),
