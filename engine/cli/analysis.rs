@@ -618,10 +618,12 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
         .iter()
         .map(|s| s.as_ref().map(rerun_command))
         .collect();
-    // The GUI drives moves of the planar arms.
+    // The GUI drives moves of the built-in planar arms (not a URDF arm,
+    // whatever its name).
     let in_gui = |i: usize| {
         let text = |c: &str| t.columns.get(c).map(|col| col.label(i)).unwrap_or_default();
         ["planar2r", "planar3r"].contains(&text("robot").as_str())
+            && text(armsweep_study::ROBOT_FILE).is_empty()
             && ["joint", "tip"].contains(&text("trajectory_kind").as_str())
     };
     let urls: Vec<Option<String>> = rows
@@ -669,6 +671,7 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
                 v.push(match &t.study {
                     None => "  rerun: no study copy beside the results names this case's settings".into(),
                     Some(s) if s.robot.is_some() => "  rerun: the study defines its own robot; no --set command names this case".into(),
+                    Some(s) if !s.robot_files().is_empty() && !t.columns.contains_key(armsweep_study::ROBOT_FILE) => "  rerun: the results do not record the case's URDF file (written before results layout 12); run the study again".into(),
                     Some(_) => "  rerun: the study copy does not expand to this case_id (was the study file edited?)".into(),
                 });
             }

@@ -269,25 +269,31 @@ pub fn best_batch(
 }
 
 /// The settings that rerun row `i` of the results: the study's own for its
-/// case (`study.case`), with file paths (URDF arms, motor catalogues) taken
-/// from the row, where the run recorded them absolute. `None` when the case
-/// cannot be named by settings alone (the study defines its own robot).
+/// case (`study.case`), with file paths taken from the row, where the run
+/// recorded them absolute: a motor catalogue's from `motor_catalog`, a URDF
+/// arm's from `robot_file` (the `robot` column holds the file's `<robot
+/// name>`). `None` when the case cannot be named by settings alone (the
+/// study defines its own robot, or the row does not record its URDF file).
 pub fn rerun_settings(t: &ResultsTable, study: &Study, i: usize) -> Option<Settings> {
     if study.robot.is_some() {
         return None;
     }
     let id = t.num("case_id")?[i];
     let mut settings = study.case(id as u64).ok()??;
+    let recorded = |column: &str| match t.columns.get(column) {
+        Some(Column::Text(v)) if !v[i].is_empty() => Some(v[i].clone()),
+        _ => None,
+    };
     for (name, value) in settings.iter_mut() {
         let spec = PARAMS.iter().find(|p| p.name == *name)?;
-        let file = matches!(spec.kind, Kind::Catalog)
-            || (matches!(spec.kind, Kind::Robot(_))
-                && matches!(value, Value::Text(p) if armsweep_study::robots::is_urdf(p)));
-        if file {
-            if let Some(Column::Text(v)) = t.columns.get(&spec.column()) {
-                if !v[i].is_empty() {
-                    *value = Value::Text(v[i].clone());
-                }
+        let urdf = matches!(spec.kind, Kind::Robot(_))
+            && matches!(value, Value::Text(p) if armsweep_study::robots::is_urdf(p));
+        if urdf {
+            // The copy's path is relative to the results folder: never it.
+            *value = Value::Text(recorded(armsweep_study::ROBOT_FILE)?);
+        } else if matches!(spec.kind, Kind::Catalog) {
+            if let Some(path) = recorded(&spec.column()) {
+                *value = Value::Text(path);
             }
         }
     }

@@ -18,6 +18,7 @@ mod error;
 pub mod frontier;
 pub mod plot;
 pub mod report;
+mod robot_files;
 mod table;
 
 pub use error::ReportError;

@@ -220,6 +220,7 @@ impl ResultsTable {
                 t.append(&batch)?;
             }
         }
+        t.tell_robot_files_apart();
         Ok(t)
     }
 

@@ -51,7 +51,7 @@ pub use results::output::{
 pub use results::part::PartIdentity;
 pub use results::{
     is_manifest_file, now, CatalogColumn, Manifest, ResultRow, Results, Shard, MANIFEST_FILE,
-    SCHEMA_VERSION, STUDY_COPY_FILE,
+    ROBOT_FILE, SCHEMA_VERSION, STUDY_COPY_FILE,
 };
 pub use run::search::{
     read_outcomes, round_name, rounds_in, search_record, search_root, search_roots,

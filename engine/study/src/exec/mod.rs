@@ -17,7 +17,7 @@ use armsweep_core::{
 };
 
 use crate::file::Study;
-use crate::results::ResultRow;
+use crate::results::{ResultRow, ROBOT_FILE};
 
 mod timing;
 pub use timing::time_block;
@@ -215,14 +215,40 @@ fn resolve_case(study: &Study, id: u64) -> Option<(RowValues, Result<CaseModel, 
     match study.case(id) {
         Ok(None) => None,
         Err(e) => Some((None, Err(invalid(e.to_string())))),
-        Ok(Some(settings)) => Some(match study.resolve(&settings) {
-            Err(e) => (
-                Some(crate::params::known_values(&settings)),
-                Err(invalid(e.to_string())),
-            ),
-            Ok(resolved) => (Some(resolved.values), Ok(resolved.case)),
-        }),
+        Ok(Some(settings)) => {
+            let (mut values, case) = match study.resolve(&settings) {
+                Err(e) => (
+                    crate::params::known_values(&settings),
+                    Err(invalid(e.to_string())),
+                ),
+                Ok(resolved) => (resolved.values, Ok(resolved.case)),
+            };
+            if let Some(file) = robot_file(&settings) {
+                values.push((ROBOT_FILE, Value::Text(file)));
+            }
+            Some((Some(values), case))
+        }
     }
+}
+
+/// The URDF file `settings` name as the arm, absolute where it resolves
+/// (as the manifest's `robot_files`): the row's [`ROBOT_FILE`], which tells
+/// two files with one `<robot name>` apart and reruns the case. The path
+/// as given when the absolute one is not text `--set` takes (not UTF-8, a
+/// control character through a symlink). `None` for a built-in robot.
+fn robot_file(settings: &crate::params::Settings) -> Option<String> {
+    let Some(Value::Text(p)) = settings.get("robot") else {
+        return None;
+    };
+    if !crate::robots::is_urdf(p) {
+        return None;
+    }
+    let absolute = crate::robots::canonical(std::path::Path::new(p))
+        .into_os_string()
+        .into_string()
+        .ok()
+        .filter(|a| crate::names::text::forbidden_char(a).is_none());
+    Some(absolute.unwrap_or_else(|| p.clone()))
 }
 
 /// The outcome of a case whose parameters do not describe one that runs.

@@ -18,8 +18,14 @@ use crate::results::output::WriteError;
 
 /// Bumped whenever a column is added, removed or changes meaning, or a
 /// default changes what a study file means (11: control.prediction_step
-/// defaults to control.period / 10).
-pub const SCHEMA_VERSION: u32 = 11;
+/// defaults to control.period / 10; 12: `robot_file`).
+pub const SCHEMA_VERSION: u32 = 12;
+
+/// The column, and the key of [`ResultRow::values`], of the URDF file a
+/// case's arm came from: its absolute path (the `robot` column holds the
+/// file's `<robot name>`, which two files can share); null for a built-in
+/// robot or a study's own `[robot]` table.
+pub const ROBOT_FILE: &str = "robot_file";
 
 /// The per-joint metric columns, with their units.
 const JOINT_METRICS: &[(&str, &str)] = &[
@@ -38,7 +44,8 @@ const JOINT_METRICS: &[(&str, &str)] = &[
 pub struct ResultRow {
     pub case_id: u64,
     /// Resolved parameters (table order) when the case resolved; for a case
-    /// that failed to resolve, its settings and plain defaults.
+    /// that failed to resolve, its settings and plain defaults. Either way,
+    /// [`ROBOT_FILE`] with the URDF file's path when the arm is one.
     pub values: Option<Vec<(&'static str, Value)>>,
     pub outcome: CaseOutcome,
     pub wall_time_us: u64,
@@ -200,6 +207,14 @@ impl Results {
         ));
         fields.push(with_unit(
             Field::new("search_round", DataType::UInt32, true),
+            "-",
+        ));
+        fields.push(with_unit(
+            Field::new(
+                ROBOT_FILE,
+                DataType::Dictionary(Box::new(DataType::Int32), Box::new(DataType::Utf8)),
+                true,
+            ),
             "-",
         ));
         for c in &catalog_columns {
@@ -422,6 +437,15 @@ impl Results {
         cols.push(Arc::new(UInt32Array::from_iter(
             rows.iter().map(|r| r.search_round),
         )));
+        cols.push(Arc::new(
+            lookup
+                .iter()
+                .map(|r| match r.get(ROBOT_FILE) {
+                    Some(Value::Text(p)) => Some(p.as_str()),
+                    _ => None,
+                })
+                .collect::<DictionaryArray<Int32Type>>(),
+        ));
         if !self.catalog_columns.is_empty() {
             self.push_catalog_columns(&lookup, &mut cols);
         }

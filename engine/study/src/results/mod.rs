@@ -8,5 +8,5 @@ mod manifest;
 pub(crate) mod output;
 pub mod part;
 
-pub use columns::{CatalogColumn, ResultRow, Results, SCHEMA_VERSION};
+pub use columns::{CatalogColumn, ResultRow, Results, ROBOT_FILE, SCHEMA_VERSION};
 pub use manifest::{is_manifest_file, now, Manifest, Shard, MANIFEST_FILE, STUDY_COPY_FILE};

@@ -274,6 +274,7 @@ fn column_meaning(name: &str) -> String {
         "status" => "ok, diverged or error",
         "message" => "null when ok; otherwise what happened and when",
         "search_round" => "the `[search]` round that evaluated the case: 0 the coarse round, k the k-th round of bisection (docs/paper.md, \"Band search\"); null outside a search",
+        "robot_file" => "URDF arms: the file the case's arm came from, its absolute path as the run read it (the manifest's `robot_files`); the `robot` column holds the file's `<robot name>`, which two files can share, and `report`, `match` and `best` then label each such arm `name (file)` (docs/results.md). Null for a built-in robot and a study's own `[robot]` table of links",
         "wall_time_us" => "time spent on the case: its block of up to 64 cases (resolution, design and simulation, batched in SIMD lanes where cases share a loop shape) divided evenly among them",
         _ => "",
     }
