@@ -347,3 +347,18 @@ fn a_study_of_built_in_robots_keeps_the_hash_of_its_text() {
     let t = armsweep_study::parse(Path::new("plain.toml"), spaced).unwrap();
     assert_eq!(s.hash, t.hash, "comments and spelling do not count");
 }
+
+#[test]
+fn a_search_whose_round_cannot_be_held_in_memory_is_refused_before_it_starts() {
+    let d = fresh_dir("search-resume", "huge");
+    // 20,000 × 20,000 cells of 2 coarse points: 8·10^8 coarse cases.
+    let text = "[study]\nname = \"huge_search\"\nmax_cases = 1_000_000_000\n[grid]\npayload_error = { start = 0.0, stop = 0.2, num = 20000 }\ntrajectory.omega = { start = 0.5, stop = 2.0, num = 20000 }\n[search]\nsupply = \"motor.bandwidth\"\nrange = { min = 1.0, max = 100.0, scale = \"log\" }\nmetric = \"msqerr1\"\nthreshold = 1e-4\ntolerance = 1000.0\ninitial = 2\n";
+    let f = write(&d, text);
+    let out = d.join("out");
+    let (code, err) = run(&f, &out, false);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("coarse round alone has 800000000 cases"),
+        "{err}"
+    );
+}

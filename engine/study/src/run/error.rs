@@ -77,6 +77,8 @@ pub enum RunError {
         rounds: u32,
         pending: u64,
     },
+    #[error("the search's coarse round alone has {cases} cases (cells × initial), more than the {most} a round of one shard may hold in memory: use fewer cells or a smaller `initial`, or shard the search (`--shard I/N`)")]
+    SearchTooLarge { cases: u64, most: u64 },
     #[error("cannot start {threads} worker threads: {source}")]
     Threads {
         threads: usize,
@@ -102,6 +104,7 @@ impl RunError {
                 | RunError::BadManifest { .. }
                 | RunError::Locked { .. }
                 | RunError::RoundMismatch { .. }
+                | RunError::SearchTooLarge { .. }
         )
     }
 }

@@ -178,6 +178,17 @@ pub(super) fn run_search(
         });
     }
 
+    // (A shard holds the coarse points of its own cells only.)
+    let coarse = study
+        .cells()
+        .div_ceil(opts.shard.count)
+        .saturating_mul(search.grid.initial);
+    if coarse > MAX_ROUND_CASES {
+        return Err(RunError::SearchTooLarge {
+            cases: coarse,
+            most: MAX_ROUND_CASES,
+        });
+    }
     let points = search.grid.points().expect("checked when loaded");
     let mut evaluated: BTreeMap<u64, Vec<(u64, Seen)>> = BTreeMap::new();
     let mut ids = study.search_coarse_round(|c| opts.shard.owns(c));
@@ -254,6 +265,10 @@ pub(super) fn run_search(
     total.wall = started.elapsed();
     Ok(total)
 }
+
+/// The most cases one round of a search holds: its case ids and outcomes
+/// are held in memory (8 bytes and about 40 bytes a case).
+pub const MAX_ROUND_CASES: u64 = 1 << 27;
 
 /// What a search learnt of one fine-grid point.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
