@@ -362,3 +362,86 @@ fn a_search_whose_round_cannot_be_held_in_memory_is_refused_before_it_starts() {
         "{err}"
     );
 }
+
+#[test]
+fn a_shard_of_an_edited_study_does_not_join_the_other_shards() {
+    let d = fresh_dir("search-resume", "shards");
+    let f = write(&d, &search_study("sharded_search", ""));
+    let out = d.join("out");
+    let shard = |i: &str, resume: bool| {
+        let mut args = vec![
+            "run",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--shard",
+            i,
+        ];
+        if resume {
+            args.push("--resume");
+        }
+        let o = armsweep(&args);
+        (o.status.code(), stderr(&o))
+    };
+    assert_eq!(shard("0/2", false).0, Some(0));
+    std::fs::write(
+        &f,
+        search_study("sharded_search", "").replace("threshold = 1e-4", "threshold = 5e-5"),
+    )
+    .unwrap();
+    for resume in [false, true] {
+        let (code, err) = shard("1/2", resume);
+        assert_eq!(code, Some(2), "{err}");
+        assert!(err.contains("different version of"), "{err}");
+    }
+    assert!(
+        !out.join("shard-0001-of-0002")
+            .join("round-00")
+            .join("_manifest.json")
+            .exists(),
+        "nothing of the edited study was written"
+    );
+}
+
+#[test]
+fn status_of_a_search_needs_every_round_its_record_counts_and_no_other() {
+    let d = fresh_dir("search-resume", "rounds");
+    let f = write(&d, &search_study("rounds_search", ""));
+    let out = d.join("out");
+    assert_eq!(run(&f, &out, false).0, Some(0));
+    assert_eq!(status(&out).0, Some(0));
+    let all = rounds(&out);
+    assert!(all.len() >= 3, "{all:?}");
+    let last = all.last().unwrap().clone();
+    // A copy under a name armsweep does not write, a round past the last,
+    // and a link to a round: each is read by the glob, none is the search's.
+    let n = all.len();
+    let copies = [out.join("round-000"), out.join(format!("round-{n:02}"))];
+    for c in &copies {
+        std::fs::create_dir_all(c).unwrap();
+        for p in parts(&last) {
+            std::fs::copy(&p, c.join(p.file_name().unwrap())).unwrap();
+        }
+        std::fs::copy(last.join("_manifest.json"), c.join("_manifest.json")).unwrap();
+        let (code, text) = status(&out);
+        assert_eq!(code, Some(1), "{}: {text}", c.display());
+        assert!(text.contains("stray file"), "{text}");
+        std::fs::remove_dir_all(c).unwrap();
+    }
+    let link = out.join("round-00-link");
+    std::os::unix::fs::symlink(&all[0], &link).unwrap();
+    let (code, text) = status(&out);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("symbolic link"), "{text}");
+    std::fs::remove_file(&link).unwrap();
+    assert_eq!(status(&out).0, Some(0));
+    // The last round deleted: the record counts a round that is not there.
+    std::fs::remove_dir_all(&last).unwrap();
+    let (code, text) = status(&out);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("not finished"), "{text}");
+    // --resume runs it again, and the search is whole.
+    assert_eq!(run(&f, &out, true).0, Some(0));
+    assert_eq!(status(&out).0, Some(0));
+}

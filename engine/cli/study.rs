@@ -533,7 +533,7 @@ pub fn status(dirs: &[PathBuf], json: bool, quick: bool, per_shard: bool) -> Res
 fn print_changed_inputs(changed: &[(String, String)]) {
     for (file, why) in changed {
         println!(
-            "  input file {} {why}: `run --resume` refuses to continue this folder with it",
+            "  input file {} {why}: the rows are the version the run read, and a resume of a study that reads this file is refused",
             visible(file)
         );
     }

@@ -216,6 +216,8 @@ pub fn simulate_cancellable(
 ) -> Result<Json, ApiError> {
     let mut settings = settings_from_json(body)?;
     let given = crate::files::admit(&mut settings, &limits.root)?;
+    // A request sees the files as they are now (the server outlives edits).
+    armsweep_study::robots::forget_input_files();
     let resolved = resolve(&settings).map_err(|e| {
         // The work bound is a refusal of what was asked, as the CLI's exit 2.
         let status = if e.too_much_work {

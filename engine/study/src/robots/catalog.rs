@@ -448,13 +448,20 @@ impl Catalog {
     }
 }
 
+/// The catalogues read, by file.
+static CATALOGUES: super::FileCache<std::path::PathBuf, Arc<Catalog>, CatalogError> =
+    super::FileCache::new();
+
+/// Forgets every catalogue read ([`super::forget_input_files`]).
+pub(super) fn forget() {
+    CATALOGUES.clear();
+}
+
 /// The catalogue at `path`, read once per process (every case of a sweep
 /// sees the same file, even if it changes on disk during the run), shared:
 /// a case takes its motors without copying the catalogue.
 pub fn cached(path: &Path) -> Result<Arc<Catalog>, CatalogError> {
-    static CACHE: super::FileCache<std::path::PathBuf, Arc<Catalog>, CatalogError> =
-        super::FileCache::new();
-    CACHE.get_or_load(super::canonical(path), || load(path).map(Arc::new))
+    CATALOGUES.get_or_load(super::canonical(path), || load(path).map(Arc::new))
 }
 
 #[cfg(test)]

@@ -46,6 +46,11 @@ pub fn read(path: &Path, limit: u64) -> Result<Pinned, InputError> {
     Ok(pinned().entry(key).or_insert(fresh).clone())
 }
 
+/// Forgets every file read ([`super::forget_input_files`]).
+pub(super) fn forget() {
+    pinned().clear();
+}
+
 /// The hash of the version of `path` this process read, if it read one.
 pub fn hash_of(path: &Path) -> Option<String> {
     pinned()

@@ -49,9 +49,13 @@ pub fn round_name(r: u32) -> String {
 /// The round number of a folder name `round-RR`.
 fn parse_round(name: &str) -> Option<u32> {
     let digits = name.strip_prefix("round-")?;
-    (digits.len() >= 2 && digits.bytes().all(|b| b.is_ascii_digit()))
+    let r: u32 = digits
+        .bytes()
+        .all(|b| b.is_ascii_digit())
         .then(|| digits.parse().ok())
-        .flatten()
+        .flatten()?;
+    // Only the name armsweep writes: `round-003` beside `round-03` is a copy.
+    (round_name(r) == name).then_some(r)
 }
 
 /// The folder a shard's search lives in: `dir` for a whole run,
@@ -99,7 +103,9 @@ fn subfolders<K>(dir: &Path, parse: impl Fn(&str) -> Option<K>) -> Vec<(K, PathB
         .into_iter()
         .flatten()
         .flatten()
-        .filter(|e| e.path().is_dir())
+        // A symbolic link to a folder is none of armsweep's (the file type
+        // of the entry itself, not of what it points to).
+        .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
         .filter_map(|e| parse(&e.file_name().to_string_lossy()).map(|k| (k, e.path())))
         .collect()
 }
@@ -167,16 +173,7 @@ pub(super) fn run_search(
     } else if !opts.resume && (!existing.is_empty() || root.join(SEARCH_FILE).exists()) {
         return Err(RunError::AlreadyThere { dir: dir.clone() });
     }
-    if let Some(r) = search_record(&root).filter(|r| r.study_hash != study.hash) {
-        return Err(RunError::ForeignResults {
-            dir: dir.clone(),
-            same_name: r.study_name == study.name,
-            their_name: r.study_name,
-            their_hash: r.study_hash,
-            our_hash: study.hash.clone(),
-            resume: opts.resume,
-        });
-    }
+    check_other_rounds(study, dir, opts.resume)?;
 
     // (A shard holds the coarse points of its own cells only.)
     let coarse = study
@@ -319,6 +316,41 @@ fn round_outcomes(
         }
     }
     Ok(seen.into_iter().collect())
+}
+
+/// Refuses a search folder any of whose shards' rounds or records (this
+/// shard's and every other's) belong to another study or another version
+/// of this one: a shard of an edited study must not join the others.
+fn check_other_rounds(study: &Study, dir: &Path, resume: bool) -> Result<(), RunError> {
+    let foreign = |at: &Path, name: String, hash: String| RunError::ForeignResults {
+        dir: at.to_path_buf(),
+        same_name: name == study.name,
+        their_name: name,
+        their_hash: hash,
+        our_hash: study.hash.clone(),
+        resume,
+    };
+    for (_, root) in search_roots(dir) {
+        for (_, folder) in rounds_in(&root) {
+            let manifests = read_manifests(&folder);
+            if let Some(m) = manifests.into_iter().find(|m| m.study_hash != study.hash) {
+                if let Some((file, theirs, ours)) = super::prepare::changed_input(&m, study) {
+                    return Err(RunError::InputChanged {
+                        dir: folder,
+                        name: study.name.clone(),
+                        file,
+                        theirs,
+                        ours,
+                    });
+                }
+                return Err(foreign(&folder, m.study_name, m.study_hash));
+            }
+        }
+        if let Some(r) = search_record(&root).filter(|r| r.study_hash != study.hash) {
+            return Err(foreign(&root, r.study_name, r.study_hash));
+        }
+    }
+    Ok(())
 }
 
 /// Removes rounds armsweep wrote (for `--force`), refusing a folder that
@@ -551,7 +583,15 @@ pub fn search_status(
     let mut hash: Option<(String, String)> = None;
     for (shard, root) in roots {
         let mut rounds = Vec::new();
+        let record = search_record(&root);
         for (round, folder) in rounds_in(&root) {
+            // Rounds run 0, 1, 2, … up to the record's count: a round after a
+            // gap, or beyond a finished search's last, is no round of it
+            // (its parts are stray).
+            let expected = rounds.len() as u32;
+            if round != expected || record.as_ref().is_some_and(|r| round >= r.rounds) {
+                continue;
+            }
             for (name, kind) in super::folder::list(&folder).unwrap_or_default() {
                 if matches!(kind, Entry::Part(_)) {
                     checked.insert(folder.join(name));
@@ -578,11 +618,18 @@ pub fn search_status(
                 Err(e) => return Some(Err(e)),
             }
         }
+        // Finished: the record is this study's, and the rounds and cases it
+        // counts are all there.
+        let cases: u64 = rounds.iter().map(|r| r.status.total_cases).sum();
+        let finished = record.is_some_and(|r| {
+            hash.as_ref().is_none_or(|(h, _)| *h == r.study_hash)
+                && r.rounds as usize == rounds.len()
+                && r.cases == cases
+        });
         out.roots.push(SearchRootStatus {
             shard,
             rounds,
-            finished: search_record(&root)
-                .is_some_and(|r| hash.as_ref().is_none_or(|(h, _)| *h == r.study_hash)),
+            finished,
         });
     }
     out.strays = stray_parts(dir, &checked);
@@ -615,7 +662,9 @@ fn stray_parts(dir: &Path, checked: &std::collections::HashSet<PathBuf>) -> Vec<
             };
             let name = e.file_name().to_string_lossy().into_owned();
             let globbed = name.starts_with("part-") && name.ends_with(".parquet");
-            if meta.is_dir() {
+            if meta.file_type().is_symlink() && path.is_dir() {
+                out.push((shown, "is a symbolic link, which a reader's glob follows: its rows would be read beside the search's; remove the link".into()));
+            } else if meta.is_dir() {
                 if depth + 1 >= MAX_WALK_DEPTH {
                     out.push((shown, format!("is a folder {MAX_WALK_DEPTH} levels deep, below which status does not look: move it out of the results folder")));
                 } else {

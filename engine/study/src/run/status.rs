@@ -87,7 +87,7 @@ pub enum StatusError {
         theirs: u32,
         ours: u32,
     },
-    #[error("{}: it counts {theirs} cases, but the study copy beside it ({STUDY_COPY_FILE}) has {ours}: the manifest was edited (`run --resume` refuses it too)", path.display())]
+    #[error("{}: it counts {theirs} cases, but the study copy beside it ({STUDY_COPY_FILE}) has {ours}: the manifest or the copy was edited (`run --resume` refuses a manifest that does not count the study's cases)", path.display())]
     OtherTotal {
         path: PathBuf,
         theirs: u64,
