@@ -103,56 +103,11 @@ fn vec3(cx: &Ctx, v: &Spanned<DeValue>, what: &str) -> Result<[f64; 3], StudyErr
     }
 }
 
-/// The eigenvalues of a symmetric 3×3 matrix, ascending (the closed form
-/// of Smith 1961).
-fn symmetric_eigenvalues(m: &[[f64; 3]; 3]) -> [f64; 3] {
-    let p1 = m[0][1].powi(2) + m[0][2].powi(2) + m[1][2].powi(2);
-    let q = (m[0][0] + m[1][1] + m[2][2]) / 3.0;
-    if p1 == 0.0 {
-        let mut d = [m[0][0], m[1][1], m[2][2]];
-        d.sort_by(f64::total_cmp);
-        return d;
-    }
-    let p2 = (m[0][0] - q).powi(2) + (m[1][1] - q).powi(2) + (m[2][2] - q).powi(2) + 2.0 * p1;
-    let p = (p2 / 6.0).sqrt();
-    let b = |i: usize, j: usize| (m[i][j] - if i == j { q } else { 0.0 }) / p;
-    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1))
-        - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
-        + b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
-    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
-    let hi = q + 2.0 * p * phi.cos();
-    let lo = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
-    [lo, 3.0 * q - hi - lo, hi]
-}
-
-/// Whether an inertia tensor about the centre of mass is one a body can
-/// have: its principal moments are non-negative and each is at most the
-/// sum of the other two (the triangle inequality), within rounding.
-/// `None` if so, else why not.
-pub(crate) fn impossible_inertia(m: &[[f64; 3]; 3]) -> Option<String> {
-    let e = symmetric_eigenvalues(m);
-    let scale = e[2].abs().max(f64::MIN_POSITIVE);
-    let tol = 1e-9 * scale;
-    if e[0] < -tol {
-        return Some(format!(
-            "its principal moments are {:.4e}, {:.4e}, {:.4e} kg m^2: one is negative, so the tensor is not positive (semi)definite",
-            e[0], e[1], e[2]
-        ));
-    }
-    if e[2] > e[0] + e[1] + tol {
-        return Some(format!(
-            "its principal moments {:.4e}, {:.4e}, {:.4e} kg m^2 break the triangle inequality (the largest exceeds the sum of the other two), which no mass distribution has; published tables sometimes round to such values (the Puma 560's links 1 and 3 do): raise the smaller moments until the largest is at most their sum",
-            e[0], e[1], e[2]
-        ));
-    }
-    None
-}
-
 /// `[ixx, iyy, izz]` or a symmetric `[[...], [...], [...]]`.
 fn inertia(cx: &Ctx, v: &Spanned<DeValue>) -> Result<[[f64; 3]; 3], StudyError> {
     let at = v.span().start;
     let bad = || {
-        cx.err(at, "`inertia` must be [ixx, iyy, izz] (diagonal) or a symmetric 3x3 [[..], [..], [..]] with non-negative diagonal, about the centre of mass")
+        cx.err(at, "`inertia` must be [ixx, iyy, izz] (diagonal) or a symmetric 3x3 [[..], [..], [..]] about the centre of mass")
     };
     let m = match v.get_ref() {
         DeValue::Array(rows)
@@ -176,11 +131,11 @@ fn inertia(cx: &Ctx, v: &Spanned<DeValue>) -> Result<[[f64; 3]; 3], StudyError> 
     };
     let symmetric =
         (0..3).all(|i| (0..3).all(|j| (m[i][j] - m[j][i]).abs() <= 1e-12 * (1.0 + m[i][j].abs())));
-    if !symmetric || (0..3).any(|i| m[i][i] < 0.0) {
+    if !symmetric {
         return Err(bad());
     }
-    if let Some(why) = impossible_inertia(&m) {
-        return Err(cx.err(at, format!("`inertia` is not a physical inertia: {why}")));
+    if let Some(why) = crate::robots::inertia::impossible_inertia(&m, true) {
+        return Err(cx.err(at, format!("`inertia` {why}")));
     }
     Ok(m)
 }
@@ -390,10 +345,8 @@ pub(super) fn parse(
     };
     // The linkage must have a positive-definite inertia matrix.
     let chain = def.chain(payload, &vec![0.0; n], &vec![0.0; n]);
-    let mut m = vec![0.0; n * n];
-    armsweep_core::dynamics::crba(&chain, &vec![0.0; n], &mut m);
-    if armsweep_core::cholesky_in_place(n, &mut m).is_err() {
-        return Err(cx.err(links_v.span().start, "the robot's mass matrix is not positive definite at q = 0: some joint moves no mass or inertia (give the links mass and inertia)"));
+    if let Some(j) = crate::robots::inertia::singular_joint(&chain, &vec![0.0; n]) {
+        return Err(cx.err(links_v.span().start, format!("the robot's mass matrix is not positive definite (singular) at q = 0: joint {} moves no mass or inertia of its own (give link {} or a link after it mass and inertia about that joint's axis)", j + 1, j + 1)));
     }
     Ok(def)
 }
@@ -446,38 +399,4 @@ pub fn motors_schema() -> Json {
         .map(|k| (k.to_string(), per.clone()))
         .collect();
     json!({ "type": "object", "description": "motors of the study's [robot], per joint", "required": MOTOR_KEYS, "additionalProperties": false, "properties": props })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::{impossible_inertia, symmetric_eigenvalues};
-
-    #[test]
-    fn eigenvalues_of_a_rotated_diagonal_are_its_diagonal() {
-        // R diag(1, 2, 4) R^T for a rotation of 0.3 rad about z.
-        let (c, s) = (0.3f64.cos(), 0.3f64.sin());
-        let m = [
-            [c * c + 2.0 * s * s, c * s * (1.0 - 2.0), 0.0],
-            [c * s * (1.0 - 2.0), s * s + 2.0 * c * c, 0.0],
-            [0.0, 0.0, 4.0],
-        ];
-        let e = symmetric_eigenvalues(&m);
-        for (got, want) in e.iter().zip([1.0, 2.0, 4.0]) {
-            assert!((got - want).abs() < 1e-12, "{e:?}");
-        }
-    }
-
-    #[test]
-    fn impossible_inertias_are_named_and_possible_ones_pass() {
-        let not_pd = [[0.01, 0.02, 0.0], [0.02, 0.01, 0.0], [0.0, 0.0, 0.01]];
-        assert!(impossible_inertia(&not_pd).unwrap().contains("negative"));
-        let triangle = [[0.01, 0.0, 0.0], [0.0, 0.01, 0.0], [0.0, 0.0, 0.5]];
-        assert!(impossible_inertia(&triangle).unwrap().contains("triangle"));
-        // A thin rod (Ixx = 0, Iyy = Izz) and a point mass are possible.
-        let rod = [[0.0, 0.0, 0.0], [0.0, 0.1, 0.0], [0.0, 0.0, 0.1]];
-        assert_eq!(impossible_inertia(&rod), None);
-        assert_eq!(impossible_inertia(&[[0.0; 3]; 3]), None);
-        let puma_link2 = [[0.13, 0.0, 0.0], [0.0, 0.524, 0.0], [0.0, 0.0, 0.539]];
-        assert_eq!(impossible_inertia(&puma_link2), None);
-    }
 }

@@ -209,7 +209,7 @@ pub fn check(spec: &ParamSpec, value: Value) -> Result<Value, ParamError> {
             ))
         }
         (Kind::Robot(names), Value::Text(s)) => {
-            if names.contains(&s.as_str()) || s.ends_with(".urdf") {
+            if names.contains(&s.as_str()) || crate::robots::is_urdf(&s) {
                 Ok(Value::Text(s))
             } else {
                 let hint = table::hint_among(&s, names.iter().copied());

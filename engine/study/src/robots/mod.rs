@@ -3,6 +3,7 @@
 //! and `puma560.md`.
 
 pub mod catalog;
+pub mod inertia;
 pub mod pinned;
 pub mod urdf;
 
@@ -70,13 +71,19 @@ impl RobotDef {
 
     /// The default centre of sinusoids [rad]: 0 for built-in and declared
     /// arms; for a URDF arm the middle of each joint's `<limit>` (0 for a
-    /// joint without one).
+    /// joint without one, or a continuous joint without position limits).
     pub fn default_centre(&self) -> Vec<f64> {
         match &self.kinematics {
             Kinematics::Urdf(arm) => arm
                 .limits
                 .iter()
-                .map(|l| l.map_or(0.0, |l| 0.5 * (l.lower + l.upper)))
+                .map(|l| match l {
+                    // A continuous joint's limits are ±inf: centred on 0.
+                    Some(l) if l.lower.is_finite() && l.upper.is_finite() => {
+                        0.5 * (l.lower + l.upper)
+                    }
+                    _ => 0.0,
+                })
                 .collect(),
             _ => vec![0.0; self.dof()],
         }
@@ -205,9 +212,12 @@ fn motor(ra: f64, la: f64, k: f64, jm: f64, bm: f64, kg: f64, vmax: f64) -> Moto
     }
 }
 
-/// Whether a `robot` value names a URDF file rather than a built-in robot.
+/// Whether a `robot` value names a URDF file rather than a built-in robot:
+/// it ends in `.urdf` in any case (`.URDF`), or in `.xacro` (which
+/// [`urdf::load`] refuses with how to expand it).
 pub fn is_urdf(value: &str) -> bool {
-    value.ends_with(".urdf")
+    let lower = value.to_ascii_lowercase();
+    lower.ends_with(".urdf") || lower.ends_with(".xacro")
 }
 
 /// The URDF arm at `path`, its chain ending at `tip_link` if given

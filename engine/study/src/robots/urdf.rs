@@ -41,7 +41,7 @@ pub struct UrdfArm {
     /// The chain, without friction or payload.
     pub chain: Chain,
     /// Each chain joint's `<limit>` (`None` for a continuous joint without
-    /// one).
+    /// one; a continuous joint without position limits has ±inf).
     pub limits: Vec<Option<JointLimit>>,
     /// The joints locked at 0 that are not `fixed` (prismatic fingers,
     /// joints off the chain).
@@ -82,6 +82,9 @@ pub const MAX_DEPTH: usize = 100;
 /// handful of elements.
 pub const MAX_ELEMENTS: usize = 100_000;
 
+/// The start of the refusal of a xacro file.
+const XACRO_HINT: &str = "this is a xacro file, not URDF: expand it first";
+
 /// Reads and reduces the URDF file at `path`: a regular file of at most
 /// [`crate::input::MAX_URDF_BYTES`].
 pub fn load(path: &Path, tip_link: Option<&str>) -> Result<UrdfArm, UrdfError> {
@@ -91,6 +94,13 @@ pub fn load(path: &Path, tip_link: Option<&str>) -> Result<UrdfArm, UrdfError> {
         line: None,
         message,
     };
+    let lower = file.to_ascii_lowercase();
+    if lower.ends_with(".xacro") {
+        return Err(cannot(format!(
+            "{XACRO_HINT} (`xacro {} > arm.urdf`) and give the .urdf",
+            path.display()
+        )));
+    }
     let bytes = super::pinned::read(path, crate::input::MAX_URDF_BYTES)
         .map(|p| p.bytes.to_vec())
         .map_err(|e| cannot(format!("cannot read the URDF file: {e}")))?;
@@ -141,6 +151,7 @@ pub fn parse_with(
     if source.tags("robot").is_empty() {
         return Err(source.err(None, "not a URDF file: it has no <robot> element"));
     }
+    source.refuse_non_finite()?;
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| source.err(None, format!("not a URDF file armsweep can read: {e}")))?;
     Tree::new(&robot, &source)?.reduce(tip_link, triangle)
@@ -169,6 +180,8 @@ struct Source<'a> {
     /// Every element in file order: the offset of its `<`, its name and
     /// its attribute text (up to the `>`).
     elements: Vec<(usize, &'a str, &'a str)>,
+    /// Per element, the name of the element it is in ("" for the root).
+    parents: Vec<&'a str>,
 }
 
 impl<'a> Source<'a> {
@@ -180,7 +193,9 @@ impl<'a> Source<'a> {
                 .chain(text.match_indices('\n').map(|(i, _)| i + 1))
                 .collect(),
             elements: Vec::new(),
+            parents: Vec::new(),
         };
+        let mut open: Vec<&'a str> = Vec::new();
         let mut reader = quick_xml::Reader::from_str(text);
         let mut depth = 0usize;
         loop {
@@ -197,6 +212,7 @@ impl<'a> Source<'a> {
                 Event::Empty(e) => (e, false),
                 Event::End(_) => {
                     depth = depth.saturating_sub(1);
+                    open.pop();
                     continue;
                 }
                 Event::Eof => break,
@@ -208,13 +224,18 @@ impl<'a> Source<'a> {
             let name = text.get(at + 1..name_end).unwrap_or("");
             let attrs = text.get(name_end..end.saturating_sub(1)).unwrap_or("");
             if name.starts_with("xacro:") {
-                return Err(source.err_at(at, "this is a xacro file, not URDF: expand it first (`xacro arm.urdf.xacro > arm.urdf`) and give the .urdf"));
+                return Err(source.err_at(
+                    at,
+                    format!("{XACRO_HINT} (`xacro arm.urdf.xacro > arm.urdf`) and give the .urdf"),
+                ));
             }
             if source.elements.len() == MAX_ELEMENTS {
                 return Err(source.err_at(at, format!("the file has more than {MAX_ELEMENTS} elements, the most armsweep reads (an arm's URDF has tens of links and joints, a few elements each)")));
             }
             source.elements.push((at, name, attrs));
+            source.parents.push(open.last().copied().unwrap_or(""));
             if opens {
+                open.push(name);
                 depth += 1;
                 if depth > MAX_DEPTH {
                     return Err(source.err_at(at, format!("elements nest more than {MAX_DEPTH} deep here, the most armsweep reads (a URDF nests a few levels: robot, link, inertial, origin)")));
@@ -222,6 +243,65 @@ impl<'a> Source<'a> {
             }
         }
         Ok(source)
+    }
+
+    /// Refuses, at its line, a non-finite number (NaN, ±inf, or one too
+    /// large for f64) in what the dynamics read: a joint's or an
+    /// inertial's `<origin xyz rpy>`, `<mass value>`, `<inertia ixx … izz>`,
+    /// `<axis xyz>` and `<limit lower upper effort velocity>` (±inf
+    /// position limits are what a continuous joint has; they are checked
+    /// with the joint).
+    fn refuse_non_finite(&self) -> Result<(), UrdfError> {
+        const READ: &[(&str, &[&str], &[&str])] = &[
+            ("origin", &["joint", "inertial"], &["xyz", "rpy"]),
+            ("mass", &["inertial"], &["value"]),
+            (
+                "inertia",
+                &["inertial"],
+                &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"],
+            ),
+            ("axis", &["joint"], &["xyz"]),
+            (
+                "limit",
+                &["joint"],
+                &["lower", "upper", "effort", "velocity"],
+            ),
+        ];
+        for (k, &(at, name, attrs)) in self.elements.iter().enumerate() {
+            let Some((_, parents, keys)) = READ.iter().find(|(tag, _, _)| *tag == name) else {
+                continue;
+            };
+            if !parents.contains(&self.parents[k]) {
+                continue;
+            }
+            for key in *keys {
+                let Some(value) = attr(attrs, key) else {
+                    continue;
+                };
+                let infinite_ok = name == "limit" && (*key == "lower" || *key == "upper");
+                let bad = value.split_whitespace().find(|t| {
+                    t.parse::<f64>()
+                        .is_ok_and(|x| x.is_nan() || (x.is_infinite() && !infinite_ok))
+                });
+                if let Some(t) = bad {
+                    return Err(self.err_at(
+                        at,
+                        format!(
+                            "<{name} {key}=\"{value}\"> in <{}> holds the non-finite number `{t}`: give finite numbers ({})",
+                            self.parents[k],
+                            match name {
+                                "origin" => "xyz in m, rpy in rad",
+                                "mass" => "kg",
+                                "inertia" => "kg m^2",
+                                "axis" => "a direction, any non-zero length",
+                                _ => "rad, N m, rad/s; a continuous joint may omit lower and upper",
+                            }
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Every `<tag …>` element: its offset and its attribute text.
@@ -243,6 +323,19 @@ impl<'a> Source<'a> {
                     && (tag != "joint" || attr(attrs, "type").is_some())
             })
             .map(|(at, _)| at)
+    }
+
+    /// The line of the `nth` (0-based) `<tag name="NAME"` (for joints,
+    /// of those with a type).
+    fn line_of_nth(&self, tag: &str, name: &str, nth: usize) -> Option<usize> {
+        self.tags(tag)
+            .into_iter()
+            .filter(|(_, attrs)| {
+                attr(attrs, "name") == Some(name)
+                    && (tag != "joint" || attr(attrs, "type").is_some())
+            })
+            .nth(nth)
+            .map(|(at, _)| self.line(at))
     }
 
     /// The 1-based line of byte `offset`.
@@ -328,12 +421,23 @@ impl<'r> Tree<'r> {
         let mut link = HashMap::new();
         for (i, l) in robot.links.iter().enumerate() {
             if link.insert(l.name.as_str(), i).is_some() {
-                return Err(source.err_of(
-                    "link",
-                    &l.name,
+                return Err(source.err(
+                    source.line_of_nth("link", &l.name, 1),
                     format!(
-                        "two links are named `{}`: link names must be unique",
+                        "a second link is named `{}`: URDF link names are unique; rename one",
                         l.name
+                    ),
+                ));
+            }
+        }
+        let mut joint_names = std::collections::HashSet::new();
+        for j in &robot.joints {
+            if !joint_names.insert(j.name.as_str()) {
+                return Err(source.err(
+                    source.line_of_nth("joint", &j.name, 1),
+                    format!(
+                        "a second joint is named `{}`: URDF joint names are unique; rename one",
+                        j.name
                     ),
                 ));
             }
@@ -526,6 +630,14 @@ impl<'r> Tree<'r> {
         if chain.len() > MAX_DOF {
             return Err(src.err(None, format!("{} moving joints on the chain; armsweep simulates arms of at most {MAX_DOF}: lock some (make them fixed) or pick a shorter chain with robot.tip_link", chain.len())));
         }
+        if let Some(j) = chain
+            .iter()
+            .map(|&j| &robot.joints[j])
+            .find(|j| j.mimic.is_some())
+        {
+            let of = &j.mimic.as_ref().expect("found").joint;
+            return Err(src.err_of("joint", &j.name, format!("joint `{}` on the chain mimics joint `{of}` (<mimic>): armsweep drives each chain joint by its own motor; remove the <mimic> to make it a joint of its own, or end the chain before it with robot.tip_link (off the chain it is locked at 0)", j.name)));
+        }
         let n = chain.len();
         // Per link: its body (0 = the fixed base) and pose in that body's frame.
         let mut placed: Vec<Option<(usize, Pose)>> = vec![None; robot.links.len()];
@@ -547,7 +659,7 @@ impl<'r> Tree<'r> {
                     Some(i) => {
                         debug_assert_eq!(body, i, "chain joints come in order");
                         let axis = unit_axis(j.axis.xyz.0).ok_or_else(|| {
-                            src.err_of("joint", &j.name, format!("joint `{}` has the zero axis: give <axis xyz=\"…\"/> a non-zero direction", j.name))
+                            src.err_of("joint", &j.name, format!("joint `{}` has the zero axis: give <axis xyz=\"…\"/> a non-zero, finite direction", j.name))
                         })?;
                         let align = align_z(axis);
                         joints.push(JointFrame {
@@ -574,10 +686,14 @@ impl<'r> Tree<'r> {
             }
             let inertial = &link.inertial;
             let m = inertial.mass.value;
-            // Mass 0 is a massless frame (panda_link8); a moving body must
-            // still have mass, checked below.
-            if !m.is_finite() || m < 0.0 {
-                return Err(src.err_of("link", &link.name, format!("link `{}` has mass {}: a link's <mass value> must be positive (0 for a massless frame)", link.name, armsweep_core::shown(m))));
+            // Mass 0 is a massless frame (panda_link8); that the chain
+            // moves some mass at every joint is checked below.
+            if let Some(why) = super::inertia::impossible_mass(m) {
+                return Err(src.err_of(
+                    "link",
+                    &link.name,
+                    format!("link `{}`'s <mass value>: {why}", link.name),
+                ));
             }
             if m == 0.0 {
                 continue;
@@ -588,13 +704,13 @@ impl<'r> Tree<'r> {
                 [i.ixy, i.iyy, i.iyz],
                 [i.ixz, i.iyz, i.izz],
             ];
-            check_inertia(&tensor, triangle).map_err(|why| {
-                src.err_of(
+            if let Some(why) = super::inertia::impossible_inertia(&tensor, triangle) {
+                return Err(src.err_of(
                     "link",
                     &link.name,
                     format!("link `{}`'s inertia {why}", link.name),
-                )
-            })?;
+                ));
+            }
             if !finite(&inertial.origin.xyz.0) || !finite(&inertial.origin.rpy.0) {
                 return Err(src.err_of("link", &link.name, format!("link `{}` has a non-finite <inertial><origin>: give finite xyz [m] and rpy [rad]", link.name)));
             }
@@ -609,10 +725,6 @@ impl<'r> Tree<'r> {
             if !body.mass.is_finite() || !values.copied().all(f64::is_finite) {
                 let link = &robot.links[self.child_of(chain[i - 1])].name;
                 return Err(src.err_of("link", link, format!("link `{link}`, with the links fixed to it, has a mass, centre of mass or inertia too large to compute (not finite): check their <mass> and the <origin> values between them")));
-            }
-            if body.mass <= 0.0 {
-                let link = &robot.links[self.child_of(chain[i - 1])].name;
-                return Err(src.err_of("link", link, format!("link `{link}`, moved by joint `{}`, has no mass (no <inertial> on it or on the links fixed to it): add <inertial> with <origin xyz rpy/>, <mass value/> and <inertia ixx ixy ixz iyy iyz izz/>", robot.joints[chain[i - 1]].name)));
             }
             bodies.push(body);
         }
@@ -640,15 +752,55 @@ impl<'r> Tree<'r> {
                 limits.push(None);
                 continue;
             }
-            if values.iter().any(|v| !v.is_finite()) || l.lower > l.upper {
-                return Err(src.err_of("joint", &j.name, format!("joint `{}` has <limit lower=\"{}\" upper=\"{}\">: give finite limits with lower <= upper", j.name, armsweep_core::shown(l.lower), armsweep_core::shown(l.upper))));
+            // A continuous joint has no position limits: missing (urdf-rs
+            // reads 0 and 0) or infinite ones are ±inf.
+            let continuous = j.joint_type == JointType::Continuous;
+            let (lower, upper) = if continuous
+                && ((l.lower == 0.0 && l.upper == 0.0)
+                    || l.lower.is_infinite()
+                    || l.upper.is_infinite())
+            {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            } else {
+                (l.lower, l.upper)
+            };
+            if values.iter().any(|v| v.is_nan())
+                || !l.effort.is_finite()
+                || !l.velocity.is_finite()
+                || !(continuous || lower.is_finite() && upper.is_finite())
+                || lower > upper
+            {
+                return Err(src.err_of("joint", &j.name, format!("joint `{}` has <limit lower=\"{}\" upper=\"{}\">: give finite limits with lower <= upper (only a continuous joint may leave them out)", j.name, armsweep_core::shown(l.lower), armsweep_core::shown(l.upper))));
             }
             limits.push(Some(JointLimit {
-                lower: l.lower,
-                upper: l.upper,
+                lower,
+                upper,
                 effort: l.effort,
                 velocity: l.velocity,
             }));
+        }
+        let masses: Vec<f64> = bodies.iter().map(|b| b.mass).collect();
+        let chain_model = Chain::from_frames(
+            joints,
+            bodies,
+            vec![0.0; n],
+            [0.0, 0.0, -GRAVITY],
+            tip_pose.1,
+        );
+        let start: Vec<f64> = limits
+            .iter()
+            .map(|l| match l {
+                Some(l) if l.lower.is_finite() && l.upper.is_finite() => 0.5 * (l.lower + l.upper),
+                _ => 0.0,
+            })
+            .collect();
+        if let Some(k) = super::inertia::singular_joint(&chain_model, &start) {
+            let j = &robot.joints[chain[k]];
+            if masses[k..].iter().all(|&m| m == 0.0) {
+                let link = &j.child.link;
+                return Err(src.err_of("link", link, format!("link `{link}`, moved by joint `{}`, has no mass (no <inertial> on it, on the links fixed to it or after it), so the arm's mass matrix is singular: add <inertial> with <origin xyz rpy/>, <mass value/> and <inertia ixx ixy ixz iyy iyz izz/>", j.name)));
+            }
+            return Err(src.err_of("joint", &j.name, format!("the arm's mass matrix is singular at the start pose (the middle of each joint's limits): joint `{}` moves no mass or inertia about its axis that the joints before it do not (the links it moves, with the links fixed to them, are massless or point masses on its axis); give link `{}` or a link after it <inertial> with mass and inertia about that axis, or make the joint fixed", j.name, j.child.link)));
         }
         Ok(UrdfArm {
             name: robot.name.clone(),
@@ -656,13 +808,7 @@ impl<'r> Tree<'r> {
                 .iter()
                 .map(|&j| robot.joints[j].name.clone())
                 .collect(),
-            chain: Chain::from_frames(
-                joints,
-                bodies,
-                vec![0.0; n],
-                [0.0, 0.0, -GRAVITY],
-                tip_pose.1,
-            ),
+            chain: chain_model,
             limits,
             locked: {
                 locked.sort_unstable();
@@ -704,9 +850,24 @@ fn finite(v: &[f64; 3]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
+/// The unit vector along `a`; `None` for the exact zero or a non-finite
+/// component. Where the squares would leave f64's range (`1e-200 0 0`,
+/// `1e200 0 0`), `a` is first scaled by its largest component.
 fn unit_axis(a: [f64; 3]) -> Option<[f64; 3]> {
+    if !finite(&a) {
+        return None;
+    }
     let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    (norm > 0.0 && norm.is_finite()).then(|| [a[0] / norm, a[1] / norm, a[2] / norm])
+    if norm.is_normal() && norm.is_finite() && norm > 1e-100 && norm < 1e100 {
+        return Some([a[0] / norm, a[1] / norm, a[2] / norm]);
+    }
+    let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    if scale == 0.0 {
+        return None;
+    }
+    let b = a.map(|v| v / scale);
+    let norm = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt();
+    Some(b.map(|v| v / norm))
 }
 
 /// A rotation taking ẑ to the unit vector `a` (the identity for ẑ; exact
@@ -728,42 +889,6 @@ fn align_z(a: [f64; 3]) -> Mat3 {
         [kx * ky * v, c + ky * ky * v, -kx * s],
         [-ky * s, kx * s, c],
     ]
-}
-
-/// Symmetric 3×3 eigenvalues, ascending (Smith's closed form).
-fn eigenvalues_sym3(a: &Mat3) -> [f64; 3] {
-    let p1 = a[0][1].powi(2) + a[0][2].powi(2) + a[1][2].powi(2);
-    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
-    let p2 = (a[0][0] - q).powi(2) + (a[1][1] - q).powi(2) + (a[2][2] - q).powi(2) + 2.0 * p1;
-    let p = (p2 / 6.0).sqrt();
-    if p == 0.0 {
-        return [q; 3];
-    }
-    let b = |i: usize, j: usize| (a[i][j] - if i == j { q } else { 0.0 }) / p;
-    let det = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1))
-        - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
-        + b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
-    let phi = (det / 2.0).clamp(-1.0, 1.0).acos() / 3.0;
-    let largest = q + 2.0 * p * phi.cos();
-    let smallest = q + 2.0 * p * (phi + 2.0 * std::f64::consts::PI / 3.0).cos();
-    [smallest, 3.0 * q - largest - smallest, largest]
-}
-
-/// A physical inertia tensor: finite, positive definite, and its principal
-/// moments satisfy the triangle inequality (`I1 + I2 ≥ I3`, to 1e-6 of
-/// the largest, since thin rods reach it exactly).
-fn check_inertia(t: &Mat3, triangle: bool) -> Result<(), String> {
-    if t.iter().flatten().any(|v| !v.is_finite()) {
-        return Err("has a non-finite entry".into());
-    }
-    let [a, b, c] = eigenvalues_sym3(t);
-    if a.is_nan() || a <= 0.0 {
-        return Err(format!("is not positive definite (principal moments {a:.6e}, {b:.6e}, {c:.6e} kg m^2): check ixx … izz and their signs"));
-    }
-    if triangle && a + b < c * (1.0 - 1e-6) {
-        return Err(format!("breaks the triangle inequality: principal moments {a:.6e} + {b:.6e} < {c:.6e} kg m^2, which no rigid body has"));
-    }
-    Ok(())
 }
 
 /// Mass, first moment and inertia about the body's origin, accumulated.
@@ -839,25 +964,6 @@ mod tests {
             y.iter().flatten().all(|v| [0.0, 1.0, -1.0].contains(v)),
             "{y:?}"
         );
-    }
-
-    #[test]
-    fn eigenvalues_of_a_rotated_diagonal_tensor() {
-        let r = rpy([0.3, -0.7, 1.1]);
-        let d = [[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 2.5]];
-        let t = matmul3(&matmul3(&r, &d), &transpose3(&r));
-        let e = eigenvalues_sym3(&t);
-        for (got, want) in e.iter().zip([1.0, 2.0, 2.5]) {
-            assert!((got - want).abs() < 1e-12, "{e:?}");
-        }
-        assert!(check_inertia(&d, true).is_ok());
-        let bad = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 2.5]];
-        assert!(check_inertia(&bad, true).unwrap_err().contains("triangle"));
-        assert!(check_inertia(&bad, false).is_ok());
-        let neg = [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]];
-        assert!(check_inertia(&neg, true)
-            .unwrap_err()
-            .contains("positive definite"));
     }
 
     #[test]
