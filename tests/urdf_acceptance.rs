@@ -321,3 +321,65 @@ fn a_xacro_file_gets_the_xacro_hint_and_dot_urdf_in_capitals_loads() {
     let (code, err) = simulate("capitals", "ARM.URDF", &arm(&[], ""));
     assert_eq!(code, Some(0), "{err}");
 }
+
+/// A study's `[robot]` table (DH) with `link2` as its second link.
+fn dh_study(link2: &str) -> String {
+    format!(
+        r#"[study]
+name = "own"
+
+[robot]
+name = "my2dh"
+kind = "dh_standard"
+links = [
+  {{ a = 0.4, alpha = 1.5707963267948966, d = 0.3, mass = 4.0, com = [-0.2, 0.0, 0.0], inertia = [0.02, 0.06, 0.06] }},
+  {link2},
+]
+
+[motors]
+ra = 1.0
+la = 2e-3
+ki = 0.2
+kb = 0.2
+jm = 2e-4
+bm = 1e-4
+gear_ratio = 30
+vmax = 48
+"#
+    )
+}
+
+/// `armsweep run` of `text` as a study: exit code and standard error.
+fn run_dh(test: &str, text: &str) -> (Option<i32>, String) {
+    let dir = fresh_dir("urdf-acceptance", test);
+    let o = common::run_study(&dir.join("s.toml"), text, &dir.join("out"));
+    let _ = std::fs::remove_dir_all(&dir);
+    (o.status.code(), stderr(&o))
+}
+
+#[test]
+fn a_robot_table_follows_the_same_rule() {
+    // A point-mass last link off its joint's axis loads.
+    let (code, err) = run_dh(
+        "table-point",
+        &dh_study("{ a = 0.3, alpha = 0.0, d = 0.0, mass = 2.0, com = [-0.15, 0.0, 0.0], inertia = [0.0, 0.0, 0.0] }"),
+    );
+    assert_eq!(code, Some(0), "{err}");
+    // A point mass on the last joint's axis moves nothing: refused naming it.
+    let (code, err) = run_dh(
+        "table-singular",
+        &dh_study("{ a = 0.0, alpha = 0.0, d = 0.0, mass = 2.0, com = [0.0, 0.0, 0.0], inertia = [0.0, 0.0, 0.0] }"),
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("joint 2 moves no mass"), "{err}");
+    // A negative principal moment, as in a URDF.
+    let (code, err) = run_dh(
+        "table-negative",
+        &dh_study("{ a = 0.3, alpha = 0.0, d = 0.0, mass = 2.0, com = [-0.15, 0.0, 0.0], inertia = [[0.01, 0.02, 0.0], [0.02, 0.01, 0.0], [0.0, 0.0, 0.01]] }"),
+    );
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("not positive definite or semidefinite"),
+        "{err}"
+    );
+}
