@@ -21,7 +21,7 @@ fn a_catalogue_edited_between_requests_is_read_again() {
     };
     let body = br#"{"set": {"motor.catalog": "m.csv", "motor.model": "M-60", "duration": 0.5}}"#;
     let msqerr1 = |limits: &Limits| {
-        let answer = simulate_body(body, limits).ok().expect("an answer");
+        let answer = simulate_body(body, limits).unwrap_or_else(|_| panic!("an answer"));
         answer["msqerr1"].as_f64().expect("an ok case")
     };
     let before = msqerr1(&limits);

@@ -229,16 +229,28 @@ pub fn urdf_robot(
     path: &std::path::Path,
     tip_link: Option<&str>,
 ) -> Result<RobotDef, urdf::UrdfError> {
-    type Key = (std::path::PathBuf, Option<String>);
-    static CACHE: FileCache<Key, RobotDef, urdf::UrdfError> = FileCache::new();
     let key = (canonical(path), tip_link.map(str::to_string));
-    CACHE.get_or_load(key, || urdf::load(path, tip_link).map(RobotDef::from_urdf))
+    URDF_ARMS.get_or_load(key, || urdf::load(path, tip_link).map(RobotDef::from_urdf))
 }
 
 /// A path made absolute where the file is there to resolve it (so one file
 /// named two ways is one cache entry).
 pub(crate) fn canonical(path: &std::path::Path) -> std::path::PathBuf {
     std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// The URDF arms made, by (file, tip link).
+type UrdfKey = (std::path::PathBuf, Option<String>);
+static URDF_ARMS: FileCache<UrdfKey, RobotDef, urdf::UrdfError> = FileCache::new();
+
+/// Forgets every input file this process read and what was made of it, so
+/// that the next use reads each file again: for a process that outlives
+/// edits of its files (the GUI, once per request). A run never calls it,
+/// so every case of a sweep sees one version of each file.
+pub fn forget_input_files() {
+    pinned::forget();
+    URDF_ARMS.clear();
+    catalog::forget();
 }
 
 /// What a process made of its input files (URDF arms, motor catalogues),
@@ -253,6 +265,13 @@ pub(crate) struct FileCache<K, T, E>(
 impl<K: std::hash::Hash + Eq, T: Clone, E> FileCache<K, T, E> {
     pub(crate) const fn new() -> Self {
         FileCache(std::sync::OnceLock::new(), std::marker::PhantomData)
+    }
+
+    /// Forgets every value stored.
+    pub(crate) fn clear(&self) {
+        if let Some(map) = self.0.get() {
+            map.lock().unwrap_or_else(|p| p.into_inner()).clear();
+        }
     }
 
     /// The value stored for `key`, or `load()`'s, stored if it is `Ok`.
