@@ -14,7 +14,7 @@ use std::sync::Arc;
 use armsweep_report::frontier::{bands, BandRow, MatchSpec};
 use armsweep_report::ResultsTable;
 use armsweep_study::{Progress, RunOptions, Shard, StatusCounts};
-use common::{armsweep, fresh_dir, stderr, stdout};
+use common::{armsweep, fresh_dir, rows_of, stderr, stdout};
 
 /// Cells: gear ratio 10 and 20 × three trajectory frequencies, with a 10 %
 /// payload error; each cell's supply, the motors' no-load bandwidth, from
@@ -66,26 +66,6 @@ fn bands_of(dir: &Path, supply: &str) -> BTreeMap<(String, String), BandRow> {
         .into_iter()
         .map(|r| ((r.group[0].clone(), format!("{}", r.demand)), r))
         .collect()
-}
-
-/// Every row of a folder (search or grid) as (case_id, settings and
-/// figures as text, wall time left out), sorted by case id.
-fn rows_of(dir: &Path) -> Vec<(u64, String)> {
-    let t = ResultsTable::load(dir).unwrap();
-    let ids = t.num("case_id").unwrap().to_vec();
-    let mut out: Vec<(u64, String)> = (0..t.rows)
-        .map(|i| {
-            let cells: Vec<String> = t
-                .names
-                .iter()
-                .filter(|n| *n != "wall_time_us")
-                .map(|n| format!("{n}={}", t.columns[n].label(i)))
-                .collect();
-            (ids[i] as u64, cells.join(" "))
-        })
-        .collect();
-    out.sort();
-    out
 }
 
 #[test]

@@ -6,7 +6,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{armsweep, fresh_dir, stderr, stdout};
+use common::{armsweep, fresh_dir, rows_of, stderr, stdout};
 
 /// Two cells (trajectory frequencies) × the motors' no-load bandwidth,
 /// searched from 0.05 to 10,000 rad/s; `extra` goes in `[study]`.
@@ -42,26 +42,6 @@ fn run(study: &Path, out: &Path, resume: bool) -> (Option<i32>, String) {
 fn status(out: &Path) -> (Option<i32>, String) {
     let o = armsweep(&["status", out.to_str().unwrap()]);
     (o.status.code(), format!("{}{}", stdout(&o), stderr(&o)))
-}
-
-/// Every row's case id and its figures (wall time left out), sorted: what
-/// a reader of `DIR/**/part-*.parquet` sees.
-fn rows_of(dir: &Path) -> Vec<(u64, String)> {
-    let t = armsweep_report::ResultsTable::load(dir).unwrap();
-    let ids = t.num("case_id").unwrap().to_vec();
-    let mut out: Vec<(u64, String)> = (0..t.rows)
-        .map(|i| {
-            let cells: Vec<String> = t
-                .names
-                .iter()
-                .filter(|n| *n != "wall_time_us")
-                .map(|n| format!("{n}={}", t.columns[n].label(i)))
-                .collect();
-            (ids[i] as u64, cells.join(" "))
-        })
-        .collect();
-    out.sort();
-    out
 }
 
 fn rounds(out: &Path) -> Vec<PathBuf> {

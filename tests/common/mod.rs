@@ -118,3 +118,25 @@ pub fn bias(
     armsweep_core::dynamics::rnea(c, q, qd, &vec![0.0; n], g, &mut t);
     t
 }
+
+/// Every row of a results folder (a grid's or a search's) as (case_id,
+/// every other column as text, wall time left out), sorted by case id: what
+/// a reader of `DIR/**/part-*.parquet` sees, to compare two runs row by row.
+#[allow(dead_code)]
+pub fn rows_of(dir: &std::path::Path) -> Vec<(u64, String)> {
+    let t = armsweep_report::ResultsTable::load(dir).unwrap();
+    let ids = t.num("case_id").unwrap().to_vec();
+    let mut out: Vec<(u64, String)> = (0..t.rows)
+        .map(|i| {
+            let cells: Vec<String> = t
+                .names
+                .iter()
+                .filter(|n| *n != "wall_time_us")
+                .map(|n| format!("{n}={}", t.columns[n].label(i)))
+                .collect();
+            (ids[i] as u64, cells.join(" "))
+        })
+        .collect();
+    out.sort();
+    out
+}
