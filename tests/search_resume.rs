@@ -132,6 +132,14 @@ fn a_study_edited_between_rounds_is_refused_at_the_finished_round() {
         1,
         "no round of the edited study was run"
     );
+    // Without --resume the folder is named another version's, not "already
+    // holding this study" (which would advise a --resume that is refused).
+    let (code, err) = run(&f, &out, false);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("a different version of") && !err.contains("already holds"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -162,6 +162,11 @@ pub(super) fn run_search(
             ours: opts.shard.count,
         });
     }
+    // Another study's (or version's) rounds are named as such, not as
+    // "already there"; `--force` replaces them.
+    if !opts.force {
+        check_other_rounds(study, dir, opts.resume)?;
+    }
     let root = search_root(dir, opts.shard);
     std::fs::create_dir_all(&root).map_err(|e| io(&root, e))?;
     let existing = rounds_in(&root);
@@ -173,7 +178,6 @@ pub(super) fn run_search(
     } else if !opts.resume && (!existing.is_empty() || root.join(SEARCH_FILE).exists()) {
         return Err(RunError::AlreadyThere { dir: dir.clone() });
     }
-    check_other_rounds(study, dir, opts.resume)?;
 
     // (A shard holds the coarse points of its own cells only.)
     let coarse = study
