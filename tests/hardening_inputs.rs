@@ -460,7 +460,7 @@ fn a_lock_file_that_is_a_symlink_or_a_fifo_is_refused_and_its_target_kept() {
     std::fs::remove_file(&lock).unwrap();
     std::os::unix::fs::symlink(&victim, &lock).unwrap();
     let o = run(&["--resume"]);
-    assert!(!o.status.success());
+    assert_eq!(o.status.code(), Some(2), "an input to fix: {}", stderr(&o));
     assert!(
         stderr(&o).contains("is a symbolic link, not the lock file armsweep makes"),
         "{}",
@@ -470,7 +470,7 @@ fn a_lock_file_that_is_a_symlink_or_a_fifo_is_refused_and_its_target_kept() {
     std::fs::remove_file(&lock).unwrap();
     mkfifo(&lock);
     let o = run(&["--resume"]);
-    assert!(!o.status.success());
+    assert_eq!(o.status.code(), Some(2), "an input to fix: {}", stderr(&o));
     assert!(
         stderr(&o).contains("is not a regular file"),
         "{}",

@@ -57,6 +57,8 @@ pub enum RunError {
         what: String,
         holder: Option<u32>,
     },
+    #[error("{why} (nothing was changed)")]
+    BadLock { why: String },
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -103,6 +105,7 @@ impl RunError {
                 | RunError::BadPart { .. }
                 | RunError::BadManifest { .. }
                 | RunError::Locked { .. }
+                | RunError::BadLock { .. }
                 | RunError::RoundMismatch { .. }
                 | RunError::SearchTooLarge { .. }
         )

@@ -169,13 +169,16 @@ pub enum LockError {
         holder: Option<u32>,
         what: String,
     },
+    /// The lock file's name is taken by something armsweep did not make
+    /// (a symbolic link, a FIFO, a folder): what and what to do.
+    Refused(String),
     Io(std::io::Error),
 }
 
 /// Opens (or makes) the lock file at `path`: a regular file, never
 /// through a symlink (the pid written into it would overwrite the
 /// symlink's target) and without blocking on a FIFO.
-fn open_lock(path: &Path) -> std::io::Result<File> {
+fn open_lock(path: &Path) -> Result<File, LockError> {
     let mut options = std::fs::OpenOptions::new();
     options.read(true).write(true).create(true).truncate(false);
     #[cfg(unix)]
@@ -184,22 +187,19 @@ fn open_lock(path: &Path) -> std::io::Result<File> {
         options.custom_flags(libc::O_NOFOLLOW | libc::O_NONBLOCK | libc::O_NOCTTY);
     }
     let refused = |what: &str| {
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!(
-                "{} is {what}, not the lock file armsweep makes (a regular file): remove it",
-                path.display()
-            ),
-        )
+        LockError::Refused(format!(
+            "{} is {what}, not the lock file armsweep makes (a regular file): remove it",
+            path.display()
+        ))
     };
     let file = options.open(path).map_err(|e| {
         #[cfg(unix)]
         if e.raw_os_error() == Some(libc::ELOOP) {
             return refused("a symbolic link");
         }
-        e
+        LockError::Io(e)
     })?;
-    if !file.metadata()?.is_file() {
+    if !file.metadata().map_err(LockError::Io)?.is_file() {
         return Err(refused("not a regular file"));
     }
     Ok(file)
@@ -222,7 +222,7 @@ fn write_pid(f: &mut File) -> std::io::Result<()> {
 /// Locks `dir` (which must exist) for a run of `shard`.
 pub fn lock(dir: &Path, shard: Shard) -> Result<FolderLock, LockError> {
     use std::fs::TryLockError;
-    let mut folder = open_lock(&dir.join(LOCK_PREFIX)).map_err(LockError::Io)?;
+    let mut folder = open_lock(&dir.join(LOCK_PREFIX))?;
     if shard.count == 1 {
         match folder.try_lock() {
             Ok(()) => write_pid(&mut folder).map_err(LockError::Io)?,
@@ -253,7 +253,7 @@ pub fn lock(dir: &Path, shard: Shard) -> Result<FolderLock, LockError> {
         "{LOCK_PREFIX}.shard-{:04}-of-{:04}",
         shard.index, shard.count
     );
-    let mut own = open_lock(&dir.join(name)).map_err(LockError::Io)?;
+    let mut own = open_lock(&dir.join(name))?;
     match own.try_lock() {
         Ok(()) => write_pid(&mut own).map_err(LockError::Io)?,
         Err(TryLockError::WouldBlock) => {

@@ -57,6 +57,7 @@ pub(super) fn prepare(
             what,
             holder,
         },
+        LockError::Refused(why) => RunError::BadLock { why },
         LockError::Io(e) => io(e),
     })?;
     let chunk = chunk_size(total);
