@@ -102,6 +102,44 @@ pub(super) fn prepare(
         }
         return Ok((chunk, BTreeSet::new(), lock));
     }
+    check_earlier_runs(study, opts, total, &entries, &manifests, foreign)?;
+    let mut owned_parts = Vec::new();
+    for (name, kind) in &entries {
+        let path = dir.join(name);
+        match *kind {
+            // Only this shard's temporaries: another shard may be writing its own.
+            // (This shard's lock is held: a temporary of its own is a dead run's.)
+            Entry::Temporary(Some(k)) if opts.shard.owns(k) => {
+                std::fs::remove_file(&path).map_err(io)?
+            }
+            Entry::Part(k) if k >= total_chunks => {
+                return Err(RunError::BadPart {
+                    path,
+                    why: format!("is chunk {k}, beyond this study's {total_chunks} chunks"),
+                })
+            }
+            Entry::Part(k) if opts.shard.owns(k) => owned_parts.push((k, path)),
+            _ => {}
+        }
+    }
+    let done = check_parts(study, &owned_parts, chunk, total)?;
+    Ok((chunk, done, lock))
+}
+
+/// Checks what earlier runs left in `dir` (its `entries`, `manifests`
+/// and the names readers would take for data, `foreign`) before a run of
+/// `study` without `--force`: a folder without manifests holds no data; one
+/// with manifests holds this very study, in this layout and split, and
+/// is resumed only with `--resume`.
+fn check_earlier_runs(
+    study: &Study,
+    opts: &RunOptions,
+    total: u64,
+    entries: &[(String, Entry)],
+    manifests: &[Manifest],
+    foreign: Vec<String>,
+) -> Result<(), RunError> {
+    let dir = &opts.out_dir;
     if manifests.is_empty() {
         // A folder armsweep has not written results into: it may hold side
         // files only (`_slurm/` from `armsweep slurm`, locks), whatever `--resume` says.
@@ -179,27 +217,7 @@ pub(super) fn prepare(
             });
         }
     }
-    let mut owned_parts = Vec::new();
-    for (name, kind) in &entries {
-        let path = dir.join(name);
-        match *kind {
-            // Only this shard's temporaries: another shard may be writing its own.
-            // (This shard's lock is held: a temporary of its own is a dead run's.)
-            Entry::Temporary(Some(k)) if opts.shard.owns(k) => {
-                std::fs::remove_file(&path).map_err(io)?
-            }
-            Entry::Part(k) if k >= total_chunks => {
-                return Err(RunError::BadPart {
-                    path,
-                    why: format!("is chunk {k}, beyond this study's {total_chunks} chunks"),
-                })
-            }
-            Entry::Part(k) if opts.shard.owns(k) => owned_parts.push((k, path)),
-            _ => {}
-        }
-    }
-    let done = check_parts(study, &owned_parts, chunk, total)?;
-    Ok((chunk, done, lock))
+    Ok(())
 }
 
 /// The first input file that `manifest`'s run read with other bytes than

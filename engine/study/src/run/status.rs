@@ -164,18 +164,10 @@ fn check_part(
     Ok((footer.rows, counts))
 }
 
-/// The state of the results folder `dir`, every part read in full.
-pub fn folder_status(dir: &Path) -> Result<FolderStatus, StatusError> {
-    folders_status(&[dir.to_path_buf()], false)
-}
-
-/// The state of one study's results spread over several folders (shards run
-/// without a shared filesystem, each with its own `--out`), taken together.
-/// Every name in the folders is checked: a part must prove it is its chunk
-/// of this study (identity, row count) and, unless `quick`, match its
-/// checksum and decode page by page; a chunk found twice, or a file readers
-/// would take for data that is not a part, makes the folder incomplete.
-pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, StatusError> {
+/// The manifests of every folder in `dirs`, each checked (layout, shard)
+/// and of the results layout this armsweep resumes: a folder without one
+/// is no results folder.
+fn every_manifest(dirs: &[PathBuf]) -> Result<Vec<Manifest>, StatusError> {
     let mut manifests: Vec<Manifest> = Vec::new();
     for d in dirs {
         let found = read_checked_manifests(d)
@@ -193,6 +185,22 @@ pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, Sta
         }
         manifests.extend(found);
     }
+    Ok(manifests)
+}
+
+/// The state of the results folder `dir`, every part read in full.
+pub fn folder_status(dir: &Path) -> Result<FolderStatus, StatusError> {
+    folders_status(&[dir.to_path_buf()], false)
+}
+
+/// The state of one study's results spread over several folders (shards run
+/// without a shared filesystem, each with its own `--out`), taken together.
+/// Every name in the folders is checked: a part must prove it is its chunk
+/// of this study (identity, row count) and, unless `quick`, match its
+/// checksum and decode page by page; a chunk found twice, or a file readers
+/// would take for data that is not a part, makes the folder incomplete.
+pub fn folders_status(dirs: &[PathBuf], quick: bool) -> Result<FolderStatus, StatusError> {
+    let manifests = every_manifest(dirs)?;
     let dir = &dirs[0];
     let first = manifests.first().ok_or_else(|| StatusError::NotResults {
         dir: dir.to_path_buf(),
