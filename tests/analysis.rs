@@ -112,6 +112,7 @@ fn write_folder(dir: &Path, name: &str, rows: &[ResultRow], total: u64) {
         robot_files: Vec::new(),
         motor_catalogs: Vec::new(),
         input_hashes: Default::default(),
+        robot_assumptions: Default::default(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }
@@ -170,6 +171,7 @@ fn drawn(dir: &Path, rows: &[(f64, &str)]) {
         robot_files: Vec::new(),
         motor_catalogs: Vec::new(),
         input_hashes: Default::default(),
+        robot_assumptions: Default::default(),
     };
     std::fs::write(dir.join(MANIFEST_FILE), serde_json::to_string(&m).unwrap()).unwrap();
 }

@@ -237,6 +237,11 @@ def main():
         shown_warnings = [p.text for p in driver.find_elements(By.CSS_SELECTOR, "#warnings p")]
         check(cli_warnings and shown_warnings == cli_warnings and driver.find_element(By.ID, "warnings").is_displayed(),
               f"the page shows the CLI's warnings: {shown_warnings} vs {cli_warnings}")
+        # What the case assumed (each joint's motor): the CLI's notes, word for word.
+        cli_notes = [l[len("note: "):] for l in cli(a.binary, settings).stdout.splitlines() if l.startswith("note: ")]
+        shown_notes = driver.execute_script("return [...document.querySelectorAll('#notes-list li')].map((li) => li.textContent)")
+        check(any(n.startswith("motor of j1:") for n in cli_notes) and shown_notes == cli_notes,
+              f"the page lists the CLI's notes: {shown_notes} vs {cli_notes}")
         driver.find_element(By.ID, "prediction-step").clear()
 
         # Ideal actuators: the motor's inputs are disabled, with the reason.

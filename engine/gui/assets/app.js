@@ -167,7 +167,7 @@ $("controls").addEventListener("submit", run);
 /// them and say so (`why` null: they are current again).
 function stale(why) {
   const old = why !== null && last !== null;
-  for (const id of ["figures", "plots", "arm-box", "warnings", "message"]) $(id).classList.toggle("stale", old);
+  for (const id of ["figures", "plots", "arm-box", "warnings", "notes", "message"]) $(id).classList.toggle("stale", old);
   $("stale").hidden = !old;
   $("stale").textContent = old ? "The figures and plots below belong to the last accepted run; the new settings were refused (see the error)." : "";
   document.body.dataset.stale = old ? "yes" : "no";
@@ -181,6 +181,14 @@ function figures(a) {
     return p;
   }));
   warnings.hidden = !(a.warnings || []).length;
+  // What the case assumed (each motor's source, a URDF arm's tool point),
+  // as `armsweep simulate` prints it under "note:".
+  $("notes-list").replaceChildren(...(a.notes || []).map((n) => {
+    const li = document.createElement("li");
+    li.textContent = n;
+    return li;
+  }));
+  $("notes").hidden = !(a.notes || []).length;
   show("status", a.status);
   show("msqerr1", a.msqerr1);
   show("msqerr2", a.msqerr2);

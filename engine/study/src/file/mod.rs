@@ -200,6 +200,26 @@ impl Study {
         self.files_named_by("robot", crate::robots::is_urdf)
     }
 
+    /// What armsweep assumed for each URDF arm the study names (its
+    /// [`crate::robots::RobotDef::assumptions`]: per joint where the default
+    /// motor came from, and the tool point), by file as in
+    /// [`Study::robot_files`], with `[base]`'s `robot.tip_link` if any. A
+    /// case's own settings (catalogue motors, `motor.*`) are in its notes.
+    pub fn robot_assumptions(&self) -> std::collections::BTreeMap<String, Vec<String>> {
+        let tip_link = match self.base.get("robot.tip_link") {
+            Some(crate::params::Value::Text(t)) => Some(t.as_str()),
+            _ => None,
+        };
+        self.robot_files()
+            .into_iter()
+            .filter_map(|file| {
+                let robot =
+                    crate::robots::urdf_robot(std::path::Path::new(&file), tip_link).ok()?;
+                Some((file, robot.assumptions()))
+            })
+            .collect()
+    }
+
     /// The parameters the study sweeps, in file order: grid axes, zipped
     /// axes, sampled parameters, a search's supply (each once; `[derive]`d
     /// ones are not swept).

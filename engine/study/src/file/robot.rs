@@ -341,7 +341,8 @@ pub(super) fn parse(
         kinematics,
         payload,
         motors,
-        velocity_amplitude: 4.0,
+        motor_origins: vec!["the study's [motors] table".to_string(); n],
+        velocity_amplitude: vec![4.0; n],
     };
     // The linkage must have a positive-definite inertia matrix.
     let chain = def.chain(payload, &vec![0.0; n], &vec![0.0; n]);
@@ -362,7 +363,7 @@ pub fn robot_schema() -> Json {
         "required": ["urdf"],
         "additionalProperties": false,
         "properties": {
-            "urdf": { "type": "string", "pattern": "\\.urdf$", "description": "the URDF file, relative to the study file" },
+            "urdf": { "type": "string", "pattern": "\\.[Uu][Rr][Dd][Ff]$", "description": "the URDF file, relative to the study file (`.urdf` in any case)" },
             "tip_link": { "type": "string", "minLength": 1, "description": "the link the chain ends at, when the moving joints branch" },
             "payload": { "type": "number", "minimum": 0, "description": "point mass at the tool point [kg]" }
         }

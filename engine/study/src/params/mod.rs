@@ -2,6 +2,7 @@
 //! parsing and checking, and resolution of explicit settings plus defaults
 //! into an [`armsweep_core::CaseModel`].
 
+mod assumptions;
 mod key;
 mod resolve;
 mod table;

@@ -326,6 +326,7 @@ pub fn resolve_with(
     if let Some(t) = tip_link {
         values.insert(ROBOT_TIP_LINK.name(), Value::Text(t.to_string()));
     }
+    let assumed = super::assumptions::case_assumptions(settings, &robot);
     for (key, value) in catalogue_motors(settings, &mut robot)? {
         values.insert(key, value);
     }
@@ -335,7 +336,7 @@ pub fn resolve_with(
         n,
         values,
     };
-    let mut notes = Vec::new();
+    let mut notes = assumed;
 
     // Motor inertia from the bandwidth, when given.
     // The current ratings (the catalogue's, or given): read for the results.

@@ -226,7 +226,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "-",
         D::Text("planar2r"),
         R::ANY,
-        "which arm: a built-in robot, or a URDF file (a path ending in .urdf; in a study file, relative to the study file); a study may define its own in [robot] instead",
+        "which arm: a built-in robot, or a URDF file (a path ending in .urdf, in any case; in a study file, relative to the study file); a study may define its own in [robot] instead",
     ),
     p(
         "robot.tip_link",
@@ -288,7 +288,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "trajectory.velocity_amplitude",
         K::PerJoint,
         "rad/s",
-        D::FromRobot(|r| Value::Float(r.velocity_amplitude)),
+        D::FromRobot(|r| r.default_velocity_amplitude()),
         R::ANY,
         "A_v: qd_j(t) = A_v sin(w t + phi_j); default one the robot's motors follow: 4 for planar2r, planar3r and [robot] tables, 1 for puma560",
     ),

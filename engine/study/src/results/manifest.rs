@@ -85,6 +85,13 @@ pub struct Manifest {
     /// when one has.
     #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub input_hashes: std::collections::BTreeMap<String, String>,
+    /// What armsweep assumed for each URDF arm of `robot_files`, in
+    /// sentences: per joint where its default motor came from (and what it
+    /// was sized from), and the tool point (absent when the study names no
+    /// URDF file). Each case's own notes add its catalogue and `motor.*`
+    /// settings (`armsweep simulate`).
+    #[serde(default, skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub robot_assumptions: std::collections::BTreeMap<String, Vec<String>>,
 }
 
 pub fn now() -> u64 {

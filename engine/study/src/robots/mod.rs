@@ -3,6 +3,7 @@
 //! and `puma560.md`.
 
 pub mod catalog;
+pub mod default_motors;
 pub mod inertia;
 pub mod pinned;
 pub mod urdf;
@@ -29,9 +30,13 @@ pub struct RobotDef {
     /// Default payload [kg], a point mass at the tool point.
     pub payload: f64,
     pub motors: Vec<Motor>,
-    /// Default trajectory velocity amplitude A_v [rad/s]: one the robot's
-    /// motors follow at the default frequency without saturating.
-    pub velocity_amplitude: f64,
+    /// Per joint, where its default motor came from, in a sentence
+    /// (`simulate`'s notes, the manifest).
+    pub motor_origins: Vec<String>,
+    /// Default trajectory velocity amplitude A_v per joint [rad/s]: one the
+    /// robot's motors follow at the default frequency without saturating
+    /// (and, for a URDF arm, within its limits).
+    pub velocity_amplitude: Vec<f64>,
 }
 
 /// The names `robot = ...` accepts.
@@ -54,19 +59,69 @@ impl RobotDef {
         }
     }
 
-    /// A URDF arm with armsweep's default motors (docs/model.md, "URDF
-    /// arms"): one generic DC motor per joint, geared for the joint's
-    /// `<limit velocity>` and sized for its `<limit effort>`; no payload; a
-    /// velocity amplitude of 1 rad/s.
+    /// A URDF arm with armsweep's defaults ([`default_motors::urdf_defaults`],
+    /// docs/model.md section 11): one generic DC motor per joint, geared for
+    /// the joint's `<limit velocity>` and sized for its `<limit effort>` (or
+    /// from the arm where the file gives none); no payload; a velocity
+    /// amplitude of at most 1 rad/s that keeps within the limits.
     pub fn from_urdf(arm: urdf::UrdfArm) -> RobotDef {
-        let motors = arm.limits.iter().map(|l| urdf_motor(l.as_ref())).collect();
+        let defaults = default_motors::urdf_defaults(&arm);
         RobotDef {
             name: arm.name.clone(),
             kinematics: Kinematics::Urdf(Box::new(arm)),
             payload: 0.0,
-            motors,
-            velocity_amplitude: 1.0,
+            motors: defaults.motors,
+            motor_origins: defaults.motor_origins,
+            velocity_amplitude: defaults.velocity_amplitude,
         }
+    }
+
+    /// The default velocity amplitude as a parameter value: one number when
+    /// every joint shares it (as for every built-in robot), a list otherwise.
+    pub fn default_velocity_amplitude(&self) -> crate::params::Value {
+        use crate::params::Value;
+        match self.velocity_amplitude.split_first() {
+            Some((first, rest)) if rest.iter().all(|a| a == first) => Value::Float(*first),
+            _ => Value::List(self.velocity_amplitude.clone()),
+        }
+    }
+
+    /// What armsweep assumed for this robot's defaults, in sentences: per
+    /// joint, where its default motor came from, and for a URDF arm the
+    /// link the chain ends at and the tool point's offset.
+    pub fn assumptions(&self) -> Vec<String> {
+        let names = self.joint_names();
+        let mut out: Vec<String> = names
+            .iter()
+            .zip(&self.motor_origins)
+            .map(|(joint, origin)| format!("motor of {joint}: {origin}"))
+            .collect();
+        out.extend(self.chain_assumptions());
+        out
+    }
+
+    /// What armsweep assumed of the linkage, in sentences: for a URDF arm,
+    /// the link the chain ends at (the tool point) and the joints it locked;
+    /// nothing for other robots.
+    pub fn chain_assumptions(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        if let Kinematics::Urdf(arm) = &self.kinematics {
+            let t = arm.chain.tool();
+            out.push(format!(
+                "tool point (where robot.payload sits): the origin of link `{}`, at ({}, {}, {}) m in the last joint's frame",
+                arm.tip_link,
+                armsweep_core::shown(t[0]),
+                armsweep_core::shown(t[1]),
+                armsweep_core::shown(t[2]),
+            ));
+            if !arm.locked.is_empty() {
+                out.push(format!(
+                    "locked at 0 and merged into their parents: {}",
+                    arm.locked.join(", ")
+                ));
+            }
+        }
+        out
     }
 
     /// The default centre of sinusoids [rad]: 0 for built-in and declared
@@ -77,13 +132,7 @@ impl RobotDef {
             Kinematics::Urdf(arm) => arm
                 .limits
                 .iter()
-                .map(|l| match l {
-                    // A continuous joint's limits are ±inf: centred on 0.
-                    Some(l) if l.lower.is_finite() && l.upper.is_finite() => {
-                        0.5 * (l.lower + l.upper)
-                    }
-                    _ => 0.0,
-                })
+                .map(|l| default_motors::centre(l.as_ref()))
                 .collect(),
             _ => vec![0.0; self.dof()],
         }
@@ -179,26 +228,6 @@ impl RobotDef {
     }
 }
 
-/// The generic motor of a URDF joint (docs/model.md, "URDF arms"): a 48 V
-/// supply, motor constant 0.1 N m/A, geared so that the back EMF at the
-/// joint's `<limit velocity>` takes 80 % of the supply, with an armature
-/// resistance that gives twice its `<limit effort>` at stall, and a rotor
-/// inertia for a no-load bandwidth of 40 rad/s (which keeps the default RK4
-/// prediction, T2 = T = 0.05 s, stable: |R(-40 T2)| < 1). A joint without limits is
-/// sized for 50 N m and 2 rad/s.
-fn urdf_motor(limit: Option<&urdf::JointLimit>) -> Motor {
-    const SUPPLY: f64 = 48.0;
-    const K: f64 = 0.1;
-    const BM: f64 = 1e-5;
-    let positive = |x: f64, or: f64| if x > 0.0 && x.is_finite() { x } else { or };
-    let effort = positive(limit.map_or(0.0, |l| l.effort), 50.0);
-    let speed = positive(limit.map_or(0.0, |l| l.velocity), 2.0);
-    let kg = 0.8 * SUPPLY / (K * speed);
-    let ra = kg * K * SUPPLY / (2.0 * effort);
-    let jm = (BM + K * K / ra) / 40.0;
-    motor(ra, 2e-3, K, jm, BM, kg, SUPPLY)
-}
-
 fn motor(ra: f64, la: f64, k: f64, jm: f64, bm: f64, kg: f64, vmax: f64) -> Motor {
     Motor {
         ra,
@@ -290,6 +319,11 @@ impl<K: std::hash::Hash + Eq, T: Clone, E> FileCache<K, T, E> {
     }
 }
 
+/// The sentence of every motor of a built-in robot: its own.
+fn builtin_origins(name: &str, n: usize) -> Vec<String> {
+    vec![format!("{name}'s own motor (docs/model.md section 10)"); n]
+}
+
 /// A built-in robot by name.
 pub fn builtin(name: &str) -> Option<RobotDef> {
     match name {
@@ -322,7 +356,8 @@ fn planar2r() -> RobotDef {
             motor(1.0, 2e-3, 0.25, 2e-4, 1e-4, 30.0, 48.0),
             motor(1.5, 2e-3, 0.15, 1e-4, 5e-5, 30.0, 48.0),
         ],
-        velocity_amplitude: 4.0,
+        motor_origins: builtin_origins("planar2r", 2),
+        velocity_amplitude: vec![4.0; 2],
     }
 }
 
@@ -342,7 +377,8 @@ fn planar3r() -> RobotDef {
             motor(1.5, 2e-3, 0.15, 1e-4, 5e-5, 30.0, 48.0),
             motor(2.0, 2e-3, 0.1, 5e-5, 2e-5, 30.0, 48.0),
         ],
-        velocity_amplitude: 4.0,
+        motor_origins: builtin_origins("planar3r", 3),
+        velocity_amplitude: vec![4.0; 3],
     }
 }
 
@@ -422,6 +458,7 @@ fn puma560() -> RobotDef {
             small(76.686, 3.67e-5),
         ],
         // At 4 rad/s the 40 V supply clips 59 of 63 periods; at 1 rad/s none.
-        velocity_amplitude: 1.0,
+        motor_origins: builtin_origins("puma560", 6),
+        velocity_amplitude: vec![1.0; 6],
     }
 }

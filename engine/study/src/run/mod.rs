@@ -124,6 +124,7 @@ fn run_cases(
         robot_files: study.robot_files(),
         motor_catalogs: study.motor_catalogs(),
         input_hashes: study.inputs.iter().cloned().collect(),
+        robot_assumptions: study.robot_assumptions(),
     };
     write_manifest(&opts.out_dir, &manifest)?;
     let copy = opts.out_dir.join(STUDY_COPY_FILE);

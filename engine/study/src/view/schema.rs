@@ -50,7 +50,7 @@ fn value_schema(p: &ParamSpec) -> Json {
         Kind::Choice(options) => json!({ "type": "string", "enum": options }),
         Kind::Robot(names) => json!({
             "type": "string",
-            "anyOf": [{ "enum": names }, { "pattern": "\\.urdf$" }]
+            "anyOf": [{ "enum": names }, { "pattern": "\\.[Uu][Rr][Dd][Ff]$" }]
         }),
         Kind::Link => json!({ "type": "string", "minLength": 1 }),
         Kind::Catalog => json!({ "type": "string", "pattern": "\\.csv$" }),
