@@ -22,7 +22,7 @@ fn fingerprint(o: &CaseOutcome) -> String {
     };
     let opt = |x: Option<f64>| x.map_or("none".into(), |v| format!("{:x}", v.to_bits()));
     format!(
-        "{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}",
+        "{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}",
         o.status,
         o.message,
         bits(&[o.msqerr1, o.msqerr2, o.max_position_error]),
@@ -35,7 +35,12 @@ fn fingerprint(o: &CaseOutcome) -> String {
         bits(&o.bandwidth_no_load),
         bits(&o.bandwidth_loaded),
         o.peak_command.len(),
-        o.message.len()
+        o.message.len(),
+        bits(&o.rms_current),
+        bits(&o.peak_current),
+        // The Panda's limits: the extents' min and max are exact in lanes.
+        bits(&o.position_limit_ratio),
+        bits(&o.velocity_limit_ratio)
     )
 }
 
@@ -209,6 +214,8 @@ fn batched_per_lane_fallbacks_and_puma_are_bit_identical_to_alone() {
     check_family(&["robot=puma560", "duration=0.2"]);
     let panda = concat!(env!("CARGO_MANIFEST_DIR"), "/robots/panda/panda.urdf");
     check_family(&[&format!("robot={panda}"), "duration=0.2"]);
+    // Its outcome measures the motion against the joints' limits.
+    assert_eq!(case(&[format!("robot={panda}")]).joint_limits.len(), 7);
 }
 
 #[test]

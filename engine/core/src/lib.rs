@@ -62,11 +62,11 @@ pub use linalg::expm_augmented::{
     expm_augmented, expm_augmented_lanes, AugmentedExpm, ExpmKernel, ExpmPath, LaneFailures,
 };
 pub use model::actuator::Motor;
-pub use model::case::{CaseModel, ControlSettings, PredictionMethod, Strategy};
+pub use model::case::{CaseModel, ControlSettings, JointLimits, PredictionMethod, Strategy};
 pub use model::dyn_model::{Actuation, DynModel, SingularMass};
 pub use num::{rounded, shown, Isa, Lane, Lanes, LANES};
 pub use sim::integrate::{Derivative, Rk4};
-pub use sim::metrics::{CaseOutcome, FailureKind, Status};
+pub use sim::metrics::{desired_extent, CaseOutcome, FailureKind, JointExtent, Status};
 pub use sim::{
     bandwidths, batchable, design_failure, prediction_amplification, simulate, simulate_batch,
     simulate_lanes, simulate_long, BatchWorkspace, TraceSink, Workspace, AMPLIFYING,

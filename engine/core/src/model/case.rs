@@ -66,6 +66,71 @@ pub struct ControlSettings {
     pub q2: Vec<f64>,
 }
 
+/// One joint's limits (docs/model.md section 9): the positions it may take
+/// and the speed it may reach. Either may be absent; the simulation only
+/// measures against them, it never enforces them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    /// Lowest position [rad] (`-inf`: none).
+    pub lower: f64,
+    /// Highest position [rad] (`inf`: none).
+    pub upper: f64,
+    /// Largest |velocity| [rad/s] (`inf`: none).
+    pub velocity: f64,
+}
+
+impl JointLimits {
+    /// No limit at all.
+    pub const NONE: JointLimits = JointLimits {
+        lower: f64::NEG_INFINITY,
+        upper: f64::INFINITY,
+        velocity: f64::INFINITY,
+    };
+
+    /// The middle of the position limits, when the joint has a range: both
+    /// ends finite and the middle strictly between them (a zero range, as
+    /// a `<limit>` without `lower`/`upper` gives, is none).
+    fn middle(&self) -> Option<f64> {
+        let mid = 0.5 * self.lower + 0.5 * self.upper;
+        (self.lower.is_finite() && self.upper.is_finite() && self.lower < mid && mid < self.upper)
+            .then_some(mid)
+    }
+
+    /// Whether the joint has a position range.
+    pub fn has_position(&self) -> bool {
+        self.middle().is_some()
+    }
+
+    /// Whether the joint has a velocity limit (finite and positive).
+    pub fn has_velocity(&self) -> bool {
+        self.velocity > 0.0 && self.velocity.is_finite()
+    }
+
+    /// How far positions from `lowest` to `highest` reach from the middle
+    /// of the range, as a fraction of the half range on that side:
+    /// `max((highest - mid) / (upper - mid), (mid - lowest) / (mid - lower))`.
+    /// 0 stays at the middle, exactly 1 touches a limit, above 1 goes
+    /// beyond. NaN without a position range.
+    pub fn position_ratio(&self, lowest: f64, highest: f64) -> f64 {
+        match self.middle() {
+            Some(mid) => f64::max(
+                (highest - mid) / (self.upper - mid),
+                (mid - lowest) / (mid - self.lower),
+            ),
+            None => f64::NAN,
+        }
+    }
+
+    /// `peak_speed / velocity`: 1 at the limit. NaN without a velocity limit.
+    pub fn velocity_ratio(&self, peak_speed: f64) -> f64 {
+        if self.has_velocity() {
+            peak_speed / self.velocity
+        } else {
+            f64::NAN
+        }
+    }
+}
+
 /// Everything one case needs, resolved.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CaseModel {
@@ -88,11 +153,23 @@ pub struct CaseModel {
     /// The configured (nominal) motors: the reported bandwidths describe
     /// them, and they drive the models when actuation is DC motors.
     pub motors: Vec<Motor>,
+    /// Each joint's limits, measured against but never enforced (the
+    /// outcome's `position_limit_ratio`, `velocity_limit_ratio`); empty
+    /// when the arm has none (built-in arms, `[robot]` tables).
+    pub joint_limits: Vec<JointLimits>,
 }
 
 impl CaseModel {
     pub fn dof(&self) -> usize {
         self.controller.dof()
+    }
+
+    /// Joint `j`'s limits ([`JointLimits::NONE`] when the case has none).
+    pub fn joint_limit(&self, j: usize) -> JointLimits {
+        self.joint_limits
+            .get(j)
+            .copied()
+            .unwrap_or(JointLimits::NONE)
     }
 
     /// Whether the controller predicts with RK4 (the case has a

@@ -39,6 +39,8 @@ pub trait Lane: Real + Scale<Self> + Scale<f64> + Default + Send + Sync + 'stati
     fn abs(self) -> Self;
     /// `f64::max` per lane.
     fn max(self, o: Self) -> Self;
+    /// `f64::min` per lane.
+    fn min(self, o: Self) -> Self;
     fn sqrt(self) -> Self;
     /// Clips to `[-limit, limit]` as the command clip does (`> limit` gives
     /// `limit`, `< -limit` gives `-limit`); returns the lanes clipped.
@@ -102,6 +104,10 @@ impl Lane for f64 {
     #[inline(always)]
     fn max(self, o: Self) -> Self {
         f64::max(self, o)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        f64::min(self, o)
     }
     #[inline(always)]
     fn sqrt(self) -> Self {
@@ -287,6 +293,14 @@ impl<const W: usize> Lane for Lanes<W> {
         let mut r = self.0;
         for l in 0..W {
             r[l] = f64::max(self.0[l], o.0[l]);
+        }
+        Lanes(r)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        let mut r = self.0;
+        for l in 0..W {
+            r[l] = f64::min(self.0[l], o.0[l]);
         }
         Lanes(r)
     }

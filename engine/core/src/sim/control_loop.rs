@@ -95,6 +95,19 @@ pub(super) fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
                 ),
                 (true, Some(_)) => (vec![f64::NAN; n], vec![f64::NAN; n]),
             };
+            // The joints' limits against the desired and the actual motion.
+            let (position_limit_ratio, velocity_limit_ratio) = if c.joint_limits.is_empty() {
+                (Vec::new(), Vec::new())
+            } else if failure.is_some() {
+                (vec![f64::NAN; n], vec![f64::NAN; n])
+            } else {
+                (0..n)
+                    .map(|j| {
+                        let (e, lim) = (lane_errors.extent(j), c.joint_limit(j));
+                        (e.position_ratio(&lim), e.velocity_ratio(&lim))
+                    })
+                    .unzip()
+            };
             CaseOutcome {
                 rms_current,
                 peak_current,
@@ -109,6 +122,8 @@ pub(super) fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
                 final_position_error,
                 peak_command: ws.peak[..n].iter().map(|p| p.lane(l)).collect(),
                 saturated_periods: saturated[l],
+                position_limit_ratio,
+                velocity_limit_ratio,
                 bandwidth_electrical: electrical,
                 bandwidth_no_load: no_load,
                 bandwidth_loaded: loaded,
@@ -587,6 +602,7 @@ pub(super) fn sample<T: Lane>(
         b.dqd[j] = b.qd[j] - T::cst(qd_d[j]);
     }
     errors.add(&b.dq[..n], &b.dqd[..n]);
+    errors.add_extent(&b.q[..n], &b.qd[..n], &q_d[..n], &qd_d[..n]);
     if b.currents {
         // The armature current: the state with inductance, otherwise
         // (ea − Kb thd_m) / Ra under the applied voltage (docs/model.md,

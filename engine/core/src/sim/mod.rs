@@ -222,6 +222,16 @@ pub fn bandwidths(case: &CaseModel) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     )
 }
 
+/// The limit ratios of a case that did not finish: NaN per joint, none
+/// when the case has no limits.
+fn limit_ratios_of_failure(case: &CaseModel) -> Vec<f64> {
+    if case.joint_limits.is_empty() {
+        Vec::new()
+    } else {
+        vec![f64::NAN; case.dof()]
+    }
+}
+
 /// The outcome of a case whose controller could not be designed.
 pub fn design_failure(case: &CaseModel, error: &DesignError) -> CaseOutcome {
     let (electrical, no_load, loaded) = bandwidths(case);
@@ -235,6 +245,8 @@ pub fn design_failure(case: &CaseModel, error: &DesignError) -> CaseOutcome {
             crate::model::dyn_model::Actuation::DcMotor(_) => vec![f64::NAN; case.dof()],
             crate::model::dyn_model::Actuation::Ideal => Vec::new(),
         },
+        position_limit_ratio: limit_ratios_of_failure(case),
+        velocity_limit_ratio: limit_ratios_of_failure(case),
         prediction_amplification: None,
         final_tip_error: case.trajectory.failed_final_errors().0,
         final_position_error: case.trajectory.failed_final_errors().1,

@@ -488,6 +488,11 @@ pub fn resolve_with(
         steps_per_period,
         prediction_steps,
         motors,
+        // A URDF arm's <limit>s, measured against in the results.
+        joint_limits: match &r.robot.kinematics {
+            robots::Kinematics::Urdf(arm) => arm.joint_limits(),
+            _ => Vec::new(),
+        },
     };
     // Every parameter, in table order (derived and defaulted ones included),
     // but only the trajectory keys of the case's own kind.

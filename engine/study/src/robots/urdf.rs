@@ -63,6 +63,33 @@ pub struct JointLimit {
     pub velocity: f64,
 }
 
+impl UrdfArm {
+    /// Each chain joint's limits for the results' `position_limit_ratio_jN`
+    /// and `velocity_limit_ratio_jN` (docs/model.md section 9): its
+    /// `<limit lower upper>` as the position range (none for a continuous
+    /// joint's ±inf, or a zero range such as a `<limit>` without `lower` and
+    /// `upper`), its `velocity` (none when 0, i.e. not given); no limit for a
+    /// joint without `<limit>`.
+    pub fn joint_limits(&self) -> Vec<armsweep_core::JointLimits> {
+        use armsweep_core::JointLimits;
+        self.limits
+            .iter()
+            .map(|l| match l {
+                Some(l) => JointLimits {
+                    lower: l.lower,
+                    upper: l.upper,
+                    velocity: if l.velocity > 0.0 {
+                        l.velocity
+                    } else {
+                        f64::INFINITY
+                    },
+                },
+                None => JointLimits::NONE,
+            })
+            .collect()
+    }
+}
+
 /// Why a URDF file cannot be simulated: where, and what would be right.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{file}{}: {message}", line.map(|l| format!(":{l}")).unwrap_or_default())]
