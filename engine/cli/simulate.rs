@@ -150,6 +150,29 @@ fn print_summary(r: &Resolved, o: &CaseOutcome) {
         println!("rms current             {} A", list(&o.rms_current));
         println!("peak current            {} A", list(&o.peak_current));
     }
+    // Against the joints' limits (a URDF arm's), "-" where a joint has none.
+    if !o.position_limit_ratio.is_empty() {
+        let ratios = |v: &[f64]| {
+            v.iter()
+                .map(|x| {
+                    if x.is_nan() {
+                        "-".to_string()
+                    } else {
+                        format!("{x:.4}")
+                    }
+                })
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        println!(
+            "position limit ratio    {}",
+            ratios(&o.position_limit_ratio)
+        );
+        println!(
+            "velocity limit ratio    {}",
+            ratios(&o.velocity_limit_ratio)
+        );
+    }
     println!(
         "saturated periods       {} of {}",
         o.saturated_periods, c.periods

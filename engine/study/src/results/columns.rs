@@ -18,8 +18,10 @@ use crate::results::output::WriteError;
 
 /// Bumped whenever a column is added, removed or changes meaning, or a
 /// default changes what a study file means (11: control.prediction_step
-/// defaults to control.period / 10; 12: `robot_file`).
-pub const SCHEMA_VERSION: u32 = 12;
+/// defaults to control.period / 10; 12: `robot_file`; 13:
+/// `position_limit_ratio_jN` and `velocity_limit_ratio_jN`, the motion
+/// against a URDF arm's joint limits).
+pub const SCHEMA_VERSION: u32 = 13;
 
 /// The column, and the key of [`ResultRow::values`], of the URDF file a
 /// case's arm came from: its absolute path (the `robot` column holds the
@@ -38,6 +40,8 @@ const JOINT_METRICS: &[(&str, &str)] = &[
     ("peak_current", "A"),
     ("current_ratio_rms", "-"),
     ("current_ratio_peak", "-"),
+    ("position_limit_ratio", "-"),
+    ("velocity_limit_ratio", "-"),
 ];
 
 /// One case's row.
@@ -417,6 +421,16 @@ impl Results {
                         .zip(&lookup)
                         .map(|(r, row)| Some(current(&r.outcome).get(j)? / rating(row, key, j)?)),
                 )));
+            }
+        }
+        // The motion against the joints' limits: null where a joint has
+        // none (every joint of a built-in arm) or the case is not ok.
+        let limits: [PerJoint; 2] = [|o| &o.position_limit_ratio, |o| &o.velocity_limit_ratio];
+        for g in limits {
+            for j in 0..n {
+                cols.push(Arc::new(Float64Array::from_iter(rows.iter().map(|r| {
+                    g(&r.outcome).get(j).copied().filter(|x| x.is_finite())
+                }))));
             }
         }
         cols.push(Arc::new(UInt32Array::from_iter_values(

@@ -20,7 +20,8 @@ fn num(x: f64) -> Json {
 
 /// What may make a case's figures misleading, in words: the supply clipped
 /// in most periods, a path above the sampling's Nyquist frequency, an RK4
-/// prediction that amplifies the controller's fastest mode. `simulate`
+/// prediction that amplifies the controller's fastest mode, a desired path
+/// beyond the joints' limits ([`limit_warnings`]). `simulate`
 /// prints each as a warning, its JSON and the GUI show the same text.
 pub fn case_warnings(r: &Resolved, o: &CaseOutcome) -> Vec<String> {
     let mut out = Vec::new();
@@ -53,6 +54,84 @@ pub fn case_warnings(r: &Resolved, o: &CaseOutcome) -> Vec<String> {
              (docs/model.md section 6).",
             c.control.prediction_step
         ));
+    }
+    out.extend(limit_warnings(r));
+    out
+}
+
+/// How far past a limit, relative to the range (or the velocity limit), a
+/// desired path must go to be warned of: rounding is not.
+const LIMIT_TOLERANCE: f64 = 1e-9;
+
+/// Where the desired path alone leaves a joint's limits (a URDF arm's
+/// `<limit>`; the case runs regardless, measured by its
+/// `position_limit_ratio_jN` and `velocity_limit_ratio_jN`): per joint, the
+/// limit passed, how far the path goes, and what to change.
+pub fn limit_warnings(r: &Resolved) -> Vec<String> {
+    let c = &r.case;
+    if c.joint_limits.is_empty() {
+        return Vec::new();
+    }
+    use armsweep_core::{rounded, shown, Trajectory};
+    let (position_fix, velocity_fix) = match &c.trajectory {
+        Trajectory::Sinusoid(_) => (
+            "move trajectory.centre, or lower the swing trajectory.velocity_amplitude / trajectory.omega",
+            "lower trajectory.velocity_amplitude",
+        ),
+        Trajectory::Joint(_) => (
+            "keep trajectory.start and trajectory.target within the range",
+            "lengthen trajectory.move_time",
+        ),
+        Trajectory::Tip(_) => (
+            "choose a tip target (trajectory.tip_radius, trajectory.tip_angle, trajectory.elbow) the joints reach within their limits",
+            "lengthen trajectory.move_time",
+        ),
+    };
+    let mut out = Vec::new();
+    let extent = armsweep_core::desired_extent(c);
+    for (j, e) in extent.iter().enumerate() {
+        let lim = c.joint_limit(j);
+        let name = r.joint_names.get(j).map_or("?", String::as_str);
+        let column = j + 1;
+        if lim.has_position() {
+            // Beyond rounding: a path that ends on a limit touches it.
+            let tolerance = LIMIT_TOLERANCE * (lim.upper - lim.lower);
+            for (side, reached, limit, beyond) in [
+                (
+                    "upper",
+                    e.highest,
+                    lim.upper,
+                    e.highest > lim.upper + tolerance,
+                ),
+                (
+                    "lower",
+                    e.lowest,
+                    lim.lower,
+                    e.lowest < lim.lower - tolerance,
+                ),
+            ] {
+                if beyond {
+                    out.push(format!(
+                        "{name} (j{column}): the desired path reaches {} rad, beyond its {side} limit {} rad \
+                         (range [{}, {}] rad, desired position_limit_ratio_j{column} = {}): {position_fix}.",
+                        rounded(reached),
+                        shown(limit),
+                        shown(lim.lower),
+                        shown(lim.upper),
+                        rounded(e.position_ratio(&lim)),
+                    ));
+                }
+            }
+        }
+        if lim.has_velocity() && e.peak_speed > lim.velocity * (1.0 + LIMIT_TOLERANCE) {
+            out.push(format!(
+                "{name} (j{column}): the desired path reaches {} rad/s, beyond its velocity limit {} rad/s \
+                 (desired velocity_limit_ratio_j{column} = {}): {velocity_fix}.",
+                rounded(e.peak_speed),
+                shown(lim.velocity),
+                rounded(e.velocity_ratio(&lim)),
+            ));
+        }
     }
     out
 }
@@ -93,6 +172,16 @@ pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
     let currents = |v: &[f64]| if v.is_empty() { Json::Null } else { list(v) };
     obj.insert("rms_current".into(), currents(&o.rms_current));
     obj.insert("peak_current".into(), currents(&o.peak_current));
+    // The motion against the joints' limits: null for an arm without any.
+    let limits = |v: &[f64]| if v.is_empty() { Json::Null } else { list(v) };
+    obj.insert(
+        "position_limit_ratio".into(),
+        limits(&o.position_limit_ratio),
+    );
+    obj.insert(
+        "velocity_limit_ratio".into(),
+        limits(&o.velocity_limit_ratio),
+    );
     obj.insert("saturated_periods".into(), json!(o.saturated_periods));
     obj.insert("periods".into(), json!(r.case.periods));
     obj.insert(

@@ -269,6 +269,8 @@ fn column_meaning(name: &str) -> String {
         "peak_current" => "largest \\|armature current\\| of the plant's motor over every integration step; null unless ok, and with ideal actuators",
         "current_ratio_rms" => "rms_current / motor.i_cont: above 1 the motor overheats (null without a rating or a current)",
         "current_ratio_peak" => "peak_current / motor.i_peak: above 1 the motor's peak rating is exceeded (null without a rating or a current)",
+        "position_limit_ratio" => "how far the joint went from the middle of its URDF `<limit lower upper>`, desired and actual motion together over every integration step, as a fraction of half the range on that side: 0 stayed at the middle, 1 reached a limit, above 1 went beyond it (docs/model.md section 9); null where the joint has no position limits (built-in arms, `[robot]` tables, continuous joints) or the case is not ok",
+        "velocity_limit_ratio" => "largest \\|qd\\| of the joint, desired and actual motion together over every integration step, over its URDF `<limit velocity>`: above 1 the path is faster than the joint may move; null where the joint has no velocity limit (built-in arms, `[robot]` tables, `velocity` 0 or absent) or the case is not ok",
         "saturated_periods" => "control periods in which any joint's command was clipped to ±Vmax",
         "prediction_amplification" => "max over periods of \\|R(λ_max(A_k) T2)\\|^(T/T2) / max(1, e^(Re λ_max T)), R the RK4 stability polynomial: growth of the controller's fastest linearised mode over one prediction beyond the mode's own; above 1 (beyond rounding) the prediction amplifies it (null unless the controller predicts with RK4; docs/model.md section 6)",
         "status" => "ok, diverged or error",
