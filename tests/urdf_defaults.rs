@@ -85,9 +85,12 @@ fn every_corpus_arm_runs_its_default_case_ok_and_unsaturated() {
             .iter()
             .filter(|n| n.starts_with("motor of "))
             .count();
-        assert_eq!(
-            motors,
-            r.joint_names.len(),
+        let every = r
+            .notes
+            .iter()
+            .any(|n| n.starts_with("motor of every joint: "));
+        assert!(
+            motors == r.joint_names.len() || every && motors == 1,
             "{}: {:?}",
             file.display(),
             r.notes
@@ -184,6 +187,33 @@ fn an_arm_without_effort_limits_gets_motors_sized_from_its_weight() {
         given.notes[1].contains("its <limit effort> 330 N m"),
         "{}",
         given.notes[1]
+    );
+}
+
+#[test]
+fn an_effort_below_what_the_default_path_takes_is_raised_and_said() {
+    // The PR2's counterbalanced shoulder: 30 N m in the file, more needed
+    // without its spring.
+    let r = resolve(&settings(&[
+        "robot=tests/data/urdf_corpus/pr2.urdf",
+        "robot.tip_link=l_gripper_tool_frame",
+    ]))
+    .unwrap();
+    let lift = &r.notes[1];
+    assert!(
+        lift.starts_with("motor of l_shoulder_lift_joint:")
+            && lift.contains("since its <limit effort> 30 N m is below the"),
+        "{lift}"
+    );
+    // Its stall torque is three times what the path takes (1.5, then twice).
+    let m = &r.case.motors[1];
+    let stall = m.ki * m.kg * m.vmax / m.ra;
+    assert!(stall > 2.0 * 30.0, "stall {stall} N m");
+    // The shoulder pan's 30 N m suffices: taken as given.
+    assert!(
+        r.notes[0].ends_with("stall torque twice its <limit effort> 30 N m"),
+        "{}",
+        r.notes[0]
     );
 }
 

@@ -240,7 +240,7 @@ def main():
         # What the case assumed (each joint's motor): the CLI's notes, word for word.
         cli_notes = [l[len("note: "):] for l in cli(a.binary, settings).stdout.splitlines() if l.startswith("note: ")]
         shown_notes = driver.execute_script("return [...document.querySelectorAll('#notes-list li')].map((li) => li.textContent)")
-        check(any(n.startswith("motor of j1:") for n in cli_notes) and shown_notes == cli_notes,
+        check(any(n.startswith("motor of ") for n in cli_notes) and shown_notes == cli_notes,
               f"the page lists the CLI's notes: {shown_notes} vs {cli_notes}")
         driver.find_element(By.ID, "prediction-step").clear()
 

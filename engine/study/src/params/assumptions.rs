@@ -38,8 +38,14 @@ pub fn case_assumptions(settings: &Settings, robot: &RobotDef) -> Vec<String> {
             _ => None,
         };
         let models: Option<Vec<&str>> = text("motor.model").map(|m| m.split(',').collect());
-        for (j, joint) in robot.joint_names().iter().enumerate() {
-            let default = &robot.motor_origins[j];
+        let joints = robot.joint_names();
+        let mut sentences = Vec::with_capacity(joints.len());
+        for j in 0..joints.len() {
+            // A robot built by hand may say less than one per joint.
+            let default = robot
+                .motor_origins
+                .get(j)
+                .map_or("the robot's own motor", String::as_str);
             let sentence = match (&models, text("motor.catalog")) {
                 (Some(names), Some(catalog)) => {
                     let name = names[if names.len() == 1 { 0 } else { j }].trim();
@@ -50,11 +56,12 @@ pub fn case_assumptions(settings: &Settings, robot: &RobotDef) -> Vec<String> {
                     };
                     format!("`{name}` of the catalogue {catalog} (its ra, la, ki, kb, jm, bm){rest}; gear ratio and supply from {default}")
                 }
-                _ if given.is_empty() => default.clone(),
+                _ if given.is_empty() => default.to_string(),
                 _ => format!("given: {}; the rest from {default}", given.join(", ")),
             };
-            out.push(format!("motor of {joint}: {sentence}"));
+            sentences.push(sentence);
         }
+        out.extend(crate::robots::motor_sentences(&joints, &sentences));
     }
     out.extend(robot.chain_assumptions());
     out

@@ -288,7 +288,7 @@ pub static PARAMS: &[ParamSpec] = &[
         "trajectory.velocity_amplitude",
         K::PerJoint,
         "rad/s",
-        D::FromRobot(|r| r.default_velocity_amplitude()),
+        D::FromRobot(default_velocity_amplitude),
         R::ANY,
         "A_v: qd_j(t) = A_v sin(w t + phi_j); default one the robot's motors follow: 4 for planar2r, planar3r and [robot] tables, 1 for puma560",
     ),
@@ -696,5 +696,16 @@ mod tests {
         assert_eq!(closest("motor.gear_ration")[0], "motor.gear_ratio");
         assert_eq!(closest("period")[0], "control.period");
         assert!(closest("zzzzzzzzzzzzzzzzzz").is_empty());
+    }
+}
+
+/// A robot's default velocity amplitude as a parameter value: one number
+/// when every joint shares it (as for every built-in robot, so their
+/// studies read as before), a list otherwise (a URDF arm whose limits
+/// lower some joints').
+fn default_velocity_amplitude(r: &RobotDef) -> Value {
+    match r.velocity_amplitude.split_first() {
+        Some((first, rest)) if rest.iter().all(|a| a == first) => Value::Float(*first),
+        _ => Value::List(r.velocity_amplitude.clone()),
     }
 }

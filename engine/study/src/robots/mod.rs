@@ -76,26 +76,11 @@ impl RobotDef {
         }
     }
 
-    /// The default velocity amplitude as a parameter value: one number when
-    /// every joint shares it (as for every built-in robot), a list otherwise.
-    pub fn default_velocity_amplitude(&self) -> crate::params::Value {
-        use crate::params::Value;
-        match self.velocity_amplitude.split_first() {
-            Some((first, rest)) if rest.iter().all(|a| a == first) => Value::Float(*first),
-            _ => Value::List(self.velocity_amplitude.clone()),
-        }
-    }
-
     /// What armsweep assumed for this robot's defaults, in sentences: per
     /// joint, where its default motor came from, and for a URDF arm the
     /// link the chain ends at and the tool point's offset.
     pub fn assumptions(&self) -> Vec<String> {
-        let names = self.joint_names();
-        let mut out: Vec<String> = names
-            .iter()
-            .zip(&self.motor_origins)
-            .map(|(joint, origin)| format!("motor of {joint}: {origin}"))
-            .collect();
+        let mut out = motor_sentences(&self.joint_names(), &self.motor_origins);
         out.extend(self.chain_assumptions());
         out
     }
@@ -316,6 +301,22 @@ impl<K: std::hash::Hash + Eq, T: Clone, E> FileCache<K, T, E> {
             .entry(key)
             .or_insert(loaded)
             .clone())
+    }
+}
+
+/// "motor of JOINT: SENTENCE" per joint, or one "motor of every joint:
+/// SENTENCE" when every joint has the same (a built-in robot's own motors,
+/// one catalogue row for all).
+pub fn motor_sentences(joints: &[String], sentences: &[String]) -> Vec<String> {
+    match sentences.split_first() {
+        Some((first, rest)) if joints.len() > 1 && rest.iter().all(|s| s == first) => {
+            vec![format!("motor of every joint: {first}")]
+        }
+        _ => joints
+            .iter()
+            .zip(sentences)
+            .map(|(joint, s)| format!("motor of {joint}: {s}"))
+            .collect(),
     }
 }
 
