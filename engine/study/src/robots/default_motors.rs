@@ -176,7 +176,7 @@ fn path_torques(arm: &UrdfArm, amplitudes: &[f64]) -> Vec<f64> {
 fn missing(has_limit: bool, attribute: &str, value: Option<f64>) -> String {
     match value {
         _ if !has_limit => "the joint has no <limit> (or one of zeros)".to_string(),
-        Some(v) if v == 0.0 => format!("its <limit {attribute}> is 0 or missing"),
+        Some(0.0) => format!("its <limit {attribute}> is 0 or missing"),
         Some(v) => format!("its <limit {attribute}> {} is not positive", shown(v)),
         None => format!("its <limit {attribute}> is missing"),
     }
