@@ -7,9 +7,14 @@
 //! RE40-148877,0.299,8.2e-5,0.0302,0.0302,1.42e-5,,5.77,80.2,420
 //! ```
 //!
-//! Columns, SI units: `name`, `ra` [ohm], `la` [H], `ki` [N m/A], `kb`
-//! [V s/rad], `jm` [kg m^2], `bm` [N m s/rad], `i_cont` and `i_peak` [A].
-//! A header may carry its unit in brackets (`ra [ohm]`). `la`, `bm`,
+//! Columns: `name`, `ra` [ohm], `la` [H], `ki` [N m/A], `kb`
+//! [V s/rad] or `kn` [rad/s/V] (the speed constant, kb = 1/kn), `jm`
+//! [kg m^2], `bm` [N m s/rad], `i_cont` and `i_peak` [A]; or `k` for a
+//! motor whose ki and kb are one constant (SI), in place of `ki` and
+//! `kb`. A header without brackets is in SI; one with a unit in brackets
+//! (`ki [mNm/A]`, grammar in [`super::units`]) is converted to SI, and a
+//! unit that is unknown or does not fit the column is refused at the
+//! header's line. `la`, `bm`,
 //! `i_cont` and `i_peak` may be empty (0 for `la` and `bm`, no rating for
 //! the currents); `ra`, `ki`, `kb` and `jm` must be positive numbers.
 //! Other columns (price, mass, part number) are kept as text with the
@@ -19,6 +24,8 @@
 use std::collections::HashMap;
 use std::path::Path;
 use std::sync::Arc;
+
+use super::units::{self, Dimension, Unit};
 
 /// One catalogue motor.
 #[derive(Clone, Debug, PartialEq)]
@@ -56,6 +63,9 @@ pub struct Catalog {
     pub extra_columns: Vec<String>,
     /// Their units (the text in brackets, "" when none), same order.
     pub extra_units: Vec<String>,
+    /// The units the known columns were given in, for those with brackets,
+    /// in file order (the motors' values are in SI).
+    pub column_units: Vec<ColumnUnit>,
     /// Motor name → its index in `motors`.
     by_name: HashMap<String, usize>,
 }
@@ -70,9 +80,20 @@ pub struct CatalogError {
     pub message: String,
 }
 
-/// The known columns: name, whether a value is required, whether it must
-/// be positive (otherwise non-negative).
-const COLUMNS: [(&str, bool, bool); 9] = [
+/// A known column's unit as the header gave it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ColumnUnit {
+    /// The column (`ki`).
+    pub column: &'static str,
+    /// The text in brackets (`mNm/A`).
+    pub text: String,
+    pub unit: Unit,
+}
+
+/// The known columns: name, whether a value is required (in a row, when
+/// the column is present), whether it must be positive (otherwise
+/// non-negative).
+const COLUMNS: [(&str, bool, bool); 11] = [
     ("name", true, false),
     ("ra", true, true),
     ("la", false, false),
@@ -82,7 +103,90 @@ const COLUMNS: [(&str, bool, bool); 9] = [
     ("bm", false, false),
     ("i_cont", false, true),
     ("i_peak", false, true),
+    ("kn", true, true),
+    ("k", true, true),
 ];
+const KI: usize = 3;
+const KB: usize = 4;
+const KN: usize = 9;
+const K: usize = 10;
+
+/// Per known column (after `name`): the dimensions its unit may have, what
+/// it takes in words, and a header for an example.
+fn column_kind(k: usize) -> (&'static [Dimension], &'static str, &'static str) {
+    match k {
+        1 => (&[Dimension::OHM], "a resistance (ohm)", "ra [mOhm]"),
+        2 => (&[Dimension::HENRY], "an inductance (H)", "la [mH]"),
+        KI => (
+            &[Dimension::TORQUE_CONSTANT],
+            "a torque constant (N m/A)",
+            "ki [mNm/A]",
+        ),
+        KB => (
+            &[Dimension::BACK_EMF_CONSTANT],
+            "a back-EMF constant (V s/rad)",
+            "kb [mV/rpm]",
+        ),
+        5 => (&[Dimension::INERTIA], "an inertia (kg m^2)", "jm [g cm^2]"),
+        6 => (
+            &[Dimension::VISCOUS_FRICTION],
+            "a viscous friction (N m s/rad)",
+            "bm [mNm/krpm]",
+        ),
+        7 | 8 => (&[Dimension::A], "a current (A)", "i_cont [mA]"),
+        KN => (
+            &[Dimension::SPEED_CONSTANT],
+            "a speed constant (rad/s/V)",
+            "kn [rpm/V]",
+        ),
+        _ => (
+            &[Dimension::TORQUE_CONSTANT, Dimension::BACK_EMF_CONSTANT],
+            "a torque constant (N m/A) or back-EMF constant (V s/rad), one number in SI",
+            "k [mNm/A]",
+        ),
+    }
+}
+
+/// The unit of known column `k` from its raw header `raw` (`ki [mNm/A]`):
+/// none without brackets (SI), or what is wrong.
+fn column_unit(k: usize, raw: &str) -> Result<Option<Unit>, String> {
+    let Some((_, rest)) = raw.split_once('[') else {
+        return Ok(None);
+    };
+    let col = COLUMNS[k].0;
+    let (takes_dims, takes, example) = column_kind(k);
+    let takes = format!("`{col}` takes {takes}, e.g. `{example}`");
+    let Some((text, after)) = rest.split_once(']') else {
+        return Err(format!(
+            "header `{raw}`: the unit's `]` is missing; {takes}"
+        ));
+    };
+    if !after.trim().is_empty() {
+        return Err(format!(
+            "header `{raw}`: `{}` after the unit's `]`; {takes}",
+            after.trim()
+        ));
+    }
+    let text = text.trim();
+    let unit = units::parse(text).map_err(|e| format!("header `{raw}`: {e}; {takes}"))?;
+    if !takes_dims.contains(&unit.dimension) {
+        let is = unit
+            .dimension
+            .name()
+            .map(str::to_string)
+            .unwrap_or_else(|| format!("of dimension {}", unit.dimension.in_base_units()));
+        let radian = takes_dims.iter().any(|d| d.0[..4] == unit.dimension.0[..4]);
+        return Err(format!(
+            "header `{raw}`: `{text}` is {is}, but {takes}{}",
+            if radian {
+                " (the two differ by the radian, which armsweep counts: a speed is rad/s, `rpm` is 2\u{3c0} rad/min)"
+            } else {
+                ""
+            }
+        ));
+    }
+    Ok(Some(unit))
+}
 
 /// The most motors (rows) a catalogue holds.
 pub const MAX_MOTORS: usize = 100_000;
@@ -182,10 +286,10 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         })
         .collect();
     let mut index = [usize::MAX; COLUMNS.len()];
-    for (k, (col, required, _)) in COLUMNS.iter().enumerate() {
+    for (k, (col, _, _)) in COLUMNS.iter().enumerate() {
         match header.iter().position(|h| h == col) {
             Some(i) => index[k] = i,
-            None if *required => {
+            None if matches!(*col, "name" | "ra" | "jm") => {
                 return Err(err(
                     Some(header_line),
                     format!(
@@ -197,6 +301,66 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
             None => {}
         }
     }
+    let has = |k: usize| index[k] != usize::MAX;
+    let constants = if has(K) {
+        let both: Vec<&str> = [KI, KB, KN]
+            .into_iter()
+            .filter(|&k| has(k))
+            .map(|k| COLUMNS[k].0)
+            .collect();
+        if !both.is_empty() {
+            return Err(err(
+                Some(header_line),
+                format!(
+                    "the header has `k` (one constant for ki and kb) and `{}`: give `k` alone, or `ki` with one of `kb` and `kn`",
+                    both.join("`, `")
+                ),
+            ));
+        }
+        Ok(())
+    } else if !has(KI) {
+        Err(format!(
+            "the header has no `ki` column (the torque constant, N m/A), nor `k` (one constant for ki and kb); a catalogue's columns are {}",
+            names()
+        ))
+    } else if has(KB) && has(KN) {
+        Err("the header has both `kb` and `kn`: give the back-EMF constant once, as `kb` [V s/rad] or as the speed constant `kn` [rpm/V] (kb = 1/kn)".to_string())
+    } else if !has(KB) && !has(KN) {
+        Err(format!(
+            "the header has no `kb` column (the back-EMF constant, V s/rad), nor `kn` (the speed constant, e.g. `kn [rpm/V]`); a catalogue's columns are {}",
+            names()
+        ))
+    } else {
+        Ok(())
+    };
+    constants.map_err(|m| err(Some(header_line), m))?;
+    let mut unit = [None; COLUMNS.len()];
+    let mut column_units = Vec::new();
+    for (k, (col, _, _)) in COLUMNS.iter().enumerate().skip(1) {
+        if has(k) {
+            let raw = &raw_header[index[k]];
+            unit[k] = column_unit(k, raw)
+                .map_err(|m| err(Some(header_line), format!("column {}: {m}", index[k] + 1)))?;
+            if let Some(u) = unit[k] {
+                column_units.push((
+                    index[k],
+                    ColumnUnit {
+                        column: col,
+                        text: raw
+                            .split_once('[')
+                            .map_or("", |(_, r)| r)
+                            .trim_end()
+                            .trim_end_matches(']')
+                            .trim()
+                            .to_string(),
+                        unit: u,
+                    },
+                ));
+            }
+        }
+    }
+    column_units.sort_by_key(|(i, _)| *i);
+    let column_units: Vec<ColumnUnit> = column_units.into_iter().map(|(_, u)| u).collect();
     let mut seen: HashMap<&str, usize> = HashMap::with_capacity(header.len());
     for (i, h) in header.iter().enumerate() {
         if h.is_empty() {
@@ -299,7 +463,11 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         by_name.insert(name.clone(), motors.len());
         let mut value = [None; COLUMNS.len()];
         for (k, (col, required, positive)) in COLUMNS.iter().enumerate().skip(1) {
-            let text = cell(k).unwrap_or_default();
+            // A column the header leaves out (la, bm, a rating, the
+            // constants' other spelling) has no value.
+            let Some(text) = cell(k) else {
+                continue;
+            };
             if text.is_empty() {
                 if *required {
                     return Err(err(
@@ -329,16 +497,34 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
                     ),
                 ));
             }
-            value[k] = Some(v);
+            // In SI: the header's unit, and kb = 1/kn.
+            let si = unit[k].map_or(v, |u| u.to_si_written(text, v));
+            let si = if k == KN { 1.0 / si } else { si };
+            let ok = si.is_finite() && if *positive { si > 0.0 } else { si >= 0.0 };
+            if !ok {
+                let name_si = if k == KN { "kb = 1/kn" } else { col };
+                return Err(err(
+                    Some(line),
+                    format!(
+                        "motor `{name}`: `{col}` = {text} is {name_si} = {si:e} in SI, out of range: a finite {} number",
+                        if *positive { "positive" } else { "non-negative" }
+                    ),
+                ));
+            }
+            value[k] = Some(si);
         }
         let at = |k: usize| value[k].unwrap_or(0.0);
+        let (ki, kb) = match value[K] {
+            Some(k) => (k, k),
+            None => (at(KI), value[KB].or(value[KN]).unwrap_or(0.0)),
+        };
         motors.push(CatalogMotor {
             name,
             line,
             ra: at(1),
             la: at(2),
-            ki: at(3),
-            kb: at(4),
+            ki,
+            kb,
             jm: at(5),
             bm: at(6),
             i_cont: value[7],
@@ -357,6 +543,7 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
         motors,
         extra_columns,
         extra_units,
+        column_units,
         by_name,
     })
 }
@@ -408,7 +595,7 @@ fn visible_text(cells: &[String]) -> Result<(), String> {
 }
 
 fn names() -> String {
-    COLUMNS.map(|(c, _, _)| c).join(", ")
+    "name, ra, la, ki, kb (or kn), jm, bm, i_cont, i_peak (and k in place of ki and kb)".into()
 }
 
 impl Catalog {
@@ -521,6 +708,88 @@ mod tests {
         assert!(e.contains("did you mean `B big`"), "{e}");
         let e = refusal("name,ra,ki,kb,jm\n\"A,B\",1,1,1,1\n");
         assert!(e.contains("holds a comma"), "{e}");
+    }
+
+    #[test]
+    fn header_units_are_converted_to_si() {
+        let c = parse(
+            "name,ra [mOhm],la [uH],ki [mNm/A],kb [mV/rpm],jm [g cm^2],bm [N m s/rad],i_cont [mA],i_peak [A],price [EUR]\n\
+             A,299,82,30.2,3.16,142,1e-6,5770,80.2,420\n",
+            "m.csv",
+        )
+        .unwrap();
+        let a = c.motor("A").unwrap();
+        assert_eq!(
+            (a.ra, a.la, a.ki, a.jm, a.bm),
+            (0.299, 8.2e-5, 0.0302, 1.42e-5, 1e-6)
+        );
+        assert_eq!((a.i_cont, a.i_peak), (Some(5.77), Some(80.2)));
+        let kb = 3.16e-3 * 60.0 / (2.0 * std::f64::consts::PI);
+        assert!((a.kb - kb).abs() <= 1e-15 * kb, "{}", a.kb);
+        // Extra columns keep their units as text; the known ones say theirs.
+        assert_eq!(c.extra_units, ["EUR"]);
+        let given: Vec<(&str, &str)> = c
+            .column_units
+            .iter()
+            .map(|u| (u.column, u.text.as_str()))
+            .collect();
+        assert_eq!(given[0], ("ra", "mOhm"));
+        assert_eq!(given[3], ("kb", "mV/rpm"));
+        assert_eq!(given.len(), 8);
+        // Without brackets, SI.
+        let c = parse("name,ra,ki,kb,jm\nA,2,0.1,0.1,1e-5\n", "m.csv").unwrap();
+        assert_eq!(c.motor("A").unwrap().ki, 0.1);
+        assert!(c.column_units.is_empty());
+    }
+
+    #[test]
+    fn a_speed_constant_or_one_shared_constant_stands_for_kb() {
+        let c = parse("name,ra,ki,kn [rad/s/V],jm\nA,1,0.1,8,1e-5\n", "m.csv").unwrap();
+        assert_eq!(c.motor("A").unwrap().kb, 1.0 / 8.0);
+        let c = parse("name,ra,ki,kn [rpm/V],jm\nA,1,0.1,60,1e-5\n", "m.csv").unwrap();
+        let kb = 1.0 / (2.0 * std::f64::consts::PI);
+        assert!((c.motor("A").unwrap().kb - kb).abs() <= 1e-15 * kb);
+        for header in ["k", "k [N m/A]", "k [V s/rad]", "k [Nm/A]"] {
+            let c = parse(&format!("name,ra,{header},jm\nA,1,0.25,1e-5\n"), "m.csv").unwrap();
+            let a = c.motor("A").unwrap();
+            assert_eq!((a.ki, a.kb), (0.25, 0.25), "{header}");
+        }
+        let c = parse("name,ra,k [mNm/A],jm\nA,1,250,1e-5\n", "m.csv").unwrap();
+        assert_eq!(c.motor("A").unwrap().kb, 0.25);
+    }
+
+    #[test]
+    fn a_unit_that_does_not_fit_is_refused_at_the_header() {
+        let refusal = |text: &str| parse(text, "m.csv").unwrap_err().to_string();
+        for (header, needle) in [
+            ("ra,ki [mH],kb,jm", "column 3: header `ki [mH]`: `mH` is an inductance (H), but `ki` takes a torque constant (N m/A), e.g. `ki [mNm/A]`"),
+            ("ra,ki [furlong],kb,jm", "`furlong` is not a unit"),
+            ("ra [ohm,ki,kb,jm", "`]` is missing"),
+            ("ra [ohm] x,ki,kb,jm", "`x` after the unit"),
+            ("ra [],ki,kb,jm", "the unit is empty"),
+            ("ra,ki,kb [V s],jm", "differ by the radian"),
+            ("ra,ki,kb,jm [kgm^2]", "ambiguous"),
+            ("ra,ki,kn [V/rpm],jm", "`kn` takes a speed constant"),
+            ("ra,ki,kb,kn,jm", "both `kb` and `kn`"),
+            ("ra,ki,jm", "no `kb` column"),
+            ("ra,kb,jm", "no `ki` column"),
+            ("ra,k,ki,jm", "`k` alone"),
+            ("ra,k,kn,jm", "has `k` (one constant for ki and kb) and `kn`"),
+            ("ra,k [mH],jm", "`k` takes a torque constant (N m/A) or back-EMF constant"),
+        ] {
+            let cells = header.split(',').count();
+            let text = format!("# c\nname,{header}\nA{}\n", ",1".repeat(cells));
+            let e = refusal(&text);
+            assert!(e.starts_with("m.csv:2: ") && e.contains(needle), "{header}: {e}");
+        }
+        // A value out of range once in SI is refused at its row.
+        let e = refusal("name,ra [GOhm],ki,kb,jm\nA,1e300,1,1,1\n");
+        assert!(
+            e.starts_with("m.csv:2: ") && e.contains("out of range"),
+            "{e}"
+        );
+        let e = refusal("name,ra,ki,kn [rad/s/V],jm\nA,1,1,1e-320,1\n");
+        assert!(e.contains("kb = 1/kn = inf"), "{e}");
     }
 
     #[test]

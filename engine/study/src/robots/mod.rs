@@ -6,6 +6,7 @@ pub mod catalog;
 pub mod default_motors;
 pub mod inertia;
 pub mod pinned;
+pub mod units;
 pub mod urdf;
 
 use std::f64::consts::FRAC_PI_2;
