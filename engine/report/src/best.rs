@@ -21,7 +21,7 @@ use super::table::{Column, ResultsTable};
 use crate::ReportError;
 use armsweep_study::params::{Kind, Settings, Value, PARAMS};
 use armsweep_study::text::shell_word;
-use armsweep_study::{Requirement, Study};
+use armsweep_study::{Outcome, Requirement, Study};
 
 /// What `best` looks for (column names, already resolved).
 #[derive(Clone, Debug)]
@@ -49,31 +49,26 @@ pub struct BestRow {
     pub cases: usize,
 }
 
-/// Whether row `i` passes `spec`.
+/// Whether row `i` passes `spec`: the one pass rule
+/// ([`armsweep_study::judge`], as `match` and `[search]` apply it), and
+/// every column to minimise has a value.
 pub fn passes(t: &ResultsTable, i: usize, spec: &BestSpec) -> Result<bool, ReportError> {
-    if !t.ok(i) {
-        return Ok(false);
-    }
     let num = |c: &str| t.num(c).map_or(f64::NAN, |v| v[i]);
-    if !spec.allow_saturation && num("saturated_periods") > 0.0 {
-        return Ok(false);
-    }
-    if let Some((metric, threshold)) = &spec.metric {
-        // NaN (null) fails too.
-        let value = num(metric);
-        if value.is_nan() || value > *threshold {
-            return Ok(false);
-        }
-    }
-    if spec.minimise.iter().any(|c| num(c).is_nan()) {
-        return Ok(false);
-    }
-    for r in &spec.require {
-        if !r.holds(&|c| cell_value(t, c, i))? {
-            return Ok(false);
-        }
-    }
-    Ok(true)
+    let status = match t.columns.get("status") {
+        Some(Column::Text(s)) if !s[i].is_empty() => Some(s[i].as_str()),
+        _ => None,
+    };
+    let outcome = armsweep_study::judge(
+        status,
+        Some(num("saturated_periods")),
+        spec.allow_saturation,
+        spec.metric
+            .as_ref()
+            .map(|(m, threshold)| (num(m), *threshold)),
+        &spec.require,
+        &|c| cell_value(t, c, i),
+    )?;
+    Ok(outcome == Outcome::Pass && !spec.minimise.iter().any(|c| num(c).is_nan()))
 }
 
 /// The best passing case of every (group, demand), groups and demands in
@@ -175,7 +170,8 @@ pub fn shown_columns(t: &ResultsTable, spec: &BestSpec) -> Vec<String> {
 
 /// The typed table of answers: the `--by` columns, the demand, `case_id`
 /// (null when nothing passes), the minimised column and [`shown_columns`]
-/// (numbers as float64, text as strings, nulls where no case passes),
+/// (numbers as float64, integer columns as int64, text as strings, nulls
+/// where no case passes),
 /// `passing` and `cases`, then `command` and `gui_url` when given (one per
 /// row).
 pub fn best_batch(
@@ -230,6 +226,14 @@ pub fn best_batch(
         .collect();
     for c in &shown {
         match t.column(c) {
+            Column::Num(v) if t.integers.contains(c) => {
+                fields.push(Field::new(c, DataType::Int64, true).with_metadata(unit(c)));
+                cols.push(Arc::new(arrow::array::Int64Array::from_iter(
+                    rows.iter()
+                        .map(|r| r.row.map(|i| v[i]).filter(|x| x.is_finite()))
+                        .map(|x| x.map(|x| x as i64)),
+                )));
+            }
             Column::Num(v) => {
                 fields.push(Field::new(c, DataType::Float64, true).with_metadata(unit(c)));
                 cols.push(Arc::new(Float64Array::from_iter(

@@ -188,6 +188,11 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
 /// Row `i` of column `c` for a requirement ("" text and NaN are nulls).
 pub fn cell_value<'a>(t: &'a ResultsTable, c: &str, i: usize) -> CellValue<'a> {
     match t.columns.get(c) {
+        // An integer column's value as the integer it is (exact below 2^53,
+        // which every count and id is).
+        Some(Column::Num(v)) if t.integers.contains(c) && v[i].is_finite() => {
+            CellValue::Int(v[i] as i64)
+        }
         Some(Column::Num(v)) => CellValue::Num(v[i]),
         Some(Column::Text(v)) if !v[i].is_empty() => CellValue::Text(Some(&v[i])),
         _ => CellValue::Text(None),

@@ -110,6 +110,10 @@ pub struct ResultsTable {
     pub names: Vec<String>,
     pub columns: HashMap<String, Column>,
     pub units: HashMap<String, String>,
+    /// The numeric columns the results store as integers (`case_id`,
+    /// `saturated_periods`, ...): their values are whole numbers, which
+    /// requirements read as integers and `best`'s table writes as integers.
+    pub integers: std::collections::HashSet<String>,
 }
 
 impl ResultsTable {
@@ -233,6 +237,9 @@ impl ResultsTable {
                 self.names.push(name.clone());
                 if let Some(u) = f.metadata().get("unit") {
                     self.units.insert(name.clone(), u.clone());
+                }
+                if f.data_type().is_integer() {
+                    self.integers.insert(name.clone());
                 }
                 let empty = match f.data_type() {
                     DataType::Utf8 | DataType::Dictionary(_, _) | DataType::Boolean => {

@@ -39,10 +39,10 @@ pub use view::schema;
 
 pub use exec::{batch_isa, execute, execute_many, run_block, run_one, Workspaces, BLOCK_CASES};
 pub use file::{
-    fnv1a_hex, listing_cell, load, parse, parse_copy, resolve_column, Axis, CaseError, CaseValues,
-    CellValue, ComparisonDecl, ComparisonRow, Criterion, Derived, FigureDecl, Filter, ListingError,
-    Outcome, PlotSpec, ReportDecl, Requirement, RequirementError, Sample, SampleMethod,
-    SampledParam, Search, Study, StudyError, SupplyGrid, DEFAULT_MAX_CASES,
+    fnv1a_hex, judge, listing_cell, load, parse, parse_copy, resolve_column, Axis, CaseError,
+    CaseValues, CellValue, ComparisonDecl, ComparisonRow, Criterion, Derived, FigureDecl, Filter,
+    ListingError, Outcome, PlotSpec, ReportDecl, Requirement, RequirementError, Sample,
+    SampleMethod, SampledParam, Search, Study, StudyError, SupplyGrid, DEFAULT_MAX_CASES,
 };
 pub use results::output::{
     persist, temporary_sibling, temporary_sibling_keeping_extension, write_atomically, write_table,

@@ -92,38 +92,64 @@ pub struct CaseValues<'a, 'v> {
     pub value: &'a dyn Fn(&str) -> CellValue<'v>,
 }
 
-impl Criterion {
-    /// The case's outcome. An error only when a requirement cannot be
-    /// evaluated on the case's values (a type error).
-    pub fn classify(&self, case: &CaseValues) -> Result<Outcome, RequirementError> {
-        Ok(match case.status {
-            Some("ok") if case.metric.is_finite() => {
-                if !self.allow_saturation && case.saturated.is_some_and(|s| s > 0.0) {
-                    Outcome::Saturation
-                } else if let Some(k) = self.first_failed(case.value)? {
-                    Outcome::Requirement(k)
-                } else if case.metric <= self.threshold {
-                    Outcome::Pass
-                } else {
-                    Outcome::Metric
-                }
-            }
-            Some("diverged") => Outcome::Diverged,
-            _ => Outcome::Error,
-        })
+/// The one pass rule, which `match`, a `[search]` and `best` all apply to
+/// a case: `status` (None when null), `saturated` (`saturated_periods`,
+/// None or NaN when unknown: counted as unsaturated), `metric` (the value,
+/// NaN when null, and the largest acceptable; None when no metric is
+/// asked), `require` evaluated on the case's `value`s.
+///
+/// - not ok: [`Outcome::Diverged`] for `diverged`, else [`Outcome::Error`];
+/// - ok but the metric is not a finite number (null, NaN, infinite): it
+///   cannot be shown to pass, [`Outcome::Error`];
+/// - saturated and saturation not allowed: [`Outcome::Saturation`];
+/// - the first requirement that does not hold (a null fails it):
+///   [`Outcome::Requirement`];
+/// - the metric above the threshold: [`Outcome::Metric`]; else
+///   [`Outcome::Pass`].
+///
+/// An error only when a requirement cannot be evaluated on the case's
+/// values (a type error).
+pub fn judge<'v>(
+    status: Option<&str>,
+    saturated: Option<f64>,
+    allow_saturation: bool,
+    metric: Option<(f64, f64)>,
+    require: &[Requirement],
+    value: &dyn Fn(&str) -> CellValue<'v>,
+) -> Result<Outcome, RequirementError> {
+    match status {
+        Some("ok") => {}
+        Some("diverged") => return Ok(Outcome::Diverged),
+        _ => return Ok(Outcome::Error),
     }
-
-    /// The first requirement the case fails, if any.
-    fn first_failed<'v>(
-        &self,
-        value: &dyn Fn(&str) -> CellValue<'v>,
-    ) -> Result<Option<u8>, RequirementError> {
-        for (k, r) in self.require.iter().enumerate() {
-            if !r.holds(value)? {
-                return Ok(Some(k.min(u8::MAX as usize) as u8));
-            }
+    if metric.is_some_and(|(m, _)| !m.is_finite()) {
+        return Ok(Outcome::Error);
+    }
+    if !allow_saturation && saturated.is_some_and(|s| s > 0.0) {
+        return Ok(Outcome::Saturation);
+    }
+    for (k, r) in require.iter().enumerate() {
+        if !r.holds(value)? {
+            return Ok(Outcome::Requirement(k.min(u8::MAX as usize) as u8));
         }
-        Ok(None)
+    }
+    Ok(match metric {
+        Some((m, threshold)) if m > threshold => Outcome::Metric,
+        _ => Outcome::Pass,
+    })
+}
+
+impl Criterion {
+    /// The case's outcome by [`judge`].
+    pub fn classify(&self, case: &CaseValues) -> Result<Outcome, RequirementError> {
+        judge(
+            case.status,
+            case.saturated,
+            self.allow_saturation,
+            Some((case.metric, self.threshold)),
+            &self.require,
+            case.value,
+        )
     }
 
     /// The results columns the criterion reads besides `status` and
@@ -131,7 +157,7 @@ impl Criterion {
     pub fn columns(&self) -> Vec<String> {
         let mut out = vec![self.metric.clone()];
         for r in &self.require {
-            for c in r.columns() {
+            for c in r.read_columns() {
                 if !out.iter().any(|o| o == c) {
                     out.push(c.to_string());
                 }
@@ -183,5 +209,90 @@ mod tests {
             Outcome::Requirement(0).describe(&c.require),
             "require peak_voltage_j1 <= 40"
         );
+    }
+
+    /// The one rule over every combination of status, saturation (and
+    /// whether it is allowed), metric (finite below/above the threshold,
+    /// NaN, null, infinite, none asked) and requirement (true, false, null),
+    /// against the rule written out once more as a table.
+    #[test]
+    fn one_rule_for_every_combination() {
+        let columns = vec!["x".to_string()];
+        let require = vec![Requirement::parse("x <= 1", &columns).unwrap()];
+        let statuses = [
+            Some("ok"),
+            Some("diverged"),
+            Some("error"),
+            Some("other"),
+            None,
+        ];
+        let saturations = [Some(0.0), Some(3.0), Some(f64::NAN), None];
+        let metrics = [
+            Some(1e-5),
+            Some(1e-3),
+            Some(f64::NAN),
+            Some(f64::INFINITY),
+            None,
+        ];
+        // x = 0.5 holds, 2 fails, NaN is a null.
+        let requirements = [Some(0.5), Some(2.0), None];
+        let mut seen = std::collections::BTreeSet::new();
+        for status in statuses {
+            for saturated in saturations {
+                for allow in [false, true] {
+                    for metric in metrics {
+                        for x in requirements {
+                            let value = move |_: &str| CellValue::Num(x.unwrap_or(f64::NAN));
+                            let got = judge(
+                                status,
+                                saturated,
+                                allow,
+                                metric.map(|m| (m, 1e-4)),
+                                &require,
+                                &value,
+                            )
+                            .unwrap();
+                            let expected = if status == Some("diverged") {
+                                Outcome::Diverged
+                            } else if status != Some("ok") {
+                                Outcome::Error
+                            } else if metric.is_some_and(|m| !m.is_finite()) {
+                                Outcome::Error
+                            } else if !allow && saturated == Some(3.0) {
+                                Outcome::Saturation
+                            } else if x != Some(0.5) {
+                                Outcome::Requirement(0)
+                            } else if metric == Some(1e-3) {
+                                Outcome::Metric
+                            } else {
+                                Outcome::Pass
+                            };
+                            assert_eq!(
+                                got, expected,
+                                "{status:?} {saturated:?} allow={allow} {metric:?} {x:?}"
+                            );
+                            seen.insert(got);
+                            // match's and a search's classify is the same rule.
+                            if let Some(m) = metric {
+                                let c = Criterion {
+                                    metric: "m".into(),
+                                    threshold: 1e-4,
+                                    allow_saturation: allow,
+                                    require: require.clone(),
+                                };
+                                let v = CaseValues {
+                                    status,
+                                    metric: m,
+                                    saturated,
+                                    value: &value,
+                                };
+                                assert_eq!(c.classify(&v).unwrap(), got);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(seen.len(), 6, "every outcome is reached: {seen:?}");
     }
 }

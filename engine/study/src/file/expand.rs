@@ -194,12 +194,28 @@ fn set(ctx: &mut HashMapContext<DefaultNumericTypes>, name: &str, v: &Value) {
         .expect("plain variables");
 }
 
-/// Expression variables: explicit settings, else literal table defaults.
+/// Expression variables: explicit settings, else literal table defaults;
+/// a per-joint parameter's values also as `NAME_j*` (one value for every
+/// joint counts once); the language's functions (docs/expressions.md).
 fn context(settings: &Settings) -> HashMapContext<DefaultNumericTypes> {
     let mut ctx = HashMapContext::<DefaultNumericTypes>::new();
+    super::expression::add_functions(&mut ctx);
     for spec in crate::params::PARAMS {
         if let Some(v) = setting_or_plain_default(settings, spec) {
             set(&mut ctx, spec.name, &v);
+            if matches!(spec.kind, crate::params::Kind::PerJoint) {
+                let each = match &v {
+                    Value::List(l) => l.iter().map(|x| EValue::Float(*x)).collect(),
+                    Value::Float(x) => vec![EValue::Float(*x)],
+                    Value::Int(i) => vec![EValue::Int(*i)],
+                    _ => continue,
+                };
+                ctx.set_value(
+                    format!("{}{}", spec.name, super::expression::STAR_SUFFIX),
+                    EValue::Tuple(each),
+                )
+                .expect("plain variables");
+            }
         }
     }
     ctx

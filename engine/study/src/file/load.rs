@@ -1233,7 +1233,8 @@ fn expression_tree(
             ),
         ));
     }
-    let tree = build_operator_tree::<DefaultNumericTypes>(expression).map_err(|e| {
+    let (rewritten, _) = super::expression::rewrite_stars(expression);
+    let mut tree = build_operator_tree::<DefaultNumericTypes>(&rewritten).map_err(|e| {
         cx.err(
             at,
             format!("cannot read the expression `{expression}`: {}", explain(&e)),
@@ -1255,7 +1256,32 @@ fn expression_tree(
         }
         stack.extend(node.children().iter().map(|c| (c, depth + 1)));
     }
+    let each = super::expression::prepare(&mut tree)
+        .map_err(|m| cx.err(at, format!("`{expression}`: {m}")))?;
+    if !each.is_empty() {
+        return Err(cx.err(
+            at,
+            format!("`{expression}`: all(…) and any(…) are for requirements on results; over a per-joint parameter use max(…) or min(…), e.g. `max(motor.gear_ratio_j*) <= 50`"),
+        ));
+    }
     for id in tree.iter_variable_identifiers() {
+        if let Some(stem) = super::expression::star_stem(id) {
+            if !PARAMS
+                .iter()
+                .any(|p| p.name == stem && matches!(p.kind, crate::params::Kind::PerJoint))
+            {
+                let per_joint = PARAMS
+                    .iter()
+                    .filter(|p| matches!(p.kind, crate::params::Kind::PerJoint))
+                    .map(|p| p.name);
+                let hint = hint_among(stem, per_joint);
+                return Err(cx.err(
+                    at,
+                    format!("expression `{expression}`: `{stem}_j*` needs a per-joint parameter, and `{stem}` is not one{hint}"),
+                ));
+            }
+            continue;
+        }
         if !PARAMS.iter().any(|p| p.name == id) {
             let hint = hint_among(id, PARAMS.iter().map(|p| p.name));
             return Err(cx.err(
@@ -1269,9 +1295,15 @@ fn expression_tree(
     // in the first case that evaluates it. Type errors are left to the cases,
     // where parameters have their real values.
     let mut trial = evalexpr::HashMapContext::<DefaultNumericTypes>::new();
+    super::expression::add_functions(&mut trial);
     for id in tree.iter_variable_identifiers() {
         use evalexpr::ContextWithMutableVariables;
-        let _ = trial.set_value(id.to_string(), evalexpr::Value::Float(1.0));
+        let one = evalexpr::Value::Float(1.0);
+        let v = match super::expression::star_stem(id) {
+            Some(_) => evalexpr::Value::Tuple(vec![one]),
+            None => one,
+        };
+        let _ = trial.set_value(id.to_string(), v);
     }
     if let Err(e) = tree.eval_with_context(&trial) {
         if is_malformed(&e) {

@@ -8,6 +8,7 @@
 mod criterion;
 mod error;
 mod expand;
+mod expression;
 mod listing;
 mod load;
 mod location;
@@ -18,7 +19,7 @@ mod sampling;
 mod search;
 mod search_table;
 
-pub use criterion::{CaseValues, Criterion, Outcome};
+pub use criterion::{judge, CaseValues, Criterion, Outcome};
 pub use error::{CaseError, StudyError};
 pub use listing::{listing_cell, ListingError};
 pub use load::{load, parse, parse_copy};

@@ -480,6 +480,8 @@ pub fn read_outcomes(
                     Ok(DataType::Utf8) | Ok(DataType::Dictionary(_, _)) | Ok(DataType::Boolean) => {
                         DataType::Utf8
                     }
+                    // Integers stay integers, as `match` and `best` read them.
+                    Ok(t) if t.is_integer() => DataType::Int64,
                     _ => DataType::Float64,
                 };
                 if let Some(a) = column(&c, &ty)? {
@@ -490,6 +492,9 @@ pub fn read_outcomes(
                 match values.get(c) {
                     Some(a) if a.data_type() == &DataType::Float64 && !a.is_null(i) => {
                         a.as_primitive::<Float64Type>().value(i)
+                    }
+                    Some(a) if a.data_type() == &DataType::Int64 && !a.is_null(i) => {
+                        a.as_primitive::<arrow::datatypes::Int64Type>().value(i) as f64
                     }
                     _ => f64::NAN,
                 }
@@ -502,6 +507,9 @@ pub fn read_outcomes(
                             CellValue::Text(
                                 (!s.is_null(i) && !s.value(i).is_empty()).then(|| s.value(i)),
                             )
+                        }
+                        Some(a) if a.data_type() == &DataType::Int64 && !a.is_null(i) => {
+                            CellValue::Int(a.as_primitive::<arrow::datatypes::Int64Type>().value(i))
                         }
                         _ => CellValue::Num(num(c, i)),
                     }
