@@ -22,7 +22,7 @@ fn fingerprint(o: &CaseOutcome) -> String {
     };
     let opt = |x: Option<f64>| x.map_or("none".into(), |v| format!("{:x}", v.to_bits()));
     format!(
-        "{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}",
+        "{:?}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}|{}",
         o.status,
         o.message,
         bits(&[o.msqerr1, o.msqerr2, o.max_position_error]),
@@ -38,6 +38,7 @@ fn fingerprint(o: &CaseOutcome) -> String {
         o.message.len(),
         bits(&o.rms_current),
         bits(&o.peak_current),
+        bits(&o.final_current),
         // The Panda's limits: the extents' min and max are exact in lanes.
         bits(&o.position_limit_ratio),
         bits(&o.velocity_limit_ratio)

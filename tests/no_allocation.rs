@@ -111,11 +111,11 @@ fn loops_do_not_allocate() {
             s_short, s_long,
             "{extra:?}: simulation allocations grow with the periods ({s_short} vs {s_long})"
         );
-        // The outcome list and its vectors: the peak command, two
-        // currents, three bandwidths and, for an arm with joint limits (the
-        // Panda), two limit ratios.
+        // The outcome list and its vectors: the peak command, three
+        // currents (rms, peak, final), three bandwidths and, for an arm
+        // with joint limits (the Panda), two limit ratios.
         assert!(
-            s_long <= 9,
+            s_long <= 10,
             "{extra:?}: {s_long} allocations for the result vectors"
         );
     }

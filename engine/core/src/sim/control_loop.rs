@@ -87,13 +87,14 @@ pub(super) fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
             };
             // DC motors: each joint's armature current over the samples.
             let dc = matches!(c.plant.actuation(), Actuation::DcMotor(_));
-            let (rms_current, peak_current) = match (dc, failure) {
-                (false, _) => (Vec::new(), Vec::new()),
+            let (rms_current, peak_current, final_current) = match (dc, failure) {
+                (false, _) => (Vec::new(), Vec::new(), Vec::new()),
                 (true, None) => (
                     (0..n).map(|j| lane_errors.rms_current(j)).collect(),
                     lane_errors.peak_current[..n].to_vec(),
+                    lane_errors.final_current[..n].to_vec(),
                 ),
-                (true, Some(_)) => (vec![f64::NAN; n], vec![f64::NAN; n]),
+                (true, Some(_)) => (vec![f64::NAN; n], vec![f64::NAN; n], vec![f64::NAN; n]),
             };
             // The joints' limits against the desired and the actual motion.
             let (position_limit_ratio, velocity_limit_ratio) = if c.joint_limits.is_empty() {
@@ -111,6 +112,7 @@ pub(super) fn simulate_with<T: Lane, P: Periods, I: KernelIsa>(
             CaseOutcome {
                 rms_current,
                 peak_current,
+                final_current,
                 prediction_amplification: amplification,
                 status: failure.map_or(Status::Ok, FailureKind::status),
                 failure,

@@ -183,6 +183,9 @@ pub struct ErrorAccumulator<T = f64> {
     /// largest |current| [A] (DC motors; zero for ideal actuators).
     pub sum_current_sq: [T; MAX_DOF],
     pub peak_current: [T; MAX_DOF],
+    /// Per joint, the armature current of the latest sample [A] (the last
+    /// sample's once the case has run).
+    pub final_current: [T; MAX_DOF],
     /// Per joint, the actual motion: the lowest and highest position [rad]
     /// (starting at `+inf` and `-inf`) and the largest |velocity| [rad/s].
     pub lowest: [T; MAX_DOF],
@@ -203,6 +206,7 @@ impl<T: Lane> Default for ErrorAccumulator<T> {
             max_position_error: T::zero(),
             sum_current_sq: [T::zero(); MAX_DOF],
             peak_current: [T::zero(); MAX_DOF],
+            final_current: [T::zero(); MAX_DOF],
             lowest: [T::cst(f64::INFINITY); MAX_DOF],
             highest: [T::cst(f64::NEG_INFINITY); MAX_DOF],
             peak_speed: [T::zero(); MAX_DOF],
@@ -233,6 +237,7 @@ impl<T: Lane> ErrorAccumulator<T> {
         for (j, &i) in current.iter().enumerate() {
             self.sum_current_sq[j] += i * i;
             self.peak_current[j] = self.peak_current[j].max(i.abs());
+            self.final_current[j] = i;
         }
     }
 
@@ -258,6 +263,7 @@ impl<T: Lane> ErrorAccumulator<T> {
             max_position_error: self.max_position_error.lane(l),
             sum_current_sq: self.sum_current_sq.map(|v| v.lane(l)),
             peak_current: self.peak_current.map(|v| v.lane(l)),
+            final_current: self.final_current.map(|v| v.lane(l)),
             lowest: self.lowest.map(|v| v.lane(l)),
             highest: self.highest.map(|v| v.lane(l)),
             peak_speed: self.peak_speed.map(|v| v.lane(l)),
@@ -323,6 +329,10 @@ pub struct CaseOutcome {
     /// DC motors: the largest |armature current| per joint [A] (NaN unless
     /// ok); empty for ideal actuators.
     pub peak_current: Vec<f64>,
+    /// DC motors: each joint's armature current at the last sample (t = N_f
+    /// T) [A], signed (NaN unless ok); empty for ideal actuators. The
+    /// current a cycle's hold after the simulated end is taken at.
+    pub final_current: Vec<f64>,
     /// Control periods in which any joint's command was clipped.
     pub saturated_periods: u32,
     /// Per joint: how far the desired and the actual motion together reached
@@ -364,6 +374,7 @@ impl CaseOutcome {
             peak_command: Vec::new(),
             rms_current: Vec::new(),
             peak_current: Vec::new(),
+            final_current: Vec::new(),
             saturated_periods: 0,
             position_limit_ratio: Vec::new(),
             velocity_limit_ratio: Vec::new(),

@@ -245,6 +245,10 @@ pub fn design_failure(case: &CaseModel, error: &DesignError) -> CaseOutcome {
             crate::model::dyn_model::Actuation::DcMotor(_) => vec![f64::NAN; case.dof()],
             crate::model::dyn_model::Actuation::Ideal => Vec::new(),
         },
+        final_current: match case.plant.actuation() {
+            crate::model::dyn_model::Actuation::DcMotor(_) => vec![f64::NAN; case.dof()],
+            crate::model::dyn_model::Actuation::Ideal => Vec::new(),
+        },
         position_limit_ratio: limit_ratios_of_failure(case),
         velocity_limit_ratio: limit_ratios_of_failure(case),
         prediction_amplification: None,
