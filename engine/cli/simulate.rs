@@ -149,6 +149,21 @@ fn print_summary(r: &Resolved, o: &CaseOutcome) {
     if !o.rms_current.is_empty() {
         println!("rms current             {} A", list(&o.rms_current));
         println!("peak current            {} A", list(&o.peak_current));
+        if let Some(t) = armsweep_study::params::CycleTimes::of_values(&r.values) {
+            let cycle = armsweep_study::params::rms_current_cycle(o, Some(t));
+            let (shown, rounded) = (armsweep_core::shown, armsweep_core::rounded);
+            let (sim, hold) = (rounded(t.simulated), rounded(t.cycle - t.simulated));
+            let how = if t.holds() {
+                format!(
+                    "cycle {} s: t_sim = {sim} s, then {hold} s held at {} A",
+                    shown(t.cycle),
+                    list(&o.final_current)
+                )
+            } else {
+                format!("cycle = t_sim = {sim} s, no hold")
+            };
+            println!("rms current over cycle  {} A ({how})", list(&cycle));
+        }
     }
     // Against the joints' limits (a URDF arm's), "-" where a joint has none.
     if !o.position_limit_ratio.is_empty() {

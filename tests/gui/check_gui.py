@@ -207,6 +207,8 @@ def main():
         want = compare_with_cli(a.binary, driver, "joint mode")
         check(shown(driver, "rms-current") == want["rms_current"],
               f"the RMS currents shown equal the CLI's {want['rms_current']}")
+        check(shown(driver, "rms-current-cycle") == want["rms_current_cycle"] == want["rms_current"],
+              f"the RMS currents over the default cycle (the simulated time) equal the CLI's {want['rms_current_cycle']}")
         if a.screenshots:
             driver.save_screenshot(os.path.join(a.screenshots, "gui-joint.png"))
         # A legend names every line of every plot (the joint colours).

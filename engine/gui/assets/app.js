@@ -264,8 +264,14 @@ function draw_plots(a) {
     plots.push(new uPlot(opts("A", iser), idata, $("plot-i")));
     $("rms-current").textContent = a.rms_current.map((x) => x.toPrecision(4)).join(", ");
     $("rms-current").dataset.value = JSON.stringify(a.rms_current);
+    // Over the duty cycle (trajectory.cycle_time): the simulated rms when unset.
+    const cycle = a.parameters["trajectory.cycle_time"];
+    $("rms-current-cycle-label").textContent = "RMS current over the cycle of " + cycle.toPrecision(4) + " s";
+    $("rms-current-cycle").textContent = a.rms_current_cycle.map((x) => x.toPrecision(4)).join(", ");
+    $("rms-current-cycle").dataset.value = JSON.stringify(a.rms_current_cycle);
   } else {
     show("rms-current", null);
+    show("rms-current-cycle", null);
   }
 }
 

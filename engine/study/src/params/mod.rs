@@ -3,15 +3,17 @@
 //! into an [`armsweep_core::CaseModel`].
 
 mod assumptions;
+mod cycle;
 mod key;
 mod resolve;
 mod table;
 mod value;
 
+pub use cycle::{cycle_rms, rms_current_cycle, CycleTimes};
 pub use key::{FromValue, Key};
 pub use resolve::{
-    integer_ratio, known_values, resolve, resolve_with, setting_or_plain_default, undersampled,
-    Resolved, Settings,
+    integer_ratio, known_values, resolve, resolve_with, setting_or_plain_default, simulated_time,
+    undersampled, Resolved, Settings,
 };
 pub use table::{
     closest, closest_among, did_you_mean, find, hint_among, DefaultValue, Kind, ParamSpec, Range,

@@ -69,6 +69,7 @@ const ROBOT: Key<String> = Key::choice("robot");
 const ROBOT_FRICTION: Key<Vec<f64>> = Key::joints("robot.friction");
 const ROBOT_PAYLOAD: Key<f64> = Key::float("robot.payload");
 const ROBOT_TIP_LINK: Key<String> = Key::choice("robot.tip_link");
+const TRAJECTORY_CYCLE_TIME: Key<f64> = Key::float("trajectory.cycle_time");
 const TRAJECTORY_CENTRE: Key<Vec<f64>> = Key::joints("trajectory.centre");
 const TRAJECTORY_ELBOW: Key<String> = Key::choice("trajectory.elbow");
 const TRAJECTORY_KIND: Key<String> = Key::choice("trajectory.kind");
@@ -445,6 +446,7 @@ pub fn resolve_with(
         return Err(ParamError::new(DURATION.name(), format!("t_f = {duration} s is shorter than half a control period (T = {period} s): no period to run", duration = shown(duration), period = shown(period))));
     }
 
+    cycle_time(&mut r, periods, period)?;
     let trajectory = trajectory(&mut r, &kind, step, duration)?;
     let control = ControlSettings {
         period,
@@ -513,6 +515,35 @@ pub fn resolve_with(
         planar_lengths: r.robot.planar_lengths(),
         joint_names: r.robot.joint_names(),
     })
+}
+
+/// The simulated time t_sim [s] of a case of duration `duration` and
+/// control period `period`: its `round(t_f / T)` periods of T, over which
+/// the samples `t = i T1, i = 0 … N_f T / T1` are taken.
+pub fn simulated_time(duration: f64, period: f64) -> f64 {
+    (duration / period).round() * period
+}
+
+/// Checks `trajectory.cycle_time` against the simulated time of `periods`
+/// periods of T = `period` (a cycle holds the whole motion), or sets it
+/// to that time when unset. Within [`RATIO_TOLERANCE`] of it is the
+/// simulated time itself (no hold).
+fn cycle_time(r: &mut Resolver, periods: usize, period: f64) -> Result<(), ParamError> {
+    let simulated = periods as f64 * period;
+    match r.optional(TRAJECTORY_CYCLE_TIME)? {
+        None => {
+            r.values
+                .insert(TRAJECTORY_CYCLE_TIME.name(), Value::Float(simulated));
+        }
+        Some(cycle) if cycle < simulated * (1.0 - RATIO_TOLERANCE) => {
+            return Err(ParamError::new(
+                TRAJECTORY_CYCLE_TIME.name(),
+                format!("{cycle} s is shorter than the simulated time t_sim = {simulated} s ({periods} control periods of T = {period} s, from duration t_f): a cycle holds the whole simulated motion; set trajectory.cycle_time to at least {simulated} s, shorten the duration (or trajectory.move_time/settle_time), or leave cycle_time unset (t_sim)", cycle = shown(cycle), simulated = shown(format!("{simulated:.12e}").parse().unwrap_or(simulated)), period = shown(period)),
+            ));
+        }
+        Some(_) => {}
+    }
+    Ok(())
 }
 
 /// The trajectory kinds each kind-specific `trajectory.*` key belongs to.

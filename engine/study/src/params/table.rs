@@ -349,6 +349,14 @@ pub static PARAMS: &[ParamSpec] = &[
         "joint and tip moves: time held at the target after the move when duration is not set",
     ),
     p(
+        "trajectory.cycle_time",
+        K::Float,
+        "s",
+        D::Unset,
+        R::POSITIVE,
+        "the duty cycle of the thermal check: the case repeats every cycle_time, the time after the simulated end t_sim (round(t_f / T) periods of T) held at the final pose and final current, so rms_current_cycle_jN^2 cycle = rms_current_jN^2 t_sim + (cycle - t_sim) i_final^2 and current_ratio_rms_jN = rms_current_cycle_jN / i_cont; default (unset): t_sim, as if the motion repeated without a pause; shorter than t_sim is refused",
+    ),
+    p(
         "trajectory.tip_radius",
         K::Float,
         "m",

@@ -20,8 +20,10 @@ use crate::results::output::WriteError;
 /// default changes what a study file means (11: control.prediction_step
 /// defaults to control.period / 10; 12: `robot_file`; 13:
 /// `position_limit_ratio_jN` and `velocity_limit_ratio_jN`, the motion
-/// against a URDF arm's joint limits).
-pub const SCHEMA_VERSION: u32 = 13;
+/// against a URDF arm's joint limits; 14: `trajectory.cycle_time` and
+/// `rms_current_cycle_jN`, and `current_ratio_rms_jN` is the cycle's rms
+/// over `motor.i_cont`, equal to before when the cycle is left unset).
+pub const SCHEMA_VERSION: u32 = 14;
 
 /// The column, and the key of [`ResultRow::values`], of the URDF file a
 /// case's arm came from: its absolute path (the `robot` column holds the
@@ -38,6 +40,7 @@ const JOINT_METRICS: &[(&str, &str)] = &[
     ("bandwidth_electrical", "rad/s"),
     ("rms_current", "A"),
     ("peak_current", "A"),
+    ("rms_current_cycle", "A"),
     ("current_ratio_rms", "-"),
     ("current_ratio_peak", "-"),
     ("position_limit_ratio", "-"),
@@ -402,24 +405,39 @@ impl Results {
                 )));
             }
         }
+        // The rms current over the cycle (trajectory.cycle_time; the
+        // simulated rms when the cycle is the simulated time).
+        let cycle: Vec<Vec<f64>> = rows
+            .iter()
+            .zip(&lookup)
+            .map(|(r, row)| {
+                let times = crate::params::CycleTimes::of(|k| row.get(k).copied());
+                crate::params::rms_current_cycle(&r.outcome, times)
+            })
+            .collect();
+        for j in 0..n {
+            cols.push(Arc::new(Float64Array::from_iter(
+                cycle
+                    .iter()
+                    .map(|c| c.get(j).copied().filter(|x| x.is_finite())),
+            )));
+        }
         // The currents against the motors' ratings: null without a rating
-        // (or a current: ideal actuators).
+        // (or a current: ideal actuators); the thermal one over the cycle.
         let rating =
             |row: &HashMap<&'static str, &'a Value>, key: &str, j: usize| match row.get(key) {
                 Some(Value::List(v)) => v.get(j).copied().filter(|x| !x.is_nan()),
                 _ => None,
             };
-        type Current = fn(&CaseOutcome) -> &Vec<f64>;
-        let against: [(Current, &str); 2] = [
-            (|o| &o.rms_current, "motor.i_cont"),
-            (|o| &o.peak_current, "motor.i_peak"),
-        ];
-        for (current, key) in against {
+        let peak: Vec<&Vec<f64>> = rows.iter().map(|r| &r.outcome.peak_current).collect();
+        let cycle: Vec<&Vec<f64>> = cycle.iter().collect();
+        for (current, key) in [(&cycle, "motor.i_cont"), (&peak, "motor.i_peak")] {
             for j in 0..n {
                 cols.push(Arc::new(Float64Array::from_iter(
-                    rows.iter()
+                    current
+                        .iter()
                         .zip(&lookup)
-                        .map(|(r, row)| Some(current(&r.outcome).get(j)? / rating(row, key, j)?)),
+                        .map(|(c, row)| Some(c.get(j)? / rating(row, key, j)?)),
                 )));
             }
         }

@@ -172,6 +172,18 @@ pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
     let currents = |v: &[f64]| if v.is_empty() { Json::Null } else { list(v) };
     obj.insert("rms_current".into(), currents(&o.rms_current));
     obj.insert("peak_current".into(), currents(&o.peak_current));
+    // The thermal check's duty cycle: the simulated time, the last
+    // sample's current and the rms over the cycle (params/cycle.rs).
+    let times = crate::params::CycleTimes::of_values(&r.values);
+    obj.insert("final_current".into(), currents(&o.final_current));
+    obj.insert(
+        "rms_current_cycle".into(),
+        currents(&crate::params::rms_current_cycle(o, times)),
+    );
+    obj.insert(
+        "simulated_time".into(),
+        times.map_or(Json::Null, |t| num(t.simulated)),
+    );
     // The motion against the joints' limits: null for an arm without any.
     let limits = |v: &[f64]| if v.is_empty() { Json::Null } else { list(v) };
     obj.insert(
