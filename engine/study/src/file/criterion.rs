@@ -254,9 +254,8 @@ mod tests {
                             .unwrap();
                             let expected = if status == Some("diverged") {
                                 Outcome::Diverged
-                            } else if status != Some("ok") {
-                                Outcome::Error
-                            } else if metric.is_some_and(|m| !m.is_finite()) {
+                            } else if status != Some("ok") || metric.is_some_and(|m| !m.is_finite())
+                            {
                                 Outcome::Error
                             } else if !allow && saturated == Some(3.0) {
                                 Outcome::Saturation

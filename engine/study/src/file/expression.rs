@@ -29,8 +29,7 @@ pub(crate) fn rewrite_stars(text: &str) -> (String, Vec<String>) {
     let mut escaped = false;
     let mut ident = String::new();
     let ident_char = |c: char| c.is_alphanumeric() || c == '_' || c == '.' || c == ':';
-    let mut chars = text.chars().peekable();
-    while let Some(c) = chars.next() {
+    for c in text.chars() {
         if in_string {
             out.push(c);
             if escaped {
