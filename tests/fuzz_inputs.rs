@@ -230,7 +230,8 @@ fn header_field() -> impl Strategy<Value = String> {
     prop_oneof![
         6 => prop::sample::select(vec![
             "name", "ra", "la", "ki", "kb", "jm", "bm", "i_cont", "i_peak", "RA", "ra [ohm]",
-            "jm [kg m^2]",
+            "jm [kg m^2]", "ki [mNm/A]", "kn [rpm/V]", "k", "jm [g cm^2]", "ra [mH]",
+            "kb [V s]", "la [uH",
         ])
         .prop_map(str::to_string),
         3 => prop::sample::select(vec![
