@@ -49,10 +49,7 @@ pub fn best_of_moves(results: &std::path::Path, out: &std::path::Path) -> Output
         .args(["--demand", "trajectory.move_time"])
         .args(["--minimise", "motor_price_j1,motor.gear_ratio"])
         .args(["--metric", "max_position_error", "--threshold", "0.02"])
-        .args([
-            "--require",
-            "current_ratio_rms_j1 <= 1 && current_ratio_rms_j2 <= 1",
-        ])
+        .args(["--require", "max(current_ratio_rms_j*) <= 1"])
         .args(["--out", out.to_str().unwrap()])
         .output()
         .expect("binary runs")
