@@ -264,3 +264,53 @@ fn where_reads_per_joint_parameters_and_compares_numbers_as_numbers() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("wrap it in max"), "{}", stderr(&o));
 }
+
+/// A `[search]` whose requirements use the one clause and an integer
+/// equality bisects to the same bands as with the long forms.
+#[test]
+fn a_search_with_the_one_clause_finds_the_long_forms_bands() {
+    let d = fresh_dir("expressions", "search");
+    let bands = |name: &str, require: &str| {
+        let study = d.join(format!("{name}.toml"));
+        std::fs::write(
+            &study,
+            format!(
+                "[study]\nname = \"{name}\"\n[base]\npayload_error = 0.1\n[grid]\nmotor.gear_ratio = [20]\ntrajectory.omega = [1.0, 4.0]\n[search]\nsupply = \"motor.bandwidth\"\nrange = {{ min = 0.05, max = 10000.0, scale = \"log\" }}\nmetric = \"msqerr1\"\nthreshold = 1e-4\ntolerance = 0.05\ninitial = 8\nallow_saturation = true\nrequire = [{require}]\n"
+            ),
+        )
+        .unwrap();
+        let res = d.join(name);
+        let o = armsweep(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            res.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let out = d.join(format!("{name}.csv"));
+        let o = armsweep(&[
+            "match",
+            res.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read_to_string(out).unwrap()
+    };
+    let star = bands(
+        "star",
+        r#""max(peak_voltage_j*) <= 40", "saturated_periods == 0""#,
+    )
+    .replace("max(peak_voltage_j*) <= 40", "R1")
+    .replace("saturated_periods == 0", "R2");
+    let long = bands(
+        "long",
+        r#""peak_voltage_j1 <= 40 && peak_voltage_j2 <= 40", "saturated_periods < 1""#,
+    )
+    .replace("peak_voltage_j1 <= 40 && peak_voltage_j2 <= 40", "R1")
+    .replace("saturated_periods < 1", "R2");
+    assert_eq!(star, long);
+    // The requirement bounds a band: it is what fails below it.
+    assert!(star.contains("require R1"), "{star}");
+}
