@@ -121,6 +121,9 @@ fn print_summary(r: &Resolved, o: &CaseOutcome) {
     for note in &r.notes {
         println!("note: {note}");
     }
+    for motor in armsweep_study::motor_lines(r) {
+        println!("motor: {motor}");
+    }
     println!(
         "status                  {}{}",
         o.status.as_str(),

@@ -188,7 +188,13 @@ function figures(a) {
     li.textContent = n;
     return li;
   }));
-  $("notes").hidden = !(a.notes || []).length;
+  // Each joint's motor: constants in SI, the catalogue's units beside them.
+  $("motors-list").replaceChildren(...(a.motors || []).map((m) => {
+    const li = document.createElement("li");
+    li.textContent = m;
+    return li;
+  }));
+  $("notes").hidden = !(a.notes || []).length && !(a.motors || []).length;
   show("status", a.status);
   show("msqerr1", a.msqerr1);
   show("msqerr2", a.msqerr2);

@@ -64,4 +64,5 @@ pub use run::{
     RunOptions, RunPlan, RunSummary, Silent, StatusCounts,
 };
 pub use view::case_json::{case_json, case_warnings, trace_json};
+pub use view::motors::motor_lines;
 pub use view::trace::{Trace, TraceFile, TRACE_CHUNK_ROWS};

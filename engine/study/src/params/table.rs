@@ -69,6 +69,17 @@ impl DefaultValue {
 }
 
 /// A robot's value of one motor constant, one per joint.
+/// A robot's default velocity amplitude as a parameter value: one number
+/// when every joint shares it (as for every built-in robot, so their
+/// studies read as before), a list otherwise (a URDF arm whose limits
+/// lower some joints').
+fn default_velocity_amplitude(r: &RobotDef) -> Value {
+    match r.velocity_amplitude.split_first() {
+        Some((first, rest)) if rest.iter().all(|a| a == first) => Value::Float(*first),
+        _ => Value::List(r.velocity_amplitude.clone()),
+    }
+}
+
 fn per_motor(robot: &RobotDef, of: fn(&Motor) -> f64) -> Value {
     Value::List(robot.motors.iter().map(of).collect())
 }
@@ -704,16 +715,5 @@ mod tests {
         assert_eq!(closest("motor.gear_ration")[0], "motor.gear_ratio");
         assert_eq!(closest("period")[0], "control.period");
         assert!(closest("zzzzzzzzzzzzzzzzzz").is_empty());
-    }
-}
-
-/// A robot's default velocity amplitude as a parameter value: one number
-/// when every joint shares it (as for every built-in robot, so their
-/// studies read as before), a list otherwise (a URDF arm whose limits
-/// lower some joints').
-fn default_velocity_amplitude(r: &RobotDef) -> Value {
-    match r.velocity_amplitude.split_first() {
-        Some((first, rest)) if rest.iter().all(|a| a == first) => Value::Float(*first),
-        _ => Value::List(r.velocity_amplitude.clone()),
     }
 }

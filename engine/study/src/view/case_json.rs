@@ -221,6 +221,7 @@ pub fn case_json(r: &Resolved, o: &CaseOutcome) -> Json {
         .collect();
     obj.insert("parameters".into(), Json::Object(params));
     obj.insert("notes".into(), json!(r.notes));
+    obj.insert("motors".into(), json!(crate::view::motors::motor_lines(r)));
     Json::Object(obj)
 }
 

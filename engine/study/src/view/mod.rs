@@ -3,5 +3,6 @@
 //! the JSON Schema of study files with the results columns. The top layer.
 
 pub(crate) mod case_json;
+pub mod motors;
 pub mod schema;
 pub(crate) mod trace;
