@@ -61,7 +61,7 @@ run motors/moves motors-moves
 "$B" report "$raw/motors-moves" --out results/motors/moves
 "$B" best "$raw/motors-moves" --demand trajectory.move_time --minimise motor_price_j1,motor.gear_ratio \
     --metric max_position_error --threshold 0.02 \
-    --require 'current_ratio_rms_j1 <= 1 && current_ratio_rms_j2 <= 1' \
+    --require 'max(current_ratio_rms_j*) <= 1' \
     --out results/motors/moves/best.csv \
   | sed "s|$raw/|results/|g" > results/motors/moves/best.txt
 

@@ -346,7 +346,7 @@ pub enum Command {
     /// saturation and requirements come from the study, the demand is its `demand` (default
     /// the grid axis with the most values) and --by its other axes; a flag given overrides.
     #[command(
-        after_help = "Examples:\n  armsweep match results/matching_search\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --out bands.csv --figure bands\n  armsweep match DIR --demand trajectory.omega --supply motor.gear_ratio --metric msqerr1 \\\n      --threshold 1e-4 --by motor.model --require 'current_ratio_rms_j1 <= 1'"
+        after_help = "Examples:\n  armsweep match results/matching_search\n  armsweep match results/matching --demand trajectory.omega --supply motor.bandwidth \\\n      --metric msqerr1 --threshold 1e-4 --by motor.gear_ratio --out bands.csv --figure bands\n  armsweep match DIR --demand trajectory.omega --supply motor.gear_ratio --metric msqerr1 \\\n      --threshold 1e-4 --by motor.model --require 'max(current_ratio_rms_j*) <= 1'"
     )]
     Match(crate::analysis::MatchArgs),
     /// The best passing design per demand value: the case that minimises a column.
@@ -361,7 +361,7 @@ pub enum Command {
     /// planar arms' moves, the GUI page that opens it; --out writes the table (.csv or
     /// .parquet, typed).
     #[command(
-        after_help = "Example:\n  armsweep best results/motors-moves --demand trajectory.move_time \\\n      --minimise motor_price_j1 --metric max_position_error --threshold 0.01 \\\n      --require 'current_ratio_rms_j1 <= 1 && current_ratio_rms_j2 <= 1' --out best.csv"
+        after_help = "Example:\n  armsweep best results/motors-moves --demand trajectory.move_time \\\n      --minimise motor_price_j1 --metric max_position_error --threshold 0.01 \\\n      --require 'max(current_ratio_rms_j*) <= 1' --out best.csv"
     )]
     Best(crate::analysis::BestArgs),
     /// Measure end-to-end throughput: M default-parameter cases on N threads.
