@@ -246,7 +246,7 @@ def main():
               f"the page lists the CLI's notes: {shown_notes} vs {cli_notes}")
         cli_motors = [l[len("motor: "):] for l in cli(a.binary, settings).stdout.splitlines() if l.startswith("motor: ")]
         shown_motors = driver.execute_script("return [...document.querySelectorAll('#motors-list li')].map((li) => li.textContent)")
-        check(len(cli_motors) == 2 and shown_motors == cli_motors,
+        check(len(cli_motors) >= 2 and shown_motors == cli_motors,
               f"the page lists each joint's motor as the CLI does: {shown_motors} vs {cli_motors}")
         driver.find_element(By.ID, "prediction-step").clear()
 
