@@ -121,6 +121,10 @@ fn a_unit_that_does_not_fit_is_refused_at_the_header_line_with_nothing_run() {
         ("ki,kb,kn [rpm/V]", "both `kb` and `kn`"),
         ("ki", "no `kb` column"),
         ("k,ki", "`k` alone"),
+        // A motor constant that would travel as an extra column instead.
+        ("ki,kb,la (mH)", "header `la (mH)` is the motor column `la` with its unit in parentheses: write `la [mH]`"),
+        ("ki,kb,b_m", "header `b_m` reads as the motor column `bm`: write `bm`"),
+        ("ki,kb,I-Cont", "header `I-Cont` reads as the motor column `i_cont`"),
     ] {
         let cells = header.split(',').count() + 3;
         std::fs::write(

@@ -90,6 +90,34 @@ pub struct ColumnUnit {
     pub unit: Unit,
 }
 
+/// Why a header that is not a known column reads as one (so a motor
+/// constant would silently travel as an extra column instead): its unit in
+/// parentheses (`la (mH)`), or the name spelled with separators or without
+/// them (`b_m`, `icont`, `I-Peak`). `None` for a known column itself and for
+/// every other header.
+fn lookalike(header: &str, as_written: &str) -> Option<String> {
+    let known = |name: &str| COLUMNS.iter().map(|c| c.0).find(|c| *c == name);
+    if known(header).is_some() {
+        return None;
+    }
+    if let (Some((stem, _)), Some((_, rest))) = (header.split_once('('), as_written.split_once('('))
+    {
+        if let Some(col) = known(stem.trim()) {
+            let unit = rest.trim_end().trim_end_matches(')').trim();
+            return Some(format!("header `{as_written}` is the motor column `{col}` with its unit in parentheses: write `{col} [{unit}]` (units go in brackets)"));
+        }
+    }
+    let squeezed: String = header
+        .chars()
+        .filter(|c| !matches!(c, '_' | '-' | ' ' | '.'))
+        .collect();
+    COLUMNS
+        .iter()
+        .map(|c| c.0)
+        .find(|c| c.replace('_', "") == squeezed)
+        .map(|col| format!("header `{as_written}` reads as the motor column `{col}`: write `{col}` (or give your own column another name)"))
+}
+
 /// The known columns: name, whether a value is required (in a row, when
 /// the column is present), whether it must be positive (otherwise
 /// non-negative).
@@ -285,6 +313,13 @@ pub fn parse(text: &str, file: &str) -> Result<Catalog, CatalogError> {
             stem.to_ascii_lowercase()
         })
         .collect();
+    if let Some((i, m)) = header
+        .iter()
+        .enumerate()
+        .find_map(|(i, h)| lookalike(h, raw_header[i].trim()).map(|m| (i, m)))
+    {
+        return Err(err(Some(header_line), format!("column {}: {m}", i + 1)));
+    }
     let mut index = [usize::MAX; COLUMNS.len()];
     for (k, (col, _, _)) in COLUMNS.iter().enumerate() {
         match header.iter().position(|h| h == col) {
