@@ -135,6 +135,17 @@ fn check_stars(node: &Tree, in_reducer: bool, in_each: bool) -> Result<(), Strin
         return Ok(());
     }
     let reducer = name.is_some_and(|n| REDUCERS.contains(&n));
+    if reducer
+        && in_each
+        && node
+            .iter_variable_identifiers()
+            .any(|i| star_stem(i).is_some())
+    {
+        return Err(format!(
+            "`{}(…_j*)` inside all/any would be taken joint by joint, not over every joint: reduce it outside, e.g. `max(a_j*) <= min(b_j*)`, or compare joint by joint without it",
+            name.unwrap_or_default()
+        ));
+    }
     let passes = matches!(node.operator(), Operator::RootNode | Operator::Tuple);
     for c in node.children() {
         check_stars(c, reducer || (passes && in_reducer), in_each)?;
@@ -350,6 +361,9 @@ mod tests {
         assert!(refused("max(a_j* + 1) <= 1").contains("wrap it in max(…)"));
         assert!(refused("all(x <= 1)").contains("needs a `NAME_j*`"));
         assert!(refused("all(any(a_j* < 1))").contains("inside another"));
+        // A reducer of every joint inside a joint-by-joint test is refused.
+        assert!(refused("all(a_j* >= max(a_j*))").contains("would be taken joint by joint"));
+        assert!(refused("any(a_j* >= sum(b_j*))").contains("would be taken joint by joint"));
     }
 
     #[test]
