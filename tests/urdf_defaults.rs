@@ -370,3 +370,67 @@ fn the_manifest_records_each_urdf_arms_assumptions() {
         "locked at 0 and merged into their parents: panda_finger_joint1, panda_finger_joint2"
     );
 }
+
+#[test]
+fn a_joint_without_range_is_said_to_be_held_still() {
+    let dir = fresh_dir("urdf_defaults", "no_range");
+    let file = dir.join("two.urdf");
+    let link = |name: &str| {
+        format!("<link name=\"{name}\"><inertial><mass value=\"1\"/><origin xyz=\"0.2 0 0\"/><inertia ixx=\"0.01\" iyy=\"0.01\" izz=\"0.01\" ixy=\"0\" ixz=\"0\" iyz=\"0\"/></inertial></link>")
+    };
+    std::fs::write(
+        &file,
+        format!(
+            "<robot name=\"two\"><link name=\"base\"/>{}{}\
+             <joint name=\"a\" type=\"revolute\"><parent link=\"base\"/><child link=\"l1\"/><axis xyz=\"0 1 0\"/><limit lower=\"-1\" upper=\"1\" effort=\"20\" velocity=\"2\"/></joint>\
+             <joint name=\"b\" type=\"revolute\"><parent link=\"l1\"/><child link=\"l2\"/><origin xyz=\"0.4 0 0\"/><axis xyz=\"0 1 0\"/><limit effort=\"5\" velocity=\"1\"/></joint></robot>",
+            link("l1"),
+            link("l2")
+        ),
+    )
+    .unwrap();
+    let r = resolve(&settings(&robot_settings(&file, None))).expect("loads");
+    assert!(
+        r.notes.iter().any(|n| n.starts_with("b: its <limit> gives no position range (lower = upper = 0 rad")),
+        "{:?}",
+        r.notes
+    );
+    // What a motor changed by hand gives at the joint is on its motor line.
+    let text = stdout(&armsweep(&[
+        "simulate",
+        "--set",
+        &format!("robot={}", file.display()),
+        "--set",
+        "motor.gear_ratio=50",
+    ]));
+    let a = text
+        .lines()
+        .find(|l| l.starts_with("motor: a "))
+        .expect(&text);
+    let ra: f64 = a
+        .split("Ra ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let stall: f64 = a
+        .split("stall torque ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(
+        (stall - 0.1 * 50.0 * 48.0 / ra).abs() <= 1e-4 * stall,
+        "{a}"
+    );
+    assert!(
+        text.contains("note: motor of a: given: motor.gear_ratio; the rest from"),
+        "{text}"
+    );
+}

@@ -8,7 +8,7 @@ use crate::params::{Settings, Value};
 use crate::robots::RobotDef;
 
 /// The motor constants a setting can give, in the order they are named.
-const MOTOR_SETTINGS: [&str; 9] = [
+const MOTOR_SETTINGS: [&str; 11] = [
     "motor.ra",
     "motor.la",
     "motor.ki",
@@ -18,6 +18,8 @@ const MOTOR_SETTINGS: [&str; 9] = [
     "motor.bandwidth",
     "motor.gear_ratio",
     "motor.vmax",
+    "motor.i_cont",
+    "motor.i_peak",
 ];
 
 /// The sentences for a case of `robot` (its defaults, before a catalogue
@@ -54,10 +56,10 @@ pub fn case_assumptions(settings: &Settings, robot: &RobotDef) -> Vec<String> {
                     } else {
                         format!("; given: {}", given.join(", "))
                     };
-                    format!("`{name}` of the catalogue {catalog} (its ra, la, ki, kb, jm, bm){rest}; gear ratio and supply from {default}")
+                    format!("`{name}` of the catalogue {catalog} (its ra, la, ki, kb, jm, bm){rest}; gear ratio and supply from {default} (what the motor gives at the joint is on its `motor:` line)")
                 }
                 _ if given.is_empty() => default.to_string(),
-                _ => format!("given: {}; the rest from {default}", given.join(", ")),
+                _ => format!("given: {}; the rest from {default} (what the motor gives at the joint is on its `motor:` line)", given.join(", ")),
             };
             sentences.push(sentence);
         }

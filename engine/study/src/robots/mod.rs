@@ -106,6 +106,16 @@ impl RobotDef {
                     arm.locked.join(", ")
                 ));
             }
+            // A joint whose <limit> leaves it no range (lower = upper, or no
+            // lower and upper at all): the defaults hold it still.
+            for (name, l) in arm.joint_names.iter().zip(&arm.limits) {
+                if let Some(l) = l.filter(|l| l.lower == l.upper) {
+                    out.push(format!(
+                        "{name}: its <limit> gives no position range (lower = upper = {} rad; missing lower and upper read as 0): the default trajectory holds it still there (amplitude 0, joint moves start and end at it); give lower < upper to move it",
+                        armsweep_core::shown(l.lower)
+                    ));
+                }
+            }
         }
         out
     }

@@ -45,7 +45,8 @@ pub fn motor_lines(r: &Resolved) -> Vec<String> {
             let constant = |label: &str, column: &str, si: f64, si_unit: &str| {
                 let beside = units
                     .iter()
-                    .find(|u| u.column == column && models.is_some())
+                    // A unit that is SI's own adds nothing beside it.
+                    .find(|u| u.column == column && models.is_some() && u.unit.factor() != 1.0)
                     .map(|u| format!(" ({} {})", shown(u.unit.from_si(si)), u.text))
                     .unwrap_or_default();
                 format!("{label} {} {si_unit}{beside}", shown(si))
@@ -76,8 +77,11 @@ pub fn motor_lines(r: &Resolved) -> Vec<String> {
             } else {
                 format!("Kb {} V s/rad{kn}", shown(m.kb))
             };
+            // What the motor gives at the joint, whatever the defaults assumed.
+            let stall = m.ki * m.kg * m.vmax / m.ra;
+            let no_load_speed = m.vmax / (m.kb * m.kg);
             format!(
-                "{} {name}: {}, {}, {}, {kb}, {}, {}, gear ratio {}, supply {} V{}{}",
+                "{} {name}: {}, {}, {}, {kb}, {}, {}, gear ratio {}, supply {} V (at the joint: stall torque {} N m, no-load speed {} rad/s){}{}",
                 r.joint_names[j],
                 constant("Ra", "ra", m.ra, "ohm"),
                 constant("La", "la", m.la, "H"),
@@ -86,6 +90,8 @@ pub fn motor_lines(r: &Resolved) -> Vec<String> {
                 constant("Bm", "bm", m.bm, "N m s/rad"),
                 shown(m.kg),
                 shown(m.vmax),
+                shown(stall),
+                shown(no_load_speed),
                 rating("i_cont", &i_cont),
                 rating("i_peak", &i_peak),
             )
