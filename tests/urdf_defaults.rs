@@ -321,8 +321,8 @@ fn simulate_says_where_each_motor_came_from() {
     assert_eq!(
         r.notes[..2],
         [
-            "motor of j1: `M-60` of the catalogue motors/illustrative.csv (its ra, la, ki, kb, jm, bm); gear ratio and supply from planar2r's own motor (docs/model.md section 10)",
-            "motor of j2: `M-120` of the catalogue motors/illustrative.csv (its ra, la, ki, kb, jm, bm); gear ratio and supply from planar2r's own motor (docs/model.md section 10)",
+            "motor of j1: `M-60` of the catalogue motors/illustrative.csv (its ra, la, ki, kb, jm, bm); gear ratio and supply from planar2r's own motor (docs/model.md section 10) (what the motor gives at the joint is on its `motor:` line)",
+            "motor of j2: `M-120` of the catalogue motors/illustrative.csv (its ra, la, ki, kb, jm, bm); gear ratio and supply from planar2r's own motor (docs/model.md section 10) (what the motor gives at the joint is on its `motor:` line)",
         ]
     );
     let ideal = resolve(&settings(&["robot=puma560", "actuator=ideal"])).unwrap();

@@ -109,7 +109,7 @@ fn lookalike(header: &str, as_written: &str) -> Option<String> {
     }
     let squeezed: String = header
         .chars()
-        .filter(|c| !matches!(c, '_' | '-' | ' ' | '.'))
+        .filter(|c| !matches!(c, '_' | '-' | ' '))
         .collect();
     COLUMNS
         .iter()
