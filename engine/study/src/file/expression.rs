@@ -233,6 +233,31 @@ fn equal(a: &Val, b: &Val) -> bool {
     }
 }
 
+/// What a value is, for `==`/`!=`: numbers (integer or float) compare with
+/// numbers, text with text, true/false with true/false; a null (empty)
+/// compares with anything (and is never equal).
+fn kind(v: &Val) -> Option<&'static str> {
+    match v {
+        EValue::Int(_) | EValue::Float(_) => Some("a number"),
+        EValue::String(_) => Some("text"),
+        EValue::Boolean(_) => Some("true/false"),
+        EValue::Tuple(_) => Some("a list"),
+        _ => None,
+    }
+}
+
+/// Refuses `==`/`!=` between values of different kinds (`motor.model ==
+/// 60`, `saturated_periods == false`), which would otherwise be silently
+/// unequal on every row.
+fn same_kind(a: &Val, b: &Val, op: &str) -> Result<(), EvalexprError<DefaultNumericTypes>> {
+    match (kind(a), kind(b)) {
+        (Some(x), Some(y)) if x != y => Err(EvalexprError::CustomMessage(format!(
+            "`{op}` compares {x} ({a}) with {y} ({b}), which are never equal: compare like with like (text in quotes, e.g. motor.model == \"M-60\"; counts with numbers, e.g. saturated_periods == 0)"
+        ))),
+        _ => Ok(()),
+    }
+}
+
 /// The numbers of a reducer's arguments, tuples flattened.
 fn numbers(v: &Val, out: &mut Vec<Val>) -> Result<(), EvalexprError<DefaultNumericTypes>> {
     match v {
@@ -294,12 +319,18 @@ pub(crate) fn add_functions(ctx: &mut HashMapContext<DefaultNumericTypes>) {
     set(
         ctx,
         "__eq",
-        Function::new(move |v| pair(v).map(|(a, b)| EValue::Boolean(equal(&a, &b)))),
+        Function::new(move |v| {
+            let (a, b) = pair(v)?;
+            same_kind(&a, &b, "==").map(|()| EValue::Boolean(equal(&a, &b)))
+        }),
     );
     set(
         ctx,
         "__ne",
-        Function::new(move |v| pair(v).map(|(a, b)| EValue::Boolean(!equal(&a, &b)))),
+        Function::new(move |v| {
+            let (a, b) = pair(v)?;
+            same_kind(&a, &b, "!=").map(|()| EValue::Boolean(!equal(&a, &b)))
+        }),
     );
     set(ctx, "max", Function::new(|v| reduce(v, Reduce::Max)));
     set(ctx, "min", Function::new(|v| reduce(v, Reduce::Min)));
@@ -338,7 +369,10 @@ mod tests {
             Ok(t.clone())
         );
         assert_eq!(eval("\"a\" == \"a\"", &[]), Ok(t.clone()));
-        assert_eq!(eval("\"a\" == 1", &[]), Ok(f));
+        // Text against a number is refused, not silently unequal.
+        assert!(eval("\"a\" == 1", &[]).is_err());
+        assert_eq!(eval("\"a\" != \"b\"", &[]), Ok(t.clone()));
+        assert_eq!(eval("x != 1", &[("x", EValue::Float(1.0))]), Ok(f));
         assert_eq!(eval("1 + 2 == 3.0 && 2 > 1", &[]), Ok(t));
     }
 
@@ -364,6 +398,23 @@ mod tests {
         // A reducer of every joint inside a joint-by-joint test is refused.
         assert!(refused("all(a_j* >= max(a_j*))").contains("would be taken joint by joint"));
         assert!(refused("any(a_j* >= sum(b_j*))").contains("would be taken joint by joint"));
+    }
+
+    #[test]
+    fn equality_between_kinds_is_an_error_not_silently_false() {
+        let mut ctx = HashMapContext::<DefaultNumericTypes>::new();
+        add_functions(&mut ctx);
+        let eval = |e: &str| evalexpr::eval_with_context(e, &ctx);
+        assert_eq!(eval("__eq(3, 3.0)"), Ok(EValue::Boolean(true)));
+        assert_eq!(eval("__ne(\"a\", \"b\")"), Ok(EValue::Boolean(true)));
+        for bad in [
+            "__eq(\"M-60\", 60)",
+            "__ne(1, false)",
+            "__eq(true, \"true\")",
+        ] {
+            let e = eval(bad).unwrap_err().to_string();
+            assert!(e.contains("which are never equal"), "{bad}: {e}");
+        }
     }
 
     #[test]
