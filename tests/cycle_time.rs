@@ -12,29 +12,11 @@ use serde_json::Value as Json;
 /// of T = 0.05 s.
 const MOVE: &[&str] = &["trajectory.kind=joint", "motor.i_cont=6"];
 
-/// `simulate --json --trace FILE.csv` with `sets`: the JSON and the trace's
-/// columns by name.
+/// `simulate --json --trace FILE.csv` with [`MOVE`] and `sets`: the JSON
+/// and the trace's columns by name.
 fn simulate(sets: &[&str], name: &str) -> (Json, std::collections::HashMap<String, Vec<f64>>) {
-    let dir = fresh_dir("cycle", name);
-    let file = dir.join("trace.csv");
-    let mut args = vec!["simulate", "--json", "--trace", file.to_str().unwrap()];
-    for s in MOVE.iter().chain(sets) {
-        args.extend(["--set", s]);
-    }
-    let o = armsweep(&args);
-    assert!(o.status.success(), "{sets:?}: {}", stderr(&o));
-    let json: Json = serde_json::from_str(&stdout(&o)).unwrap();
-    let text = std::fs::read_to_string(&file).unwrap();
-    let mut lines = text.lines();
-    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mut columns: std::collections::HashMap<String, Vec<f64>> =
-        names.iter().map(|n| (n.clone(), Vec::new())).collect();
-    for line in lines {
-        for (n, v) in names.iter().zip(line.split(',')) {
-            columns.get_mut(n).unwrap().push(v.parse().unwrap());
-        }
-    }
-    (json, columns)
+    let all: Vec<&str> = MOVE.iter().chain(sets).copied().collect();
+    common::simulate_traced("cycle", name, &all)
 }
 
 fn joints(json: &Json, key: &str) -> Vec<f64> {

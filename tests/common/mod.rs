@@ -137,3 +137,36 @@ pub fn rows_of(dir: &std::path::Path) -> Vec<(u64, String)> {
     out.sort();
     out
 }
+
+/// `armsweep simulate --json --trace FILE.csv` with `sets` (in a fresh
+/// folder `group/name`): the JSON and the trace's columns by name.
+#[allow(dead_code)]
+pub fn simulate_traced(
+    group: &str,
+    name: &str,
+    sets: &[&str],
+) -> (
+    serde_json::Value,
+    std::collections::HashMap<String, Vec<f64>>,
+) {
+    let dir = fresh_dir(group, name);
+    let file = dir.join("trace.csv");
+    let mut args = vec!["simulate", "--json", "--trace", file.to_str().unwrap()];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let o = armsweep(&args);
+    assert!(o.status.success(), "{sets:?}: {}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let text = std::fs::read_to_string(&file).unwrap();
+    let mut lines = text.lines();
+    let names: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut columns: std::collections::HashMap<String, Vec<f64>> =
+        names.iter().map(|n| (n.clone(), Vec::new())).collect();
+    for line in lines {
+        for (n, v) in names.iter().zip(line.split(',')) {
+            columns.get_mut(n).unwrap().push(v.parse().unwrap());
+        }
+    }
+    (json, columns)
+}
