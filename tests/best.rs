@@ -18,45 +18,29 @@ use std::path::Path;
 /// text as strings ("" for null).
 fn read_all(dir: &Path) -> (BTreeMap<String, Vec<f64>>, BTreeMap<String, Vec<String>>) {
     let (mut num, mut text) = (BTreeMap::new(), BTreeMap::new());
-    let mut parts: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
-        .collect();
-    parts.sort();
-    for p in parts {
-        let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
-            std::fs::File::open(&p).unwrap(),
-        )
-        .unwrap()
-        .build()
-        .unwrap();
-        for batch in reader {
-            let batch = batch.unwrap();
-            for (f, a) in batch.schema().fields().iter().zip(batch.columns()) {
-                match f.data_type() {
-                    DataType::Utf8 | DataType::Dictionary(_, _) => {
-                        let a = arrow::compute::cast(a, &DataType::Utf8).unwrap();
-                        let a = a.as_string::<i32>();
-                        text.entry(f.name().clone())
-                            .or_insert_with(Vec::new)
-                            .extend((0..a.len()).map(|i| {
-                                if a.is_null(i) {
-                                    String::new()
-                                } else {
-                                    a.value(i).to_string()
-                                }
-                            }));
-                    }
-                    DataType::Boolean => {}
-                    _ => {
-                        let a = arrow::compute::cast(a, &DataType::Float64).unwrap();
-                        let a = a.as_primitive::<Float64Type>();
-                        num.entry(f.name().clone()).or_insert_with(Vec::new).extend(
-                            (0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }),
-                        );
-                    }
+    for batch in common::record_batches(dir) {
+        for (f, a) in batch.schema().fields().iter().zip(batch.columns()) {
+            match f.data_type() {
+                DataType::Utf8 | DataType::Dictionary(_, _) => {
+                    let a = arrow::compute::cast(a, &DataType::Utf8).unwrap();
+                    let a = a.as_string::<i32>();
+                    text.entry(f.name().clone())
+                        .or_insert_with(Vec::new)
+                        .extend((0..a.len()).map(|i| {
+                            if a.is_null(i) {
+                                String::new()
+                            } else {
+                                a.value(i).to_string()
+                            }
+                        }));
+                }
+                DataType::Boolean => {}
+                _ => {
+                    let a = arrow::compute::cast(a, &DataType::Float64).unwrap();
+                    let a = a.as_primitive::<Float64Type>();
+                    num.entry(f.name().clone()).or_insert_with(Vec::new).extend(
+                        (0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }),
+                    );
                 }
             }
         }

@@ -282,32 +282,16 @@ fn the_ratios_are_the_traces_extremes_against_the_limits() {
 /// order.
 fn parquet_columns(dir: &Path, columns: &[&str]) -> BTreeMap<String, Vec<f64>> {
     let mut out: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    let mut parts: Vec<_> = std::fs::read_dir(dir)
-        .unwrap()
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
-        .collect();
-    parts.sort();
-    for p in parts {
-        let reader = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
-            std::fs::File::open(&p).unwrap(),
-        )
-        .unwrap()
-        .build()
-        .unwrap();
-        for batch in reader {
-            let batch = batch.unwrap();
-            for name in columns {
-                let a = batch
-                    .column_by_name(name)
-                    .unwrap_or_else(|| panic!("no column {name}"));
-                let a = arrow::compute::cast(a, &DataType::Float64).unwrap();
-                let a = a.as_primitive::<Float64Type>();
-                out.entry(name.to_string())
-                    .or_default()
-                    .extend((0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }));
-            }
+    for batch in common::record_batches(dir) {
+        for name in columns {
+            let a = batch
+                .column_by_name(name)
+                .unwrap_or_else(|| panic!("no column {name}"));
+            let a = arrow::compute::cast(a, &DataType::Float64).unwrap();
+            let a = a.as_primitive::<Float64Type>();
+            out.entry(name.to_string())
+                .or_default()
+                .extend((0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }));
         }
     }
     out

@@ -170,3 +170,28 @@ pub fn simulate_traced(
     }
     (json, columns)
 }
+
+/// Every record batch of every Parquet part of results folder `dir`, parts
+/// in name order (so rows come in case order).
+#[allow(dead_code)]
+pub fn record_batches(dir: &std::path::Path) -> Vec<arrow::record_batch::RecordBatch> {
+    let mut parts: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
+        .collect();
+    parts.sort();
+    parts
+        .iter()
+        .flat_map(|p| {
+            parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(
+                std::fs::File::open(p).unwrap(),
+            )
+            .unwrap()
+            .build()
+            .unwrap()
+            .map(|b| b.unwrap())
+        })
+        .collect()
+}
