@@ -8,12 +8,14 @@
 #   bash benches/results_vs_duckdb.sh --dir /tmp/bench/million --check
 #   bash benches/results_vs_duckdb.sh --small          # 900 cases: proves the script runs (CI)
 #
-# Options: --dir DIR (a results folder; the study is run into it when it has
-# no _manifest.json), --armsweep BIN (default target/release/armsweep, or
+# Options: --dir DIR (or $ARMSWEEP_BENCH_DIR: a results folder of the million
+# study or one with its axes, payload_error x motor.gear_ratio; the study is
+# run into it when it has no _manifest.json), --armsweep BIN (default target/release/armsweep, or
 # $ARMSWEEP), --repeat N (default 3; 1 with --small), --check (exit 1 when a
 # target is missed: peak RSS <= 256 MB, best and match <= 2x DuckDB, report
 # <= 10 s; ignored with --small). DuckDB comes from the interop virtual
 # environment that .ci/run makes (${ARMSWEEP_CI_VENV:-/tmp/armsweep-ci-venv}).
+# One untimed `best --out` also checks that DuckDB's query gives best's answers.
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 
@@ -29,7 +31,7 @@ while [ $# -gt 0 ]; do
     --repeat) repeat="$2"; shift 2 ;;
     --small) small=1; shift ;;
     --check) check=1; shift ;;
-    -h|--help) sed -n '2,16p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,18p' "$0"; exit 0 ;;
     *) echo "results_vs_duckdb.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -165,9 +167,10 @@ rows="$("$py" -c 'import json,sys; print(json.load(open(sys.argv[1]))["rows"])' 
 import sys
 times, small, check, repeat, cpu, rows, folder, version, duck, cores, load0, load1 = sys.argv[1:]
 small, check = small == "1", check == "1"
-wall, rss = {}, {}
+wall, rss, runs = {}, {}, {}
 for line in open(times):
     name, w, kb = line.split()
+    runs.setdefault(name, []).append(w if name.startswith("duck_") else f"{w} s {int(kb) // 1024} MB")
     wall[name] = min(wall.get(name, float("inf")), float(w))
     rss[name] = max(rss.get(name, 0), int(kb))
 commands = {
@@ -197,6 +200,7 @@ for name, cmd in commands.items():
     missed += [f"{name}: {what}" for good, what in targets if not good]
     print(f"| `armsweep {cmd}` | {wall[name]:.2f} s | {mb:.0f} MB | {duck_s} | {ratio_s} | {verdict} |")
 print()
+print("every run: " + "; ".join(f"{name} {', '.join(r)}" for name, r in runs.items()))
 if small:
     print("--small: targets not checked (they are for the million-case study)")
 elif missed:
