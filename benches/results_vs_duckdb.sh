@@ -64,6 +64,10 @@ if [ "$small" = 1 ]; then
   study="$tmp/million_small.toml"
   sed 's/num = 1000/num = 30/; s/^name = "million"/name = "million_small"/' \
     "$repo/studies/examples/million.toml" > "$study"
+  if [ "$(grep -c 'num = 30' "$study")" != 2 ]; then
+    echo "results_vs_duckdb.sh: --small expects two 'num = 1000' axes in studies/examples/million.toml: update the sed above" >&2
+    exit 2
+  fi
 else
   study="$repo/studies/examples/million.toml"
 fi
