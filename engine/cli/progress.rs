@@ -60,14 +60,13 @@ impl Progress for Shown {
             if plan.threads == 1 { "" } else { "s" },
             plan.estimate_seconds
                 .map(|s| format!(
-                    ", estimated {}{}",
-                    human_duration(s),
-                    plan.estimate_uncertainty
-                        .map(|u| format!(
-                            " ± {:.0} %",
-                            (100.0 * u).max(crate::progress::MIN_UNCERTAINTY_PERCENT)
-                        ))
-                        .unwrap_or_default()
+                    ", {}",
+                    estimate_text(
+                        "",
+                        s,
+                        plan.estimate_uncertainty.unwrap_or(0.0),
+                        plan.estimate_cores
+                    )
                 ))
                 .unwrap_or_default()
         );
@@ -117,9 +116,32 @@ impl Progress for Shown {
     }
 }
 
-/// The least uncertainty an estimate is shown with [%]: measured against
-/// whole runs on a 2-core VM (2026-12-17) estimates were 12–37 % low.
-pub(crate) const MIN_UNCERTAINTY_PERCENT: f64 = 40.0;
+/// The least uncertainty an estimate is shown with [%]: the error measured
+/// against whole runs on a shared 2-core VM, with and without another
+/// process holding a core, was 31–58 % low (the writer's share of the
+/// processor is not timed; docs/performance.md, "The run's estimate").
+pub(crate) const MIN_UNCERTAINTY_PERCENT: f64 = 60.0;
+
+/// An estimate as the CLI says it, with what it assumes: `estimated 25.1 s
+/// ± 60 % (if the threads keep the 1.9 cores they got while calibrating)`.
+/// `qualifier` ("at most") goes before the duration.
+pub(crate) fn estimate_text(
+    qualifier: &str,
+    seconds: f64,
+    relative: f64,
+    cores: Option<f64>,
+) -> String {
+    format!(
+        "estimated {qualifier}{}{} ± {:.0} % ({})",
+        if qualifier.is_empty() { "" } else { " " },
+        human_duration(seconds),
+        (100.0 * relative).max(MIN_UNCERTAINTY_PERCENT),
+        match cores {
+            Some(c) => format!("if the threads keep the {c:.1} cores they got while calibrating"),
+            None => "if the machine stays as busy as while calibrating".into(),
+        }
+    )
+}
 
 /// A duration [s] for people: `12.3 s`, `4.5 min`, `2.0 h`, `3.1 days`
 /// (`unknown` for a figure that is not a finite, non-negative number).
@@ -139,7 +161,19 @@ pub(crate) fn human_duration(seconds: f64) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::human_duration;
+    use super::{estimate_text, human_duration};
+
+    #[test]
+    fn an_estimate_says_what_it_assumes() {
+        assert_eq!(
+            estimate_text("", 25.14, 0.01, Some(1.27)),
+            "estimated 25.1 s ± 60 % (if the threads keep the 1.3 cores they got while calibrating)"
+        );
+        assert_eq!(
+            estimate_text("at most", 270.0, 0.7, None),
+            "estimated at most 4.5 min ± 70 % (if the machine stays as busy as while calibrating)"
+        );
+    }
 
     #[test]
     fn durations_read_as_people_say_them() {

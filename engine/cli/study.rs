@@ -105,19 +105,21 @@ pub fn expand(file: &Path, count: bool, out: Option<&Path>) -> Result<(), CliErr
     w.flush().map_err(write_err)
 }
 
-/// The time `cases` of study `s` would take on this machine's cores, from
-/// cases timed across the study now (as `run` estimates before it starts),
-/// with its uncertainty.
+/// The time `cases` of study `s` would take on this machine's cores as it
+/// is loaded now, from cases timed across the study on all of them at once
+/// (as `run` estimates before it starts), with its uncertainty and what it
+/// assumes.
 fn estimate(s: &armsweep_study::Study, cases: u64, qualifier: &str) -> String {
-    let (per_case, relative) = armsweep_study::case_time(s);
     let threads = crate::app::cores();
+    let e = match armsweep_study::estimate_time(s, threads) {
+        Ok(e) => e,
+        Err(e) => return format!("no estimate: {e}"),
+    };
     format!(
-        "estimated {}{} on {threads} thread{} ± {:.0} % ({:.2e} s per case, timed on this machine across the study)",
-        if qualifier.is_empty() { String::new() } else { format!("{qualifier} ") },
-        crate::progress::human_duration(per_case * cases as f64 / threads as f64),
+        "on {threads} thread{}: {}; {:.2e} s per case on each thread, timed on this machine across the study",
         if threads == 1 { "" } else { "s" },
-        (100.0 * relative).max(crate::progress::MIN_UNCERTAINTY_PERCENT),
-        per_case
+        crate::progress::estimate_text(qualifier, e.seconds(cases), e.relative, e.cores),
+        e.per_case * threads as f64
     )
 }
 

@@ -60,8 +60,8 @@ pub use run::search::{
 };
 pub use run::status::{folder_status, folders_status, FolderStatus, ShardStatus, StatusError};
 pub use run::{
-    case_time, chunk_size, read_manifests, remove_own_temporaries, run, Progress, RunError,
-    RunOptions, RunPlan, RunSummary, Silent, StatusCounts,
+    case_time, chunk_size, estimate_time, read_manifests, remove_own_temporaries, run, Estimate,
+    Progress, RunError, RunOptions, RunPlan, RunSummary, Silent, StatusCounts,
 };
 pub use view::case_json::{case_json, case_warnings, trace_json};
 pub use view::motors::motor_lines;

@@ -9,6 +9,7 @@
 //! `prepare` (the folder before work), `folder` (names, locks, manifests),
 //! `status` (how far a folder is), and the run itself here.
 
+mod calibrate;
 mod error;
 pub mod folder;
 mod options;
@@ -16,7 +17,9 @@ mod prepare;
 pub mod search;
 pub(crate) mod status;
 
-use crate::exec::{run_block, time_block, Workspaces, BLOCK_CASES};
+use crate::exec::{run_block, Workspaces, BLOCK_CASES};
+use calibrate::calibrate;
+pub use calibrate::{case_time, estimate_time, Estimate};
 pub use error::RunError;
 pub use options::{Progress, RunOptions, RunPlan, RunSummary, Silent, StatusCounts};
 use prepare::{prepare, write_manifest};
@@ -142,18 +145,19 @@ fn run_cases(
             threads: opts.threads,
             source,
         })?;
+    // Timed on the run's own pool, every worker at once: the time per case
+    // holds the processor the workers get, on an idle machine or not.
     let calibration = (opts.calibrate && !pending.is_empty())
-        .then(|| calibrate(study, cases, &pending, chunk, &cache));
-    let estimate_seconds =
-        calibration.map(|(per_case, _)| per_case * pending_cases as f64 / opts.threads as f64);
+        .then(|| calibrate(study, cases, &pending, chunk, &cache, Some(&pool)));
     progress.start(&RunPlan {
         study_name: study.name.clone(),
         total,
         pending: pending_cases,
         parts_done: done.len() as u64,
         threads: opts.threads,
-        estimate_seconds,
-        estimate_uncertainty: calibration.map(|(_, relative)| relative),
+        estimate_seconds: calibration.map(|e| e.seconds(pending_cases)),
+        estimate_uncertainty: calibration.map(|e| e.relative),
+        estimate_cores: calibration.and_then(|e| e.cores),
         search_round: round,
     });
 
@@ -312,107 +316,4 @@ fn count_rows(dir: &Path, parts: &[String]) -> Result<u64, RunError> {
         rows += reader.metadata().file_metadata().num_rows() as u64;
     }
     Ok(rows)
-}
-
-/// Windows of consecutive cases timed for the estimate, and their length:
-/// one block of the run (64 cases), so that lane batching and the block's
-/// shared work count as in the run (windows of one batch of 8 cost 1.8× the
-/// run per case, and the estimate came out about twice the run). A small
-/// study gets shorter windows: the calibration (warm-up included) runs at
-/// most an eighth of the pending cases, whose results it discards.
-const CALIBRATION_WINDOWS: u64 = 4;
-const WINDOW_CASES: u64 = BLOCK_CASES as u64;
-const MIN_WINDOW_CASES: u64 = 8;
-
-/// The mean time of one case [s] and its relative standard error, from up
-/// to 4 windows of up to 64 consecutive cases drawn evenly across the pending
-/// chunks (a study's first cases are its first grid values, often much
-/// cheaper or dearer than the rest), each run as the run runs a block
-/// (batched in lanes where the cases share a shape) and timed, a long case
-/// over its first periods only ([`time_block`]: the calibration takes a
-/// bounded time however long the cases are). The results are discarded and
-/// the cases run again in order (their designs stay in `cache`).
-fn calibrate(
-    study: &Study,
-    cases: Cases,
-    pending: &[u64],
-    chunk: u64,
-    cache: &ScheduleCache,
-) -> (f64, f64) {
-    let total = cases.len();
-    let pending_cases: u64 = pending.iter().map(|k| (total - k * chunk).min(chunk)).sum();
-    let windows = CALIBRATION_WINDOWS.min(pending.len() as u64).max(1);
-    // The warm-up and the windows: at most an eighth of the pending cases.
-    let window_cases = (pending_cases / 8 / (windows + 1)).clamp(MIN_WINDOW_CASES, WINDOW_CASES);
-    let mut ws = Workspaces::default();
-    // A first, untimed block warms the workspaces and the code (its designs
-    // go to a cache of their own, so the timed windows design theirs as
-    // the run will): without it the first window cost several times the
-    // others and the estimate came out about twice the run.
-    if let Some(&k) = pending.first() {
-        let first = k * chunk;
-        let width = window_cases.min(total - first);
-        time_block(
-            study,
-            (first..first + width).map(|p| cases.id(p)),
-            &mut ws,
-            &ScheduleCache::default(),
-        );
-    }
-    let mut times = Vec::with_capacity(windows as usize);
-    for s in 0..windows {
-        let Some(&k) = pending.get((s * pending.len() as u64 / windows) as usize) else {
-            break;
-        };
-        let first = k * chunk;
-        let len = (total - first).min(chunk);
-        let width = window_cases.min(len);
-        let start = first + (s * 7919 + 13) % (len - width + 1);
-        let seconds = time_block(
-            study,
-            (start..start + width).map(|p| cases.id(p)),
-            &mut ws,
-            cache,
-        );
-        times.push(seconds / width as f64);
-    }
-    let count = times.len().max(1) as f64;
-    let mean = times.iter().sum::<f64>() / count;
-    let var = times.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (count - 1.0).max(1.0);
-    let relative = if mean > 0.0 {
-        var.sqrt() / count.sqrt() / mean
-    } else {
-        0.0
-    };
-    (mean, relative)
-}
-
-/// The most cells of a search whose coarse round [`case_time`] draws from,
-/// and the most chunks it lists.
-const TIMED_CELLS: u64 = 4096;
-
-/// The mean time of one of `study`'s cases on this machine [s] and its
-/// relative standard error, from cases drawn evenly across the whole study
-/// (as [`run`] estimates before it starts; `armsweep slurm` sizes its tasks
-/// with it).
-/// A search's cases are drawn from its coarse round, in at most
-/// [`TIMED_CELLS`] cells spread evenly across the study (a raised
-/// `max_cases` lets the whole round outgrow memory).
-pub fn case_time(study: &Study) -> (f64, f64) {
-    let every = study.cells().div_ceil(TIMED_CELLS).max(1);
-    let coarse: Vec<u64> = study.search_coarse_cases(|c| c % every == 0).collect();
-    let cases = match study.search {
-        Some(_) => Cases::List(&coarse),
-        None => Cases::All(study.total().expect("a loaded study has a size")),
-    };
-    let chunk = chunk_size(cases.len());
-    // The windows come from chunks spread evenly across the study: at most
-    // TIMED_CELLS of them are listed (a sample of 10^18 has 10^13).
-    let n = cases.len().div_ceil(chunk);
-    let chunks: Vec<u64> = if n <= TIMED_CELLS {
-        (0..n).collect()
-    } else {
-        (0..TIMED_CELLS).map(|i| i * n / TIMED_CELLS).collect()
-    };
-    calibrate(study, cases, &chunks, chunk, &ScheduleCache::default())
 }

@@ -36,14 +36,20 @@ pub struct RunPlan {
     /// Parts found complete in the folder (a resume).
     pub parts_done: u64,
     pub threads: usize,
-    /// Expected wall time of the pending cases [s], from the calibration.
+    /// Expected wall time of the pending cases [s], from the calibration:
+    /// windows of cases timed on every worker of the run's pool at once, so
+    /// it assumes the workers keep getting the processor they got then
+    /// ([`RunPlan::estimate_cores`]).
     pub estimate_seconds: Option<f64>,
     /// The estimate's relative standard error (0.3 = ±30 %), from the spread
-    /// of the calibration's case times. It leaves out how the threads share
-    /// the processor with the writer and each other, and which schedules a
-    /// sweep shares: measured against whole runs on a 2-core VM it was 12 %
-    /// to 37 % low, so the CLI shows at least ±40 %.
+    /// of the calibration's case times. It leaves out the writer's share of
+    /// the processor, which schedules a sweep shares, and a machine whose
+    /// load changes after the calibration, so the CLI shows at least the
+    /// error measured against whole runs (docs/performance.md).
     pub estimate_uncertainty: Option<f64>,
+    /// The processor the workers got while calibrating [cores] (their CPU
+    /// time over the wall time; `None` where the system does not say).
+    pub estimate_cores: Option<f64>,
     /// The `[search]` round these cases are (0 the coarse one); `None`
     /// outside a search. A search starts once per round it runs.
     pub search_round: Option<u32>,
