@@ -3,6 +3,8 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 mod common;
+#[allow(unused_imports)]
+use common::TableColumns;
 
 use std::path::{Path, PathBuf};
 
@@ -17,13 +19,15 @@ use arrow::array::Array;
 use common::armsweep;
 
 /// A hand-made part's identity (these tests read parts, not resume them).
-fn identity(rows: usize) -> armsweep_study::PartIdentity {
+/// The identity of the one part (chunk 0 of `total` cases) of a folder
+/// whose manifest has study hash "test" and chunks of `total`.
+fn identity(rows: usize, total: u64) -> armsweep_study::PartIdentity {
     armsweep_study::PartIdentity {
         study_hash: "test".into(),
         chunk: 0,
-        chunk_size: rows as u64,
+        chunk_size: total,
         first_case: 0,
-        end_case: rows as u64,
+        end_case: total,
         rows: rows as u64,
     }
 }
@@ -95,14 +99,18 @@ fn synthetic(dir: &Path) {
 /// cases, and its manifest.
 fn write_folder(dir: &Path, name: &str, rows: &[ResultRow], total: u64) {
     Results::new(2)
-        .write_part(&dir.join("part-00000.parquet"), rows, &identity(rows.len()))
+        .write_part(
+            &dir.join("part-00000.parquet"),
+            rows,
+            &identity(rows.len(), total),
+        )
         .unwrap();
     let m = Manifest {
         armsweep_version: "test".into(),
         study_name: name.into(),
-        study_hash: "0".into(),
+        study_hash: "test".into(),
         total_cases: total,
-        chunk_size: 64,
+        chunk_size: total,
         schema_version: 1,
         parts: vec!["part-00000.parquet".into()],
         rows: Some(rows.len() as u64),
@@ -154,13 +162,17 @@ fn drawn(dir: &Path, rows: &[(f64, &str)]) {
         }
     }
     Results::new(2)
-        .write_part(&dir.join("part-00000.parquet"), &out, &identity(out.len()))
+        .write_part(
+            &dir.join("part-00000.parquet"),
+            &out,
+            &identity(out.len(), id.max(1)),
+        )
         .unwrap();
     let m = Manifest {
         armsweep_version: "test".into(),
         study_name: "drawn".into(),
-        study_hash: "0".into(),
-        total_cases: id,
+        study_hash: "test".into(),
+        total_cases: id.max(1),
         chunk_size: id.max(1),
         schema_version: 1,
         parts: vec!["part-00000.parquet".into()],
@@ -773,6 +785,7 @@ fn the_default_report_follows_a_sweep_of_four_axes_and_a_derived_one() {
     // The derived parameter varies too, but is not swept.
     assert!(t
         .varying_parameters()
+        .unwrap()
         .contains(&"control_prediction_step".to_string()));
     let specs = default_specs(&t).unwrap();
     assert_eq!(specs.len(), 2, "msqerr1 and msqerr2");

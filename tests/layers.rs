@@ -24,7 +24,7 @@ const CRATES: &[(&str, &[&str], &[&str])] = &[
     (
         "engine/study/src",
         &[
-            "names", "input", "robots", "params", "results", "file", "exec", "run", "view",
+            "names", "input", "robots", "params", "results", "file", "exec", "run", "read", "view",
         ],
         &[],
     ),

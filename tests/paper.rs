@@ -4,6 +4,8 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
 mod common;
+#[allow(unused_imports)]
+use common::TableColumns;
 
 use std::path::{Path, PathBuf};
 

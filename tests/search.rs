@@ -5,6 +5,8 @@
 //! without flags, `expand`, `status`, and the refusals.
 
 mod common;
+#[allow(unused_imports)]
+use common::TableColumns;
 
 use std::collections::BTreeMap;
 use std::path::Path;

@@ -3,6 +3,8 @@
 //! `--resume` and the documented reader glob see.
 
 mod common;
+#[allow(unused_imports)]
+use common::TableColumns;
 
 use std::path::{Path, PathBuf};
 

@@ -22,22 +22,34 @@ fn study(dir: &Path) -> PathBuf {
 /// Every row of a folder, sorted by case id, as text (all columns but the
 /// wall time), for exact comparison.
 fn rows(dir: &Path) -> Vec<String> {
+    use armsweep_study::read::Cell;
     let t = armsweep_report::ResultsTable::load(dir).unwrap();
-    let mut out: Vec<(u64, String)> = (0..t.rows)
-        .map(|i| {
-            let id = t.num("case_id").unwrap()[i] as u64;
-            let cells: Vec<String> = t
-                .names
-                .iter()
-                .filter(|n| *n != "wall_time_us")
-                .map(|n| match t.num(n) {
-                    Some(v) => format!("{:?}", v[i].to_bits()),
-                    None => t.column(n).label(i),
+    let names: Vec<&str> = t
+        .names
+        .iter()
+        .map(String::as_str)
+        .filter(|n| *n != "wall_time_us")
+        .collect();
+    let p = armsweep_report::Projection::new(&t, names.iter().copied());
+    let id = p.index("case_id");
+    let mut out: Vec<(u64, String)> = Vec::new();
+    t.scan(&p, |batch| {
+        for i in 0..batch.len() {
+            let cells: Vec<String> = (0..names.len())
+                .map(|c| match batch.get(c, i) {
+                    // Floats by their bits: equal means bit for bit.
+                    Cell::Num(x) => format!("{:?}", x.to_bits()),
+                    v => armsweep_report::label(v, t.kind(names[c])),
                 })
                 .collect();
-            (id, cells.join(","))
-        })
-        .collect();
+            let Cell::Int(case) = batch.get(id, i) else {
+                panic!("a row without a case_id");
+            };
+            out.push((case as u64, cells.join(",")));
+        }
+        Ok(())
+    })
+    .unwrap();
     out.sort();
     out.into_iter().map(|(_, r)| r).collect()
 }

@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 mod common;
+#[allow(unused_imports)]
+use common::TableColumns;
 
 use common::armsweep;
 

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use crate::CliError;
 use armsweep_report::bandplot::{band_plot, feasibility_map, Labels};
 use armsweep_report::frontier::{bands, bands_batch, BandRow, MatchSpec, Outcome};
-use armsweep_report::report::{default_specs, figure, write_report, PlotSpec};
+use armsweep_report::report::{default_specs, figures, write_report, PlotSpec};
 use armsweep_report::{format_number, ReportError, ResultsTable};
 use armsweep_study::text::{file_name_part, visible};
 use armsweep_study::TableFormat;
@@ -127,11 +127,7 @@ pub fn report(a: ReportArgs) -> Result<(), CliError> {
             "nothing varies in these results: give --x KEY".into(),
         ));
     }
-    let figures = specs
-        .iter()
-        .map(|(n, s)| figure(&t, n, s))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(CliError::from)?;
+    let figures = figures(&t, &specs).map_err(CliError::from)?;
     let written = write_report(&t, &figures, &out).map_err(CliError::from)?;
     println!(
         "report of `{}` ({} cases) in {}: {}",
@@ -573,9 +569,9 @@ pub struct BestArgs {
 
 pub fn best(a: BestArgs) -> Result<(), CliError> {
     use armsweep_report::best::{
-        best as best_rows, best_batch, gui_url, rerun_command, rerun_settings, shown_columns,
-        BestSpec,
+        best as best_rows, best_batch, gui_url, rerun_command, rerun_settings, BestSpec,
     };
+    use armsweep_study::read::Cell;
     if let Some(x) = a.threshold.filter(|x| !x.is_finite()) {
         return Err(CliError::Input(format!(
             "--threshold {x}: must be a finite number"
@@ -595,7 +591,8 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
         require: requirements(&t, &a.require)?,
         allow_saturation: a.allow_saturation,
     };
-    let rows = best_rows(&t, &spec)?;
+    let answer = best_rows(&t, &spec)?;
+    let rows = &answer.rows;
     // The study beside the results names each case's settings; a file
     // under the current folder is named relative to it, so that the printed
     // commands read (and work) the same from the same folder on any machine.
@@ -603,7 +600,8 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
     let settings: Vec<_> = rows
         .iter()
         .map(|r| {
-            let mut s = rerun_settings(&t, t.study.as_ref()?, r.row?)?;
+            r.winner.as_ref()?;
+            let mut s = rerun_settings(t.study.as_ref()?, &|c| answer.cell(r, c))?;
             for v in s.values_mut() {
                 if let (armsweep_study::params::Value::Text(p), Some(cwd)) = (v, &cwd) {
                     if let Ok(rel) = Path::new(p.as_str()).strip_prefix(cwd) {
@@ -620,18 +618,19 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
         .collect();
     // The GUI drives moves of the built-in planar arms (not a URDF arm,
     // whatever its name).
-    let in_gui = |i: usize| {
-        let text = |c: &str| t.columns.get(c).map(|col| col.label(i)).unwrap_or_default();
-        ["planar2r", "planar3r"].contains(&text("robot").as_str())
+    let in_gui = |r: &armsweep_report::best::BestRow| {
+        let text = |c: &str| answer.cell(r, c).as_text().unwrap_or_default();
+        r.winner.is_some()
+            && ["planar2r", "planar3r"].contains(&text("robot"))
             && text(armsweep_study::ROBOT_FILE).is_empty()
-            && ["joint", "tip"].contains(&text("trajectory_kind").as_str())
+            && ["joint", "tip"].contains(&text("trajectory_kind"))
     };
     let urls: Vec<Option<String>> = rows
         .iter()
         .zip(&settings)
-        .map(|(r, s)| Some(gui_url(s.as_ref()?, a.port)).filter(|_| r.row.is_some_and(in_gui)))
+        .map(|(r, s)| Some(gui_url(s.as_ref()?, a.port)).filter(|_| in_gui(r)))
         .collect();
-    let shown = shown_columns(&t, &spec);
+    let shown = &answer.shown;
     let header: Vec<String> = spec
         .by
         .iter()
@@ -646,8 +645,11 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
         .map(|r| {
             let mut v = r.group.clone();
             v.push(format_number(r.demand));
-            let cell = |c: &str| r.row.map(|i| t.column(c).label(i)).unwrap_or_default();
-            match r.row {
+            let cell = |c: &str| match answer.cell(r, c) {
+                Cell::Null if r.winner.is_none() => String::new(),
+                v => armsweep_report::label(v, t.kind(c)),
+            };
+            match r.winner {
                 Some(_) => v.push(cell("case_id")),
                 None => v.push("none".into()),
             }
@@ -662,16 +664,16 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
         .enumerate()
         .map(|(k, r)| {
             let mut v = Vec::new();
-            if r.row.is_none() {
+            if r.winner.is_none() {
                 v.push("  no case passes".to_string());
             }
             if let Some(c) = &commands[k] {
                 v.push(format!("  rerun: {c}"));
-            } else if r.row.is_some() {
+            } else if r.winner.is_some() {
                 v.push(match &t.study {
                     None => "  rerun: no study copy beside the results names this case's settings".into(),
                     Some(s) if s.robot.is_some() => "  rerun: the study defines its own robot; no --set command names this case".into(),
-                    Some(s) if !s.robot_files().is_empty() && !t.columns.contains_key(armsweep_study::ROBOT_FILE) => "  rerun: the results do not record the case's URDF file (written before results layout 12); run the study again".into(),
+                    Some(s) if !s.robot_files().is_empty() && !t.has(armsweep_study::ROBOT_FILE) => "  rerun: the results do not record the case's URDF file (written before results layout 12); run the study again".into(),
                     Some(_) => "  rerun: the study copy does not expand to this case_id (was the study file edited?)".into(),
                 });
             }
@@ -685,15 +687,19 @@ pub fn best(a: BestArgs) -> Result<(), CliError> {
         })
         .collect();
     print_table_with_notes(&header, &lines, &extra);
-    let answered = rows.iter().filter(|r| r.row.is_some()).count();
+    let answered = rows.iter().filter(|r| r.winner.is_some()).count();
     println!(
         "best: {answered} of {} rows have a passing case; the smallest {} is chosen, ties to the lowest case_id",
         rows.len(),
         visible(&spec.minimise.join(", then "))
     );
     if let (Some(out), Some(format)) = (&a.out, out_format) {
-        armsweep_study::write_table(out, &best_batch(&t, &rows, &spec, &commands, &urls), format)
-            .map_err(|e| CliError::Runtime(e.to_string()))?;
+        armsweep_study::write_table(
+            out,
+            &best_batch(&t, &answer, &spec, &commands, &urls),
+            format,
+        )
+        .map_err(|e| CliError::Runtime(e.to_string()))?;
         println!("table written to {}", out.display());
     }
     Ok(())

@@ -121,19 +121,32 @@ pub fn bias(
 /// a reader of `DIR/**/part-*.parquet` sees, to compare two runs row by row.
 #[allow(dead_code)]
 pub fn rows_of(dir: &std::path::Path) -> Vec<(u64, String)> {
+    use armsweep_report::{label, Projection};
     let t = armsweep_report::ResultsTable::load(dir).unwrap();
-    let ids = t.num("case_id").unwrap().to_vec();
-    let mut out: Vec<(u64, String)> = (0..t.rows)
-        .map(|i| {
-            let cells: Vec<String> = t
-                .names
-                .iter()
-                .filter(|n| *n != "wall_time_us")
-                .map(|n| format!("{n}={}", t.columns[n].label(i)))
-                .collect();
-            (ids[i] as u64, cells.join(" "))
-        })
+    let names: Vec<&str> = t
+        .names
+        .iter()
+        .map(String::as_str)
+        .filter(|n| *n != "wall_time_us")
         .collect();
+    let p = Projection::new(&t, names.iter().copied());
+    let id = p.index("case_id");
+    let mut out: Vec<(u64, String)> = Vec::new();
+    t.scan(&p, |rows| {
+        for i in 0..rows.len() {
+            let cells: Vec<String> = names
+                .iter()
+                .enumerate()
+                .map(|(c, n)| format!("{n}={}", label(rows.get(c, i), t.kind(n))))
+                .collect();
+            let armsweep_study::read::Cell::Int(case) = rows.get(id, i) else {
+                panic!("a row without a case_id");
+            };
+            out.push((case as u64, cells.join(" ")));
+        }
+        Ok(())
+    })
+    .unwrap();
     out.sort();
     out
 }
@@ -194,4 +207,52 @@ pub fn record_batches(dir: &std::path::Path) -> Vec<arrow::record_batch::RecordB
             .map(|b| b.unwrap())
         })
         .collect()
+}
+
+/// Whole columns of a results folder, for tests that look at every row of
+/// a small folder (the library streams instead).
+#[allow(dead_code)]
+pub trait TableColumns {
+    /// A numeric column's values in row order (a null as NaN), `None` for
+    /// a column that is not numeric.
+    fn num(&self, name: &str) -> Option<Vec<f64>>;
+    /// A column's labels in row order, as reports and tables write them.
+    fn column(&self, name: &str) -> Labels;
+}
+
+/// One column's labels.
+#[allow(dead_code)]
+pub struct Labels(pub Vec<String>);
+
+#[allow(dead_code)]
+impl Labels {
+    pub fn label(&self, i: usize) -> String {
+        self.0[i].clone()
+    }
+}
+
+impl TableColumns for armsweep_report::ResultsTable {
+    fn num(&self, name: &str) -> Option<Vec<f64>> {
+        if !self.is_numeric(name) {
+            return None;
+        }
+        let values = self.column_values(name).unwrap();
+        Some(
+            values
+                .iter()
+                .map(|v| v.as_cell().as_f64().unwrap_or(f64::NAN))
+                .collect(),
+        )
+    }
+
+    fn column(&self, name: &str) -> Labels {
+        let kind = self.kind(name);
+        Labels(
+            self.column_values(name)
+                .unwrap()
+                .iter()
+                .map(|v| armsweep_report::label(v.as_cell(), kind))
+                .collect(),
+        )
+    }
 }

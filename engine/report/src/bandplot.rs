@@ -14,10 +14,10 @@ use std::path::Path;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use super::format::format_number;
 use super::frontier::{BandRow, Outcome};
 use super::plot::{log_ticks, wrap, write_figure, DrawResult, COLOURS};
 use super::report::wants_log;
-use super::table::format_number;
 use crate::ReportError;
 use armsweep_study::text::visible;
 

@@ -13,15 +13,15 @@
 //!   cheapest motor, then the smallest gear ratio among the cheapest);
 //!   remaining ties go to the lowest `case_id`.
 
-use std::collections::BTreeMap;
+use std::collections::HashMap;
 
-use super::frontier::cell_value;
-use super::report::{label_order, Key};
-use super::table::{Column, ResultsTable};
+use super::report::label_order;
+use super::table::{Projection, ResultsTable};
 use crate::ReportError;
 use armsweep_study::params::{Kind, Settings, Value, PARAMS};
+use armsweep_study::read::{Cell, ColumnKind, OwnedCell, Rows};
 use armsweep_study::text::shell_word;
-use armsweep_study::{Outcome, Requirement, Study};
+use armsweep_study::{CellValue, Outcome, Requirement, Study};
 
 /// What `best` looks for (column names, already resolved).
 #[derive(Clone, Debug)]
@@ -42,49 +42,96 @@ pub struct BestRow {
     /// `--by` values, in order.
     pub group: Vec<String>,
     pub demand: f64,
-    /// The winning case's row in the table; `None` when no case passes.
-    pub row: Option<usize>,
+    /// The winning case's values of [`Best::columns`]; `None` when no
+    /// case passes.
+    pub winner: Option<Vec<OwnedCell>>,
     /// Cases that pass, of `cases`.
     pub passing: usize,
     pub cases: usize,
 }
 
-/// Whether row `i` passes `spec`: the one pass rule
-/// ([`armsweep_study::judge`], as `match` and `[search]` apply it), and
-/// every column to minimise has a value.
-pub fn passes(t: &ResultsTable, i: usize, spec: &BestSpec) -> Result<bool, ReportError> {
-    let num = |c: &str| t.num(c).map_or(f64::NAN, |v| v[i]);
-    let status = match t.columns.get("status") {
-        Some(Column::Text(s)) if !s[i].is_empty() => Some(s[i].as_str()),
-        _ => None,
+/// Every answer of a `best`, and what each winner carries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Best {
+    pub rows: Vec<BestRow>,
+    /// The columns each winner's values are of.
+    pub columns: Vec<String>,
+    /// The columns a table of answers shows after the group, the demand,
+    /// the case id and the minimised columns ([`shown_columns`]).
+    pub shown: Vec<String>,
+}
+
+impl Best {
+    /// The winner of `row`'s value of column `name` (null when it has no
+    /// winner or does not carry the column).
+    pub fn cell<'a>(&self, row: &'a BestRow, name: &str) -> Cell<'a> {
+        match (&row.winner, self.columns.iter().position(|c| c == name)) {
+            (Some(w), Some(k)) => w[k].as_cell(),
+            _ => Cell::Null,
+        }
+    }
+}
+
+/// A group's state while streaming: the best key so far and where its row is.
+struct Entry {
+    row: BestRow,
+    /// The minimised values and the case id of the best so far.
+    key: Vec<f64>,
+    /// The best so far is row `k` of the batch being folded (its values
+    /// not copied yet).
+    pending: Option<usize>,
+}
+
+/// The columns a winner carries: what the table shows, what reruns it.
+fn carried(t: &ResultsTable, spec: &BestSpec) -> Vec<String> {
+    let variation = t.swept_variation();
+    let mut out: Vec<String> = vec!["case_id".into()];
+    let mut add = |c: &str| {
+        if t.has(c) && !out.iter().any(|o| o == c) {
+            out.push(c.to_string());
+        }
     };
-    let outcome = armsweep_study::judge(
-        status,
-        Some(num("saturated_periods")),
-        spec.allow_saturation,
-        spec.metric
-            .as_ref()
-            .map(|(m, threshold)| (num(m), *threshold)),
-        &spec.require,
-        &|c| cell_value(t, c, i),
-    )?;
-    Ok(outcome == Outcome::Pass && !spec.minimise.iter().any(|c| num(c).is_nan()))
+    for c in &spec.minimise {
+        add(c);
+    }
+    for c in variation.columns() {
+        add(c);
+    }
+    if let Some((m, _)) = &spec.metric {
+        add(m);
+    }
+    for r in &spec.require {
+        for c in r.columns() {
+            add(c);
+        }
+    }
+    for c in ["msqerr1", "max_position_error", "saturated_periods"] {
+        add(c);
+    }
+    // What a rerun command and a GUI link read.
+    for c in ["robot", armsweep_study::ROBOT_FILE, "trajectory_kind"] {
+        add(c);
+    }
+    for spec in PARAMS.iter().filter(|p| matches!(p.kind, Kind::Catalog)) {
+        add(&spec.column());
+    }
+    out
 }
 
 /// The best passing case of every (group, demand), groups and demands in
-/// ascending order (numbers as numbers).
-pub fn best(t: &ResultsTable, spec: &BestSpec) -> Result<Vec<BestRow>, ReportError> {
-    let demand = t
-        .num(&spec.demand)
-        .ok_or_else(|| ReportError::not_numeric(&spec.demand, " (the demand)"))?;
-    let minimise: Vec<&[f64]> = spec
-        .minimise
-        .iter()
-        .map(|c| {
-            t.num(c)
-                .ok_or_else(|| ReportError::not_numeric(c, " (a column to minimise)"))
-        })
-        .collect::<Result<_, _>>()?;
+/// ascending order (numbers as numbers), streamed: memory holds one entry
+/// per (group, demand), never the rows.
+///
+/// A case passes by the one pass rule ([`armsweep_study::judge`], as
+/// `match` and `[search]` apply it) when every column to minimise has a
+/// value.
+pub fn best(t: &ResultsTable, spec: &BestSpec) -> Result<Best, ReportError> {
+    if !t.is_numeric(&spec.demand) {
+        return Err(ReportError::not_numeric(&spec.demand, " (the demand)"));
+    }
+    if let Some(c) = spec.minimise.iter().find(|c| !t.is_numeric(c)) {
+        return Err(ReportError::not_numeric(c, " (a column to minimise)"));
+    }
     if spec.minimise.is_empty() {
         return Err(ReportError::NoColumn {
             key: String::new(),
@@ -92,67 +139,134 @@ pub fn best(t: &ResultsTable, spec: &BestSpec) -> Result<Vec<BestRow>, ReportErr
         });
     }
     if let Some((metric, _)) = &spec.metric {
-        t.num(metric)
-            .ok_or_else(|| ReportError::not_numeric(metric, " (the metric)"))?;
+        if !t.is_numeric(metric) {
+            return Err(ReportError::not_numeric(metric, " (the metric)"));
+        }
     }
-    let case_id = t.num("case_id").unwrap_or(&[]);
-    let mut rows: BTreeMap<(Vec<String>, Key), BestRow> = BTreeMap::new();
-    for (i, &d) in demand.iter().enumerate() {
-        if !d.is_finite() {
-            continue;
-        }
-        let group: Vec<String> = spec.by.iter().map(|b| t.column(b).label(i)).collect();
-        let entry = rows.entry((group.clone(), Key(d))).or_insert(BestRow {
-            group,
-            demand: d,
-            row: None,
-            passing: 0,
-            cases: 0,
-        });
-        entry.cases += 1;
-        if !passes(t, i, spec)? {
-            continue;
-        }
-        entry.passing += 1;
-        let id = |k: usize| case_id.get(k).copied().unwrap_or(k as f64);
-        let key = |k: usize| {
-            minimise
+    let columns = carried(t, spec);
+    let mut variation = t.swept_variation();
+    let wanted: Vec<String> = [
+        spec.demand.clone(),
+        "status".into(),
+        "saturated_periods".into(),
+    ]
+    .into_iter()
+    .chain(spec.by.iter().cloned())
+    .chain(spec.metric.iter().map(|(m, _)| m.clone()))
+    .chain(
+        spec.require
+            .iter()
+            .flat_map(|r| r.read_columns().map(String::from)),
+    )
+    .chain(columns.iter().cloned())
+    .chain(variation.columns().map(String::from))
+    .collect();
+    let p = Projection::new(t, wanted.iter().map(String::as_str));
+    let at = |c: &str| p.index(c);
+    let (demand, status, saturated) = (at(&spec.demand), at("status"), at("saturated_periods"));
+    let by: Vec<usize> = spec.by.iter().map(|c| at(c)).collect();
+    let minimise: Vec<usize> = spec.minimise.iter().map(|c| at(c)).collect();
+    let metric = spec.metric.as_ref().map(|(m, x)| (at(m), *x));
+    let carry: Vec<usize> = columns.iter().map(|c| at(c)).collect();
+    let case_id = at("case_id");
+    let mut entries: Vec<Entry> = Vec::new();
+    let mut index: HashMap<(Vec<String>, u64), usize> = HashMap::new();
+    let mut dirty: Vec<usize> = Vec::new();
+    t.scan(&p, |rows: &Rows| {
+        variation.observe(&p, rows);
+        for i in 0..rows.len() {
+            let Some(d) = rows.num(demand, i).filter(|d| d.is_finite()) else {
+                continue;
+            };
+            let group: Vec<String> = by.iter().map(|&b| t.label(&p, rows, b, i)).collect();
+            let k = *index
+                .entry((group, d.to_bits()))
+                .or_insert_with_key(|(group, _)| {
+                    entries.push(Entry {
+                        row: BestRow {
+                            group: group.clone(),
+                            demand: d,
+                            winner: None,
+                            passing: 0,
+                            cases: 0,
+                        },
+                        key: Vec::new(),
+                        pending: None,
+                    });
+                    entries.len() - 1
+                });
+            let e = &mut entries[k];
+            e.row.cases += 1;
+            let value = |c: &str| -> CellValue<'_> {
+                p.names()
+                    .iter()
+                    .position(|n| n == c)
+                    .map_or(CellValue::Null, |k| CellValue::from(rows.get(k, i)))
+            };
+            let outcome = armsweep_study::judge(
+                rows.text(status, i).filter(|s| !s.is_empty()),
+                rows.num(saturated, i),
+                spec.allow_saturation,
+                metric.map(|(m, x)| (rows.num(m, i), x)),
+                &spec.require,
+                &value,
+            )?;
+            let key: Option<Vec<f64>> = minimise
                 .iter()
-                .map(|c| c[k])
-                .chain([id(k)])
-                .collect::<Vec<f64>>()
-        };
-        let better = match entry.row {
-            None => true,
-            Some(b) => key(i) < key(b),
-        };
-        if better {
-            entry.row = Some(i);
+                .map(|&c| rows.num(c, i).filter(|x| !x.is_nan()))
+                .collect();
+            let (Outcome::Pass, Some(mut key)) = (outcome, key) else {
+                continue;
+            };
+            e.row.passing += 1;
+            key.push(rows.num(case_id, i).unwrap_or(f64::NAN));
+            let better = e.key.is_empty() || key < e.key;
+            if better {
+                e.key = key;
+                if e.pending.replace(i).is_none() {
+                    dirty.push(k);
+                }
+            }
         }
-    }
-    let mut out: Vec<BestRow> = rows.into_values().collect();
+        // The winners found in this batch keep their values past it.
+        for k in dirty.drain(..) {
+            let e = &mut entries[k];
+            if let Some(i) = e.pending.take() {
+                e.row.winner = Some(carry.iter().map(|&c| t.owned(&p, rows, c, i)).collect());
+            }
+        }
+        Ok(())
+    })?;
+    let mut out: Vec<BestRow> = entries.into_iter().map(|e| e.row).collect();
+    out.sort_by(|a, b| a.group.cmp(&b.group).then(a.demand.total_cmp(&b.demand)));
     out.sort_by(|a, b| {
         label_order(&a.group.join(", "), &b.group.join(", ")).then(a.demand.total_cmp(&b.demand))
     });
-    Ok(out)
+    let shown = shown_columns(&variation.swept_columns(t), t, spec);
+    Ok(Best {
+        rows: out,
+        columns,
+        shown,
+    })
 }
 
 /// The columns a table of answers shows after the group, the demand, the
 /// case id and the minimised columns: the design (the parameters the study
-/// sweeps, other than those), then the figures (the metric, the requirements'
-/// columns, msqerr1, max_position_error, saturated_periods), each once.
-pub fn shown_columns(t: &ResultsTable, spec: &BestSpec) -> Vec<String> {
+/// sweeps, `swept`, other than those), then the figures (the metric, the
+/// requirements' columns, msqerr1, max_position_error, saturated_periods),
+/// each once.
+pub fn shown_columns(swept: &[String], t: &ResultsTable, spec: &BestSpec) -> Vec<String> {
     let mut out: Vec<String> = Vec::new();
     let mut add = |c: &str| {
         let taken = c == spec.demand
             || spec.minimise.iter().any(|m| m == c)
             || spec.by.iter().any(|b| b == c);
-        if !taken && t.columns.contains_key(c) && !out.iter().any(|o| o == c) {
+        if !taken && t.has(c) && !out.iter().any(|o| o == c) {
             out.push(c.to_string());
         }
     };
-    for c in t.swept_columns() {
-        add(&c);
+    for c in swept {
+        add(c);
     }
     if let Some((metric, _)) = &spec.metric {
         add(metric);
@@ -169,30 +283,24 @@ pub fn shown_columns(t: &ResultsTable, spec: &BestSpec) -> Vec<String> {
 }
 
 /// The typed table of answers: the `--by` columns, the demand, `case_id`
-/// (null when nothing passes), the minimised column and [`shown_columns`]
+/// (null when nothing passes), the minimised column and [`Best::shown`]
 /// (numbers as float64, integer columns as int64, text as strings, nulls
-/// where no case passes),
-/// `passing` and `cases`, then `command` and `gui_url` when given (one per
-/// row).
+/// where no case passes), `passing` and `cases`, then `command` and
+/// `gui_url` when given (one per row).
 pub fn best_batch(
     t: &ResultsTable,
-    rows: &[BestRow],
+    answer: &Best,
     spec: &BestSpec,
     commands: &[Option<String>],
     urls: &[Option<String>],
 ) -> arrow::record_batch::RecordBatch {
-    use arrow::array::{ArrayRef, Float64Array, StringArray, UInt64Array};
+    use arrow::array::{ArrayRef, Float64Array, Int64Array, StringArray, UInt64Array};
     use arrow::datatypes::{DataType, Field, Schema};
-    use std::collections::HashMap;
     use std::sync::Arc;
+    let rows = &answer.rows;
     let mut fields = Vec::new();
     let mut cols: Vec<ArrayRef> = Vec::new();
-    let unit = |c: &str| {
-        HashMap::from([(
-            "unit".to_string(),
-            t.units.get(c).cloned().unwrap_or_else(|| "-".into()),
-        )])
-    };
+    let unit = |c: &str| HashMap::from([("unit".to_string(), t.stored_unit(c))]);
     for (g, name) in spec.by.iter().enumerate() {
         let numbers: Option<Vec<f64>> = rows.iter().map(|r| r.group[g].parse().ok()).collect();
         match numbers {
@@ -213,40 +321,37 @@ pub fn best_batch(
     cols.push(Arc::new(Float64Array::from_iter_values(
         rows.iter().map(|r| r.demand),
     )));
-    let case_id = t.num("case_id");
     fields.push(Field::new("case_id", DataType::UInt64, true));
-    cols.push(Arc::new(UInt64Array::from_iter(rows.iter().map(|r| {
-        r.row.map(|i| case_id.map_or(i as u64, |c| c[i] as u64))
-    }))));
-    let shown: Vec<String> = spec
-        .minimise
-        .iter()
-        .cloned()
-        .chain(shown_columns(t, spec))
-        .collect();
-    for c in &shown {
-        match t.column(c) {
-            Column::Num(v) if t.integers.contains(c) => {
+    cols.push(Arc::new(UInt64Array::from_iter(rows.iter().map(
+        |r| match answer.cell(r, "case_id") {
+            Cell::Int(id) => Some(id as u64),
+            _ => None,
+        },
+    ))));
+    let shown: Vec<&String> = spec.minimise.iter().chain(&answer.shown).collect();
+    for c in shown {
+        let cells = || rows.iter().map(|r| answer.cell(r, c));
+        match t.kind(c) {
+            Some(ColumnKind::Int) => {
                 fields.push(Field::new(c, DataType::Int64, true).with_metadata(unit(c)));
-                cols.push(Arc::new(arrow::array::Int64Array::from_iter(
-                    rows.iter()
-                        .map(|r| r.row.map(|i| v[i]).filter(|x| x.is_finite()))
-                        .map(|x| x.map(|x| x as i64)),
-                )));
+                cols.push(Arc::new(Int64Array::from_iter(cells().map(|v| match v {
+                    Cell::Int(i) => Some(i),
+                    _ => None,
+                }))));
             }
-            Column::Num(v) => {
+            Some(ColumnKind::Float) => {
                 fields.push(Field::new(c, DataType::Float64, true).with_metadata(unit(c)));
                 cols.push(Arc::new(Float64Array::from_iter(
-                    rows.iter()
-                        .map(|r| r.row.map(|i| v[i]).filter(|x| !x.is_nan())),
+                    cells().map(|v| v.as_f64().filter(|x| !x.is_nan())),
                 )));
             }
-            Column::Text(v) => {
+            _ => {
                 fields.push(Field::new(c, DataType::Utf8, true).with_metadata(unit(c)));
-                cols.push(Arc::new(StringArray::from_iter(
-                    rows.iter()
-                        .map(|r| r.row.map(|i| v[i].as_str()).filter(|s| !s.is_empty())),
-                )));
+                cols.push(Arc::new(StringArray::from_iter(cells().map(|v| match v {
+                    Cell::Text(s) if !s.is_empty() => Some(s.to_string()),
+                    Cell::Bool(b) => Some(b.to_string()),
+                    _ => None,
+                }))));
             }
         }
     }
@@ -272,20 +377,23 @@ pub fn best_batch(
         .expect("one column per field")
 }
 
-/// The settings that rerun row `i` of the results: the study's own for its
-/// case (`study.case`), with file paths taken from the row, where the run
-/// recorded them absolute: a motor catalogue's from `motor_catalog`, a URDF
-/// arm's from `robot_file` (the `robot` column holds the file's `<robot
-/// name>`). `None` when the case cannot be named by settings alone (the
-/// study defines its own robot, or the row does not record its URDF file).
-pub fn rerun_settings(t: &ResultsTable, study: &Study, i: usize) -> Option<Settings> {
+/// The settings that rerun a case whose values `cell` gives: the study's
+/// own for its case (`study.case`), with file paths taken from the row,
+/// where the run recorded them absolute: a motor catalogue's from
+/// `motor_catalog`, a URDF arm's from `robot_file` (the `robot` column holds
+/// the file's `<robot name>`). `None` when the case cannot be named by
+/// settings alone (the study defines its own robot, or the row does not
+/// record its URDF file).
+pub fn rerun_settings<'a>(study: &Study, cell: &dyn Fn(&str) -> Cell<'a>) -> Option<Settings> {
     if study.robot.is_some() {
         return None;
     }
-    let id = t.num("case_id")?[i];
+    let Cell::Int(id) = cell("case_id") else {
+        return None;
+    };
     let mut settings = study.case(id as u64).ok()??;
-    let recorded = |column: &str| match t.columns.get(column) {
-        Some(Column::Text(v)) if !v[i].is_empty() => Some(v[i].clone()),
+    let recorded = |column: &str| match cell(column) {
+        Cell::Text(v) if !v.is_empty() => Some(v.to_string()),
         _ => None,
     };
     for (name, value) in settings.iter_mut() {

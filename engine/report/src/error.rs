@@ -46,6 +46,8 @@ pub enum ReportError {
     #[error(transparent)]
     Write(#[from] WriteError),
     #[error(transparent)]
+    Read(#[from] armsweep_study::read::ReadError),
+    #[error(transparent)]
     Requirement(#[from] armsweep_study::RequirementError),
 }
 
@@ -66,7 +68,7 @@ impl ReportError {
                 | ReportError::Column { .. }
                 | ReportError::StudyCopy(_)
                 | ReportError::Requirement(_)
-        )
+        ) || matches!(self, ReportError::Read(e) if e.is_input())
     }
 
     pub(crate) fn not_numeric(column: &str, role: &'static str) -> Self {

@@ -20,8 +20,9 @@
 
 use std::collections::BTreeMap;
 
+use super::format::format_number;
 use super::report::Key;
-use super::table::{format_number, Column, ResultsTable};
+use super::table::{Projection, ResultsTable};
 use crate::ReportError;
 use armsweep_study::{CaseValues, CellValue, Criterion, Requirement};
 
@@ -119,54 +120,76 @@ impl BandRow {
     }
 }
 
-/// Computes every row's band.
+/// Computes every row's band, streamed: memory holds one cell per
+/// (group, demand, supply), never the rows.
 pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportError> {
-    let demand = t
-        .num(&spec.demand)
-        .ok_or_else(|| ReportError::not_numeric(&spec.demand, ""))?;
-    let supply = t
-        .num(&spec.supply)
-        .ok_or_else(|| ReportError::not_numeric(&spec.supply, ""))?;
-    let metric = t
-        .num(&spec.metric)
-        .ok_or_else(|| ReportError::not_numeric(&spec.metric, ""))?;
-    let saturated = t.num("saturated_periods");
-    let status = t.columns.get("status").map(|_| t.column("status"));
-    let criterion = spec.criterion();
-    let mut rows: BTreeMap<(Vec<String>, Key), BTreeMap<Key, SupplyCell>> = BTreeMap::new();
-    for i in 0..t.rows {
-        if !demand[i].is_finite() || !supply[i].is_finite() {
-            continue;
+    for c in [&spec.demand, &spec.supply, &spec.metric] {
+        if !t.is_numeric(c) {
+            return Err(ReportError::not_numeric(c, ""));
         }
-        let group: Vec<String> = spec.by.iter().map(|b| t.column(b).label(i)).collect();
-        let cell = rows
-            .entry((group, Key(demand[i])))
-            .or_default()
-            .entry(Key(supply[i]))
-            .or_insert(SupplyCell {
-                supply: supply[i],
-                outcome: Outcome::Pass,
-                cases: 0,
-                worst: f64::NAN,
-            });
-        cell.cases += 1;
-        if status.is_some_and(|s| s.label(i) == "ok") && metric[i].is_finite() {
-            cell.worst = if cell.worst.is_nan() {
-                metric[i]
-            } else {
-                cell.worst.max(metric[i])
-            };
-        }
-        let status = status.map(|s| s.label(i));
-        let value = |c: &str| cell_value(t, c, i);
-        let case = criterion.classify(&CaseValues {
-            status: status.as_deref(),
-            metric: metric[i],
-            saturated: saturated.map(|s| s[i]),
-            value: &value,
-        })?;
-        cell.outcome = cell.outcome.max(case);
     }
+    let criterion = spec.criterion();
+    let wanted: Vec<String> = [
+        spec.demand.clone(),
+        spec.supply.clone(),
+        "status".into(),
+        "saturated_periods".into(),
+    ]
+    .into_iter()
+    .chain(spec.by.iter().cloned())
+    .chain(criterion.columns())
+    .collect();
+    let p = Projection::new(t, wanted.iter().map(String::as_str));
+    let at = |c: &str| p.index(c);
+    let (demand, supply, metric) = (at(&spec.demand), at(&spec.supply), at(&spec.metric));
+    let (status, saturated) = (at("status"), at("saturated_periods"));
+    let by: Vec<usize> = spec.by.iter().map(|c| at(c)).collect();
+    let mut rows: BTreeMap<(Vec<String>, Key), BTreeMap<Key, SupplyCell>> = BTreeMap::new();
+    t.scan(&p, |batch| {
+        for i in 0..batch.len() {
+            let (Some(d), Some(s)) = (batch.num(demand, i), batch.num(supply, i)) else {
+                continue;
+            };
+            if !d.is_finite() || !s.is_finite() {
+                continue;
+            }
+            let group: Vec<String> = by.iter().map(|&b| t.label(&p, batch, b, i)).collect();
+            let cell = rows
+                .entry((group, Key(d)))
+                .or_default()
+                .entry(Key(s))
+                .or_insert(SupplyCell {
+                    supply: s,
+                    outcome: Outcome::Pass,
+                    cases: 0,
+                    worst: f64::NAN,
+                });
+            cell.cases += 1;
+            let status = batch.text(status, i);
+            let m = batch.num(metric, i);
+            if let Some(m) = m.filter(|m| status == Some("ok") && m.is_finite()) {
+                cell.worst = if cell.worst.is_nan() {
+                    m
+                } else {
+                    cell.worst.max(m)
+                };
+            }
+            let value = |c: &str| -> CellValue<'_> {
+                p.names()
+                    .iter()
+                    .position(|n| n == c)
+                    .map_or(CellValue::Null, |k| CellValue::from(batch.get(k, i)))
+            };
+            let case = criterion.classify(&CaseValues {
+                status,
+                metric: m,
+                saturated: batch.num(saturated, i),
+                value: &value,
+            })?;
+            cell.outcome = cell.outcome.max(case);
+        }
+        Ok(())
+    })?;
     let mut out: Vec<BandRow> = rows
         .into_iter()
         .map(|((group, d), cells)| row(group, d.0, cells.into_values().collect(), spec))
@@ -183,20 +206,6 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
             .then(a.demand.total_cmp(&b.demand))
     });
     Ok(out)
-}
-
-/// Row `i` of column `c` for a requirement ("" text and NaN are nulls).
-pub fn cell_value<'a>(t: &'a ResultsTable, c: &str, i: usize) -> CellValue<'a> {
-    match t.columns.get(c) {
-        // An integer column's value as the integer it is (exact below 2^53,
-        // which every count and id is).
-        Some(Column::Num(v)) if t.integers.contains(c) && v[i].is_finite() => {
-            CellValue::Int(v[i] as i64)
-        }
-        Some(Column::Num(v)) => CellValue::Num(v[i]),
-        Some(Column::Text(v)) if !v[i].is_empty() => CellValue::Text(Some(&v[i])),
-        _ => CellValue::Text(None),
-    }
 }
 
 fn row(group: Vec<String>, demand: f64, cells: Vec<SupplyCell>, spec: &MatchSpec) -> BandRow {

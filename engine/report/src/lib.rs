@@ -1,8 +1,9 @@
 //! armsweep-report: reading a results folder back and answering questions
 //! with it.
 //!
-//! - [`ResultsTable`]: every part of a folder as named numeric or text
-//!   columns, with units from the Parquet metadata.
+//! - [`ResultsTable`]: a results folder opened for questions (its columns,
+//!   units and study); each question streams the columns it needs, so
+//!   memory follows the answer, not the rows.
 //! - [`report`]: figures (SVG and PNG, via plotters) and markdown tables of a
 //!   metric against a parameter, one line per group.
 //! - [`best`]: the passing case that minimises a column, per demand value
@@ -15,6 +16,7 @@
 pub mod bandplot;
 pub mod best;
 mod error;
+mod format;
 pub mod frontier;
 pub mod plot;
 pub mod report;
@@ -22,4 +24,5 @@ mod robot_files;
 mod table;
 
 pub use error::ReportError;
-pub use table::{format_column, format_number, format_scientific, Column, ResultsTable};
+pub use format::{format_column, format_number, format_scientific};
+pub use table::{label, same_label, Distinct, Projection, ResultsTable, Variation};

@@ -12,7 +12,7 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::table::format_number;
+use super::format::format_number;
 use crate::ReportError;
 use armsweep_study::text::visible;
 use armsweep_study::{persist, temporary_sibling_keeping_extension};

@@ -8,9 +8,13 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use std::collections::HashMap;
+
+use super::format::{format_column, format_number};
 use super::plot::{LinePlot, Panel, Series};
-use super::table::{format_column, format_number, ResultsTable};
+use super::table::{same_label, Distinct, Projection, ResultsTable};
 use crate::ReportError;
+use armsweep_study::read::{OwnedCell, Rows};
 use armsweep_study::text::markdown;
 /// What to plot ([`armsweep_study::PlotSpec`]); here its names are
 /// results columns, resolved from the study's names.
@@ -18,8 +22,13 @@ pub use armsweep_study::PlotSpec;
 use armsweep_study::{write_text, ComparisonDecl};
 
 /// A totally ordered f64 key (for grouping by exact value).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug)]
 pub struct Key(pub f64);
+impl PartialEq for Key {
+    fn eq(&self, o: &Self) -> bool {
+        self.cmp(o).is_eq()
+    }
+}
 impl Eq for Key {}
 impl PartialOrd for Key {
     fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
@@ -29,6 +38,12 @@ impl PartialOrd for Key {
 impl Ord for Key {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&o.0)
+    }
+}
+impl std::hash::Hash for Key {
+    // Equal under `total_cmp` is equal bits.
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.0.to_bits().hash(h)
     }
 }
 
@@ -42,15 +57,16 @@ pub struct Aggregate {
     pub averaged_over: Vec<String>,
 }
 
-/// The label of row `i` for the `by` columns: their values, comma-separated.
-pub fn group_label(t: &ResultsTable, by: &[String], i: usize) -> String {
+/// The label of row `i` for the `by` columns (at `by` in the batch): their
+/// values, comma-separated; `all cases` for none.
+fn group_label(t: &ResultsTable, p: &Projection, rows: &Rows, by: &[usize], i: usize) -> String {
     match by {
         [] => "all cases".into(),
-        [one] => t.column(one).label(i),
+        [one] => t.label(p, rows, *one, i),
         // The legend title names the keys; the label lists the values.
         many => many
             .iter()
-            .map(|b| t.column(b).label(i))
+            .map(|&b| t.label(p, rows, b, i))
             .collect::<Vec<_>>()
             .join(", "),
     }
@@ -119,81 +135,195 @@ fn short(col: &str) -> &str {
         .unwrap_or(col)
 }
 
-pub fn aggregate(t: &ResultsTable, spec: &PlotSpec) -> Result<Aggregate, ReportError> {
-    aggregate_where(t, spec, &|_| true)
+/// One panel's aggregate while streaming.
+struct PanelState {
+    agg: Aggregate,
+    /// Per (line, x) cell, its first row's values of the candidates: a
+    /// parameter is "averaged over" only if it differs between rows of one
+    /// cell.
+    first: HashMap<(String, Key), Vec<OwnedCell>>,
+    differs: Vec<bool>,
 }
 
-/// [`aggregate`] over the rows `keep` accepts (one panel of a faceted figure).
-pub fn aggregate_where(
-    t: &ResultsTable,
-    spec: &PlotSpec,
-    keep: &dyn Fn(usize) -> bool,
-) -> Result<Aggregate, ReportError> {
-    let x = t
-        .num(&spec.x)
-        .ok_or_else(|| ReportError::not_numeric(&spec.x, " and cannot be the x axis"))?;
-    let y = t
-        .num(&spec.y)
-        .ok_or_else(|| ReportError::not_numeric(&spec.y, " and cannot be plotted"))?;
-    let mut lines: BTreeMap<String, BTreeMap<Key, (f64, usize)>> = BTreeMap::new();
-    let mut skipped = 0;
-    // Per (line, x) cell, its first row: a parameter is "averaged over" only
-    // if it differs between rows of one cell.
-    let candidates: Vec<String> = t
-        .varying_parameters()
-        .into_iter()
-        .filter(|c| *c != spec.x && !spec.by.contains(c) && !spec.facet.contains(c))
-        .collect();
-    let mut first_row: BTreeMap<(String, Key), usize> = BTreeMap::new();
-    let sat = t.num("saturated_periods");
-    let mut saturated: BTreeMap<String, BTreeMap<Key, usize>> = BTreeMap::new();
-    let mut differs = vec![false; candidates.len()];
-    for i in 0..t.rows {
-        if !keep(i) {
-            continue;
-        }
-        if !t.ok(i) || !y[i].is_finite() || !x[i].is_finite() {
-            skipped += 1;
-            continue;
-        }
-        let label = group_label(t, &spec.by, i);
-        let first = *first_row.entry((label.clone(), Key(x[i]))).or_insert(i);
-        for (c, d) in candidates.iter().zip(differs.iter_mut()) {
-            let col = t.column(c);
-            *d |= col.label(i) != col.label(first);
-        }
-        if sat.is_some_and(|s| s[i] > 0.0) {
-            *saturated
-                .entry(label.clone())
+/// One figure's streaming state: where its columns are, its panels.
+struct FigureState {
+    x: usize,
+    y: usize,
+    by: Vec<usize>,
+    facet: Vec<usize>,
+    /// The parameters that may be averaged over (not x, lines or panels).
+    candidates: Vec<String>,
+    at: Vec<usize>,
+    panels: HashMap<String, PanelState>,
+}
+
+impl FigureState {
+    fn observe(&mut self, t: &ResultsTable, p: &Projection, rows: &Rows, ok: usize, sat: usize) {
+        for i in 0..rows.len() {
+            let panel = if self.facet.is_empty() {
+                String::new()
+            } else {
+                group_label(t, p, rows, &self.facet, i)
+            };
+            let n = self.candidates.len();
+            let st = self.panels.entry(panel).or_insert_with(|| PanelState {
+                agg: Aggregate {
+                    lines: BTreeMap::new(),
+                    saturated: BTreeMap::new(),
+                    skipped: 0,
+                    averaged_over: Vec::new(),
+                },
+                first: HashMap::new(),
+                differs: vec![false; n],
+            });
+            let x = rows.num(self.x, i).filter(|x| x.is_finite());
+            let y = rows.num(self.y, i).filter(|y| y.is_finite());
+            let (true, Some(x), Some(y)) = (rows.text(ok, i) == Some("ok"), x, y) else {
+                st.agg.skipped += 1;
+                continue;
+            };
+            let label = group_label(t, p, rows, &self.by, i);
+            let first = st
+                .first
+                .entry((label.clone(), Key(x)))
+                .or_insert_with(|| self.at.iter().map(|&c| t.owned(p, rows, c, i)).collect());
+            for (k, d) in st.differs.iter_mut().enumerate() {
+                if !*d {
+                    let c = self.at[k];
+                    *d = !same_label(
+                        rows.get(c, i),
+                        first[k].as_cell(),
+                        t.kind(&self.candidates[k]),
+                    );
+                }
+            }
+            if rows.num(sat, i).is_some_and(|s| s > 0.0) {
+                *st.agg
+                    .saturated
+                    .entry(label.clone())
+                    .or_default()
+                    .entry(Key(x))
+                    .or_insert(0) += 1;
+            }
+            let e = st
+                .agg
+                .lines
+                .entry(label)
                 .or_default()
-                .entry(Key(x[i]))
-                .or_insert(0) += 1;
-        }
-        let e = lines
-            .entry(label)
-            .or_default()
-            .entry(Key(x[i]))
-            .or_insert((0.0, 0));
-        e.0 += y[i];
-        e.1 += 1;
-    }
-    for line in lines.values_mut() {
-        for v in line.values_mut() {
-            v.0 /= v.1 as f64;
+                .entry(Key(x))
+                .or_insert((0.0, 0));
+            e.0 += y;
+            e.1 += 1;
         }
     }
-    let averaged_over = candidates
+
+    /// The panels' aggregates, each line's sums turned into means.
+    fn finish(self) -> HashMap<String, Aggregate> {
+        let candidates = self.candidates;
+        self.panels
+            .into_iter()
+            .map(|(panel, mut st)| {
+                for line in st.agg.lines.values_mut() {
+                    for v in line.values_mut() {
+                        v.0 /= v.1 as f64;
+                    }
+                }
+                st.agg.averaged_over = candidates
+                    .iter()
+                    .zip(&st.differs)
+                    .filter(|(_, d)| **d)
+                    .map(|(c, _)| c.clone())
+                    .collect();
+                (panel, st.agg)
+            })
+            .collect()
+    }
+}
+
+/// Every figure of `specs` (name, what to plot) from one pass over the
+/// results: per figure, per panel, per line and x the mean of the ok
+/// cases' values (only cases with status ok and a finite value count),
+/// never the rows themselves.
+pub fn figures(t: &ResultsTable, specs: &[(String, PlotSpec)]) -> Result<Vec<Figure>, ReportError> {
+    for (_, spec) in specs {
+        if !t.is_numeric(&spec.x) {
+            return Err(ReportError::not_numeric(
+                &spec.x,
+                " and cannot be the x axis",
+            ));
+        }
+        if !t.is_numeric(&spec.y) {
+            return Err(ReportError::not_numeric(&spec.y, " and cannot be plotted"));
+        }
+    }
+    // Every parameter column may be averaged over (one that never varies
+    // never differs within a cell).
+    let parameters: Vec<String> = t.parameter_columns().to_vec();
+    let wanted: Vec<&str> = ["status", "saturated_periods"]
         .into_iter()
-        .zip(differs)
-        .filter(|(_, d)| *d)
-        .map(|(c, _)| c)
+        .chain(specs.iter().flat_map(|(_, s)| {
+            [s.x.as_str(), s.y.as_str()]
+                .into_iter()
+                .chain(s.by.iter().map(String::as_str))
+                .chain(s.facet.iter().map(String::as_str))
+        }))
+        .chain(parameters.iter().map(String::as_str))
         .collect();
-    Ok(Aggregate {
-        lines,
-        saturated,
-        skipped,
-        averaged_over,
-    })
+    let p = Projection::new(t, wanted);
+    let mut states: Vec<FigureState> = specs
+        .iter()
+        .map(|(_, spec)| {
+            let candidates: Vec<String> = parameters
+                .iter()
+                .filter(|c| **c != spec.x && !spec.by.contains(c) && !spec.facet.contains(c))
+                .cloned()
+                .collect();
+            FigureState {
+                x: p.index(&spec.x),
+                y: p.index(&spec.y),
+                by: spec.by.iter().map(|c| p.index(c)).collect(),
+                facet: spec.facet.iter().map(|c| p.index(c)).collect(),
+                at: candidates.iter().map(|c| p.index(c)).collect(),
+                candidates,
+                panels: HashMap::new(),
+            }
+        })
+        .collect();
+    let (ok, sat) = (p.index("status"), p.index("saturated_periods"));
+    t.scan(&p, |rows| {
+        for st in &mut states {
+            st.observe(t, &p, rows, ok, sat);
+        }
+        Ok(())
+    })?;
+    specs
+        .iter()
+        .zip(states)
+        .map(|((name, spec), st)| {
+            let mut panels = st.finish();
+            let aggs: Vec<(String, Aggregate)> = if spec.facet.is_empty() {
+                let agg = panels.remove("").unwrap_or(Aggregate {
+                    lines: BTreeMap::new(),
+                    saturated: BTreeMap::new(),
+                    skipped: 0,
+                    averaged_over: Vec::new(),
+                });
+                vec![(String::new(), agg)]
+            } else {
+                let mut facets: Vec<(String, Aggregate)> = panels.into_iter().collect();
+                facets.sort_by(|a, b| a.0.cmp(&b.0));
+                facets.sort_by(|a, b| label_order(&a.0, &b.0));
+                facets
+            };
+            assemble(t, name, spec, aggs)
+        })
+        .collect()
+}
+
+/// One figure ([`figures`] of one).
+pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, ReportError> {
+    let mut out = figures(t, &[(name.to_string(), spec.clone())])?;
+    Ok(out.pop().expect("one figure per spec"))
 }
 
 /// Whether an axis over `values` should be logarithmic: positive and
@@ -234,36 +364,13 @@ pub struct Figure {
     pub markdown: String,
 }
 
-pub fn figure(t: &ResultsTable, name: &str, spec: &PlotSpec) -> Result<Figure, ReportError> {
-    // One aggregate per panel: the whole table, or each facet value's rows.
-    // Each row's panel, labelled once; the panels in reading order.
-    let panel_of: Vec<String> = if spec.facet.is_empty() {
-        Vec::new()
-    } else {
-        (0..t.rows)
-            .map(|i| group_label(t, &spec.facet, i))
-            .collect()
-    };
-    let mut facets: Vec<&str> = panel_of
-        .iter()
-        .map(String::as_str)
-        .collect::<std::collections::BTreeSet<_>>()
-        .into_iter()
-        .collect();
-    facets.sort_by(|a, b| label_order(a, b));
-    let aggs: Vec<(String, Aggregate)> = if spec.facet.is_empty() {
-        vec![(String::new(), aggregate(t, spec)?)]
-    } else {
-        facets
-            .iter()
-            .map(|f| {
-                Ok((
-                    f.to_string(),
-                    aggregate_where(t, spec, &|i| panel_of[i] == *f)?,
-                ))
-            })
-            .collect::<Result<_, ReportError>>()?
-    };
+/// A figure from its panels' aggregates (panels in reading order).
+fn assemble(
+    t: &ResultsTable,
+    name: &str,
+    spec: &PlotSpec,
+    aggs: Vec<(String, Aggregate)>,
+) -> Result<Figure, ReportError> {
     let aggs: Vec<(String, Aggregate)> = aggs
         .into_iter()
         .filter(|(_, a)| !a.lines.is_empty() || spec.facet.is_empty())
@@ -554,15 +661,18 @@ pub fn default_specs(t: &ResultsTable) -> Result<Vec<(String, PlotSpec)>, Report
             })
             .collect();
     }
-    let swept: Vec<String> = t.swept_columns();
-    let distinct = |c: &String| {
-        let col = t.column(c);
-        let mut v: Vec<String> = (0..t.rows).map(|i| col.label(i)).collect();
-        v.sort();
-        v.dedup();
-        v.len()
-    };
-    let counts: Vec<usize> = swept.iter().map(distinct).collect();
+    // One pass: which swept parameters vary, and how many values each has.
+    let mut variation = t.swept_variation();
+    let watched: Vec<String> = variation.columns().map(String::from).collect();
+    let mut distinct = Distinct::new(t, &watched);
+    let p = Projection::new(t, watched.iter().map(String::as_str));
+    t.scan(&p, |rows| {
+        variation.observe(&p, rows);
+        distinct.observe(&p, rows);
+        Ok(())
+    })?;
+    let swept: Vec<String> = variation.swept_columns(t);
+    let counts: Vec<usize> = swept.iter().map(|c| distinct.count(c)).collect();
     // The first with the most values: max_by_key keeps the last on a tie.
     let pick = |ok: &dyn Fn(usize) -> bool| -> Option<usize> {
         (0..swept.len())
@@ -572,7 +682,7 @@ pub fn default_specs(t: &ResultsTable) -> Result<Vec<(String, PlotSpec)>, Report
                 _ => Some(k),
             })
     };
-    let Some(x) = pick(&|k| t.num(&swept[k]).is_some()) else {
+    let Some(x) = pick(&|k| t.is_numeric(&swept[k])) else {
         return Ok(vec![]);
     };
     let line = pick(&|k| k != x && counts[k] <= MAX_LINES);
@@ -619,57 +729,112 @@ pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<Strin
         .iter()
         .map(|k| t.resolve_key(k))
         .collect::<Result<_, _>>()?;
-    let keys: Vec<&[f64]> = key_cols
-        .iter()
-        .map(|k| {
-            t.num(k)
-                .ok_or_else(|| ReportError::not_numeric(k, " and cannot name a comparison row"))
-        })
-        .collect::<Result<_, _>>()?;
+    if let Some(k) = key_cols.iter().find(|k| !t.is_numeric(k)) {
+        return Err(ReportError::not_numeric(
+            k,
+            " and cannot name a comparison row",
+        ));
+    }
     let metric_cols: Vec<String> = c
         .metrics
         .iter()
         .map(|m| t.resolve_key(m))
         .collect::<Result<_, _>>()?;
-    let metrics: Vec<&[f64]> = metric_cols
-        .iter()
-        .map(|m| {
-            t.num(m)
-                .ok_or_else(|| ReportError::not_numeric(m, " and cannot be compared"))
-        })
-        .collect::<Result<_, _>>()?;
+    if let Some(m) = metric_cols.iter().find(|m| !t.is_numeric(m)) {
+        return Err(ReportError::not_numeric(m, " and cannot be compared"));
+    }
     let by_col = c.by.as_deref().map(|b| t.resolve_key(b)).transpose()?;
-    let mut by_values: Vec<String> = match &by_col {
-        Some(b) => (0..t.rows).map(|i| t.column(b).label(i)).collect(),
-        None => vec![String::new()],
-    };
-    by_values.sort();
-    by_values.dedup();
     let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
+    // Parameters that may differ between cases averaged into one cell
+    // (one that never varies never differs).
     let varying: Vec<String> = t
-        .varying_parameters()
-        .into_iter()
+        .parameter_columns()
+        .iter()
         .filter(|v| !key_cols.contains(v) && by_col.as_ref() != Some(v))
+        .cloned()
         .collect();
-    // Parameters that differ between cases averaged into one cell.
+    let wanted: Vec<&str> = ["status"]
+        .into_iter()
+        .chain(key_cols.iter().map(String::as_str))
+        .chain(metric_cols.iter().map(String::as_str))
+        .chain(by_col.iter().map(String::as_str))
+        .chain(varying.iter().map(String::as_str))
+        .collect();
+    let p = Projection::new(t, wanted);
+    let keys: Vec<usize> = key_cols.iter().map(|k| p.index(k)).collect();
+    let metrics: Vec<usize> = metric_cols.iter().map(|m| p.index(m)).collect();
+    let by = by_col.as_ref().map(|b| p.index(b));
+    let at: Vec<usize> = varying.iter().map(|v| p.index(v)).collect();
+    let status = p.index("status");
+    /// One (comparison row, metric, by value) cell: the sum and count of
+    /// its cases' values, its first case's varying values, which differ.
+    struct Cell {
+        sum: f64,
+        cases: usize,
+        first: Vec<OwnedCell>,
+        differs: Vec<bool>,
+    }
+    let mut cells: HashMap<(usize, usize, String), Cell> = HashMap::new();
+    let mut by_values: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
+    t.scan(&p, |rows| {
+        for i in 0..rows.len() {
+            let b = by.map_or(String::new(), |b| t.label(&p, rows, b, i));
+            if !by_values.contains(&b) {
+                by_values.insert(b.clone());
+            }
+            if rows.text(status, i) != Some("ok") {
+                continue;
+            }
+            for (r, row) in c.rows.iter().enumerate() {
+                let matches = keys
+                    .iter()
+                    .zip(&row.keys)
+                    .all(|(&col, v)| rows.num(col, i).is_some_and(|x| same(x, *v)));
+                if !matches {
+                    continue;
+                }
+                for (m, &col) in metrics.iter().enumerate() {
+                    let Some(value) = rows.num(col, i).filter(|x| x.is_finite()) else {
+                        continue;
+                    };
+                    let cell = cells.entry((r, m, b.clone())).or_insert_with(|| Cell {
+                        sum: 0.0,
+                        cases: 0,
+                        first: at.iter().map(|&v| t.owned(&p, rows, v, i)).collect(),
+                        differs: vec![false; at.len()],
+                    });
+                    cell.sum += value;
+                    cell.cases += 1;
+                    for (k, d) in cell.differs.iter_mut().enumerate() {
+                        if !*d {
+                            *d = !same_label(
+                                rows.get(at[k], i),
+                                cell.first[k].as_cell(),
+                                t.kind(&varying[k]),
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    })?;
+    let by_values: Vec<String> = if by_col.is_some() {
+        by_values.into_iter().collect()
+    } else {
+        vec![String::new()]
+    };
+    // Parameters that differ between cases averaged into one cell, in the
+    // order the cells are read.
     let mut averaged: Vec<String> = Vec::new();
-    let mut ours = |row: &armsweep_study::ComparisonRow, m: usize, by: &str| -> Option<f64> {
-        let cases: Vec<usize> = (0..t.rows)
-            .filter(|&i| {
-                t.ok(i)
-                    && metrics[m][i].is_finite()
-                    && keys.iter().zip(&row.keys).all(|(col, v)| same(col[i], *v))
-                    && by_col.as_ref().is_none_or(|b| t.column(b).label(i) == by)
-            })
-            .collect();
-        for v in &varying {
-            let col = t.column(v);
-            if cases.iter().any(|&i| col.label(i) != col.label(cases[0])) && !averaged.contains(v) {
+    let ours = |r: usize, m: usize, by: &str, averaged: &mut Vec<String>| -> Option<f64> {
+        let cell = cells.get(&(r, m, by.to_string()))?;
+        for (v, d) in varying.iter().zip(&cell.differs) {
+            if *d && !averaged.contains(v) {
                 averaged.push(v.clone());
             }
         }
-        (!cases.is_empty())
-            .then(|| cases.iter().map(|&i| metrics[m][i]).sum::<f64>() / cases.len() as f64)
+        Some(cell.sum / cell.cases as f64)
     };
     let mut header: Vec<String> = c.keys.iter().map(|k| markdown(k)).collect();
     for m in &c.metrics {
@@ -688,7 +853,7 @@ pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<Strin
         header.join(" | "),
         "---|".repeat(header.len())
     );
-    for row in &c.rows {
+    for (r, row) in c.rows.iter().enumerate() {
         let mut cells: Vec<String> = row.keys.iter().map(|v| format_number(*v)).collect();
         for m in 0..c.metrics.len() {
             cells.push(
@@ -699,7 +864,7 @@ pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<Strin
             );
             for b in &by_values {
                 cells.push(
-                    ours(row, m, b)
+                    ours(r, m, b, &mut averaged)
                         .map(|v| format!("{v:.3e}"))
                         .unwrap_or_else(|| "—".into()),
                 );

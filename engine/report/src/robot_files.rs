@@ -12,41 +12,58 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::path::{Component, Path};
 
-use super::table::{Column, ResultsTable};
+use super::table::{Projection, ResultsTable};
+use crate::ReportError;
 
 impl ResultsTable {
-    /// Relabels `robot` where one name stands for several files (or a
-    /// URDF file and a built-in robot of that name), as the module says.
-    pub(crate) fn tell_robot_files_apart(&mut self) {
-        let (Some(Column::Text(files)), Some(Column::Text(robots))) = (
-            self.columns.get(armsweep_study::ROBOT_FILE),
-            self.columns.get("robot"),
-        ) else {
-            return;
-        };
-        // Per robot name, its files ("" for a built-in robot).
-        let mut by_name: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
-        for (robot, file) in robots.iter().zip(files) {
-            by_name.entry(robot).or_default().insert(file);
+    /// The `robot` labels that name the file too, per (robot, robot_file),
+    /// where one name stands for several files (or a URDF file and a
+    /// built-in robot of that name), as the module says: read from the two
+    /// columns alone.
+    pub(crate) fn robot_file_labels(
+        &self,
+    ) -> Result<HashMap<(String, String), String>, ReportError> {
+        if !self.has("robot") || !self.has(armsweep_study::ROBOT_FILE) {
+            return Ok(HashMap::new());
         }
-        let mut labels: HashMap<(&str, &str), String> = HashMap::new();
-        for (name, files) in by_name.iter().filter(|(_, f)| f.len() > 1) {
-            let named: Vec<&str> = files.iter().copied().filter(|f| !f.is_empty()).collect();
-            for (file, tail) in named.iter().zip(distinct_tails(&named)) {
-                labels.insert((name, file), format!("{name} ({tail})"));
+        let p = Projection::new(self, ["robot", armsweep_study::ROBOT_FILE]);
+        let mut pairs: BTreeSet<(String, String)> = BTreeSet::new();
+        let mut last: Option<(String, String)> = None;
+        self.scan(&p, |rows| {
+            for i in 0..rows.len() {
+                let robot = rows.text(0, i).unwrap_or_default();
+                let file = rows.text(1, i).unwrap_or_default();
+                if last.as_ref().is_some_and(|(r, f)| r == robot && f == file) {
+                    continue;
+                }
+                let pair = (robot.to_string(), file.to_string());
+                pairs.insert(pair.clone());
+                last = Some(pair);
             }
-        }
-        if labels.is_empty() {
-            return;
-        }
-        let relabelled: Vec<String> = robots
-            .iter()
-            .zip(files)
-            .map(|(r, f)| labels.get(&(r.as_str(), f.as_str())).unwrap_or(r).clone())
-            .collect();
-        self.columns
-            .insert("robot".to_string(), Column::Text(relabelled));
+            Ok(())
+        })?;
+        Ok(labels_for(&pairs))
     }
+}
+
+/// The relabelled (robot, file) pairs of `pairs` ("" file: a built-in robot).
+fn labels_for(pairs: &BTreeSet<(String, String)>) -> HashMap<(String, String), String> {
+    // Per robot name, its files ("" for a built-in robot).
+    let mut by_name: BTreeMap<&str, BTreeSet<&str>> = BTreeMap::new();
+    for (robot, file) in pairs {
+        by_name.entry(robot).or_default().insert(file);
+    }
+    let mut labels = HashMap::new();
+    for (name, files) in by_name.iter().filter(|(_, f)| f.len() > 1) {
+        let named: Vec<&str> = files.iter().copied().filter(|f| !f.is_empty()).collect();
+        for (file, tail) in named.iter().zip(distinct_tails(&named)) {
+            labels.insert(
+                (name.to_string(), file.to_string()),
+                format!("{name} ({tail})"),
+            );
+        }
+    }
+    labels
 }
 
 /// For distinct `paths`, the shortest trailing parts, the same number of
@@ -83,35 +100,35 @@ fn distinct_tails(paths: &[&str]) -> Vec<String> {
 mod tests {
     use super::*;
 
-    fn table(rows: &[(&str, &str)]) -> ResultsTable {
-        let mut t = ResultsTable {
-            rows: rows.len(),
-            ..Default::default()
-        };
-        let col = |k: usize| Column::Text(rows.iter().map(|r| [r.0, r.1][k].into()).collect());
-        t.columns.insert("robot".into(), col(0));
-        t.columns.insert(armsweep_study::ROBOT_FILE.into(), col(1));
-        t
-    }
-
-    fn robots(t: &ResultsTable) -> Vec<String> {
-        (0..t.rows).map(|i| t.column("robot").label(i)).collect()
+    /// Each row's label: its relabelled pair, or its robot name.
+    fn robots(rows: &[(&str, &str)]) -> Vec<String> {
+        let pairs: BTreeSet<(String, String)> = rows
+            .iter()
+            .map(|(r, f)| (r.to_string(), f.to_string()))
+            .collect();
+        let labels = labels_for(&pairs);
+        rows.iter()
+            .map(|(r, f)| {
+                labels
+                    .get(&(r.to_string(), f.to_string()))
+                    .cloned()
+                    .unwrap_or_else(|| r.to_string())
+            })
+            .collect()
     }
 
     #[test]
     fn files_that_share_a_name_are_told_apart_by_the_least_of_their_paths() {
-        let mut t = table(&[
-            ("ur5", "/w/arms/a/ur5.urdf"),
-            ("ur5", "/w/arms/b/ur5.urdf"),
-            ("ur5", "/w/arms/a/ur5.urdf"),
-            ("panda", "/w/panda.urdf"),
-            ("puma560", ""),
-            ("kuka", "/w/k/kuka.urdf"),
-            ("kuka", "/w/k/kuka_heavy.urdf"),
-        ]);
-        t.tell_robot_files_apart();
         assert_eq!(
-            robots(&t),
+            robots(&[
+                ("ur5", "/w/arms/a/ur5.urdf"),
+                ("ur5", "/w/arms/b/ur5.urdf"),
+                ("ur5", "/w/arms/a/ur5.urdf"),
+                ("panda", "/w/panda.urdf"),
+                ("puma560", ""),
+                ("kuka", "/w/k/kuka.urdf"),
+                ("kuka", "/w/k/kuka_heavy.urdf"),
+            ]),
             [
                 "ur5 (a/ur5.urdf)",
                 "ur5 (b/ur5.urdf)",
@@ -126,14 +143,10 @@ mod tests {
 
     #[test]
     fn a_file_named_like_a_built_in_robot_is_labelled_with_its_file() {
-        let mut t = table(&[("puma560", ""), ("puma560", "/w/puma560.urdf")]);
-        t.tell_robot_files_apart();
-        assert_eq!(robots(&t), ["puma560", "puma560 (puma560.urdf)"]);
-        // A table without the column (an older layout) is left as it is.
-        let mut t = table(&[("ur5", "/a/ur5.urdf"), ("ur5", "/b/ur5.urdf")]);
-        t.columns.remove(armsweep_study::ROBOT_FILE);
-        t.tell_robot_files_apart();
-        assert_eq!(robots(&t), ["ur5", "ur5"]);
+        assert_eq!(
+            robots(&[("puma560", ""), ("puma560", "/w/puma560.urdf")]),
+            ["puma560", "puma560 (puma560.urdf)"]
+        );
     }
 
     #[test]

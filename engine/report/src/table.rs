@@ -1,100 +1,20 @@
-//! A results folder loaded into memory as named numeric or text columns.
+//! A results folder opened for answering questions: its columns, units and
+//! study, and no rows. Every question streams the columns it needs
+//! ([`ResultsTable::scan`]), so memory follows the answer (groups, cells,
+//! lines), never the rows.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
-use arrow::array::{Array, AsArray};
-use arrow::datatypes::{DataType, Float64Type};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use armsweep_study::read::{Cell, ColumnKind, OwnedCell, ResultsFolder, Rows};
 
-use armsweep_study::{Manifest, MANIFEST_FILE};
-
+use crate::format::format_number;
 use crate::ReportError;
 
-/// One column: numbers (nulls as NaN) or text (nulls as "").
-#[derive(Clone, Debug, PartialEq)]
-pub enum Column {
-    Num(Vec<f64>),
-    Text(Vec<String>),
-}
-
-impl Column {
-    /// The value of row `i` as a label.
-    pub fn label(&self, i: usize) -> String {
-        match self {
-            Column::Num(v) => format_number(v[i]),
-            Column::Text(v) => v[i].clone(),
-        }
-    }
-}
-
-/// Compact, readable number formatting for labels and tables.
-pub fn format_number(x: f64) -> String {
-    if x.is_nan() {
-        return "NaN".into();
-    }
-    if x.is_infinite() {
-        return if x > 0.0 { "inf" } else { "-inf" }.into();
-    }
-    if x == 0.0 || (1e-3..1e5).contains(&x.abs()) {
-        let s = format!("{x:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
-        s.to_string()
-    } else {
-        format_scientific(x)
-    }
-}
-
-/// 3 significant digits in scientific notation, trailing zeros dropped:
-/// `1e-4`, `3.16e-5`, `2.5e-1`.
-pub fn format_scientific(x: f64) -> String {
-    if !x.is_finite() {
-        return format_number(x);
-    }
-    let s = format!("{x:.2e}");
-    let (m, e) = s.split_once('e').unwrap_or((s.as_str(), "0"));
-    let m = if m.contains('.') {
-        m.trim_end_matches('0').trim_end_matches('.')
-    } else {
-        m
-    };
-    format!("{m}e{e}")
-}
-
-/// A column of numbers written one way: every value as [`format_number`]
-/// writes it, unless one of them needs scientific notation, then all of
-/// them in it (never `0.0013` above `3.5e-5`).
-pub fn format_column(values: &[f64]) -> Vec<String> {
-    let plain: Vec<String> = values.iter().map(|x| format_number(*x)).collect();
-    if plain.iter().any(|s| s.contains('e') && !s.contains("inf")) {
-        values.iter().map(|x| format_scientific(*x)).collect()
-    } else {
-        plain
-    }
-}
-
-/// The `part-*.parquet` files of one results folder, sorted.
-fn parts_of(dir: &Path) -> Result<Vec<std::path::PathBuf>, ReportError> {
-    let mut parts: Vec<_> = std::fs::read_dir(dir)
-        .map_err(|source| ReportError::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| {
-            p.file_name()
-                .is_some_and(|n| n.to_string_lossy().starts_with("part-"))
-                && p.extension().is_some_and(|e| e == "parquet")
-        })
-        .collect();
-    parts.sort();
-    Ok(parts)
-}
-
-/// All rows of a results folder.
-#[derive(Clone, Debug, Default)]
+/// A results folder to read: its columns and the study that wrote it.
+#[derive(Clone, Debug)]
 pub struct ResultsTable {
+    pub folder: ResultsFolder,
     pub study_name: String,
     /// The `[report]` the study file declares (read from the study copy
     /// beside the results), if any.
@@ -105,183 +25,157 @@ pub struct ResultsTable {
     /// Set when the run that wrote the folder has not finished: what is
     /// missing and how to complete it.
     pub incomplete: Option<String>,
+    /// Rows in the folder (from the parts' footers).
     pub rows: usize,
     /// Column names in file order.
     pub names: Vec<String>,
-    pub columns: HashMap<String, Column>,
-    pub units: HashMap<String, String>,
-    /// The numeric columns the results store as integers (`case_id`,
-    /// `saturated_periods`, ...): their values are whole numbers, which
-    /// requirements read as integers and `best`'s table writes as integers.
-    pub integers: std::collections::HashSet<String>,
+    /// `robot` labels that name the file too, per (robot, robot_file),
+    /// where one name stands for several files (crate::robot_files).
+    pub(crate) robot_labels: HashMap<(String, String), String>,
+}
+
+/// The columns one scan reads, by name, and where each is in its batches.
+#[derive(Clone, Debug)]
+pub struct Projection {
+    names: Vec<String>,
+    /// `(robot, robot_file)` indices, when `robot` labels need the file.
+    robot: Option<(usize, usize)>,
+}
+
+impl Projection {
+    /// The columns of `wanted` (each once, in order), and `robot_file`
+    /// where a `robot` label needs it.
+    pub fn new<'a>(t: &ResultsTable, wanted: impl IntoIterator<Item = &'a str>) -> Self {
+        let mut names: Vec<String> = Vec::new();
+        for w in wanted {
+            if !names.iter().any(|n| n == w) {
+                names.push(w.to_string());
+            }
+        }
+        let robot = names.iter().position(|n| n == "robot");
+        let robot = match robot {
+            Some(r) if !t.robot_labels.is_empty() => {
+                let file = match names.iter().position(|n| n == armsweep_study::ROBOT_FILE) {
+                    Some(f) => f,
+                    None => {
+                        names.push(armsweep_study::ROBOT_FILE.to_string());
+                        names.len() - 1
+                    }
+                };
+                Some((r, file))
+            }
+            _ => None,
+        };
+        Projection { names, robot }
+    }
+
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Where column `name` is in the batches (it must be one asked for).
+    pub fn index(&self, name: &str) -> usize {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("column {name} is not in the projection"))
+    }
+}
+
+/// A cell as a label: numbers as [`format_number`] writes them (integers
+/// whole), a null number as `NaN`, null text as the empty string.
+pub fn label(cell: Cell, kind: Option<ColumnKind>) -> String {
+    match cell {
+        Cell::Null if kind.is_some_and(ColumnKind::is_numeric) => "NaN".into(),
+        Cell::Null => String::new(),
+        Cell::Int(i) => i.to_string(),
+        Cell::Num(x) => format_number(x),
+        Cell::Text(s) => s.to_string(),
+        Cell::Bool(b) => b.to_string(),
+    }
+}
+
+/// Whether two cells of one column read the same as labels ([`label`]),
+/// compared without formatting where the values are equal.
+pub fn same_label(a: Cell, b: Cell, kind: Option<ColumnKind>) -> bool {
+    match (a, b) {
+        (Cell::Num(x), Cell::Num(y)) if x.to_bits() == y.to_bits() => true,
+        (Cell::Num(x), Cell::Num(y)) => format_number(x) == format_number(y),
+        (Cell::Text(x), Cell::Text(y)) => x == y,
+        (Cell::Int(x), Cell::Int(y)) => x == y,
+        (Cell::Bool(x), Cell::Bool(y)) => x == y,
+        _ => label(a, kind) == label(b, kind),
+    }
 }
 
 impl ResultsTable {
-    /// Reads every `part-*.parquet` of `dir` (and the manifest's study
-    /// name); for a `[search]`'s folder, every round's (all shards').
+    /// Opens `dir` ([`ResultsFolder::open`]: every part listed and its
+    /// identity checked); reads only the `robot` and `robot_file` columns,
+    /// to tell arms that share a name apart.
     pub fn load(dir: &Path) -> Result<Self, ReportError> {
-        // A whole run's manifest, or the shards' (any one names the study).
-        let manifests = armsweep_study::read_manifests(dir);
-        if manifests.is_empty() {
-            let rounds = armsweep_study::search_round_folders(dir);
-            if !rounds.is_empty() {
-                return Self::load_search(dir, &rounds);
-            }
-        }
-        let manifest = dir.join(MANIFEST_FILE);
-        let m: Manifest = manifests
-            .first()
-            .cloned()
-            .ok_or_else(|| ReportError::NotResults {
-                dir: dir.to_path_buf(),
-                manifest: manifest.clone(),
-            })?;
-        let parts = parts_of(dir)?;
-        let parts_expected = m.total_cases.div_ceil(m.chunk_size.max(1));
-        let unfinished = manifests.iter().any(|m| m.finished.is_none());
-        let incomplete = (unfinished || (parts.len() as u64) < parts_expected).then(|| {
-            let missing = parts_expected.saturating_sub(parts.len() as u64);
-            format!(
-                "incomplete results: {} of {} parts are present (up to {} cases missing)",
-                parts.len(),
-                parts_expected,
-                (missing * m.chunk_size).min(m.total_cases),
-            )
-        });
-        Self::read(dir, &m.study_name, &parts, incomplete)
-    }
-
-    /// A search's folder: the parts of every round, the study from the
-    /// first round's copy; incomplete while any shard's search has not
-    /// finished.
-    fn load_search(dir: &Path, rounds: &[std::path::PathBuf]) -> Result<Self, ReportError> {
-        let mut parts = Vec::new();
-        for r in rounds {
-            parts.extend(parts_of(r)?);
-        }
-        let study_name = armsweep_study::read_manifests(&rounds[0])
-            .first()
-            .map(|m| m.study_name.clone())
-            .unwrap_or_default();
-        let roots = armsweep_study::search_roots(dir);
-        let shards = roots.first().map_or(1, |(s, _)| s.count);
-        let finished = roots
-            .iter()
-            .filter(|(_, root)| armsweep_study::search_record(root).is_some())
-            .count() as u64;
-        let incomplete = (finished < shards).then(|| {
-            format!(
-                "incomplete results: the search has finished in {finished} of {shards} shard{} (resume it with `armsweep run STUDY --out {} --resume`)",
-                if shards == 1 { "" } else { "s" },
-                armsweep_study::text::shell_word(&dir.display().to_string())
-            )
-        });
-        Self::read(&rounds[0], &study_name, &parts, incomplete)
-    }
-
-    /// The table of `parts`, the study from `copy_dir`'s copy.
-    fn read(
-        copy_dir: &Path,
-        study_name: &str,
-        parts: &[std::path::PathBuf],
-        incomplete: Option<String>,
-    ) -> Result<Self, ReportError> {
-        let copy = copy_dir.join(armsweep_study::STUDY_COPY_FILE);
-        let study =
-            match armsweep_study::input::read_text(&copy, armsweep_study::input::MAX_STUDY_BYTES) {
-                Ok(text) => Some(armsweep_study::parse_copy(&copy, &text)?),
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => None,
-                Err(source) => return Err(ReportError::Io { path: copy, source }),
-            };
-        let report = study.as_ref().and_then(|s| s.report.clone());
-        let study_name = study_name.to_string();
+        let folder = ResultsFolder::open(dir)?;
         let mut t = ResultsTable {
-            study_name,
-            report,
-            study,
-            incomplete,
-            ..Default::default()
+            study_name: folder.study_name.clone(),
+            report: folder.study.as_ref().and_then(|s| s.report.clone()),
+            study: folder.study.clone(),
+            incomplete: folder.incomplete.clone(),
+            rows: folder.rows() as usize,
+            names: folder.names(),
+            robot_labels: HashMap::new(),
+            folder,
         };
-        for p in parts {
-            let file =
-                armsweep_study::input::open_regular(p).map_err(|source| ReportError::Io {
-                    path: p.clone(),
-                    source,
-                })?;
-            let parquet_err = |source| ReportError::Parquet {
-                path: p.clone(),
-                source,
-            };
-            let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-                .map_err(parquet_err)?
-                .build()
-                .map_err(parquet_err)?;
-            for batch in reader {
-                let batch = batch.map_err(|source| ReportError::Arrow {
-                    path: p.clone(),
-                    source,
-                })?;
-                t.append(&batch)?;
-            }
-        }
-        t.tell_robot_files_apart();
+        t.robot_labels = t.robot_file_labels()?;
         Ok(t)
     }
 
-    /// Appends a record batch (columns are created on the first batch).
-    pub fn append(&mut self, batch: &arrow::record_batch::RecordBatch) -> Result<(), ReportError> {
-        let schema = batch.schema();
-        for (f, a) in schema.fields().iter().zip(batch.columns()) {
-            let name = f.name().clone();
-            if !self.columns.contains_key(&name) {
-                self.names.push(name.clone());
-                if let Some(u) = f.metadata().get("unit") {
-                    self.units.insert(name.clone(), u.clone());
-                }
-                if f.data_type().is_integer() {
-                    self.integers.insert(name.clone());
-                }
-                let empty = match f.data_type() {
-                    DataType::Utf8 | DataType::Dictionary(_, _) | DataType::Boolean => {
-                        Column::Text(vec![String::new(); self.rows])
-                    }
-                    _ => Column::Num(vec![f64::NAN; self.rows]),
-                };
-                self.columns.insert(name.clone(), empty);
-            }
-            match self.columns.get_mut(&name).unwrap() {
-                Column::Num(v) => {
-                    let a = arrow::compute::cast(a, &DataType::Float64).map_err(|source| {
-                        ReportError::Column {
-                            column: name.clone(),
-                            source,
-                        }
-                    })?;
-                    let a = a.as_primitive::<Float64Type>();
-                    v.extend(
-                        (0..a.len()).map(|i| if a.is_null(i) { f64::NAN } else { a.value(i) }),
-                    );
-                }
-                Column::Text(v) => {
-                    let a = arrow::compute::cast(a, &DataType::Utf8).map_err(|source| {
-                        ReportError::Column {
-                            column: name.clone(),
-                            source,
-                        }
-                    })?;
-                    let a = a.as_string::<i32>();
-                    v.extend((0..a.len()).map(|i| {
-                        if a.is_null(i) {
-                            String::new()
-                        } else {
-                            a.value(i).to_string()
-                        }
-                    }));
-                }
-            }
+    /// Streams the columns of `p` ([`ResultsFolder::scan`]).
+    pub fn scan(
+        &self,
+        p: &Projection,
+        fold: impl FnMut(&Rows) -> Result<(), ReportError>,
+    ) -> Result<(), ReportError> {
+        self.folder.scan(p.names(), fold)
+    }
+
+    /// What column `name` holds (`None`: no such column).
+    pub fn kind(&self, name: &str) -> Option<ColumnKind> {
+        self.folder.column(name).map(|c| c.kind)
+    }
+
+    /// Whether column `name` holds numbers.
+    pub fn is_numeric(&self, name: &str) -> bool {
+        self.kind(name).is_some_and(ColumnKind::is_numeric)
+    }
+
+    pub fn has(&self, name: &str) -> bool {
+        self.folder.column(name).is_some()
+    }
+
+    /// Row `i` of column `c` of a batch read through `p` as a label: as
+    /// [`label`], and a `robot` that shares its name with another file's
+    /// arm named with its file.
+    pub fn label(&self, p: &Projection, rows: &Rows, c: usize, i: usize) -> String {
+        if let Some(relabelled) = self.relabelled(p, rows, c, i) {
+            return relabelled.clone();
         }
-        self.rows += batch.num_rows();
-        Ok(())
+        label(rows.get(c, i), self.kind(&p.names[c]))
+    }
+
+    /// Row `i` of column `c` kept past its batch (a `robot` relabelled as
+    /// [`ResultsTable::label`] says).
+    pub fn owned(&self, p: &Projection, rows: &Rows, c: usize, i: usize) -> OwnedCell {
+        match self.relabelled(p, rows, c, i) {
+            Some(l) => OwnedCell::Text(l.clone()),
+            None => rows.get(c, i).to_owned(),
+        }
+    }
+
+    fn relabelled(&self, p: &Projection, rows: &Rows, c: usize, i: usize) -> Option<&String> {
+        let (r, f) = p.robot.filter(|(r, _)| *r == c)?;
+        let robot = rows.text(r, i).unwrap_or_default();
+        let file = rows.text(f, i).unwrap_or_default();
+        self.robot_labels
+            .get(&(robot.to_string(), file.to_string()))
     }
 
     /// The column a user's key names: a column name, or a parameter's dotted
@@ -299,39 +193,170 @@ impl ResultsTable {
         })
     }
 
-    pub fn num(&self, name: &str) -> Option<&[f64]> {
-        match self.columns.get(name)? {
-            Column::Num(v) => Some(v),
-            Column::Text(_) => None,
-        }
-    }
-
-    pub fn column(&self, name: &str) -> &Column {
-        &self.columns[name]
-    }
-
     pub fn unit(&self, name: &str) -> &str {
-        self.units
-            .get(name)
-            .map(String::as_str)
-            .filter(|u| *u != "-")
-            .unwrap_or("")
+        self.folder.unit(name)
     }
 
-    /// Parameter columns (between `case_id` and the figures) with more than
-    /// one distinct value, in file order.
-    pub fn varying_parameters(&self) -> Vec<String> {
+    /// The unit as the results store it (`-` for none).
+    pub fn stored_unit(&self, name: &str) -> String {
+        self.folder
+            .column(name)
+            .map_or_else(|| "-".into(), |c| c.unit.clone())
+    }
+
+    /// Every value of one column, in row order: for tests and small
+    /// folders (a question streams instead).
+    pub fn column_values(&self, name: &str) -> Result<Vec<OwnedCell>, ReportError> {
+        let p = Projection::new(self, [name]);
+        let c = p.index(name);
+        let mut out = Vec::with_capacity(self.rows);
+        self.scan(&p, |rows| {
+            out.extend((0..rows.len()).map(|i| self.owned(&p, rows, c, i)));
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    /// [`Variation::varying_parameters`] from a scan of the parameter columns.
+    pub fn varying_parameters(&self) -> Result<Vec<String>, ReportError> {
+        let mut v = self.variation();
+        let p = Projection::new(self, v.columns.iter().map(String::as_str));
+        self.scan(&p, |rows| {
+            v.observe(&p, rows);
+            Ok(())
+        })?;
+        Ok(v.varying_parameters(self))
+    }
+
+    /// The parameter columns: those between `case_id` and the figures
+    /// (`msqerr1`), in file order.
+    pub(crate) fn parameter_columns(&self) -> &[String] {
         let end = self
             .names
             .iter()
             .position(|n| n == "msqerr1")
             .unwrap_or(self.names.len());
-        self.names[1.min(end)..end]
+        &self.names[1.min(end)..end]
+    }
+
+    /// What to watch to know which parameters vary: every parameter column
+    /// ([`Variation::varying_parameters`]) and, for the study's swept
+    /// per-joint parameters, each joint's column against joint 1's
+    /// ([`Variation::swept_columns`]).
+    pub fn variation(&self) -> Variation {
+        self.watch(true)
+    }
+
+    /// A [`Variation`] enough for [`Variation::swept_columns`] alone: the
+    /// swept parameters' columns (every parameter column without a study
+    /// copy).
+    pub fn swept_variation(&self) -> Variation {
+        self.watch(self.study.is_none())
+    }
+
+    fn watch(&self, every_parameter: bool) -> Variation {
+        let mut columns: Vec<String> = if every_parameter {
+            self.parameter_columns().to_vec()
+        } else {
+            Vec::new()
+        };
+        let mut pairs = Vec::new();
+        if let Some(study) = &self.study {
+            for spec in study.swept_parameters() {
+                let stem = spec.column();
+                if self.has(&stem) {
+                    if !columns.contains(&stem) {
+                        columns.push(stem);
+                    }
+                    continue;
+                }
+                let first = format!("{stem}_j1");
+                if !self.has(&first) {
+                    continue;
+                }
+                for j in 1.. {
+                    let name = format!("{stem}_j{j}");
+                    if !self.has(&name) {
+                        break;
+                    }
+                    if !columns.contains(&name) {
+                        columns.push(name.clone());
+                    }
+                    if j > 1 {
+                        pairs.push((name, first.clone()));
+                    }
+                }
+            }
+        }
+        Variation {
+            kinds: columns.iter().map(|c| self.kind(c)).collect(),
+            first: vec![None; columns.len()],
+            varies: vec![false; columns.len()],
+            differs: vec![false; pairs.len()],
+            columns,
+            pairs,
+        }
+    }
+}
+
+/// Which columns take more than one value (as labels), found while
+/// streaming: [`Variation::observe`] each batch read through a projection
+/// holding [`Variation::columns`].
+#[derive(Clone, Debug)]
+pub struct Variation {
+    columns: Vec<String>,
+    kinds: Vec<Option<ColumnKind>>,
+    first: Vec<Option<OwnedCell>>,
+    varies: Vec<bool>,
+    /// (a joint's column, joint 1's): whether they differ in some row
+    /// where the joint has a value.
+    pairs: Vec<(String, String)>,
+    differs: Vec<bool>,
+}
+
+impl Variation {
+    /// The columns it reads.
+    pub fn columns(&self) -> impl Iterator<Item = &str> {
+        self.columns.iter().map(String::as_str)
+    }
+
+    pub fn observe(&mut self, p: &Projection, rows: &Rows) {
+        for (k, name) in self.columns.iter().enumerate() {
+            if self.varies[k] || rows.is_empty() {
+                continue;
+            }
+            let c = p.index(name);
+            let first = self.first[k].get_or_insert_with(|| rows.get(c, 0).to_owned());
+            let kind = self.kinds[k];
+            self.varies[k] =
+                (0..rows.len()).any(|i| !same_label(rows.get(c, i), first.as_cell(), kind));
+        }
+        for (k, (joint, j1)) in self.pairs.iter().enumerate() {
+            if self.differs[k] {
+                continue;
+            }
+            let (a, b) = (p.index(joint), p.index(j1));
+            let kind = self.kinds[self.columns.iter().position(|c| c == joint).unwrap_or(0)];
+            self.differs[k] = (0..rows.len()).any(|i| {
+                let x = rows.get(a, i);
+                !same_label(x, rows.get(b, i), kind) && label(x, kind) != "NaN"
+            });
+        }
+    }
+
+    fn varies(&self, name: &str) -> bool {
+        self.columns
             .iter()
-            .filter(|n| {
-                let c = &self.columns[*n];
-                (1..self.rows).any(|i| c.label(i) != c.label(0))
-            })
+            .position(|c| c == name)
+            .is_some_and(|k| self.varies[k])
+    }
+
+    /// Parameter columns (between `case_id` and the figures) with more than
+    /// one distinct value, in file order.
+    pub fn varying_parameters(&self, t: &ResultsTable) -> Vec<String> {
+        t.parameter_columns()
+            .iter()
+            .filter(|c| self.varies(c))
             .cloned()
             .collect()
     }
@@ -340,72 +365,137 @@ impl ResultsTable {
     /// samples; never `[derive]`d ones), in the study's order, that take more
     /// than one value here: a per-joint parameter gives its `_j1` column, and
     /// its other joints' columns where they differ from joint 1 somewhere.
-    /// Without a readable study copy, [`ResultsTable::varying_parameters`].
-    pub fn swept_columns(&self) -> Vec<String> {
-        let Some(study) = &self.study else {
-            return self.varying_parameters();
+    /// Without a readable study copy, [`Variation::varying_parameters`].
+    pub fn swept_columns(&self, t: &ResultsTable) -> Vec<String> {
+        let Some(study) = &t.study else {
+            return self.varying_parameters(t);
         };
-        let varies = |c: &Column| (1..self.rows).any(|i| c.label(i) != c.label(0));
         let mut out = Vec::new();
         for spec in study.swept_parameters() {
             let stem = spec.column();
-            if let Some(c) = self.columns.get(&stem) {
-                if varies(c) {
+            if t.has(&stem) {
+                if self.varies(&stem) {
                     out.push(stem);
                 }
                 continue;
             }
             let first = format!("{stem}_j1");
-            let Some(j1) = self.columns.get(&first) else {
+            if !t.has(&first) {
                 continue;
-            };
+            }
             let mut joints = vec![first];
             for j in 2.. {
                 let name = format!("{stem}_j{j}");
-                let Some(c) = self.columns.get(&name) else {
+                if !t.has(&name) {
                     break;
-                };
-                let differs =
-                    (0..self.rows).any(|i| c.label(i) != j1.label(i) && c.label(i) != "NaN");
+                }
+                let differs = self
+                    .pairs
+                    .iter()
+                    .position(|(a, _)| *a == name)
+                    .is_some_and(|k| self.differs[k]);
                 if differs {
                     joints.push(name);
                 }
             }
-            if joints.iter().any(|n| varies(&self.columns[n])) {
+            if joints.iter().any(|n| self.varies(n)) {
                 out.extend(joints);
             }
         }
         out
     }
+}
 
-    /// Whether row `i` finished ok.
-    pub fn ok(&self, i: usize) -> bool {
-        matches!(self.columns.get("status"), Some(Column::Text(s)) if s[i] == "ok")
+/// The distinct labels of some columns, found while streaming.
+#[derive(Clone, Debug, Default)]
+pub struct Distinct {
+    /// Per column, its distinct values (consecutive repeats skipped).
+    values: Vec<(
+        String,
+        Option<ColumnKind>,
+        HashSet<ValueKey>,
+        Option<ValueKey>,
+    )>,
+}
+
+/// A cell as a hashable key (a float by its bits).
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+enum ValueKey {
+    Null,
+    Int(i64),
+    Num(u64),
+    Text(String),
+    Bool(bool),
+}
+
+impl ValueKey {
+    fn same(&self, c: Cell) -> bool {
+        match (self, c) {
+            (ValueKey::Null, Cell::Null) => true,
+            (ValueKey::Int(a), Cell::Int(b)) => *a == b,
+            (ValueKey::Num(a), Cell::Num(b)) => *a == b.to_bits(),
+            (ValueKey::Text(a), Cell::Text(b)) => a == b,
+            (ValueKey::Bool(a), Cell::Bool(b)) => *a == b,
+            _ => false,
+        }
+    }
+
+    fn of(c: Cell) -> Self {
+        match c {
+            Cell::Null => ValueKey::Null,
+            Cell::Int(i) => ValueKey::Int(i),
+            Cell::Num(x) => ValueKey::Num(x.to_bits()),
+            Cell::Text(s) => ValueKey::Text(s.to_string()),
+            Cell::Bool(b) => ValueKey::Bool(b),
+        }
+    }
+
+    fn label(&self, kind: Option<ColumnKind>) -> String {
+        match self {
+            ValueKey::Null => label(Cell::Null, kind),
+            ValueKey::Int(i) => label(Cell::Int(*i), kind),
+            ValueKey::Num(b) => label(Cell::Num(f64::from_bits(*b)), kind),
+            ValueKey::Text(s) => s.clone(),
+            ValueKey::Bool(b) => b.to_string(),
+        }
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::{format_column, format_number, format_scientific};
-
-    #[test]
-    fn a_column_is_written_in_one_notation() {
-        assert_eq!(format_column(&[0.0013, 3.5e-5]), ["1.3e-3", "3.5e-5"]);
-        assert_eq!(format_column(&[0.0013, 12.5]), ["0.0013", "12.5"]);
-        assert_eq!(format_column(&[11.0427, 2.5e-6]), ["1.1e1", "2.5e-6"]);
-        assert_eq!(format_scientific(1.17254), "1.17e0");
-        assert_eq!(format_column(&[f64::NAN, 2e-9]), ["NaN", "2e-9"]);
+impl Distinct {
+    pub fn new(t: &ResultsTable, columns: &[String]) -> Self {
+        Distinct {
+            values: columns
+                .iter()
+                .map(|c| (c.clone(), t.kind(c), HashSet::new(), None))
+                .collect(),
+        }
     }
 
-    #[test]
-    fn every_float_formats_without_panicking() {
-        assert_eq!(format_number(f64::INFINITY), "inf");
-        assert_eq!(format_number(f64::NEG_INFINITY), "-inf");
-        assert_eq!(format_number(f64::NAN), "NaN");
-        assert_eq!(format_number(3.5e-5), "3.5e-5");
-        assert_eq!(format_number(0.0013), "0.0013");
-        for x in [f64::MIN_POSITIVE, f64::MAX, -f64::MAX, 5e-324, -0.0] {
-            assert!(!format_number(x).is_empty());
+    pub fn observe(&mut self, p: &Projection, rows: &Rows) {
+        for (name, _, set, last) in &mut self.values {
+            let c = p.index(name);
+            for i in 0..rows.len() {
+                let v = rows.get(c, i);
+                if last.as_ref().is_some_and(|l| l.same(v)) {
+                    continue;
+                }
+                let key = ValueKey::of(v);
+                set.insert(key.clone());
+                *last = Some(key);
+            }
         }
+    }
+
+    /// How many distinct labels column `name` has.
+    pub fn count(&self, name: &str) -> usize {
+        self.values
+            .iter()
+            .find(|(n, ..)| n == name)
+            .map_or(0, |(_, kind, set, _)| {
+                set.iter()
+                    .map(|v| v.label(*kind))
+                    .collect::<HashSet<_>>()
+                    .len()
+            })
     }
 }

@@ -20,6 +20,9 @@
 //!   resume, shards, locks) and [`folder_status`]. It reports progress
 //!   through the [`Progress`] trait and returns typed errors; it never prints
 //!   and never exits.
+//! - [`read`]: a results folder read back ([`read::ResultsFolder`]): its
+//!   parts listed and checked once, then streamed column by column in
+//!   bounded memory, typed (integers, text and nulls as they were written).
 //! - `view`: one case's figures and time series ([`case_json`], [`Trace`]),
 //!   as the CLI's `simulate` and the GUI's API give them, and [`schema`].
 
@@ -28,6 +31,7 @@ mod file;
 pub mod input;
 mod names;
 pub mod params;
+pub mod read;
 mod results;
 pub mod robots;
 mod run;

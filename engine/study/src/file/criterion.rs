@@ -84,8 +84,8 @@ pub struct Criterion {
 pub struct CaseValues<'a, 'v> {
     /// The `status` column (`None` when null).
     pub status: Option<&'a str>,
-    /// The metric (NaN when null).
-    pub metric: f64,
+    /// The metric (`None` when null).
+    pub metric: Option<f64>,
     /// `saturated_periods` (NaN or `None` when unknown: counts as unsaturated).
     pub saturated: Option<f64>,
     /// Any column by name, for the requirements.
@@ -95,7 +95,7 @@ pub struct CaseValues<'a, 'v> {
 /// The one pass rule, which `match`, a `[search]` and `best` all apply to
 /// a case: `status` (None when null), `saturated` (`saturated_periods`,
 /// None or NaN when unknown: counted as unsaturated), `metric` (the value,
-/// NaN when null, and the largest acceptable; None when no metric is
+/// `None` when null, and the largest acceptable; None when no metric is
 /// asked), `require` evaluated on the case's `value`s.
 ///
 /// - not ok: [`Outcome::Diverged`] for `diverged`, else [`Outcome::Error`];
@@ -113,7 +113,7 @@ pub fn judge<'v>(
     status: Option<&str>,
     saturated: Option<f64>,
     allow_saturation: bool,
-    metric: Option<(f64, f64)>,
+    metric: Option<(Option<f64>, f64)>,
     require: &[Requirement],
     value: &dyn Fn(&str) -> CellValue<'v>,
 ) -> Result<Outcome, RequirementError> {
@@ -122,7 +122,7 @@ pub fn judge<'v>(
         Some("diverged") => return Ok(Outcome::Diverged),
         _ => return Ok(Outcome::Error),
     }
-    if metric.is_some_and(|(m, _)| !m.is_finite()) {
+    if metric.is_some_and(|(m, _)| !m.is_some_and(f64::is_finite)) {
         return Ok(Outcome::Error);
     }
     if !allow_saturation && saturated.is_some_and(|s| s > 0.0) {
@@ -134,7 +134,7 @@ pub fn judge<'v>(
         }
     }
     Ok(match metric {
-        Some((m, threshold)) if m > threshold => Outcome::Metric,
+        Some((Some(m), threshold)) if m > threshold => Outcome::Metric,
         _ => Outcome::Pass,
     })
 }
@@ -184,7 +184,7 @@ mod tests {
             let value = move |_: &str| CellValue::Num(peak);
             let v = CaseValues {
                 status,
-                metric,
+                metric: Some(metric),
                 saturated: Some(sat),
                 value: &value,
             };
@@ -202,6 +202,15 @@ mod tests {
         // An ok case without a metric cannot be shown to pass.
         assert_eq!(case(Some("ok"), f64::NAN, 0.0, 10.0), Outcome::Error);
         assert_eq!(case(None, 1e-5, 0.0, 10.0), Outcome::Error);
+        // Nor one whose metric is null.
+        let value = |_: &str| CellValue::Null;
+        let null_metric = CaseValues {
+            status: Some("ok"),
+            metric: None,
+            saturated: Some(0.0),
+            value: &value,
+        };
+        assert_eq!(c.classify(&null_metric).unwrap(), Outcome::Error);
         assert!(
             Outcome::Error > Outcome::Diverged && Outcome::Saturation > Outcome::Requirement(3)
         );
@@ -247,7 +256,7 @@ mod tests {
                                 status,
                                 saturated,
                                 allow,
-                                metric.map(|m| (m, 1e-4)),
+                                metric.map(|m| (Some(m), 1e-4)),
                                 &require,
                                 &value,
                             )
@@ -281,7 +290,7 @@ mod tests {
                                 };
                                 let v = CaseValues {
                                     status,
-                                    metric: m,
+                                    metric: Some(m),
                                     saturated,
                                     value: &value,
                                 };

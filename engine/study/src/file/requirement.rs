@@ -23,18 +23,36 @@ use super::load::{
 use super::report::resolve_column;
 use crate::names::hint_among;
 
-/// One value of a result column for a requirement: a number (NaN for null),
-/// an integer (a column stored as one), or text (None for null).
+/// One value of a result column for a requirement: a null, a number (a
+/// NaN counts as a null), an integer (a column stored as one), or text
+/// (None for null).
 #[derive(Clone, Debug, PartialEq)]
 pub enum CellValue<'a> {
+    Null,
     Num(f64),
     Int(i64),
     Text(Option<&'a str>),
 }
 
+impl<'a> From<crate::results::rows::Cell<'a>> for CellValue<'a> {
+    /// A results cell as a requirement reads it: empty text counts as a
+    /// null, a boolean as its text (`true`/`false`).
+    fn from(c: crate::results::rows::Cell<'a>) -> Self {
+        use crate::results::rows::Cell;
+        match c {
+            Cell::Null => CellValue::Null,
+            Cell::Int(i) => CellValue::Int(i),
+            Cell::Num(x) => CellValue::Num(x),
+            Cell::Text(s) => CellValue::Text((!s.is_empty()).then_some(s)),
+            Cell::Bool(b) => CellValue::Text(Some(if b { "true" } else { "false" })),
+        }
+    }
+}
+
 impl CellValue<'_> {
     fn is_null(&self) -> bool {
         match self {
+            CellValue::Null => true,
             CellValue::Num(x) => x.is_nan(),
             CellValue::Int(_) => false,
             CellValue::Text(s) => s.is_none(),
@@ -43,6 +61,7 @@ impl CellValue<'_> {
 
     fn value(&self) -> EValue<DefaultNumericTypes> {
         match self {
+            CellValue::Null => EValue::Empty,
             CellValue::Num(x) => EValue::Float(*x),
             CellValue::Int(i) => EValue::Int(*i),
             CellValue::Text(s) => EValue::String(s.unwrap_or_default().to_string()),

@@ -7,6 +7,8 @@ mod columns;
 mod manifest;
 pub(crate) mod output;
 pub mod part;
+pub mod rows;
+pub mod scan;
 
 pub use columns::{CatalogColumn, ResultRow, Results, ROBOT_FILE, SCHEMA_VERSION};
 pub use manifest::{is_manifest_file, now, Manifest, Shard, MANIFEST_FILE, STUDY_COPY_FILE};

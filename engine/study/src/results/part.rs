@@ -168,7 +168,15 @@ pub fn read_footer(path: &Path) -> Result<PartFooter, PartProblem> {
     let f = crate::input::open_regular(path).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
     let reader =
         SerializedFileReader::new(f).map_err(|e| PartProblem::Unreadable(e.to_string()))?;
-    let meta = reader.metadata().file_metadata();
+    footer_of(reader.metadata())
+}
+
+/// A part's identity and row count from its parsed footer (the metadata a
+/// Parquet reader has already read).
+pub fn footer_of(
+    metadata: &parquet::file::metadata::ParquetMetaData,
+) -> Result<PartFooter, PartProblem> {
+    let meta = metadata.file_metadata();
     let kv = meta.key_value_metadata();
     let get = |key: &str| -> Option<String> {
         kv.and_then(|kv| kv.iter().find(|e| e.key == key))

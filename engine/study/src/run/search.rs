@@ -14,9 +14,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use arrow::array::{Array, AsArray};
-use arrow::datatypes::{DataType, Float64Type, UInt64Type};
-use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+use crate::results::rows::{Cell, Rows};
+use crate::results::scan::{scan, PartFile, ScanError, ScanOr};
 
 use super::folder::{classify, Entry};
 use super::{read_manifests, run_cases, Cases, Progress, RunError, RunOptions, RunSummary};
@@ -422,111 +421,89 @@ fn add(total: &mut RunSummary, s: &RunSummary) {
 }
 
 /// Every case of a complete round folder with its outcome under
-/// `criterion`, read back from the parts (the rule `match` applies).
+/// `criterion`, read back from the parts (the rule `match` applies), each
+/// part checked against the round's manifest as it is read
+/// ([`crate::results::scan`]: only the columns the rule reads).
 pub fn read_outcomes(
     folder: &Path,
     criterion: &Criterion,
 ) -> Result<Vec<(u64, Outcome)>, RunError> {
-    let mut parts: Vec<PathBuf> = super::folder::list(folder)
+    let manifest = read_manifests(folder)
+        .into_iter()
+        .next()
+        .ok_or_else(|| RunError::BadPart {
+            path: folder.to_path_buf(),
+            why: "the round has no readable manifest".into(),
+        })?;
+    let mut parts: Vec<PartFile> = super::folder::list(folder)
         .map_err(|source| RunError::Io {
             path: folder.to_path_buf(),
             source,
         })?
         .into_iter()
-        .filter(|(_, e)| matches!(e, Entry::Part(_)))
-        .map(|(n, _)| folder.join(n))
+        .filter_map(|(n, e)| match e {
+            // Rows may be fewer than the chunk's cases where `where` drops some.
+            Entry::Part(k) => Some(PartFile::new(folder.join(n), k, &manifest, true)),
+            _ => None,
+        })
         .collect();
-    parts.sort();
-    let mut out = Vec::new();
-    for path in parts {
-        let unreadable = |why: String| RunError::BadPart {
-            path: path.clone(),
+    let unreadable = |e: ScanError| match e {
+        ScanError::Io { path, source } => RunError::Io { path, source },
+        ScanError::BadPart { path, why } => RunError::BadPart {
+            path,
             why: format!("cannot be read back for the search's next round: {why}"),
-        };
-        let file = crate::input::open_regular(&path).map_err(|source| RunError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        let reader = ParquetRecordBatchReaderBuilder::try_new(file)
-            .and_then(|b| b.build())
-            .map_err(|source| RunError::PartUnreadable {
-                path: path.clone(),
-                source,
-            })?;
-        for batch in reader {
-            let batch = batch.map_err(|e| unreadable(e.to_string()))?;
-            let column =
-                |name: &str, ty: &DataType| -> Result<Option<arrow::array::ArrayRef>, RunError> {
-                    batch
-                        .column_by_name(name)
-                        .map(|a| arrow::compute::cast(a, ty).map_err(|e| unreadable(e.to_string())))
-                        .transpose()
-                };
-            let ids = column("case_id", &DataType::UInt64)?
-                .ok_or_else(|| unreadable("no case_id column".into()))?;
-            let ids = ids.as_primitive::<UInt64Type>();
-            let status = column("status", &DataType::Utf8)?
-                .ok_or_else(|| unreadable("no status column".into()))?;
-            let status = status.as_string::<i32>();
-            let saturated = column("saturated_periods", &DataType::Float64)?;
-            let saturated = saturated.as_ref().map(|a| a.as_primitive::<Float64Type>());
-            let mut values: BTreeMap<String, arrow::array::ArrayRef> = BTreeMap::new();
-            for c in criterion.columns() {
-                let ty = match batch
-                    .schema()
-                    .field_with_name(&c)
-                    .map(|f| f.data_type().clone())
-                {
-                    Ok(DataType::Utf8) | Ok(DataType::Dictionary(_, _)) | Ok(DataType::Boolean) => {
-                        DataType::Utf8
-                    }
-                    // Integers stay integers, as `match` and `best` read them.
-                    Ok(t) if t.is_integer() => DataType::Int64,
-                    _ => DataType::Float64,
-                };
-                if let Some(a) = column(&c, &ty)? {
-                    values.insert(c, a);
-                }
-            }
-            let num = |c: &str, i: usize| -> f64 {
-                match values.get(c) {
-                    Some(a) if a.data_type() == &DataType::Float64 && !a.is_null(i) => {
-                        a.as_primitive::<Float64Type>().value(i)
-                    }
-                    Some(a) if a.data_type() == &DataType::Int64 && !a.is_null(i) => {
-                        a.as_primitive::<arrow::datatypes::Int64Type>().value(i) as f64
-                    }
-                    _ => f64::NAN,
-                }
-            };
-            for i in 0..batch.num_rows() {
-                let value = |c: &str| -> CellValue<'_> {
-                    match values.get(c) {
-                        Some(a) if a.data_type() == &DataType::Utf8 => {
-                            let s = a.as_string::<i32>();
-                            CellValue::Text(
-                                (!s.is_null(i) && !s.value(i).is_empty()).then(|| s.value(i)),
-                            )
-                        }
-                        Some(a) if a.data_type() == &DataType::Int64 && !a.is_null(i) => {
-                            CellValue::Int(a.as_primitive::<arrow::datatypes::Int64Type>().value(i))
-                        }
-                        _ => CellValue::Num(num(c, i)),
-                    }
-                };
-                let outcome = criterion
-                    .classify(&CaseValues {
-                        status: (!status.is_null(i)).then(|| status.value(i)),
-                        metric: num(&criterion.metric, i),
-                        saturated: saturated
-                            .map(|s| if s.is_null(i) { f64::NAN } else { s.value(i) }),
-                        value: &value,
-                    })
-                    .map_err(|e| unreadable(e.to_string()))?;
-                out.push((ids.value(i), outcome));
-            }
+        },
+    };
+    for p in &mut parts {
+        p.read_footer().map_err(unreadable)?;
+    }
+    let mut names: Vec<String> = ["case_id", "status", "saturated_periods"]
+        .map(String::from)
+        .to_vec();
+    for c in criterion.columns() {
+        if !names.contains(&c) {
+            names.push(c);
         }
     }
+    let metric = names
+        .iter()
+        .position(|n| *n == criterion.metric)
+        .expect("the metric is one of the names");
+    let mut out = Vec::new();
+    scan(&parts, &names, |rows: &Rows| -> Result<(), RunError> {
+        for i in 0..rows.len() {
+            let value = |c: &str| -> CellValue<'_> {
+                names
+                    .iter()
+                    .position(|n| n == c)
+                    .map_or(CellValue::Null, |k| CellValue::from(rows.get(k, i)))
+            };
+            let outcome = criterion
+                .classify(&CaseValues {
+                    status: rows.text(1, i),
+                    metric: rows.num(metric, i),
+                    saturated: rows.num(2, i),
+                    value: &value,
+                })
+                .map_err(|e| RunError::BadPart {
+                    path: folder.to_path_buf(),
+                    why: format!("cannot be read back for the search's next round: {e}"),
+                })?;
+            let Cell::Int(id) = rows.get(0, i) else {
+                return Err(RunError::BadPart {
+                    path: folder.to_path_buf(),
+                    why: "cannot be read back for the search's next round: a row without a case_id"
+                        .into(),
+                });
+            };
+            out.push((id as u64, outcome));
+        }
+        Ok(())
+    })
+    .map_err(|e| match e {
+        ScanOr::Scan(e) => unreadable(e),
+        ScanOr::Other(e) => e,
+    })?;
     Ok(out)
 }
 

@@ -11,7 +11,8 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::results::part::{add_status_counts, check_identity, read_footer, verify_data};
+use crate::results::part::{check_identity, read_footer, verify_data};
+use crate::results::scan::{decode, PartFile, ScanError};
 use crate::results::{Manifest, Shard, SCHEMA_VERSION, STUDY_COPY_FILE};
 use crate::run::folder::{self, read_checked_manifests, Entry};
 
@@ -113,26 +114,22 @@ fn ranges(ids: &[u64]) -> Vec<(u64, u64)> {
     out
 }
 
-/// Counts of `ok`, `diverged`, `error` from a part's `status` column alone.
-fn status_counts(path: &Path) -> Result<[u64; 3], String> {
-    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-    use parquet::arrow::ProjectionMask;
-    let f = crate::input::open_regular(path).map_err(|e| e.to_string())?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(f)
-        .map_err(|e| format!("unreadable footer: {e}"))?;
-    let schema = builder.parquet_schema();
-    let index = (0..schema.num_columns())
-        .find(|i| schema.column(*i).name() == "status")
-        .ok_or("no status column")?;
-    let mask = ProjectionMask::leaves(schema, [index]);
-    let reader = builder
-        .with_projection(mask)
-        .build()
-        .map_err(|e| e.to_string())?;
+/// Counts of `ok`, `diverged`, `error` from part `part`'s `status` column
+/// alone, read as every reader reads a part ([`crate::results::scan`]).
+fn status_counts(part: &PartFile) -> Result<[u64; 3], String> {
     let mut counts = [0u64; 3];
-    for batch in reader {
-        let batch = batch.map_err(|e| format!("unreadable data: {e}"))?;
-        add_status_counts(batch.column(0), &mut counts)?;
+    for rows in decode(part, &["status".to_string()]).map_err(|e| match e {
+        ScanError::Io { source, .. } => source.to_string(),
+        ScanError::BadPart { why, .. } => why,
+    })? {
+        for i in 0..rows.len() {
+            match rows.text(0, i) {
+                Some("ok") => counts[0] += 1,
+                Some("diverged") => counts[1] += 1,
+                // A null status is no success.
+                _ => counts[2] += 1,
+            }
+        }
     }
     Ok(counts)
 }
@@ -157,7 +154,7 @@ fn check_part(
     )
     .map_err(|p| p.to_string())?;
     let counts = if quick {
-        status_counts(path)?
+        status_counts(&PartFile::new(path.to_path_buf(), k, manifest, filtered))?
     } else {
         verify_data(path, &footer).map_err(|p| p.to_string())?
     };

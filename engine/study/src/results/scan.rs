@@ -1,0 +1,184 @@
+//! Streaming parts: decoded in parallel a window at a time (only the
+//! columns asked for, each footer checked against the identity the part
+//! must have), their batches folded in part order. The one way results are
+//! read back ([`crate::read`] lists a folder's parts; a search's next round
+//! and `status` read a round's or a part's through here).
+
+use std::path::PathBuf;
+
+use parquet::arrow::arrow_reader::{
+    ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder,
+};
+use parquet::arrow::ProjectionMask;
+use rayon::prelude::*;
+
+use super::part::{check_identity, footer_of, PartProblem};
+use super::rows::Rows;
+use super::Manifest;
+
+/// Why parts could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum ScanError {
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// The part is not what it is named for, or does not decode.
+    #[error("{}: {why}", path.display())]
+    BadPart { path: PathBuf, why: String },
+}
+
+/// A fold's own error, or the scan's.
+#[derive(Debug)]
+pub enum ScanOr<E> {
+    Scan(ScanError),
+    Other(E),
+}
+
+impl<E> From<ScanError> for ScanOr<E> {
+    fn from(e: ScanError) -> Self {
+        ScanOr::Scan(e)
+    }
+}
+
+/// A part to read and what it must prove to be.
+#[derive(Clone, Debug)]
+pub struct PartFile {
+    pub path: PathBuf,
+    chunk: u64,
+    study_hash: String,
+    chunk_size: u64,
+    total: u64,
+    /// Its study has `where` filters (a chunk may hold fewer rows).
+    filtered: bool,
+    /// Rows, once its footer has been read ([`PartFile::read_footer`]).
+    pub rows: u64,
+}
+
+impl PartFile {
+    /// Chunk `chunk` of the run `manifest` describes, at `path`; `filtered`:
+    /// the study has `where` filters.
+    pub fn new(path: PathBuf, chunk: u64, manifest: &Manifest, filtered: bool) -> Self {
+        PartFile {
+            path,
+            chunk,
+            study_hash: manifest.study_hash.clone(),
+            chunk_size: manifest.chunk_size,
+            total: manifest.total_cases,
+            filtered,
+            rows: 0,
+        }
+    }
+
+    /// Whether the footer `meta` proves this is the part it is named for.
+    fn check(&self, meta: &parquet::file::metadata::ParquetMetaData) -> Result<(), PartProblem> {
+        let footer = footer_of(meta)?;
+        check_identity(
+            &footer,
+            &self.study_hash,
+            self.chunk,
+            self.chunk_size,
+            self.total,
+            self.filtered,
+        )
+    }
+
+    /// Reads and checks the footer; records the part's rows; its schema.
+    pub fn read_footer(&mut self) -> Result<arrow::datatypes::SchemaRef, ScanError> {
+        let meta = footer(self)?;
+        self.rows = meta.metadata().file_metadata().num_rows().max(0) as u64;
+        Ok(meta.schema().clone())
+    }
+}
+
+/// Rows decoded before they are folded: with a dozen columns asked for,
+/// about 25 MB whatever the folder's size.
+const WINDOW_ROWS: u64 = 1 << 18;
+/// Rows per record batch.
+const BATCH_ROWS: usize = 8192;
+
+/// `part`'s footer, opened from the file and checked against its identity.
+fn footer(part: &PartFile) -> Result<ArrowReaderMetadata, ScanError> {
+    let file = crate::input::open_regular(&part.path).map_err(|source| ScanError::Io {
+        path: part.path.clone(),
+        source,
+    })?;
+    let bad = |why: String| ScanError::BadPart {
+        path: part.path.clone(),
+        why,
+    };
+    let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::default())
+        .map_err(|e| bad(PartProblem::Unreadable(e.to_string()).to_string()))?;
+    part.check(meta.metadata())
+        .map_err(|p| bad(p.to_string()))?;
+    Ok(meta)
+}
+
+/// Every batch of `part`, its columns `names` (in that order).
+pub fn decode(part: &PartFile, names: &[String]) -> Result<Vec<Rows>, ScanError> {
+    let meta = footer(part)?;
+    let file = crate::input::open_regular(&part.path).map_err(|source| ScanError::Io {
+        path: part.path.clone(),
+        source,
+    })?;
+    let bad = |why: String| ScanError::BadPart {
+        path: part.path.clone(),
+        why,
+    };
+    let schema = meta.schema().clone();
+    let roots: Vec<usize> = names
+        .iter()
+        .filter_map(|n| schema.index_of(n).ok())
+        .collect();
+    let mask = ProjectionMask::roots(meta.metadata().file_metadata().schema_descr(), roots);
+    let reader = ParquetRecordBatchReaderBuilder::new_with_metadata(file, meta)
+        .with_projection(mask)
+        .with_batch_size(BATCH_ROWS)
+        .build()
+        .map_err(|e| bad(format!("cannot be read: {e}")))?;
+    let mut out = Vec::new();
+    for batch in reader {
+        let batch = batch.map_err(|e| bad(format!("a page does not decode: {e}")))?;
+        let rows = Rows::new(&batch, names)
+            .map_err(|(column, e)| bad(format!("column `{column}` cannot be read: {e}")))?;
+        out.push(rows);
+    }
+    Ok(out)
+}
+
+/// Streams the columns `names` of every row of `parts`, part by part in
+/// order: `fold` sees each batch ([`Rows`], columns in the order of
+/// `names`; a name a part lacks reads as nulls). Parts are decoded in
+/// parallel a window at a time and folded in order, so the fold sees the
+/// rows in the same order whatever the thread count. The parts' rows
+/// ([`PartFile::read_footer`]) size the windows.
+pub fn scan<E>(
+    parts: &[PartFile],
+    names: &[String],
+    mut fold: impl FnMut(&Rows) -> Result<(), E>,
+) -> Result<(), ScanOr<E>> {
+    let mut start = 0;
+    while start < parts.len() {
+        // A window: parts up to WINDOW_ROWS rows (at least one), at most
+        // four per thread.
+        let most = 4 * rayon::current_num_threads().max(1);
+        let mut end = start + 1;
+        let mut rows = parts[start].rows;
+        while end < parts.len() && end - start < most && rows + parts[end].rows <= WINDOW_ROWS {
+            rows += parts[end].rows;
+            end += 1;
+        }
+        let decoded: Vec<Result<Vec<Rows>, ScanError>> = parts[start..end]
+            .par_iter()
+            .map(|p| decode(p, names))
+            .collect();
+        for part in decoded {
+            for batch in part? {
+                fold(&batch).map_err(ScanOr::Other)?;
+            }
+        }
+        start = end;
+    }
+    Ok(())
+}
