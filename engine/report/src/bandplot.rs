@@ -93,49 +93,106 @@ fn distinct(mut v: Vec<f64>) -> Vec<f64> {
     v
 }
 
+/// Most squares a feasibility map draws along an axis: past it, values are
+/// binned ([`bin_width`]) and the legend says so.
+pub const MAP_BINS: usize = 120;
+
+/// How many consecutive tested values of an axis of `n` share one square.
+pub fn bin_width(n: usize) -> usize {
+    n.div_ceil(MAP_BINS).max(1)
+}
+
+/// A feasibility map's squares, computed once for both its drawings.
+struct MapCells {
+    /// Distinct tested supplies and demands, ascending.
+    supplies: usize,
+    demands: usize,
+    /// Each axis logarithmic.
+    log: (bool, bool),
+    /// The axes' ranges: (x0, x1, y0, y1).
+    range: (f64, f64, f64, f64),
+    /// Values per square along each axis ([`bin_width`]).
+    bins: (usize, usize),
+    /// Each square's corners and colour.
+    squares: Vec<((f64, f64), (f64, f64), RGBColor)>,
+}
+
+impl MapCells {
+    fn of(rows: &[&BandRow]) -> Option<Self> {
+        let supplies = distinct(
+            rows.iter()
+                .flat_map(|r| r.cells.iter().map(|c| c.supply))
+                .collect(),
+        );
+        let demands = distinct(rows.iter().map(|r| r.demand).collect());
+        if supplies.is_empty() || demands.is_empty() {
+            return None;
+        }
+        let (lx, ly) = (
+            wants_log(supplies.iter().copied()),
+            wants_log(demands.iter().copied()),
+        );
+        let (ex, ey) = (edges(&supplies, lx), edges(&demands, ly));
+        // Past MAP_BINS values on an axis, consecutive values share a square
+        // (each bin's worst outcome: a square passes only if all its cells do).
+        let (bx, by) = (bin_width(supplies.len()), bin_width(demands.len()));
+        let mut bins: std::collections::BTreeMap<(usize, usize), Outcome> = Default::default();
+        for r in rows {
+            let j = demands.partition_point(|d| d.total_cmp(&r.demand).is_lt());
+            for c in &r.cells {
+                let i = supplies.partition_point(|s| s.total_cmp(&c.supply).is_lt());
+                // Row by row (demand), as the squares are drawn.
+                let o = bins.entry((j / by, i / bx)).or_insert(c.outcome);
+                *o = (*o).max(c.outcome);
+            }
+        }
+        let squares = bins
+            .into_iter()
+            .map(|((j, i), o)| {
+                let i1 = ((i + 1) * bx).min(supplies.len());
+                let j1 = ((j + 1) * by).min(demands.len());
+                (
+                    (ex[i * bx], ey[j * by]),
+                    (ex[i1], ey[j1]),
+                    outcome_colour(o),
+                )
+            })
+            .collect();
+        Some(MapCells {
+            supplies: supplies.len(),
+            demands: demands.len(),
+            log: (lx, ly),
+            range: (ex[0], ex[ex.len() - 1], ey[0], ey[ey.len() - 1]),
+            bins: (bx, by),
+            squares,
+        })
+    }
+}
+
 /// Writes the feasibility map of one group's rows to `stem.svg|png`.
 pub fn feasibility_map(rows: &[&BandRow], labels: &Labels, stem: &Path) -> Result<(), ReportError> {
     let labels = &labels.visible();
-    write_figure(stem, &|area| map_on(area, rows, labels), &|area| {
-        map_on(area, rows, labels)
+    let map = &MapCells::of(rows);
+    write_figure(stem, &|area| map_on(area, map, labels), &|area| {
+        map_on(area, map, labels)
     })
 }
 
 fn map_on<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
-    rows: &[&BandRow],
+    map: &Option<MapCells>,
     labels: &Labels,
 ) -> DrawResult {
     let err = |e: DrawingAreaErrorKind<DB::ErrorType>| format!("drawing: {e:?}");
     root.fill(&WHITE).map_err(err)?;
     let (main, legend) = root.split_horizontally(760);
-    let supplies = distinct(
-        rows.iter()
-            .flat_map(|r| r.cells.iter().map(|c| c.supply))
-            .collect(),
-    );
-    let demands = distinct(rows.iter().map(|r| r.demand).collect());
-    if supplies.is_empty() || demands.is_empty() {
+    let Some(map) = map else {
         return Ok(());
-    }
-    let (lx, ly) = (
-        wants_log(supplies.iter().copied()),
-        wants_log(demands.iter().copied()),
-    );
-    let (ex, ey) = (edges(&supplies, lx), edges(&demands, ly));
-    let (x0, x1, y0, y1) = (ex[0], ex[ex.len() - 1], ey[0], ey[ey.len() - 1]);
-    let mut cells = Vec::new();
-    for r in rows {
-        let j = demands.iter().position(|d| *d == r.demand).unwrap();
-        for c in &r.cells {
-            let i = supplies.iter().position(|s| *s == c.supply).unwrap();
-            cells.push((
-                (ex[i], ey[j]),
-                (ex[i + 1], ey[j + 1]),
-                outcome_colour(c.outcome),
-            ));
-        }
-    }
+    };
+    let (lx, ly) = map.log;
+    let (x0, x1, y0, y1) = map.range;
+    let (bx, by) = map.bins;
+    let cells = &map.squares;
     let scale = |l: bool| if l { " (log scale)" } else { "" };
     let descs = (
         format!("{}{}", labels.supply, scale(lx)),
@@ -241,6 +298,19 @@ fn map_on<DB: DrawingBackend>(
             ("sans-serif", 14),
         ))
         .map_err(err)?;
+    if bx > 1 || by > 1 {
+        let note = format!(
+            "binned: each square is {bx} supply × {by} demand values tested ({} × {} in all), coloured by its worst outcome",
+            map.supplies, map.demands
+        );
+        y += 36;
+        for line in wrap(&note, 30) {
+            legend
+                .draw(&Text::new(line, (10, y - 8), ("sans-serif", 14)))
+                .map_err(err)?;
+            y += 18;
+        }
+    }
     Ok(())
 }
 

@@ -158,7 +158,17 @@ struct FigureState {
 }
 
 impl FigureState {
-    fn observe(&mut self, t: &ResultsTable, p: &Projection, rows: &Rows, ok: usize, sat: usize) {
+    /// Folds a batch; `steady[c]`: column `c` holds one value in the whole
+    /// batch, the one it held in every batch before (it cannot differ
+    /// within a cell here).
+    fn observe(
+        &mut self,
+        t: &ResultsTable,
+        p: &Projection,
+        rows: &Rows,
+        (ok, sat): (usize, usize),
+        steady: &[bool],
+    ) {
         for i in 0..rows.len() {
             let panel = if self.facet.is_empty() {
                 String::new()
@@ -188,13 +198,9 @@ impl FigureState {
                 .entry((label.clone(), Key(x)))
                 .or_insert_with(|| self.at.iter().map(|&c| t.owned(p, rows, c, i)).collect());
             for (k, d) in st.differs.iter_mut().enumerate() {
-                if !*d {
+                if !*d && !steady[self.at[k]] {
                     let c = self.at[k];
-                    *d = !same_label(
-                        rows.get(c, i),
-                        first[k].as_cell(),
-                        t.kind(&self.candidates[k]),
-                    );
+                    *d = !same_label(rows.get(c, i), first[k].as_cell(), p.kind(c));
                 }
             }
             if rows.num(sat, i).is_some_and(|s| s > 0.0) {
@@ -290,9 +296,19 @@ pub fn figures(t: &ResultsTable, specs: &[(String, PlotSpec)]) -> Result<Vec<Fig
         })
         .collect();
     let (ok, sat) = (p.index("status"), p.index("saturated_periods"));
+    // Each column's first value, and whether it has held it in every row.
+    let mut first: Vec<Option<OwnedCell>> = vec![None; p.names().len()];
+    let mut steady = vec![true; p.names().len()];
     t.scan(&p, |rows| {
+        if rows.is_empty() {
+            return Ok(());
+        }
+        for (c, (f, s)) in first.iter_mut().zip(&mut steady).enumerate() {
+            let f = f.get_or_insert_with(|| rows.get(c, 0).to_owned());
+            *s = *s && rows.all_equal(c, f.as_cell());
+        }
         for st in &mut states {
-            st.observe(t, &p, rows, ok, sat);
+            st.observe(t, &p, rows, (ok, sat), &steady);
         }
         Ok(())
     })?;
@@ -810,7 +826,7 @@ pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<Strin
                             *d = !same_label(
                                 rows.get(at[k], i),
                                 cell.first[k].as_cell(),
-                                t.kind(&varying[k]),
+                                p.kind(at[k]),
                             );
                         }
                     }

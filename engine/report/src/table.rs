@@ -38,6 +38,8 @@ pub struct ResultsTable {
 #[derive(Clone, Debug)]
 pub struct Projection {
     names: Vec<String>,
+    /// Each column's kind (`None`: no such column).
+    kinds: Vec<Option<ColumnKind>>,
     /// `(robot, robot_file)` indices, when `robot` labels need the file.
     robot: Option<(usize, usize)>,
 }
@@ -66,7 +68,17 @@ impl Projection {
             }
             _ => None,
         };
-        Projection { names, robot }
+        let kinds = names.iter().map(|n| t.kind(n)).collect();
+        Projection {
+            names,
+            kinds,
+            robot,
+        }
+    }
+
+    /// What the `c`-th column holds.
+    pub fn kind(&self, c: usize) -> Option<ColumnKind> {
+        self.kinds[c]
     }
 
     pub fn names(&self) -> &[String] {
@@ -158,7 +170,7 @@ impl ResultsTable {
         if let Some(relabelled) = self.relabelled(p, rows, c, i) {
             return relabelled.clone();
         }
-        label(rows.get(c, i), self.kind(&p.names[c]))
+        label(rows.get(c, i), p.kinds[c])
     }
 
     /// Row `i` of column `c` kept past its batch (a `robot` relabelled as
@@ -172,6 +184,9 @@ impl ResultsTable {
 
     fn relabelled(&self, p: &Projection, rows: &Rows, c: usize, i: usize) -> Option<&String> {
         let (r, f) = p.robot.filter(|(r, _)| *r == c)?;
+        if self.robot_labels.is_empty() {
+            return None;
+        }
         let robot = rows.text(r, i).unwrap_or_default();
         let file = rows.text(f, i).unwrap_or_default();
         self.robot_labels

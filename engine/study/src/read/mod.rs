@@ -165,12 +165,21 @@ impl ResultsFolder {
         mut parts: Vec<PartFile>,
         incomplete: Option<String>,
     ) -> Result<Self, ReadError> {
-        let schemas: Vec<Result<arrow::datatypes::SchemaRef, ScanError>> =
+        let names: Vec<Result<Vec<String>, ScanError>> =
             parts.par_iter_mut().map(PartFile::read_footer).collect();
         let mut columns: Vec<ColumnInfo> = Vec::new();
         let mut first_type: Vec<arrow::datatypes::DataType> = Vec::new();
-        for (p, schema) in parts.iter().zip(schemas) {
-            let schema = schema.map_err(|e| ReadError::scan(e, dir))?;
+        let mut known: std::collections::HashSet<String> = Default::default();
+        for (p, names) in parts.iter().zip(names) {
+            let names = names.map_err(|e| ReadError::scan(e, dir))?;
+            if names.iter().all(|n| known.contains(n)) {
+                continue;
+            }
+            // Types and units from the Arrow schema in the footer, read
+            // once for the first part and again only for a part that
+            // brings new columns.
+            let schema = p.arrow_schema().map_err(|e| ReadError::scan(e, dir))?;
+            known.extend(names);
             for f in schema.fields() {
                 let kind = ColumnKind::of(f.data_type());
                 match columns.iter().position(|c| c.name == *f.name()) {

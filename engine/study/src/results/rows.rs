@@ -193,6 +193,21 @@ impl Rows {
         }
     }
 
+    /// Whether every row of column `c` holds exactly `value` (a float by
+    /// its bits, a null as a null).
+    pub fn all_equal(&self, c: usize, value: Cell) -> bool {
+        match (&self.columns[c], value) {
+            (Typed::Float(a), Cell::Num(x)) if a.null_count() == 0 => {
+                let bits = x.to_bits();
+                a.values().iter().all(|v| v.to_bits() == bits)
+            }
+            (Typed::Int(a), Cell::Int(x)) if a.null_count() == 0 => {
+                a.values().iter().all(|v| *v == x)
+            }
+            _ => (0..self.len).all(|i| self.get(c, i) == value),
+        }
+    }
+
     /// Row `i` of column `c` as a number ([`Cell::as_f64`]).
     #[inline]
     pub fn num(&self, c: usize, i: usize) -> Option<f64> {

@@ -5,11 +5,14 @@
 //! and `status` read a round's or a part's through here).
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
 use parquet::arrow::arrow_reader::{
-    ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReaderBuilder,
+    ArrowReaderMetadata, ArrowReaderOptions, ParquetRecordBatchReader,
 };
-use parquet::arrow::ProjectionMask;
+use parquet::arrow::{parquet_to_arrow_field_levels, ProjectionMask};
+use parquet::file::reader::FileReader;
+use parquet::file::serialized_reader::SerializedFileReader;
 use rayon::prelude::*;
 
 use super::part::{check_identity, footer_of, PartProblem};
@@ -84,11 +87,27 @@ impl PartFile {
         )
     }
 
-    /// Reads and checks the footer; records the part's rows; its schema.
-    pub fn read_footer(&mut self) -> Result<arrow::datatypes::SchemaRef, ScanError> {
-        let meta = footer(self)?;
-        self.rows = meta.metadata().file_metadata().num_rows().max(0) as u64;
-        Ok(meta.schema().clone())
+    /// Reads and checks the footer; records the part's rows; the names of
+    /// its columns.
+    pub fn read_footer(&mut self) -> Result<Vec<String>, ScanError> {
+        let reader = open_part(self)?;
+        self.rows = reader.metadata().file_metadata().num_rows().max(0) as u64;
+        Ok(root_names(reader.as_ref()))
+    }
+
+    /// The part's Arrow schema (its columns' types and units), read from
+    /// the schema Arrow writers embed in the footer.
+    pub fn arrow_schema(&self) -> Result<arrow::datatypes::SchemaRef, ScanError> {
+        let file = crate::input::open_regular(&self.path).map_err(|source| ScanError::Io {
+            path: self.path.clone(),
+            source,
+        })?;
+        ArrowReaderMetadata::load(&file, ArrowReaderOptions::default())
+            .map(|m| m.schema().clone())
+            .map_err(|e| ScanError::BadPart {
+                path: self.path.clone(),
+                why: PartProblem::Unreadable(e.to_string()).to_string(),
+            })
     }
 }
 
@@ -98,8 +117,9 @@ const WINDOW_ROWS: u64 = 1 << 18;
 /// Rows per record batch.
 const BATCH_ROWS: usize = 8192;
 
-/// `part`'s footer, opened from the file and checked against its identity.
-fn footer(part: &PartFile) -> Result<ArrowReaderMetadata, ScanError> {
+/// `part` opened and its footer (Parquet's own metadata, no Arrow schema)
+/// checked against its identity.
+fn open_part(part: &PartFile) -> Result<Arc<dyn FileReader>, ScanError> {
     let file = crate::input::open_regular(&part.path).map_err(|source| ScanError::Io {
         path: part.path.clone(),
         source,
@@ -108,37 +128,47 @@ fn footer(part: &PartFile) -> Result<ArrowReaderMetadata, ScanError> {
         path: part.path.clone(),
         why,
     };
-    let meta = ArrowReaderMetadata::load(&file, ArrowReaderOptions::default())
+    let reader = SerializedFileReader::new(file)
         .map_err(|e| bad(PartProblem::Unreadable(e.to_string()).to_string()))?;
-    part.check(meta.metadata())
+    part.check(reader.metadata())
         .map_err(|p| bad(p.to_string()))?;
-    Ok(meta)
+    Ok(Arc::new(reader))
 }
 
-/// Every batch of `part`, its columns `names` (in that order).
+/// The names of a part's columns, from its Parquet schema.
+fn root_names(reader: &dyn FileReader) -> Vec<String> {
+    reader
+        .metadata()
+        .file_metadata()
+        .schema_descr()
+        .root_schema()
+        .get_fields()
+        .iter()
+        .map(|f| f.name().to_string())
+        .collect()
+}
+
+/// Every batch of `part`, its columns `names` (in that order): only those
+/// columns are decoded.
 pub fn decode(part: &PartFile, names: &[String]) -> Result<Vec<Rows>, ScanError> {
-    let meta = footer(part)?;
-    let file = crate::input::open_regular(&part.path).map_err(|source| ScanError::Io {
-        path: part.path.clone(),
-        source,
-    })?;
+    let reader = open_part(part)?;
     let bad = |why: String| ScanError::BadPart {
         path: part.path.clone(),
         why,
     };
-    let schema = meta.schema().clone();
+    let columns = root_names(reader.as_ref());
     let roots: Vec<usize> = names
         .iter()
-        .filter_map(|n| schema.index_of(n).ok())
+        .filter_map(|n| columns.iter().position(|c| c == n))
         .collect();
-    let mask = ProjectionMask::roots(meta.metadata().file_metadata().schema_descr(), roots);
-    let reader = ParquetRecordBatchReaderBuilder::new_with_metadata(file, meta)
-        .with_projection(mask)
-        .with_batch_size(BATCH_ROWS)
-        .build()
+    let schema = reader.metadata().file_metadata().schema_descr();
+    let levels = parquet_to_arrow_field_levels(schema, ProjectionMask::roots(schema, roots), None)
         .map_err(|e| bad(format!("cannot be read: {e}")))?;
+    let batches =
+        ParquetRecordBatchReader::try_new_with_row_groups(&levels, &reader, BATCH_ROWS, None)
+            .map_err(|e| bad(format!("cannot be read: {e}")))?;
     let mut out = Vec::new();
-    for batch in reader {
+    for batch in batches {
         let batch = batch.map_err(|e| bad(format!("a page does not decode: {e}")))?;
         let rows = Rows::new(&batch, names)
             .map_err(|(column, e)| bad(format!("column `{column}` cannot be read: {e}")))?;
@@ -158,27 +188,44 @@ pub fn scan<E>(
     names: &[String],
     mut fold: impl FnMut(&Rows) -> Result<(), E>,
 ) -> Result<(), ScanOr<E>> {
-    let mut start = 0;
-    while start < parts.len() {
-        // A window: parts up to WINDOW_ROWS rows (at least one), at most
-        // four per thread.
-        let most = 4 * rayon::current_num_threads().max(1);
+    // A window: parts up to WINDOW_ROWS rows (at least one), at most four
+    // per thread.
+    let most = 4 * rayon::current_num_threads().max(1);
+    let window_end = |start: usize| {
         let mut end = start + 1;
         let mut rows = parts[start].rows;
         while end < parts.len() && end - start < most && rows + parts[end].rows <= WINDOW_ROWS {
             rows += parts[end].rows;
             end += 1;
         }
-        let decoded: Vec<Result<Vec<Rows>, ScanError>> = parts[start..end]
-            .par_iter()
-            .map(|p| decode(p, names))
-            .collect();
-        for part in decoded {
+        end
+    };
+    std::thread::scope(|s| {
+        // One thread decodes the windows (on the rayon pool), in order, while
+        // this one folds: at most one window decoded ahead.
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Vec<Rows>, ScanError>>(most);
+        s.spawn(move || {
+            let mut start = 0;
+            while start < parts.len() {
+                let end = window_end(start);
+                let decoded: Vec<Result<Vec<Rows>, ScanError>> = parts[start..end]
+                    .par_iter()
+                    .map(|p| decode(p, names))
+                    .collect();
+                for part in decoded {
+                    // The fold stopped (an error): nothing more to decode.
+                    if tx.send(part).is_err() {
+                        return;
+                    }
+                }
+                start = end;
+            }
+        });
+        for part in rx {
             for batch in part? {
                 fold(&batch).map_err(ScanOr::Other)?;
             }
         }
-        start = end;
-    }
-    Ok(())
+        Ok(())
+    })
 }
