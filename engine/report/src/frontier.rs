@@ -64,6 +64,18 @@ pub struct SupplyCell {
     pub worst: f64,
 }
 
+impl SupplyCell {
+    /// A cell of no case yet.
+    fn new(supply: f64) -> Self {
+        SupplyCell {
+            supply,
+            outcome: Outcome::Pass,
+            cases: 0,
+            worst: f64::NAN,
+        }
+    }
+}
+
 /// One (group, demand) row: its band of passing supplies.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BandRow {
@@ -144,7 +156,9 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
     let (demand, supply, metric) = (at(&spec.demand), at(&spec.supply), at(&spec.metric));
     let (status, saturated) = (at("status"), at("saturated_periods"));
     let by: Vec<usize> = spec.by.iter().map(|c| at(c)).collect();
-    let mut rows: BTreeMap<(Vec<String>, Key), BTreeMap<Key, SupplyCell>> = BTreeMap::new();
+    // Per row, its cells in ascending supply: the rows of a grid meet their
+    // supplies in order, so a cell is almost always appended.
+    let mut rows: BTreeMap<(Vec<String>, Key), Vec<SupplyCell>> = BTreeMap::new();
     t.scan(&p, |batch| {
         for i in 0..batch.len() {
             let (Some(d), Some(s)) = (batch.num(demand, i), batch.num(supply, i)) else {
@@ -154,16 +168,24 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
                 continue;
             }
             let group: Vec<String> = by.iter().map(|&b| t.label(&p, batch, b, i)).collect();
-            let cell = rows
-                .entry((group, Key(d)))
-                .or_default()
-                .entry(Key(s))
-                .or_insert(SupplyCell {
-                    supply: s,
-                    outcome: Outcome::Pass,
-                    cases: 0,
-                    worst: f64::NAN,
-                });
+            let cells = rows.entry((group, Key(d))).or_default();
+            let k = match cells.last() {
+                Some(last) if Key(last.supply) == Key(s) => cells.len() - 1,
+                Some(last) if Key(last.supply) > Key(s) => {
+                    match cells.binary_search_by(|c| Key(c.supply).cmp(&Key(s))) {
+                        Ok(k) => k,
+                        Err(k) => {
+                            cells.insert(k, SupplyCell::new(s));
+                            k
+                        }
+                    }
+                }
+                _ => {
+                    cells.push(SupplyCell::new(s));
+                    cells.len() - 1
+                }
+            };
+            let cell = &mut cells[k];
             cell.cases += 1;
             let status = batch.text(status, i);
             let m = batch.num(metric, i);
@@ -192,7 +214,7 @@ pub fn bands(t: &ResultsTable, spec: &MatchSpec) -> Result<Vec<BandRow>, ReportE
     })?;
     let mut out: Vec<BandRow> = rows
         .into_iter()
-        .map(|((group, d), cells)| row(group, d.0, cells.into_values().collect(), spec))
+        .map(|((group, d), cells)| row(group, d.0, cells, spec))
         .collect();
     // Groups in natural order (numbers as numbers: 121 before 1102), then
     // demand ascending.
