@@ -102,6 +102,9 @@ pub fn bin_width(n: usize) -> usize {
     n.div_ceil(MAP_BINS).max(1)
 }
 
+/// One square of a feasibility map: its corners (supply, demand) and colour.
+type Square = ((f64, f64), (f64, f64), RGBColor);
+
 /// A feasibility map's squares, computed once for both its drawings.
 struct MapCells {
     /// Distinct tested supplies and demands, ascending.
@@ -114,7 +117,7 @@ struct MapCells {
     /// Values per square along each axis ([`bin_width`]).
     bins: (usize, usize),
     /// Each square's corners and colour.
-    squares: Vec<((f64, f64), (f64, f64), RGBColor)>,
+    squares: Vec<Square>,
 }
 
 impl MapCells {

@@ -7,29 +7,12 @@ use armsweep_study::WriteError;
 /// A report or match that could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
-    #[error("{} is not a results folder: no readable {}", dir.display(), manifest.display())]
-    NotResults { dir: PathBuf, manifest: PathBuf },
     #[error("{}: the results hold no rows", dir.display())]
     Empty { dir: PathBuf },
     #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,
-    },
-    #[error("{}: {source}", path.display())]
-    Parquet {
-        path: PathBuf,
-        source: parquet::errors::ParquetError,
-    },
-    #[error("{}: {source}", path.display())]
-    Arrow {
-        path: PathBuf,
-        source: arrow::error::ArrowError,
-    },
-    #[error("column {column}: {source}")]
-    Column {
-        column: String,
-        source: arrow::error::ArrowError,
     },
     #[error("no column `{key}` in the results{hint}")]
     NoColumn { key: String, hint: String },
@@ -57,15 +40,11 @@ impl ReportError {
     pub fn is_input(&self) -> bool {
         matches!(
             self,
-            ReportError::NotResults { .. }
-                | ReportError::Empty { .. }
+            ReportError::Empty { .. }
                 | ReportError::NoColumn { .. }
                 | ReportError::NotNumeric { .. }
                 | ReportError::NothingToPlot { .. }
                 | ReportError::FileStem { .. }
-                | ReportError::Parquet { .. }
-                | ReportError::Arrow { .. }
-                | ReportError::Column { .. }
                 | ReportError::StudyCopy(_)
                 | ReportError::Requirement(_)
         ) || matches!(self, ReportError::Read(e) if e.is_input())

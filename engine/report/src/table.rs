@@ -425,13 +425,11 @@ impl Variation {
 #[derive(Clone, Debug, Default)]
 pub struct Distinct {
     /// Per column, its distinct values (consecutive repeats skipped).
-    values: Vec<(
-        String,
-        Option<ColumnKind>,
-        HashSet<ValueKey>,
-        Option<ValueKey>,
-    )>,
+    values: Vec<Seen>,
 }
+
+/// One column's name, kind, distinct values and last value seen.
+type Seen = (String, Option<ColumnKind>, HashSet<ValueKey>, Option<ValueKey>);
 
 /// A cell as a hashable key (a float by its bits).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
