@@ -429,7 +429,12 @@ pub struct Distinct {
 }
 
 /// One column's name, kind, distinct values and last value seen.
-type Seen = (String, Option<ColumnKind>, HashSet<ValueKey>, Option<ValueKey>);
+type Seen = (
+    String,
+    Option<ColumnKind>,
+    HashSet<ValueKey>,
+    Option<ValueKey>,
+);
 
 /// A cell as a hashable key (a float by its bits).
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
