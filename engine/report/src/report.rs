@@ -736,6 +736,127 @@ pub fn default_specs(t: &ResultsTable) -> Result<Vec<(String, PlotSpec)>, Report
         .collect())
 }
 
+/// A comparison's cells, streamed: per (row, metric, by value) the sum and
+/// count of the ok cases' values and which parameters differ among them.
+struct ComparisonCells {
+    cells: HashMap<(usize, usize, String), ComparisonCell>,
+    by_values: Vec<String>,
+    /// The parameters that may be averaged over, in column order.
+    varying: Vec<String>,
+}
+
+/// One (comparison row, metric, by value) cell: the sum and count of its
+/// cases' values, its first case's varying values, which differ.
+struct ComparisonCell {
+    sum: f64,
+    cases: usize,
+    first: Vec<OwnedCell>,
+    differs: Vec<bool>,
+}
+
+impl ComparisonCells {
+    fn read(
+        t: &ResultsTable,
+        c: &ComparisonDecl,
+        key_cols: &[String],
+        metric_cols: &[String],
+        by_col: Option<&String>,
+    ) -> Result<Self, ReportError> {
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
+        // Parameters that may differ between cases averaged into one cell
+        // (one that never varies never differs).
+        let varying: Vec<String> = t
+            .parameter_columns()
+            .iter()
+            .filter(|v| !key_cols.contains(*v) && by_col != Some(*v))
+            .cloned()
+            .collect();
+        let wanted: Vec<&str> = ["status"]
+            .into_iter()
+            .chain(key_cols.iter().map(String::as_str))
+            .chain(metric_cols.iter().map(String::as_str))
+            .chain(by_col.map(String::as_str))
+            .chain(varying.iter().map(String::as_str))
+            .collect();
+        let p = Projection::new(t, wanted);
+        let keys: Vec<usize> = key_cols.iter().map(|k| p.index(k)).collect();
+        let metrics: Vec<usize> = metric_cols.iter().map(|m| p.index(m)).collect();
+        let by = by_col.map(|b| p.index(b));
+        let at: Vec<usize> = varying.iter().map(|v| p.index(v)).collect();
+        let status = p.index("status");
+        let mut cells: HashMap<(usize, usize, String), ComparisonCell> = HashMap::new();
+        let mut by_values: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
+        t.scan(&p, |rows| {
+            for i in 0..rows.len() {
+                let b = by.map_or(String::new(), |b| t.label(&p, rows, b, i));
+                if !by_values.contains(&b) {
+                    by_values.insert(b.clone());
+                }
+                if rows.text(status, i) != Some("ok") {
+                    continue;
+                }
+                for (r, row) in c.rows.iter().enumerate() {
+                    let matches = keys
+                        .iter()
+                        .zip(&row.keys)
+                        .all(|(&col, v)| rows.num(col, i).is_some_and(|x| same(x, *v)));
+                    if !matches {
+                        continue;
+                    }
+                    for (m, &col) in metrics.iter().enumerate() {
+                        let Some(value) = rows.num(col, i).filter(|x| x.is_finite()) else {
+                            continue;
+                        };
+                        let cell =
+                            cells
+                                .entry((r, m, b.clone()))
+                                .or_insert_with(|| ComparisonCell {
+                                    sum: 0.0,
+                                    cases: 0,
+                                    first: at.iter().map(|&v| t.owned(&p, rows, v, i)).collect(),
+                                    differs: vec![false; at.len()],
+                                });
+                        cell.sum += value;
+                        cell.cases += 1;
+                        for (k, d) in cell.differs.iter_mut().enumerate() {
+                            if !*d {
+                                *d = !same_label(
+                                    rows.get(at[k], i),
+                                    cell.first[k].as_cell(),
+                                    p.kind(at[k]),
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+            Ok(())
+        })?;
+        let by_values: Vec<String> = if by_col.is_some() {
+            by_values.into_iter().collect()
+        } else {
+            vec![String::new()]
+        };
+        Ok(ComparisonCells {
+            cells,
+            by_values,
+            varying,
+        })
+    }
+
+    /// The mean of cell (row `r`, metric `m`, by value `by`), adding to
+    /// `averaged` the parameters that differ among its cases.
+    fn mean(&self, r: usize, m: usize, by: &str, averaged: &mut Vec<String>) -> Option<f64> {
+        let cell = self.cells.get(&(r, m, by.to_string()))?;
+        for (v, d) in self.varying.iter().zip(&cell.differs) {
+            if *d && !averaged.contains(v) {
+                averaged.push(v.clone());
+            }
+        }
+        Some(cell.sum / cell.cases as f64)
+    }
+}
+
 /// The comparison table a study declares: one row per declared row (its key
 /// values), for each metric the reference value and ours (the mean over ok
 /// cases with those key values, one column per value of `by`).
@@ -760,103 +881,16 @@ pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<Strin
         return Err(ReportError::not_numeric(m, " and cannot be compared"));
     }
     let by_col = c.by.as_deref().map(|b| t.resolve_key(b)).transpose()?;
-    let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * a.abs().max(b.abs()).max(1e-300);
-    // Parameters that may differ between cases averaged into one cell
-    // (one that never varies never differs).
-    let varying: Vec<String> = t
-        .parameter_columns()
-        .iter()
-        .filter(|v| !key_cols.contains(v) && by_col.as_ref() != Some(v))
-        .cloned()
-        .collect();
-    let wanted: Vec<&str> = ["status"]
-        .into_iter()
-        .chain(key_cols.iter().map(String::as_str))
-        .chain(metric_cols.iter().map(String::as_str))
-        .chain(by_col.iter().map(String::as_str))
-        .chain(varying.iter().map(String::as_str))
-        .collect();
-    let p = Projection::new(t, wanted);
-    let keys: Vec<usize> = key_cols.iter().map(|k| p.index(k)).collect();
-    let metrics: Vec<usize> = metric_cols.iter().map(|m| p.index(m)).collect();
-    let by = by_col.as_ref().map(|b| p.index(b));
-    let at: Vec<usize> = varying.iter().map(|v| p.index(v)).collect();
-    let status = p.index("status");
-    /// One (comparison row, metric, by value) cell: the sum and count of
-    /// its cases' values, its first case's varying values, which differ.
-    struct Cell {
-        sum: f64,
-        cases: usize,
-        first: Vec<OwnedCell>,
-        differs: Vec<bool>,
-    }
-    let mut cells: HashMap<(usize, usize, String), Cell> = HashMap::new();
-    let mut by_values: std::collections::BTreeSet<String> = std::collections::BTreeSet::new();
-    t.scan(&p, |rows| {
-        for i in 0..rows.len() {
-            let b = by.map_or(String::new(), |b| t.label(&p, rows, b, i));
-            if !by_values.contains(&b) {
-                by_values.insert(b.clone());
-            }
-            if rows.text(status, i) != Some("ok") {
-                continue;
-            }
-            for (r, row) in c.rows.iter().enumerate() {
-                let matches = keys
-                    .iter()
-                    .zip(&row.keys)
-                    .all(|(&col, v)| rows.num(col, i).is_some_and(|x| same(x, *v)));
-                if !matches {
-                    continue;
-                }
-                for (m, &col) in metrics.iter().enumerate() {
-                    let Some(value) = rows.num(col, i).filter(|x| x.is_finite()) else {
-                        continue;
-                    };
-                    let cell = cells.entry((r, m, b.clone())).or_insert_with(|| Cell {
-                        sum: 0.0,
-                        cases: 0,
-                        first: at.iter().map(|&v| t.owned(&p, rows, v, i)).collect(),
-                        differs: vec![false; at.len()],
-                    });
-                    cell.sum += value;
-                    cell.cases += 1;
-                    for (k, d) in cell.differs.iter_mut().enumerate() {
-                        if !*d {
-                            *d = !same_label(
-                                rows.get(at[k], i),
-                                cell.first[k].as_cell(),
-                                p.kind(at[k]),
-                            );
-                        }
-                    }
-                }
-            }
-        }
-        Ok(())
-    })?;
-    let by_values: Vec<String> = if by_col.is_some() {
-        by_values.into_iter().collect()
-    } else {
-        vec![String::new()]
-    };
+    let read = ComparisonCells::read(t, c, &key_cols, &metric_cols, by_col.as_ref())?;
+    let by_values = &read.by_values;
     // Parameters that differ between cases averaged into one cell, in the
     // order the cells are read.
     let mut averaged: Vec<String> = Vec::new();
-    let ours = |r: usize, m: usize, by: &str, averaged: &mut Vec<String>| -> Option<f64> {
-        let cell = cells.get(&(r, m, by.to_string()))?;
-        for (v, d) in varying.iter().zip(&cell.differs) {
-            if *d && !averaged.contains(v) {
-                averaged.push(v.clone());
-            }
-        }
-        Some(cell.sum / cell.cases as f64)
-    };
     let mut header: Vec<String> = c.keys.iter().map(|k| markdown(k)).collect();
     for m in &c.metrics {
         let m = markdown(m);
         header.push(format!("{m} {}", markdown(&c.reference)));
-        for b in &by_values {
+        for b in by_values {
             header.push(if b.is_empty() {
                 format!("{m} ours")
             } else {
@@ -878,9 +912,9 @@ pub fn comparison_markdown(t: &ResultsTable, c: &ComparisonDecl) -> Result<Strin
                     .map(|v| v.to_string())
                     .unwrap_or_else(|| "—".into()),
             );
-            for b in &by_values {
+            for b in by_values {
                 cells.push(
-                    ours(r, m, b, &mut averaged)
+                    read.mean(r, m, b, &mut averaged)
                         .map(|v| format!("{v:.3e}"))
                         .unwrap_or_else(|| "—".into()),
                 );
