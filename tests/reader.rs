@@ -36,6 +36,22 @@ fn folder(name: &str) -> std::path::PathBuf {
     d.join("res")
 }
 
+/// `armsweep match R` of the gear ratio against the trajectory frequency.
+fn match_args(r: &str) -> Vec<&str> {
+    vec![
+        "match",
+        r,
+        "--demand",
+        "trajectory.omega",
+        "--supply",
+        "motor.gear_ratio",
+        "--metric",
+        "msqerr1",
+        "--threshold",
+        "1e-4",
+    ]
+}
+
 fn with_threads(threads: &str, args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_armsweep"))
         .args(args)
@@ -63,18 +79,7 @@ fn answers_are_the_same_on_one_thread_and_on_several() {
             "--threshold",
             "1e-4",
         ],
-        vec![
-            "match",
-            r,
-            "--demand",
-            "trajectory.omega",
-            "--supply",
-            "motor.gear_ratio",
-            "--metric",
-            "msqerr1",
-            "--threshold",
-            "1e-4",
-        ],
+        match_args(r),
     ] {
         let one = with_threads("1", &args);
         let four = with_threads("4", &args);
@@ -120,18 +125,7 @@ fn a_part_of_another_study_is_refused_by_every_reader() {
             "--minimise",
             "motor.gear_ratio",
         ],
-        vec![
-            "match",
-            r,
-            "--demand",
-            "trajectory.omega",
-            "--supply",
-            "motor.gear_ratio",
-            "--metric",
-            "msqerr1",
-            "--threshold",
-            "1e-4",
-        ],
+        match_args(r),
         vec!["report", r],
     ] {
         let o = armsweep(&args);
