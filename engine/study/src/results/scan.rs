@@ -202,7 +202,8 @@ pub fn scan<E>(
     };
     std::thread::scope(|s| {
         // One thread decodes the windows (on the rayon pool), in order, while
-        // this one folds: at most one window decoded ahead.
+        // this one folds: a window waits in the channel while the next is
+        // decoded, so at most two windows are ahead of the fold.
         let (tx, rx) = std::sync::mpsc::sync_channel::<Result<Vec<Rows>, ScanError>>(most);
         s.spawn(move || {
             let mut start = 0;
