@@ -512,7 +512,12 @@ fn uniform_numbers(rows: &[Vec<String>]) -> Vec<Vec<String>> {
         let numeric = cells
             .iter()
             .all(|x| x.is_empty() || *x == "none" || x.parse::<f64>().is_ok_and(f64::is_finite));
-        if !numeric {
+        // A column of whole numbers (case ids, counts) stays whole: 123456,
+        // never 1.23e5.
+        let whole = cells
+            .iter()
+            .all(|x| x.is_empty() || *x == "none" || x.parse::<i64>().is_ok());
+        if !numeric || whole {
             continue;
         }
         // The column's numbers written as a report table writes a column.
@@ -718,6 +723,9 @@ mod tests {
             s(&["M-250", "", "100", "1e-4"]),
         ];
         let out = uniform_numbers(&rows);
+        // Whole numbers stay whole, however large.
+        let ids = uniform_numbers(&[s(&["123456"]), s(&["9007199254740993"])]);
+        assert_eq!(ids, [s(&["123456"]), s(&["9007199254740993"])]);
         // Mixed notations: all scientific; text and plain columns untouched.
         assert_eq!(
             out.iter().map(|r| r[1].as_str()).collect::<Vec<_>>(),

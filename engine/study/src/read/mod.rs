@@ -140,19 +140,42 @@ impl ResultsFolder {
             }
             parts.extend(parts_of(r, m, study.as_ref())?);
         }
+        // A round missing parts of its own (deleted after it finished) is
+        // incomplete whatever the search's record says.
+        let mut short: Vec<String> = Vec::new();
+        for r in rounds {
+            let Some(m) = read_manifests(r).into_iter().next() else {
+                continue;
+            };
+            let expected = m.total_cases.div_ceil(m.chunk_size.max(1));
+            let present = parts
+                .iter()
+                .filter(|p| p.path.parent() == Some(r.as_path()))
+                .count() as u64;
+            if present < expected {
+                short.push(format!(
+                    "{} has {present} of its {expected} parts",
+                    r.strip_prefix(dir).unwrap_or(r).display()
+                ));
+            }
+        }
         let roots = search_roots(dir);
         let shards = roots.first().map_or(1, |(s, _)| s.count);
         let finished = roots
             .iter()
             .filter(|(_, root)| search_record(root).is_some())
             .count() as u64;
-        let incomplete = (finished < shards).then(|| {
-            format!(
+        let incomplete = if finished < shards {
+            Some(format!(
                 "incomplete results: the search has finished in {finished} of {shards} shard{} (resume it with `armsweep run STUDY --out {} --resume`)",
                 if shards == 1 { "" } else { "s" },
                 crate::names::text::shell_word(&dir.display().to_string())
-            )
-        });
+            ))
+        } else if !short.is_empty() {
+            Some(format!("incomplete results: {}", short.join(", ")))
+        } else {
+            None
+        };
         Self::checked(dir, study_name, study, parts, incomplete)
     }
 
