@@ -31,8 +31,9 @@
     clippy::excessive_precision
 )]
 
-// The layers, bottom to top (docs/architecture.md): each imports only the
-// ones above it in this list.
+// The layers (docs/architecture.md), bottom to top: num, linalg, dynamics,
+// trajectory, model, design, sim; each imports only those before it
+// (tests/layers.rs checks). The declarations below are in rustfmt's order.
 mod design;
 pub mod dynamics;
 mod linalg;

@@ -1,4 +1,4 @@
-//! Eigenvalues of a small real matrix (up to 2·MAX_DOF = 12 rows), for the
+//! Eigenvalues of a small real matrix (up to 2·MAX_DOF = 24 rows), for the
 //! prediction diagnostic of docs/model.md section 6: balancing, reduction to
 //! upper Hessenberg form by stabilised elementary similarity transforms, then
 //! Francis double-shift QR (the EISPACK `balanc`/`elmhes`/`hqr` sequence).

@@ -254,7 +254,6 @@ impl DynModel {
         self
     }
 
-    /// The rigid linkage.
     /// The planar fast path's description, when the chain is planar.
     pub(crate) fn planar(&self) -> Option<&Planar> {
         self.planar.as_ref()

@@ -1,9 +1,9 @@
 //! The supply grid of an adaptive band search (issue 23's `[search]`): per
 //! cell, the passing band of one supply parameter found by bisection rather
 //! than read off a grid. This module is the plan alone (which supply values
-//! a search evaluates, and their deterministic positions); the runner that
-//! drives it round by round is not written yet, and no study file can ask
-//! for a search yet.
+//! a search evaluates, and their deterministic positions); `run/search.rs`
+//! drives it round by round, and a study file asks for it with `[search]`
+//! (docs/paper.md, "Band search").
 //!
 //! Every value a search can evaluate lies on one fine grid per cell: `P =
 //! (initial − 1)·2^levels + 1` points spread evenly over `[min, max]` (in

@@ -25,7 +25,9 @@ use crate::results::output::{write_atomically, WriteError};
 pub struct PartIdentity {
     /// The study's hash ([`crate::Study::hash`]).
     pub study_hash: String,
-    /// Chunk k: case ids `[first_case, end_case)` = `[k·C, min((k+1)·C, total))`.
+    /// Chunk k: case ids `[first_case, end_case)` = `[k·C, min((k+1)·C, total))`;
+    /// in a `[search]`'s round, positions in the round's list of cases
+    /// (the rows' `case_id`s are the study's).
     pub chunk: u64,
     pub chunk_size: u64,
     pub first_case: u64,
